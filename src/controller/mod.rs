@@ -1,0 +1,1 @@
+//! The controller core (SPEC sections 1-3).

@@ -1,0 +1,1 @@
+//! The LTI plant core (SPEC section 6).
