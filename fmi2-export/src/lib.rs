@@ -1,1 +1,3 @@
+//! FMI 2.0 Co-Simulation export layer.
+pub mod codec;
 pub use fmi_sys;
