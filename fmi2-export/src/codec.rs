@@ -94,7 +94,9 @@ impl<'a> Reader<'a> {
         match self.array::<1>()?[0] {
             0 => Ok(false),
             1 => Ok(true),
-            b => Err(DecodeError(format!("serialized state is corrupted: {b} is not a boolean"))),
+            b => Err(DecodeError(format!(
+                "serialized state is corrupted: {b} is not a boolean"
+            ))),
         }
     }
     /// Reads a length-prefixed list of f64 into `dst`, whose length it must match.

@@ -1,0 +1,782 @@
+//! The C boundary: the only `unsafe` code of the project.
+//!
+//! Each generic function here converts the C arguments (null checks, pointer + length
+//! to slices), looks the instance up, and calls the safe method of [`Instance`] inside
+//! `catch_unwind`, so that no panic crosses into the importer. [`crate::export_fmu!`]
+//! emits the `#[no_mangle]` symbols that call these, once per shared library.
+//!
+//! Pointer rules (decided where the standard requires valid pointers): a null
+//! `fmi2Component` returns fmi2Error without logging (there is no logger to reach); a
+//! non-null component is checked for this library's tag, which catches most stale or
+//! foreign pointers but cannot make arbitrary garbage safe. Null array arguments with a
+//! non-zero count are an error; with a zero count they are fine. In-memory FMU states
+//! are only accepted if this library allocated them and has not freed them (a registry).
+
+#![allow(clippy::missing_safety_doc)]
+
+use std::collections::BTreeSet;
+use std::ffi::{CStr, c_char};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
+
+use fmi_sys::fmi2::*;
+
+use crate::instance::{Instance, Snapshot, Status};
+use crate::logger::{Severity, Sink, to_c_string};
+use crate::model::Model;
+use crate::variables::ModelDescription;
+
+/// A byte whose address tags this library's instances and states.
+static LIBRARY_TAG: u8 = 0;
+
+fn library_tag() -> usize {
+    &LIBRARY_TAG as *const u8 as usize
+}
+
+/// What an `fmi2Component` points to.
+#[repr(C)]
+struct Slave<M: Model> {
+    tag: usize,
+    instance: Instance<M>,
+}
+
+/// What an in-memory `fmi2FMUstate` points to.
+#[repr(C)]
+struct SavedState<M> {
+    tag: usize,
+    snapshot: Snapshot<M>,
+}
+
+/// Addresses of the live in-memory states this library handed out.
+static LIVE_STATES: Mutex<BTreeSet<usize>> = Mutex::new(BTreeSet::new());
+
+fn live_states() -> std::sync::MutexGuard<'static, BTreeSet<usize>> {
+    LIVE_STATES
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Calls the importer's logger with the message as a "%s" argument.
+struct CallbackSink {
+    logger: fmi2CallbackLogger,
+    environment: fmi2ComponentEnvironment,
+    instance_name: std::ffi::CString,
+}
+
+// SAFETY: the environment pointer is only passed back to the importer's own logger;
+// FMI 2.0 lets an instance be used from one thread at a time, whichever it is.
+unsafe impl Send for CallbackSink {}
+
+impl Sink for CallbackSink {
+    fn emit(&self, severity: Severity, category: &str, message: &str) {
+        let Some(logger) = self.logger else { return };
+        let status = match severity {
+            Severity::Ok => fmi2Status_fmi2OK,
+            Severity::Warning => fmi2Status_fmi2Warning,
+            Severity::Discard => fmi2Status_fmi2Discard,
+            Severity::Error => fmi2Status_fmi2Error,
+            Severity::Fatal => fmi2Status_fmi2Fatal,
+        };
+        let category = to_c_string(category);
+        let message = to_c_string(message);
+        // SAFETY: all strings are valid NUL-terminated C strings that outlive the call;
+        // the message is an argument of a constant "%s" format, never a format itself.
+        unsafe {
+            logger(
+                self.environment,
+                self.instance_name.as_ptr(),
+                status,
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                message.as_ptr(),
+            );
+        }
+    }
+}
+
+fn to_fmi(status: Status) -> fmi2Status {
+    match status {
+        Status::Ok => fmi2Status_fmi2OK,
+        Status::Warning => fmi2Status_fmi2Warning,
+        Status::Discard => fmi2Status_fmi2Discard,
+        Status::Error => fmi2Status_fmi2Error,
+        Status::Fatal => fmi2Status_fmi2Fatal,
+    }
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+/// Resolves a component to its instance, or None for null and foreign pointers.
+unsafe fn slave<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Slave<M>> {
+    if c.is_null() || !(c as usize).is_multiple_of(std::mem::align_of::<Slave<M>>()) {
+        return None;
+    }
+    // SAFETY: non-null and aligned; the tag check rejects pointers this library did not
+    // create (the standard makes any other pointer the importer's error).
+    let slave = unsafe { &mut *(c as *mut Slave<M>) };
+    (slave.tag == library_tag()).then_some(slave)
+}
+
+/// Runs `f` on the instance behind `c`, catching panics. A fatal instance refuses all.
+unsafe fn with_instance<M: Model>(
+    c: fmi2Component,
+    function: &str,
+    f: impl FnOnce(&mut Instance<M>) -> Status,
+) -> fmi2Status {
+    // SAFETY: forwarded contract of `slave`.
+    let Some(slave) = (unsafe { slave::<M>(c) }) else {
+        return fmi2Status_fmi2Error;
+    };
+    if slave.instance.state == crate::state_machine::FmiState::Fatal {
+        return fmi2Status_fmi2Fatal;
+    }
+    let instance = &mut slave.instance;
+    match catch_unwind(AssertUnwindSafe(|| f(instance))) {
+        Ok(status) => to_fmi(status),
+        Err(payload) => {
+            let message = format!("{function}: internal error: {}", panic_message(&*payload));
+            to_fmi(slave.instance.fatal(&message))
+        }
+    }
+}
+
+/// A slice from a C array; None when the pointer is null but the count is not zero.
+unsafe fn slice<'a, T>(ptr: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if ptr.is_null() {
+        None
+    } else {
+        // SAFETY: the importer passes an array of n elements (FMI 2.0 argument contract).
+        Some(unsafe { std::slice::from_raw_parts(ptr, n) })
+    }
+}
+
+unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if ptr.is_null() {
+        None
+    } else {
+        // SAFETY: as for `slice`, for the output array.
+        Some(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+    }
+}
+
+fn null_argument<M: Model>(instance: &mut Instance<M>, function: &str, what: &str) -> Status {
+    instance.fail(&format!("{function}: {what} is a null pointer"))
+}
+
+unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a str> {
+    if s.is_null() {
+        None
+    } else {
+        // SAFETY: the importer passes NUL-terminated strings.
+        unsafe { CStr::from_ptr(s) }.to_str().ok()
+    }
+}
+
+pub fn get_types_platform() -> *const c_char {
+    fmi2TypesPlatform.as_ptr() as *const c_char
+}
+
+pub fn get_version() -> *const c_char {
+    fmi2Version.as_ptr() as *const c_char
+}
+
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate<M: Model>(
+    description: &'static ModelDescription<M::Slot>,
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    guid: fmi2String,
+    _resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        if functions.is_null() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-null pointer to the importer's callback struct.
+        let functions = unsafe { *functions };
+        // SAFETY: NUL-terminated strings or null.
+        let name = unsafe { c_str(instance_name) };
+        let sink = CallbackSink {
+            logger: functions.logger,
+            environment: functions.componentEnvironment,
+            instance_name: to_c_string(name.unwrap_or("?")),
+        };
+        let refuse = |message: String| {
+            sink.emit(Severity::Error, "logStatusError", &message);
+            std::ptr::null_mut()
+        };
+        let Some(name) = name.filter(|n| !n.is_empty()) else {
+            return refuse("fmi2Instantiate: instanceName is null or empty".into());
+        };
+        if fmu_type != fmi2Type_fmi2CoSimulation {
+            return refuse(format!(
+                "fmi2Instantiate: {name}: fmuType {fmu_type} is not fmi2CoSimulation: {} is a Co-Simulation FMU only",
+                description.model_identifier
+            ));
+        }
+        // SAFETY: NUL-terminated string or null.
+        let guid = unsafe { c_str(guid) };
+        if guid != Some(description.guid.as_str()) {
+            return refuse(format!(
+                "fmi2Instantiate: {name}: GUID {} does not match this binary's {} (modelDescription.xml and binary are from different builds)",
+                guid.unwrap_or("(null)"),
+                description.guid
+            ));
+        }
+        let instance = Instance::<M>::new(description, Box::new(sink), logging_on != 0);
+        let slave = Box::new(Slave {
+            tag: library_tag(),
+            instance,
+        });
+        Box::into_raw(slave) as fmi2Component
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    // SAFETY: forwarded contract of `slave`.
+    if let Some(slave) = unsafe { slave::<M>(c) } {
+        slave.tag = 0;
+        // SAFETY: the pointer came from Box::into_raw in `instantiate` and its tag was live.
+        let boxed = unsafe { Box::from_raw(slave as *mut Slave<M>) };
+        let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
+    }
+}
+
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    const F: &str = "fmi2SetDebugLogging";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            let Some(names) = slice(categories, n) else {
+                return null_argument(inst, F, "categories");
+            };
+            let mut parsed = Vec::with_capacity(names.len());
+            for &p in names {
+                match c_str(p) {
+                    Some(s) => parsed.push(s),
+                    None => return null_argument(inst, F, "a category name"),
+                }
+            }
+            inst.set_debug_logging(logging_on != 0, &parsed)
+        })
+    }
+}
+
+pub unsafe fn setup_experiment<M: Model>(
+    c: fmi2Component,
+    _tolerance_defined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, "fmi2SetupExperiment", |inst| {
+            inst.setup_experiment(start_time, (stop_time_defined != 0).then_some(stop_time))
+        })
+    }
+}
+
+pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, "fmi2EnterInitializationMode", |i| {
+            i.enter_initialization_mode()
+        })
+    }
+}
+
+pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, "fmi2ExitInitializationMode", |i| {
+            i.exit_initialization_mode()
+        })
+    }
+}
+
+pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe { with_instance::<M>(c, "fmi2Terminate", |i| i.terminate()) }
+}
+
+pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe { with_instance::<M>(c, "fmi2Reset", |i| i.reset()) }
+}
+
+/// Shared shape of the fmi2Get* functions.
+unsafe fn get<M: Model, C, T: Copy + Default>(
+    c: fmi2Component,
+    function: &'static str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut C,
+    read: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> Status,
+    convert: impl Fn(T) -> C,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, function, |inst| {
+            let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
+                return null_argument(inst, function, "vr or value");
+            };
+            // Small requests (the usual case) use a stack buffer: no allocation per call.
+            let mut stack = [T::default(); 16];
+            let mut heap = Vec::new();
+            let buffer: &mut [T] = if nvr <= stack.len() {
+                &mut stack[..nvr]
+            } else {
+                heap.resize(nvr, T::default());
+                &mut heap
+            };
+            let status = read(inst, vrs, buffer);
+            if status == Status::Ok {
+                for (o, v) in out.iter_mut().zip(buffer.iter()) {
+                    *o = convert(*v);
+                }
+            }
+            status
+        })
+    }
+}
+
+pub unsafe fn get_real<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        get::<M, f64, f64>(
+            c,
+            "fmi2GetReal",
+            vr,
+            nvr,
+            value,
+            |i, v, o| i.get_real(v, o),
+            |x| x,
+        )
+    }
+}
+
+pub unsafe fn get_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    unsafe {
+        get::<M, i32, i32>(
+            c,
+            "fmi2GetInteger",
+            vr,
+            nvr,
+            value,
+            |i, v, o| i.get_integer(v, o),
+            |x| x,
+        )
+    }
+}
+
+pub unsafe fn get_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        get::<M, fmi2Boolean, bool>(
+            c,
+            "fmi2GetBoolean",
+            vr,
+            nvr,
+            value,
+            |i, v, o| i.get_boolean(v, o),
+            |b| {
+                if b {
+                    fmi2True as fmi2Boolean
+                } else {
+                    fmi2False as fmi2Boolean
+                }
+            },
+        )
+    }
+}
+
+pub unsafe fn get_string<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    unsafe {
+        get::<M, fmi2String, bool>(
+            c,
+            "fmi2GetString",
+            vr,
+            nvr,
+            value,
+            |i, v, _| i.get_string(v),
+            |_| std::ptr::null(),
+        )
+    }
+}
+
+/// Shared shape of the fmi2Set* functions.
+unsafe fn set<M: Model, C: Copy>(
+    c: fmi2Component,
+    function: &'static str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const C,
+    write: impl FnOnce(&mut Instance<M>, &[u32], &[C]) -> Status,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, function, |inst| {
+            let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
+                return null_argument(inst, function, "vr or value");
+            };
+            write(inst, vrs, values)
+        })
+    }
+}
+
+pub unsafe fn set_real<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    unsafe { set::<M, f64>(c, "fmi2SetReal", vr, nvr, value, |i, v, x| i.set_real(v, x)) }
+}
+
+pub unsafe fn set_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    unsafe {
+        set::<M, i32>(c, "fmi2SetInteger", vr, nvr, value, |i, v, x| {
+            i.set_integer(v, x)
+        })
+    }
+}
+
+pub unsafe fn set_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        set::<M, fmi2Boolean>(c, "fmi2SetBoolean", vr, nvr, value, |i, v, x| {
+            let mut stack = [false; 16];
+            let mut heap = Vec::new();
+            let values: &mut [bool] = if x.len() <= stack.len() {
+                &mut stack[..x.len()]
+            } else {
+                heap.resize(x.len(), false);
+                &mut heap
+            };
+            for (b, &raw) in values.iter_mut().zip(x) {
+                *b = raw != 0;
+            }
+            i.set_boolean(v, values)
+        })
+    }
+}
+
+pub unsafe fn set_string<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    unsafe {
+        set::<M, fmi2String>(c, "fmi2SetString", vr, nvr, value, |i, v, _| {
+            i.set_string(v)
+        })
+    }
+}
+
+pub unsafe fn set_real_input_derivatives<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2SetRealInputDerivatives";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            let (Some(vrs), Some(orders), Some(values)) =
+                (slice(vr, nvr), slice(order, nvr), slice(value, nvr))
+            else {
+                return null_argument(inst, F, "vr, order or value");
+            };
+            inst.set_real_input_derivatives(vrs, orders, values)
+        })
+    }
+}
+
+pub unsafe fn get_real_output_derivatives<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2GetRealOutputDerivatives";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            let (Some(vrs), Some(orders), Some(values)) =
+                (slice(vr, nvr), slice(order, nvr), slice_mut(value, nvr))
+            else {
+                return null_argument(inst, F, "vr, order or value");
+            };
+            inst.get_real_output_derivatives(vrs, orders, values)
+        })
+    }
+}
+
+pub unsafe fn do_step<M: Model>(
+    c: fmi2Component,
+    t: fmi2Real,
+    h: fmi2Real,
+    _no_set_prior: fmi2Boolean,
+) -> fmi2Status {
+    unsafe { with_instance::<M>(c, "fmi2DoStep", |i| i.do_step(t, h)) }
+}
+
+pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, "fmi2CancelStep", |i| {
+            i.fail("fmi2CancelStep: no step is in progress (fmi2DoStep runs synchronously)")
+        })
+    }
+}
+
+pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, "fmi2GetDirectionalDerivative", |i| {
+            i.fail("fmi2GetDirectionalDerivative is not supported (providesDirectionalDerivative=false)")
+        })
+    }
+}
+
+/// fmi2GetStatus/GetRealStatus/...: only fmi2LastSuccessfulTime (Real) and fmi2Terminated
+/// (Boolean, always false) are available; the rest answer fmi2Discard, as the standard asks.
+pub unsafe fn get_status<M: Model, T>(
+    c: fmi2Component,
+    function: &'static str,
+    kind: fmi2StatusKind,
+    value: *mut T,
+    answer: impl FnOnce(&Instance<M>, fmi2StatusKind) -> Option<T>,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, function, |inst| {
+            if value.is_null() {
+                return null_argument(inst, function, "value");
+            }
+            match answer(inst, kind) {
+                Some(v) => {
+                    *value = v;
+                    Status::Ok
+                }
+                None => {
+                    inst.warn(&format!(
+                        "{function}: status kind {kind} is not available from this FMU"
+                    ));
+                    Status::Discard
+                }
+            }
+        })
+    }
+}
+
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    const F: &str = "fmi2GetFMUstate";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            if state.is_null() {
+                return null_argument(inst, F, "FMUstate");
+            }
+            let existing = *state;
+            if !existing.is_null() {
+                // Reuse the state the master passed in, if it is one of ours.
+                if !live_states().contains(&(existing as usize)) {
+                    return inst.fail(&format!(
+                        "{F}: *FMUstate is not a state of this FMU (pass NULL for a new one)"
+                    ));
+                }
+                let saved = &mut *(existing as *mut SavedState<M>);
+                return inst.update_fmu_state(&mut saved.snapshot);
+            }
+            match inst.get_fmu_state() {
+                Ok(snapshot) => {
+                    let ptr = Box::into_raw(Box::new(SavedState {
+                        tag: library_tag(),
+                        snapshot,
+                    }));
+                    live_states().insert(ptr as usize);
+                    *state = ptr as fmi2FMUstate;
+                    Status::Ok
+                }
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+/// Resolves an in-memory state handed out by this library, or None.
+unsafe fn saved_state<'a, M>(state: fmi2FMUstate) -> Option<&'a SavedState<M>> {
+    if state.is_null() || !live_states().contains(&(state as usize)) {
+        return None;
+    }
+    // SAFETY: the registry holds exactly the live boxes allocated by `get_fmu_state`.
+    let saved = unsafe { &*(state as *const SavedState<M>) };
+    (saved.tag == library_tag()).then_some(saved)
+}
+
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    const F: &str = "fmi2SetFMUstate";
+    unsafe {
+        with_instance::<M>(c, F, |inst| match saved_state::<M>(state) {
+            Some(saved) => inst.set_fmu_state(&saved.snapshot),
+            None => inst.fail(&format!(
+                "{F}: the state is null, already freed, or not from this FMU"
+            )),
+        })
+    }
+}
+
+pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    const F: &str = "fmi2FreeFMUstate";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            if let Err(s) = inst.check_fmu_state_call(F) {
+                return s;
+            }
+            if state.is_null() || (*state).is_null() {
+                return Status::Ok; // freeing nothing is a no-op
+            }
+            let ptr = *state;
+            if !live_states().remove(&(ptr as usize)) {
+                return inst.fail(&format!(
+                    "{F}: the state is already freed or not from this FMU"
+                ));
+            }
+            drop(Box::from_raw(ptr as *mut SavedState<M>));
+            *state = std::ptr::null_mut();
+            Status::Ok
+        })
+    }
+}
+
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    const F: &str = "fmi2SerializedFMUstateSize";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            if let Err(s) = inst.check_fmu_state_call(F) {
+                return s;
+            }
+            if size.is_null() {
+                return null_argument(inst, F, "size");
+            }
+            match saved_state::<M>(state) {
+                Some(saved) => {
+                    *size = inst.serialize(&saved.snapshot).len();
+                    Status::Ok
+                }
+                None => inst.fail(&format!(
+                    "{F}: the state is null, already freed, or not from this FMU"
+                )),
+            }
+        })
+    }
+}
+
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    const F: &str = "fmi2SerializeFMUstate";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            if let Err(s) = inst.check_fmu_state_call(F) {
+                return s;
+            }
+            let Some(saved) = saved_state::<M>(state) else {
+                return inst.fail(&format!(
+                    "{F}: the state is null, already freed, or not from this FMU"
+                ));
+            };
+            let data = inst.serialize(&saved.snapshot);
+            if data.len() != size {
+                return inst.fail(&format!(
+                    "{F}: size {size} does not match fmi2SerializedFMUstateSize ({})",
+                    data.len()
+                ));
+            }
+            let Some(out) = slice_mut(bytes as *mut u8, size) else {
+                return null_argument(inst, F, "serializedState");
+            };
+            out.copy_from_slice(&data);
+            Status::Ok
+        })
+    }
+}
+
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    const F: &str = "fmi2DeSerializeFMUstate";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            if state.is_null() {
+                return null_argument(inst, F, "FMUstate");
+            }
+            let Some(data) = slice(bytes as *const u8, size) else {
+                return null_argument(inst, F, "serializedState");
+            };
+            match inst.deserialize(data) {
+                Ok(snapshot) => {
+                    let ptr = Box::into_raw(Box::new(SavedState {
+                        tag: library_tag(),
+                        snapshot,
+                    }));
+                    live_states().insert(ptr as usize);
+                    *state = ptr as fmi2FMUstate;
+                    Status::Ok
+                }
+                Err(s) => s,
+            }
+        })
+    }
+}

@@ -1,0 +1,594 @@
+//! One FMU instance, with every fmi2 function as a safe method over Rust slices.
+//! The C entry points in `ffi` only convert pointers and call these.
+
+use crate::codec::{Reader, Writer};
+use crate::logger::{Categories, Log, Severity, Sink};
+use crate::model::Model;
+use crate::state_machine::{Call, FmiState};
+use crate::variables::{Access, Causality, ModelDescription, Variable};
+
+/// The outcome of a call, mapped to fmi2Status by the C layer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+}
+
+/// Relative tolerance, in units of the larger time, for "the step starts where the last
+/// one ended" and "the step does not pass the stop time": a few ulps, as the Reference FMUs.
+const TIME_ULPS: f64 = 8.0 * f64::EPSILON;
+
+/// Everything a saved FMU state holds.
+#[derive(Clone)]
+pub struct Snapshot<M> {
+    pub(crate) state: FmiState,
+    pub(crate) time: f64,
+    pub(crate) start_time: f64,
+    pub(crate) stop_time: Option<f64>,
+    pub(crate) model: M,
+}
+
+/// Serialized FMU state format: magic, version, GUID, payload length, payload, CRC-32.
+const STATE_MAGIC: &[u8; 8] = b"FMI2STAT";
+const STATE_FORMAT_VERSION: u32 = 1;
+
+pub struct Instance<M: Model> {
+    pub(crate) description: &'static ModelDescription<M::Slot>,
+    pub(crate) state: FmiState,
+    categories: Categories,
+    sink: Box<dyn Sink + Send>,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    model: M,
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(
+        description: &'static ModelDescription<M::Slot>,
+        sink: Box<dyn Sink + Send>,
+        logging_on: bool,
+    ) -> Self {
+        let categories = Categories {
+            events: logging_on,
+            warnings: true,
+            errors: true,
+        };
+        Self {
+            description,
+            state: FmiState::Instantiated,
+            categories,
+            sink,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            model: M::new(description.dimension),
+        }
+    }
+
+    /// The model, for tests that drive an instance from Rust.
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Reports an error, moves to the error state (fatal stays fatal) and returns Error.
+    pub fn fail(&mut self, message: &str) -> Status {
+        if self.categories.errors {
+            self.sink.emit(Severity::Error, "logStatusError", message);
+        }
+        if self.state != FmiState::Fatal {
+            self.state = FmiState::Error;
+        }
+        Status::Error
+    }
+
+    /// Reports a warning (the call goes on).
+    pub fn warn(&self, message: &str) {
+        if self.categories.warnings {
+            self.sink
+                .emit(Severity::Warning, "logStatusWarning", message);
+        }
+    }
+
+    /// Reports a fatal error (a panic caught at the C boundary); only freeing is left.
+    pub fn fatal(&mut self, message: &str) -> Status {
+        self.sink.emit(Severity::Fatal, "logStatusError", message);
+        self.state = FmiState::Fatal;
+        Status::Fatal
+    }
+
+    /// Checks the call against the state machine table.
+    fn enter(&mut self, call: Call, function: &str) -> Result<(), Status> {
+        if call.is_allowed_in(self.state) {
+            Ok(())
+        } else {
+            let state = self.state.name();
+            Err(self.fail(&format!("{function} is not allowed in state {state}")))
+        }
+    }
+
+    fn log(&self) -> Log<'_> {
+        Log::new(&*self.sink, self.categories)
+    }
+
+    pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> Status {
+        if let Err(s) = self.enter(Call::SetDebugLogging, "fmi2SetDebugLogging") {
+            return s;
+        }
+        if categories.is_empty() {
+            self.categories.events = logging_on;
+            return Status::Ok;
+        }
+        for name in categories {
+            if !self.categories.set(name, logging_on) {
+                return self.fail(&format!(
+                    "fmi2SetDebugLogging: unknown log category \"{name}\" (known: logEvents, logStatusWarning, logStatusError, logAll)"
+                ));
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Status {
+        if let Err(s) = self.enter(Call::SetupExperiment, "fmi2SetupExperiment") {
+            return s;
+        }
+        if !start_time.is_finite() {
+            return self.fail(&format!(
+                "fmi2SetupExperiment: startTime = {start_time} is not finite"
+            ));
+        }
+        if let Some(stop) = stop_time
+            && (stop.is_nan() || stop < start_time)
+        {
+            return self.fail(&format!(
+                "fmi2SetupExperiment: stopTime = {stop} is before startTime = {start_time}"
+            ));
+        }
+        self.start_time = start_time;
+        self.time = start_time;
+        self.stop_time = stop_time;
+        Status::Ok
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.enter(Call::EnterInitializationMode, "fmi2EnterInitializationMode") {
+            return s;
+        }
+        self.state = FmiState::InitializationMode;
+        Status::Ok
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.enter(Call::ExitInitializationMode, "fmi2ExitInitializationMode") {
+            return s;
+        }
+        let start_time = self.start_time;
+        let mut model = self.model.clone();
+        match model.exit_initialization(start_time, &self.log()) {
+            Ok(()) => {
+                self.model = model;
+                self.time = start_time;
+                self.state = FmiState::StepComplete;
+                Status::Ok
+            }
+            Err(message) => self.fail(&format!("fmi2ExitInitializationMode: {message}")),
+        }
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        if let Err(s) = self.enter(Call::Terminate, "fmi2Terminate") {
+            return s;
+        }
+        self.state = FmiState::Terminated;
+        Status::Ok
+    }
+
+    pub fn reset(&mut self) -> Status {
+        if let Err(s) = self.enter(Call::Reset, "fmi2Reset") {
+            return s;
+        }
+        self.model = M::new(self.description.dimension);
+        self.state = FmiState::Instantiated;
+        self.time = 0.0;
+        self.start_time = 0.0;
+        self.stop_time = None;
+        Status::Ok
+    }
+
+    /// Looks a value reference up and checks its type.
+    fn variable(
+        &mut self,
+        function: &str,
+        vr: u32,
+        access: Access,
+    ) -> Result<&'static Variable<M::Slot>, Status> {
+        let description = self.description;
+        match description.variables.get(vr as usize) {
+            None => Err(self.fail(&format!(
+                "{function}: unknown value reference {vr} (this FMU has {} variables)",
+                description.variables.len()
+            ))),
+            Some(v) if v.ty.access() != access => Err(self.fail(&format!(
+                "{function}: value reference {vr} is \"{}\", a {} variable, not {}",
+                v.name,
+                v.ty.access().name(),
+                access.name()
+            ))),
+            Some(v) => Ok(v),
+        }
+    }
+
+    /// Checks that a variable may be written in the current state.
+    fn settable(&mut self, function: &str, v: &Variable<M::Slot>) -> Result<(), Status> {
+        let allowed = match self.state {
+            FmiState::Instantiated | FmiState::InitializationMode => {
+                v.settable_before_initialization()
+            }
+            _ => v.settable_while_stepping(),
+        };
+        if allowed {
+            return Ok(());
+        }
+        let kind = match v.causality {
+            Causality::Parameter => "fixed parameter",
+            Causality::CalculatedParameter => "calculated parameter",
+            Causality::Output => "output",
+            Causality::Input => "input",
+            Causality::Local => "local variable",
+        };
+        let when = match self.state {
+            FmiState::Instantiated | FmiState::InitializationMode => "at any time",
+            _ => "after initialization",
+        };
+        Err(self.fail(&format!(
+            "{function}: \"{}\" is a {kind} and cannot be set {when}",
+            v.name
+        )))
+    }
+
+    fn get_values<T>(
+        &mut self,
+        function: &str,
+        access: Access,
+        vrs: &[u32],
+        values: &mut [T],
+        read: impl Fn(&M, M::Slot) -> T,
+    ) -> Status {
+        if let Err(s) = self.enter(Call::GetVariable, function) {
+            return s;
+        }
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            match self.variable(function, *vr, access) {
+                Ok(v) => *value = read(&self.model, v.slot),
+                Err(s) => return s,
+            }
+        }
+        Status::Ok
+    }
+
+    fn set_values<T: Copy>(
+        &mut self,
+        function: &str,
+        access: Access,
+        vrs: &[u32],
+        values: &[T],
+        write: impl Fn(&mut M, M::Slot, T) -> Result<(), String>,
+    ) -> Status {
+        if let Err(s) = self.enter(Call::SetVariable, function) {
+            return s;
+        }
+        for (vr, value) in vrs.iter().zip(values.iter()) {
+            let v = match self.variable(function, *vr, access) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.settable(function, v) {
+                return s;
+            }
+            if let Err(message) = write(&mut self.model, v.slot, *value) {
+                return self.fail(&format!("{function}: \"{}\": {message}", v.name));
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
+        self.get_values("fmi2GetReal", Access::Real, vrs, values, |m, s| {
+            m.get_real(s)
+        })
+    }
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
+        self.get_values("fmi2GetInteger", Access::Integer, vrs, values, |m, s| {
+            m.get_integer(s)
+        })
+    }
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Status {
+        self.get_values("fmi2GetBoolean", Access::Boolean, vrs, values, |m, s| {
+            m.get_boolean(s)
+        })
+    }
+    /// The models have no String variables: every value reference is refused by type,
+    /// so no string pointer is ever handed out.
+    pub fn get_string(&mut self, vrs: &[u32]) -> Status {
+        let mut none: Vec<()> = vec![(); vrs.len()];
+        self.get_values("fmi2GetString", Access::String, vrs, &mut none, |_, _| ())
+    }
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        self.set_values("fmi2SetReal", Access::Real, vrs, values, |m, s, v| {
+            m.set_real(s, v)
+        })
+    }
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        self.set_values("fmi2SetInteger", Access::Integer, vrs, values, |m, s, v| {
+            m.set_integer(s, v)
+        })
+    }
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        self.set_values("fmi2SetBoolean", Access::Boolean, vrs, values, |m, s, v| {
+            m.set_boolean(s, v)
+        })
+    }
+    pub fn set_string(&mut self, vrs: &[u32]) -> Status {
+        let none: Vec<()> = vec![(); vrs.len()];
+        self.set_values(
+            "fmi2SetString",
+            Access::String,
+            vrs,
+            &none,
+            |_, _, _| Ok(()),
+        )
+    }
+
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Status {
+        const F: &str = "fmi2SetRealInputDerivatives";
+        if let Err(s) = self.enter(Call::SetRealInputDerivatives, F) {
+            return s;
+        }
+        if !self.description.can_interpolate_inputs {
+            return self.fail(&format!(
+                "{F}: this FMU does not interpolate inputs (canInterpolateInputs=false)"
+            ));
+        }
+        for ((vr, order), value) in vrs.iter().zip(orders).zip(values) {
+            let v = match self.variable(F, *vr, Access::Real) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if v.causality != Causality::Input {
+                return self.fail(&format!("{F}: \"{}\" is not an input", v.name));
+            }
+            if *order != 1 {
+                return self.fail(&format!(
+                    "{F}: \"{}\": derivative order {order} is not supported (only order 1)",
+                    v.name
+                ));
+            }
+            if !value.is_finite() {
+                return self.fail(&format!(
+                    "{F}: \"{}\": derivative {value} is not finite",
+                    v.name
+                ));
+            }
+            if let Err(message) = self.model.set_input_derivative(v.slot, *order, *value) {
+                return self.fail(&format!("{F}: \"{}\": {message}", v.name));
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn get_real_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &mut [f64],
+    ) -> Status {
+        const F: &str = "fmi2GetRealOutputDerivatives";
+        if let Err(s) = self.enter(Call::GetRealOutputDerivatives, F) {
+            return s;
+        }
+        let max_order = self.description.max_output_derivative_order as i32;
+        for ((vr, order), value) in vrs.iter().zip(orders).zip(values.iter_mut()) {
+            let v = match self.variable(F, *vr, Access::Real) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if v.causality != Causality::Output {
+                return self.fail(&format!("{F}: \"{}\" is not an output", v.name));
+            }
+            if *order < 1 || *order > max_order {
+                return self.fail(&format!(
+                    "{F}: \"{}\": derivative order {order} is outside 1..={max_order} (maxOutputDerivativeOrder)",
+                    v.name
+                ));
+            }
+            match self.model.output_derivative(v.slot, *order) {
+                Ok(d) => *value = d,
+                Err(message) => return self.fail(&format!("{F}: \"{}\": {message}", v.name)),
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        const F: &str = "fmi2DoStep";
+        if let Err(s) = self.enter(Call::DoStep, F) {
+            return s;
+        }
+        if !(h > 0.0 && h.is_finite()) {
+            return self.fail(&format!(
+                "{F}: communicationStepSize = {h} must be positive and finite"
+            ));
+        }
+        if !t.is_finite() || (t - self.time).abs() > TIME_ULPS * t.abs().max(self.time.abs()) {
+            return self.fail(&format!(
+                "{F}: currentCommunicationPoint = {t} is not where the last step ended ({})",
+                self.time
+            ));
+        }
+        let end = t + h;
+        if let Some(stop) = self.stop_time
+            && end - stop > TIME_ULPS * end.abs().max(stop.abs())
+        {
+            return self.fail(&format!(
+                "{F}: the step to {end} passes the stop time {stop}"
+            ));
+        }
+        let log = Log::new(&*self.sink, self.categories);
+        match self.model.do_step(t, h, &log) {
+            Ok(()) => {
+                self.time = end;
+                Status::Ok
+            }
+            Err(message) => self.fail(&format!("{F} at t = {t}: {message}")),
+        }
+    }
+
+    pub fn get_fmu_state(&mut self) -> Result<Snapshot<M>, Status> {
+        self.enter(Call::FmuState, "fmi2GetFMUstate")?;
+        Ok(Snapshot {
+            state: self.state,
+            time: self.time,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            model: self.model.clone(),
+        })
+    }
+
+    /// Overwrites an existing snapshot in place (fmi2GetFMUstate with a non-null state).
+    pub fn update_fmu_state(&mut self, snapshot: &mut Snapshot<M>) -> Status {
+        match self.get_fmu_state() {
+            Ok(s) => {
+                *snapshot = s;
+                Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+
+    pub fn set_fmu_state(&mut self, snapshot: &Snapshot<M>) -> Status {
+        if let Err(s) = self.enter(Call::FmuState, "fmi2SetFMUstate") {
+            return s;
+        }
+        self.state = snapshot.state;
+        self.time = snapshot.time;
+        self.start_time = snapshot.start_time;
+        self.stop_time = snapshot.stop_time;
+        self.model = snapshot.model.clone();
+        Status::Ok
+    }
+
+    pub fn check_fmu_state_call(&mut self, function: &str) -> Result<(), Status> {
+        self.enter(Call::FmuState, function)
+    }
+
+    /// The serialized form of a snapshot.
+    pub fn serialize(&self, snapshot: &Snapshot<M>) -> Vec<u8> {
+        let mut payload = Vec::with_capacity(256);
+        let mut w = Writer::new(&mut payload);
+        w.u32(u32::from(snapshot.state.code()));
+        w.f64(snapshot.time);
+        w.f64(snapshot.start_time);
+        w.bool(snapshot.stop_time.is_some());
+        w.f64(snapshot.stop_time.unwrap_or(0.0));
+        snapshot.model.encode(&mut w);
+
+        let guid = self.description.guid.as_bytes();
+        let mut out = Vec::with_capacity(payload.len() + guid.len() + 32);
+        let mut w = Writer::new(&mut out);
+        w.bytes(STATE_MAGIC);
+        w.u32(STATE_FORMAT_VERSION);
+        w.u32(guid.len() as u32);
+        w.bytes(guid);
+        w.u64(payload.len() as u64);
+        w.bytes(&payload);
+        let crc = crc32fast::hash(&out);
+        Writer::new(&mut out).u32(crc);
+        out
+    }
+
+    /// Parses a serialized state; every inconsistency is an error naming what is wrong.
+    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
+        const F: &str = "fmi2DeSerializeFMUstate";
+        self.enter(Call::FmuState, F)?;
+        match self.parse_state(bytes) {
+            Ok(s) => Ok(s),
+            Err(message) => Err(self.fail(&format!("{F}: {message}"))),
+        }
+    }
+
+    fn parse_state(&self, bytes: &[u8]) -> Result<Snapshot<M>, String> {
+        if bytes.len() < STATE_MAGIC.len() + 4 || &bytes[..STATE_MAGIC.len()] != STATE_MAGIC {
+            return Err("the data is not a serialized state of this FMU (bad magic)".into());
+        }
+        let (body, crc_bytes) = bytes.split_at(bytes.len() - 4);
+        let mut r = Reader::new(&bytes[STATE_MAGIC.len()..]);
+        let version = r.u32().map_err(|e| e.0)?;
+        if version != STATE_FORMAT_VERSION {
+            return Err(format!(
+                "serialized state format version {version} is not supported (expected {STATE_FORMAT_VERSION})"
+            ));
+        }
+        let guid_len = r.u32().map_err(|e| e.0)? as usize;
+        let guid = r.take(guid_len).map_err(|e| e.0)?;
+        if guid != self.description.guid.as_bytes() {
+            return Err(format!(
+                "the state was serialized by another FMU (GUID {}, this one is {})",
+                String::from_utf8_lossy(guid),
+                self.description.guid
+            ));
+        }
+        let payload_len = r.u64().map_err(|e| e.0)?;
+        if payload_len != r.remaining() as u64 - 4 {
+            return Err(format!(
+                "serialized state is truncated or padded: payload of {payload_len} bytes declared, {} present",
+                r.remaining().saturating_sub(4)
+            ));
+        }
+        let crc = u32::from_le_bytes(crc_bytes.try_into().expect("4 bytes"));
+        if crc32fast::hash(body) != crc {
+            return Err("serialized state is corrupted (CRC-32 mismatch)".into());
+        }
+        let payload = r.take(payload_len as usize).map_err(|e| e.0)?;
+        let mut r = Reader::new(payload);
+        let code = r.u32().map_err(|e| e.0)?;
+        let state = u16::try_from(code)
+            .ok()
+            .and_then(FmiState::from_code)
+            .filter(|s| !matches!(s, FmiState::Fatal | FmiState::StepInProgress))
+            .ok_or_else(|| {
+                format!("serialized state is corrupted: {code} is not a restorable FMI state")
+            })?;
+        let time = r.f64().map_err(|e| e.0)?;
+        let start_time = r.f64().map_err(|e| e.0)?;
+        let stop_defined = r.bool().map_err(|e| e.0)?;
+        let stop = r.f64().map_err(|e| e.0)?;
+        let mut model = M::new(self.description.dimension);
+        model.decode(&mut r).map_err(|e| e.0)?;
+        if r.remaining() != 0 {
+            return Err(format!(
+                "serialized state is corrupted: {} unread bytes",
+                r.remaining()
+            ));
+        }
+        Ok(Snapshot {
+            state,
+            time,
+            start_time,
+            stop_time: stop_defined.then_some(stop),
+            model,
+        })
+    }
+}

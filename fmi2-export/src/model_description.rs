@@ -1,0 +1,272 @@
+//! Writes modelDescription.xml from the variable table (quick-xml).
+
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+
+use crate::logger::LOG_CATEGORIES;
+use crate::variables::{Causality, Initial, ModelDescription, Start, VarType, Variability};
+
+/// Formats a Real so that it reads back to the same bits and stays short.
+pub fn format_real(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+fn causality(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    }
+}
+
+fn variability(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
+}
+
+fn initial(i: Initial) -> &'static str {
+    match i {
+        Initial::Exact => "exact",
+        Initial::Approx => "approx",
+        Initial::Calculated => "calculated",
+    }
+}
+
+/// The base-unit exponent of seconds for the units the models use.
+fn seconds_exponent(unit: &str) -> Option<i32> {
+    match unit {
+        "s" => Some(1),
+        "1/s" => Some(-1),
+        _ => None,
+    }
+}
+
+struct Xml {
+    w: Writer<Vec<u8>>,
+}
+
+impl Xml {
+    fn start(&mut self, tag: &str, attrs: &[(&str, &str)]) {
+        let mut e = BytesStart::new(tag);
+        for &a in attrs {
+            e.push_attribute(a);
+        }
+        self.w
+            .write_event(Event::Start(e))
+            .expect("writing to a Vec cannot fail");
+    }
+    fn empty(&mut self, tag: &str, attrs: &[(&str, &str)]) {
+        let mut e = BytesStart::new(tag);
+        for &a in attrs {
+            e.push_attribute(a);
+        }
+        self.w
+            .write_event(Event::Empty(e))
+            .expect("writing to a Vec cannot fail");
+    }
+    fn end(&mut self, tag: &str) {
+        self.w
+            .write_event(Event::End(BytesEnd::new(tag)))
+            .expect("writing to a Vec cannot fail");
+    }
+}
+
+/// The complete modelDescription.xml for a model.
+pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
+    let mut x = Xml {
+        w: Writer::new_with_indent(Vec::new(), b' ', 2),
+    };
+    x.w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .expect("writing to a Vec cannot fail");
+    x.start(
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "2.0"),
+            ("modelName", d.model_name),
+            ("guid", &d.guid),
+            ("description", d.description),
+            ("version", d.version),
+            (
+                "generationTool",
+                concat!("fmi2-export ", env!("CARGO_PKG_VERSION")),
+            ),
+            ("variableNamingConvention", "structured"),
+            ("numberOfEventIndicators", "0"),
+        ],
+    );
+    let order = d.max_output_derivative_order.to_string();
+    x.empty(
+        "CoSimulation",
+        &[
+            ("modelIdentifier", d.model_identifier),
+            ("needsExecutionTool", "false"),
+            ("canHandleVariableCommunicationStepSize", "true"),
+            (
+                "canInterpolateInputs",
+                if d.can_interpolate_inputs {
+                    "true"
+                } else {
+                    "false"
+                },
+            ),
+            ("maxOutputDerivativeOrder", &order),
+            ("canRunAsynchronuously", "false"),
+            ("canBeInstantiatedOnlyOncePerProcess", "false"),
+            ("canNotUseMemoryManagementFunctions", "true"),
+            ("canGetAndSetFMUstate", "true"),
+            ("canSerializeFMUstate", "true"),
+            ("providesDirectionalDerivative", "false"),
+        ],
+    );
+
+    let mut units: Vec<&str> = d.variables.iter().filter_map(|v| v.unit).collect();
+    units.sort_unstable();
+    units.dedup();
+    if !units.is_empty() {
+        x.start("UnitDefinitions", &[]);
+        for unit in units {
+            match seconds_exponent(unit) {
+                Some(s) => {
+                    x.start("Unit", &[("name", unit)]);
+                    x.empty("BaseUnit", &[("s", &s.to_string())]);
+                    x.end("Unit");
+                }
+                None => x.empty("Unit", &[("name", unit)]),
+            }
+        }
+        x.end("UnitDefinitions");
+    }
+
+    if !d.enumerations.is_empty() {
+        x.start("TypeDefinitions", &[]);
+        for e in &d.enumerations {
+            x.start(
+                "SimpleType",
+                &[("name", e.name), ("description", e.description)],
+            );
+            x.start("Enumeration", &[]);
+            for (name, value, description) in &e.items {
+                x.empty(
+                    "Item",
+                    &[
+                        ("name", name),
+                        ("value", &value.to_string()),
+                        ("description", description),
+                    ],
+                );
+            }
+            x.end("Enumeration");
+            x.end("SimpleType");
+        }
+        x.end("TypeDefinitions");
+    }
+
+    x.start("LogCategories", &[]);
+    for (name, description) in LOG_CATEGORIES {
+        x.empty("Category", &[("name", name), ("description", description)]);
+    }
+    x.end("LogCategories");
+
+    let e = d.default_experiment;
+    x.empty(
+        "DefaultExperiment",
+        &[
+            ("startTime", &format_real(e.start_time)),
+            ("stopTime", &format_real(e.stop_time)),
+            ("stepSize", &format_real(e.step_size)),
+        ],
+    );
+
+    x.start("ModelVariables", &[]);
+    for (vr, v) in d.variables.iter().enumerate() {
+        let vr = vr.to_string();
+        let mut attrs: Vec<(&str, &str)> = vec![("name", &v.name), ("valueReference", &vr)];
+        if !v.description.is_empty() {
+            attrs.push(("description", &v.description));
+        }
+        attrs.push(("causality", causality(v.causality)));
+        attrs.push(("variability", variability(v.variability)));
+        if let Some(i) = v.initial {
+            attrs.push(("initial", initial(i)));
+        }
+        x.start("ScalarVariable", &attrs);
+        let start = v.start.map(|s| match s {
+            Start::Real(r) => format_real(r),
+            Start::Integer(i) => i.to_string(),
+            Start::Boolean(b) => b.to_string(),
+        });
+        let (tag, declared) = match v.ty {
+            VarType::Real => ("Real", None),
+            VarType::Integer => ("Integer", None),
+            VarType::Boolean => ("Boolean", None),
+            VarType::Enumeration(t) => ("Enumeration", Some(t)),
+        };
+        let mut type_attrs: Vec<(&str, &str)> = Vec::new();
+        if let Some(t) = declared {
+            type_attrs.push(("declaredType", t));
+        }
+        if let Some(u) = v.unit {
+            type_attrs.push(("unit", u));
+        }
+        if let Some(s) = &start {
+            type_attrs.push(("start", s));
+        }
+        x.empty(tag, &type_attrs);
+        x.end("ScalarVariable");
+    }
+    x.end("ModelVariables");
+
+    // ModelStructure: indices are 1-based positions in ModelVariables (= vr + 1).
+    x.start("ModelStructure", &[]);
+    let outputs: Vec<usize> = (0..d.variables.len())
+        .filter(|&i| d.variables[i].causality == Causality::Output)
+        .collect();
+    if !outputs.is_empty() {
+        x.start("Outputs", &[]);
+        for &i in &outputs {
+            let index = (i + 1).to_string();
+            match &d.variables[i].output_dependencies {
+                Some(deps) => {
+                    let deps: Vec<String> = deps.iter().map(|vr| (vr + 1).to_string()).collect();
+                    x.empty(
+                        "Unknown",
+                        &[("index", &index), ("dependencies", &deps.join(" "))],
+                    );
+                }
+                None => x.empty("Unknown", &[("index", &index)]),
+            }
+        }
+        x.end("Outputs");
+    }
+    let initial_unknowns: Vec<usize> = (0..d.variables.len())
+        .filter(|&i| {
+            let v = &d.variables[i];
+            (v.causality == Causality::Output
+                && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
+                || v.causality == Causality::CalculatedParameter
+        })
+        .collect();
+    if !initial_unknowns.is_empty() {
+        x.start("InitialUnknowns", &[]);
+        for i in initial_unknowns {
+            x.empty("Unknown", &[("index", &(i + 1).to_string())]);
+        }
+        x.end("InitialUnknowns");
+    }
+    x.end("ModelStructure");
+    x.end("fmiModelDescription");
+    let mut text = String::from_utf8(x.w.into_inner()).expect("quick-xml writes UTF-8");
+    text.push('\n');
+    text
+}

@@ -1,0 +1,303 @@
+//! The variable table: one declaration per model variable, from which both the
+//! value-reference dispatch and modelDescription.xml are derived.
+
+/// FMI 2.0 causality of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+}
+
+/// FMI 2.0 variability of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// FMI 2.0 `initial` attribute.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// The FMI type of a variable. Enumerations are read and written with the Integer functions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    /// An enumeration declared in [`ModelDescription::enumerations`], by its type name.
+    Enumeration(&'static str),
+}
+
+impl VarType {
+    /// The family of `fmi2Get*`/`fmi2Set*` functions that access this type.
+    pub fn access(self) -> Access {
+        match self {
+            VarType::Real => Access::Real,
+            VarType::Integer | VarType::Enumeration(_) => Access::Integer,
+            VarType::Boolean => Access::Boolean,
+        }
+    }
+}
+
+/// Which family of accessor functions a variable belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Access {
+    pub fn name(self) -> &'static str {
+        match self {
+            Access::Real => "Real",
+            Access::Integer => "Integer",
+            Access::Boolean => "Boolean",
+            Access::String => "String",
+        }
+    }
+}
+
+/// A start value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Start {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+/// One model variable. Its value reference is its position in the table.
+#[derive(Clone, Debug)]
+pub struct Variable<S> {
+    pub name: String,
+    /// The model's own handle for this variable: the layer passes it back on get and set.
+    pub slot: S,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub start: Option<Start>,
+    pub description: String,
+    pub unit: Option<&'static str>,
+    /// For outputs: value references of the inputs it depends on directly
+    /// (`Some(vec![])`: no direct feedthrough). `None` leaves the dependencies undeclared.
+    pub output_dependencies: Option<Vec<u32>>,
+}
+
+impl<S> Variable<S> {
+    /// Whether `fmi2Set*` may write this variable before initialization is finished
+    /// (instantiated or initialization mode).
+    pub fn settable_before_initialization(&self) -> bool {
+        matches!(self.causality, Causality::Parameter | Causality::Input)
+            && self.variability != Variability::Constant
+    }
+
+    /// Whether `fmi2Set*` may write this variable once stepping has started.
+    pub fn settable_while_stepping(&self) -> bool {
+        self.causality == Causality::Input
+            || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
+    }
+}
+
+/// An FMI enumeration type.
+#[derive(Clone, Debug)]
+pub struct EnumerationType {
+    pub name: &'static str,
+    pub description: &'static str,
+    /// (item name, value, description)
+    pub items: Vec<(&'static str, i32, &'static str)>,
+}
+
+/// The `DefaultExperiment` element.
+#[derive(Clone, Copy, Debug)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+}
+
+/// Everything the layer and modelDescription.xml need to know about a model.
+#[derive(Clone, Debug)]
+pub struct ModelDescription<S> {
+    pub model_name: &'static str,
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub version: &'static str,
+    /// State dimension the model was built for.
+    pub dimension: usize,
+    pub variables: Vec<Variable<S>>,
+    pub enumerations: Vec<EnumerationType>,
+    pub default_experiment: DefaultExperiment,
+    pub can_interpolate_inputs: bool,
+    pub max_output_derivative_order: u32,
+    /// Computed from the rest with [`crate::guid::fingerprint`].
+    pub guid: String,
+}
+
+impl<S> ModelDescription<S> {
+    /// Sets the GUID to the fingerprint of everything else.
+    pub fn with_fingerprint(mut self) -> Self {
+        self.guid = crate::guid::fingerprint(&self);
+        self
+    }
+}
+
+/// Builds a variable table, assigning value references in declaration order.
+pub struct VariableTable<S> {
+    variables: Vec<Variable<S>>,
+}
+
+impl<S> Default for VariableTable<S> {
+    fn default() -> Self {
+        Self {
+            variables: Vec::new(),
+        }
+    }
+}
+
+impl<S> VariableTable<S> {
+    /// Adds a variable and returns its value reference.
+    pub fn add(&mut self, variable: Variable<S>) -> u32 {
+        self.variables.push(variable);
+        (self.variables.len() - 1) as u32
+    }
+
+    pub fn into_variables(self) -> Vec<Variable<S>> {
+        self.variables
+    }
+}
+
+/// Shorthand constructors for the common kinds of variables.
+impl<S> Variable<S> {
+    fn base(
+        name: String,
+        slot: S,
+        ty: VarType,
+        causality: Causality,
+        variability: Variability,
+    ) -> Self {
+        Self {
+            name,
+            slot,
+            ty,
+            causality,
+            variability,
+            initial: None,
+            start: None,
+            description: String::new(),
+            unit: None,
+            output_dependencies: None,
+        }
+    }
+
+    /// A fixed parameter with an exact start value.
+    pub fn parameter(
+        name: impl Into<String>,
+        slot: S,
+        start: Start,
+        description: impl Into<String>,
+    ) -> Self {
+        let ty = match start {
+            Start::Real(_) => VarType::Real,
+            Start::Integer(_) => VarType::Integer,
+            Start::Boolean(_) => VarType::Boolean,
+        };
+        let mut v = Self::base(
+            name.into(),
+            slot,
+            ty,
+            Causality::Parameter,
+            Variability::Fixed,
+        );
+        v.initial = Some(Initial::Exact);
+        v.start = Some(start);
+        v.description = description.into();
+        v
+    }
+
+    /// A calculated parameter of type Real (computed at the end of initialization).
+    pub fn calculated_parameter(
+        name: impl Into<String>,
+        slot: S,
+        description: impl Into<String>,
+    ) -> Self {
+        let mut v = Self::base(
+            name.into(),
+            slot,
+            VarType::Real,
+            Causality::CalculatedParameter,
+            Variability::Fixed,
+        );
+        v.initial = Some(Initial::Calculated);
+        v.description = description.into();
+        v
+    }
+
+    /// An input with a start value.
+    pub fn input(
+        name: impl Into<String>,
+        slot: S,
+        start: Start,
+        description: impl Into<String>,
+    ) -> Self {
+        let (ty, variability) = match start {
+            Start::Real(_) => (VarType::Real, Variability::Continuous),
+            Start::Integer(_) => (VarType::Integer, Variability::Discrete),
+            Start::Boolean(_) => (VarType::Boolean, Variability::Discrete),
+        };
+        let mut v = Self::base(name.into(), slot, ty, Causality::Input, variability);
+        v.start = Some(start);
+        v.description = description.into();
+        v
+    }
+
+    /// An output computed by the model, with the inputs it depends on directly.
+    pub fn output(
+        name: impl Into<String>,
+        slot: S,
+        ty: VarType,
+        depends_on: Vec<u32>,
+        description: impl Into<String>,
+    ) -> Self {
+        let variability = if ty == VarType::Real {
+            Variability::Continuous
+        } else {
+            Variability::Discrete
+        };
+        let mut v = Self::base(name.into(), slot, ty, Causality::Output, variability);
+        v.initial = Some(Initial::Calculated);
+        v.description = description.into();
+        v.output_dependencies = Some(depends_on);
+        v
+    }
+
+    /// Sets the variability (e.g. a discrete Real output).
+    pub fn with_variability(mut self, variability: Variability) -> Self {
+        self.variability = variability;
+        self
+    }
+
+    /// Sets the unit.
+    pub fn with_unit(mut self, unit: &'static str) -> Self {
+        self.unit = Some(unit);
+        self
+    }
+
+    /// Declares the variable as an enumeration of the named type (start must be Integer).
+    pub fn with_enumeration(mut self, type_name: &'static str) -> Self {
+        self.ty = VarType::Enumeration(type_name);
+        self
+    }
+}
