@@ -1,1 +1,22 @@
-//! The controller core (SPEC sections 1-3).
+//! The controller core (SPEC sections 1-4): event-triggered sliding mode control with a
+//! disturbance estimator, after Kong & Wang.
+//!
+//! - [`parameters`]: the parameters, their defaults and validation;
+//! - [`constants`]: the gains computed once (SPEC 1);
+//! - [`law`]: the pointwise equations (6)-(9), (13);
+//! - [`trigger`]: the triggering rules (12), (14), (16)-(19);
+//! - [`estimator`]: the error-controlled integration of the estimator (7) over a step;
+//! - [`Controller`]: the co-simulation slave (SPEC 4), with its state serialization.
+
+pub mod constants;
+pub mod estimator;
+mod instance;
+pub mod law;
+pub mod parameters;
+mod snapshot;
+pub mod trigger;
+
+pub use constants::Constants;
+pub use estimator::StepError;
+pub use instance::{Controller, Inputs, Outputs};
+pub use parameters::{ParameterError, Parameters, TriggerMode};

@@ -1,0 +1,96 @@
+//! documentation/index.html: what the FMU does, its variables, and an fmpy example,
+//! generated from the same variable table as modelDescription.xml.
+
+use fmi2_export::model_description::format_real;
+use fmi2_export::{Causality, ModelDescription, Start};
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn causality(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculated parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    }
+}
+
+fn example(identifier: &str) -> &'static str {
+    if identifier == "etsmc" {
+        r#"from fmpy import simulate_fmu
+# standalone: the controller with the measured state held at x = [1, 0], y = 0.8
+result = simulate_fmu('etsmc.fmu', stop_time=1.0, output_interval=1e-3,
+                      start_values={'x[1]': 1.0, 'y': 0.8, 'trigger': 3},
+                      output=['u', 'shat', 'eventCount'])
+print(result['eventCount'][-1])"#
+    } else {
+        r#"from fmpy import simulate_fmu
+# standalone: the plant with u = 0 (the disturbance still acts)
+result = simulate_fmu('lti_plant.fmu', stop_time=5.0, output_interval=1e-3,
+                      output=['x[1]', 'x[2]', 'y', 'd'])
+print(result['y'][-1])"#
+    }
+}
+
+pub fn index_html<S>(d: &ModelDescription<S>) -> String {
+    let mut rows = String::new();
+    for (vr, v) in d.variables.iter().enumerate() {
+        let start = match v.start {
+            Some(Start::Real(x)) => format_real(x),
+            Some(Start::Integer(i)) => i.to_string(),
+            Some(Start::Boolean(b)) => b.to_string(),
+            None => String::new(),
+        };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(&v.name),
+            causality(v.causality),
+            escape(&start),
+            escape(&v.description)
+        ));
+    }
+    let mut enums = String::new();
+    for e in &d.enumerations {
+        enums.push_str(&format!(
+            "<h2>Enumeration <code>{}</code></h2><ul>\n",
+            e.name
+        ));
+        for (name, value, description) in &e.items {
+            enums.push_str(&format!(
+                "<li><code>{name}</code> = {value}: {}</li>\n",
+                escape(description)
+            ));
+        }
+        enums.push_str("</ul>\n");
+    }
+    format!(
+        r#"<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{id}</title>
+<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}td,th{{border-bottom:1px solid #ccc;padding:.2em .6em;text-align:left}}</style>
+</head><body>
+<h1>{id}</h1>
+<p>{description}</p>
+<p>FMI 2.0 Co-Simulation, state dimension n = {n}, GUID <code>{guid}</code>. Variable
+communication step sizes, first-order input interpolation (canInterpolateInputs), output
+derivatives of order 1, FMU state get/set/serialize. Log categories: logEvents,
+logStatusWarning, logStatusError, logAll.</p>
+{enums}<h2>Variables</h2>
+<table><tr><th>name</th><th>value reference</th><th>causality</th><th>start</th><th>description</th></tr>
+{rows}</table>
+<h2>Example (fmpy)</h2>
+<pre>{example}</pre>
+</body></html>
+"#,
+        id = d.model_identifier,
+        description = escape(d.description),
+        n = d.dimension,
+        guid = d.guid,
+        example = escape(example(d.model_identifier)),
+    )
+}

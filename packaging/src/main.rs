@@ -1,0 +1,131 @@
+//! `cargo run -p packaging -- [--n N] [--out DIR] [--model-descriptions DIR]`
+//!
+//! Builds the release shared libraries of `etsmc` and `lti_plant` for state dimension N
+//! (default 2) and writes `DIR/etsmc.fmu` and `DIR/lti_plant.fmu` (default `dist`).
+//! `--model-descriptions DIR` only writes the two modelDescription.xml files (the
+//! committed copies under `modelDescription/` are made this way, for N = 2).
+
+mod archive;
+mod documentation;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use etsmc::fmu::{ControllerFmu, PlantFmu};
+use fmi2_export::Model;
+use fmi2_export::model_description::write_model_description;
+
+/// One FMU to build: its cargo package and the generated files.
+struct Fmu {
+    package: &'static str,
+    library: &'static str,
+    identifier: &'static str,
+    xml: String,
+    html: String,
+}
+
+fn fmus(n: usize) -> Vec<Fmu> {
+    fn make<M: Model>(package: &'static str, library: &'static str, n: usize) -> Fmu {
+        let d = M::describe(n);
+        Fmu {
+            package,
+            library,
+            identifier: d.model_identifier,
+            xml: write_model_description(&d),
+            html: documentation::index_html(&d),
+        }
+    }
+    vec![
+        make::<ControllerFmu>("etsmc-fmu", "libetsmc_fmu.so", n),
+        make::<PlantFmu>("lti-plant-fmu", "liblti_plant_fmu.so", n),
+    ]
+}
+
+struct Options {
+    n: usize,
+    out: PathBuf,
+    model_descriptions_only: bool,
+}
+
+fn parse_args() -> Result<Options, String> {
+    let mut options = Options {
+        n: 2,
+        out: PathBuf::from("dist"),
+        model_descriptions_only: false,
+    };
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        let mut value = || args.next().ok_or(format!("{arg} needs a value"));
+        match arg.as_str() {
+            "--n" => {
+                options.n = value()?
+                    .parse()
+                    .ok()
+                    .filter(|&n| n >= 1)
+                    .ok_or("--n takes an integer >= 1")?
+            }
+            "--out" => options.out = PathBuf::from(value()?),
+            "--model-descriptions" => {
+                options.out = PathBuf::from(value()?);
+                options.model_descriptions_only = true;
+            }
+            "-h" | "--help" => {
+                println!("usage: packaging [--n N] [--out DIR] [--model-descriptions DIR]");
+                std::process::exit(0);
+            }
+            other => return Err(format!("unknown argument {other} (try --help)")),
+        }
+    }
+    Ok(options)
+}
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target"))
+}
+
+fn build_library(package: &str, n: usize) -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let status = Command::new(cargo)
+        .args(["build", "--release", "--quiet", "-p", package])
+        .current_dir(workspace_root())
+        .env("FMU_STATE_DIM", n.to_string())
+        .status()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("cargo build of {package} failed ({status})"))
+    }
+}
+
+fn run(options: &Options) -> Result<(), String> {
+    std::fs::create_dir_all(&options.out).map_err(|e| format!("{}: {e}", options.out.display()))?;
+    for fmu in fmus(options.n) {
+        if options.model_descriptions_only {
+            let path = options.out.join(format!("{}.xml", fmu.identifier));
+            std::fs::write(&path, &fmu.xml).map_err(|e| format!("{}: {e}", path.display()))?;
+            println!("wrote {}", path.display());
+            continue;
+        }
+        build_library(fmu.package, options.n)?;
+        let library = target_dir().join("release").join(fmu.library);
+        let path = options.out.join(format!("{}.fmu", fmu.identifier));
+        archive::write_fmu(&path, fmu.identifier, &fmu.xml, &fmu.html, &library)?;
+        println!("wrote {} (n = {})", path.display(), options.n);
+    }
+    Ok(())
+}
+
+fn main() {
+    let result = parse_args().and_then(|options| run(&options));
+    if let Err(message) = result {
+        eprintln!("packaging: {message}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,13 @@
+"""Python side of the ETSMC FMI 2.0 project.
+
+Modules
+-------
+examples   parameter sets of the paper's Section V-A and V-B examples (SPEC section 8)
+reference  independent numpy/scipy implementation of the SPEC semantics (no FMU involved)
+master     the same co-simulation masters, driving the FMUs through fmpy
+analysis   checks of the paper's Theorems 1-3 on simulated trajectories
+paper      ``python -m etsmc_tools.paper --out DIR``: figures, Table I, theorems.md
+golden     ``python -m etsmc_tools.golden``: regenerate tests/python/golden/*.csv
+"""
+
+__all__ = ["examples", "reference", "master", "analysis"]

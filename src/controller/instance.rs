@@ -1,0 +1,299 @@
+//! The controller as a co-simulation slave (SPEC section 4): trigger evaluation at each
+//! communication point, sample and hold, and exact/error-controlled integration over the step.
+
+use super::constants::Constants;
+use super::estimator::{self, ErrorOde, MAX_SUBSTEPS, StepError};
+use super::law;
+use super::parameters::{ParameterError, Parameters, TriggerMode};
+use super::trigger::{self, Monitor, TIME_TOLERANCE};
+
+/// Everything the controller exposes (SPEC section 5), at the end of the last step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outputs {
+    /// Control u, eq. (13) integrated.
+    pub u: f64,
+    /// Held rate omega = CB u', eqs. (13), (26).
+    pub omega: f64,
+    /// Sliding variable estimate, eq. (9).
+    pub shat: f64,
+    /// Disturbance estimate, eq. (8) (SPEC [I-2]).
+    pub dhat: f64,
+    /// Output estimate, eq. (7).
+    pub yhat: f64,
+    /// e = y - yhat, eq. (6).
+    pub e: f64,
+    /// Did the last communication point trigger?
+    pub triggered: bool,
+    /// Events so far; the sample at t0 counts.
+    pub event_count: i32,
+    /// The last inter-event time T_k (0 before the second event).
+    pub inter_event_time: f64,
+    /// t_{k+1} (intermittent) or the earliest allowed next event.
+    pub next_event_time: f64,
+    /// Tzeno_k, eq. (16), at the last event.
+    pub zeno_bound: f64,
+}
+
+/// The controller's inputs at a communication point t.
+#[derive(Clone, Copy, Debug)]
+pub struct Inputs<'a> {
+    /// x(t), the measured state.
+    pub x: &'a [f64],
+    /// y(t), the measured output.
+    pub y: f64,
+    /// x'(t) from the master (linear extrapolation inside the step); `None`: held.
+    pub x_dot: Option<&'a [f64]>,
+    /// y'(t) from the master; `None`: held.
+    pub y_dot: Option<f64>,
+}
+
+/// The dynamic state: plain scalars, so that a step works on a copy and commits on success.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct State {
+    /// yhat at the end of the last step (the estimator's state).
+    pub yhat: f64,
+    /// u at the end of the last step.
+    pub u: f64,
+    /// The held omega_k.
+    pub omega: f64,
+    /// t_k, y_k = y(t_k), yhat_k = yhat(t_k).
+    pub t_k: f64,
+    pub y_k: f64,
+    pub yhat_k: f64,
+    /// t_{k+1} scheduled at t_k (intermittent mode; t_k + tauMin otherwise).
+    pub t_next: f64,
+    /// The last instant at which the trigger rule was evaluated.
+    pub last_eval: f64,
+    /// The estimator's remembered sub-step size.
+    pub dt_sub: f64,
+    /// Events so far, the last T_k and Tzeno_k.
+    pub event_count: i32,
+    pub inter_event_time: f64,
+    pub zeno_bound: f64,
+}
+
+/// The event-triggered sliding mode controller of Kong & Wang (SPEC sections 1-4).
+#[derive(Clone, Debug)]
+pub struct Controller {
+    params: Parameters,
+    consts: Constants,
+    pub(crate) state: State,
+    pub(crate) outputs: Outputs,
+}
+
+fn check_len(what: &'static str, len: usize, n: usize) -> Result<(), StepError> {
+    if len == n {
+        Ok(())
+    } else {
+        Err(StepError(format!(
+            "{what} has {len} entries, the controller's n is {n}"
+        )))
+    }
+}
+
+impl Controller {
+    /// Validates, computes constants, initializes (SPEC 4: yhat(t0) = y0, u(t0) = uStart or
+    /// -sx x0 / CB when start_on_surface, so that shat(t0) = 0 by eq. (9) with e = 0) and
+    /// takes the first sample at t0 (event 1).
+    pub fn new(params: Parameters, t0: f64, x0: &[f64], y0: f64) -> Result<Self, ParameterError> {
+        let consts = Constants::new(&params)?;
+        let n = consts.n();
+        if x0.len() != n {
+            return Err(ParameterError::new(
+                "x",
+                format!("x(t0) has {} entries: it must have n = {n}", x0.len()),
+            ));
+        }
+        if let Some((i, v)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(ParameterError::new(
+                "x",
+                format!("x[{}](t0) = {v} must be finite", i + 1),
+            ));
+        }
+        if !y0.is_finite() {
+            return Err(ParameterError::new(
+                "y",
+                format!("y(t0) = {y0} must be finite"),
+            ));
+        }
+        if !t0.is_finite() {
+            return Err(ParameterError::new(
+                "t0",
+                format!("t0 = {t0} must be finite"),
+            ));
+        }
+        let u0 = if params.start_on_surface {
+            -law::dot(&consts.sx, x0) / consts.cb
+        } else {
+            params.u_start
+        };
+        let mut state = State {
+            yhat: y0,
+            u: u0,
+            omega: 0.0,
+            t_k: t0,
+            y_k: y0,
+            yhat_k: y0,
+            t_next: t0,
+            last_eval: t0,
+            dt_sub: f64::INFINITY,
+            event_count: 0,
+            inter_event_time: 0.0,
+            zeno_bound: 0.0,
+        };
+        let shat0 = sample(&params, &consts, &mut state, t0, x0, y0);
+        let outputs = Outputs {
+            u: u0,
+            omega: state.omega,
+            shat: shat0,
+            dhat: 0.0,
+            yhat: y0,
+            e: 0.0,
+            triggered: true,
+            event_count: state.event_count,
+            inter_event_time: 0.0,
+            next_event_time: trigger::next_event_time(&params, state.t_k, state.t_next),
+            zeno_bound: state.zeno_bound,
+        };
+        Ok(Self {
+            params,
+            consts,
+            state,
+            outputs,
+        })
+    }
+
+    /// One communication step [t, t+h] (SPEC 4): evaluate the trigger rule at t with the
+    /// inputs at t (never twice at the same instant; the t0 sample counts as evaluated at t0),
+    /// sample and hold on a trigger (13)/(26) [I-3], then integrate u exactly and yhat with the
+    /// error-controlled estimator; outputs become the values at t+h. Returns whether an event
+    /// happened at t (also true for the first step from t0, whose event is the t0 sample).
+    /// On error nothing changes.
+    pub fn step(&mut self, t: f64, h: f64, inputs: &Inputs) -> Result<bool, StepError> {
+        let (p, c) = (&self.params, &self.consts);
+        let n = c.n();
+        check_len("x", inputs.x.len(), n)?;
+        if let Some(xd) = inputs.x_dot {
+            check_len("der(x)", xd.len(), n)?;
+        }
+        let (x, y) = (inputs.x, inputs.y);
+        let tol_t = TIME_TOLERANCE * h;
+        let mut s = self.state;
+
+        // Trigger rule at t (SPEC 3), once per instant.
+        let triggered = if t > s.last_eval + tol_t {
+            s.last_eval = t;
+            let monitor = Monitor {
+                t,
+                y,
+                t_k: s.t_k,
+                y_k: s.y_k,
+                yhat_k: s.yhat_k,
+                t_next: s.t_next,
+                tol: tol_t,
+            };
+            let fire = trigger::fires(p, c, &monitor);
+            if fire {
+                sample(p, c, &mut s, t, x, y);
+            }
+            fire
+        } else {
+            (t - s.t_k).abs() <= tol_t
+        };
+
+        // Integrate over [t, t+h]: u' = omega / CB (13) exactly, e by the estimator (7).
+        let y_dot = inputs.y_dot.unwrap_or(0.0);
+        let (ca_xd, sx_xd) = match inputs.x_dot {
+            Some(xd) => (law::dot(&c.ca, xd), law::dot(&c.sx, xd)),
+            None => (0.0, 0.0),
+        };
+        let ode = ErrorOde {
+            p: y_dot - law::dot(&c.ca, x) - c.cb * s.u,
+            q: -ca_xd - s.omega,
+            cb_rho: c.cb * p.rho,
+            epsilon: p.epsilon,
+            beta: p.beta,
+        };
+        let e0 = law::output_error(y, s.yhat);
+        let run = estimator::integrate(&ode, e0, h, p.estimator_tolerance, s.dt_sub, MAX_SUBSTEPS)?;
+        let y1 = y + h * y_dot;
+        s.yhat = y1 - run.e;
+        s.u += h * (s.omega / c.cb);
+        s.dt_sub = run.next_dt;
+
+        // Outputs at t+h, with x(t+h) = x + h x' (or held).
+        let e1 = law::output_error(y1, s.yhat);
+        let nu1 = law::nu(e1, p.rho, p.epsilon);
+        let dhat1 = law::dhat(e1, p.beta, c.cb, nu1);
+        let sx_x1 = law::dot(&c.sx, x) + h * sx_xd;
+        self.outputs = Outputs {
+            u: s.u,
+            omega: s.omega,
+            shat: law::shat(sx_x1, c.cb, s.u, dhat1),
+            dhat: dhat1,
+            yhat: s.yhat,
+            e: e1,
+            triggered,
+            event_count: s.event_count,
+            inter_event_time: s.inter_event_time,
+            next_event_time: trigger::next_event_time(p, s.t_k, s.t_next),
+            zeno_bound: s.zeno_bound,
+        };
+        self.state = s;
+        Ok(triggered)
+    }
+
+    /// The outputs at the end of the last step (at t0 before the first).
+    pub fn outputs(&self) -> &Outputs {
+        &self.outputs
+    }
+
+    /// The constants of SPEC section 1.
+    pub fn constants(&self) -> &Constants {
+        &self.consts
+    }
+
+    /// The parameters the controller was built with.
+    pub fn params(&self) -> &Parameters {
+        &self.params
+    }
+
+    /// u' = omega / CB, eq. (13): the first output derivative of u.
+    pub fn u_derivative(&self) -> f64 {
+        self.state.omega / self.consts.cb
+    }
+
+    /// t_k, the last event.
+    pub fn last_event_time(&self) -> f64 {
+        self.state.t_k
+    }
+
+    /// The trigger mode in force.
+    pub fn trigger(&self) -> TriggerMode {
+        self.params.trigger
+    }
+}
+
+/// Samples and holds at the event t (SPEC 2, [I-3]): omega_k from eqs. (13)/(26) with
+/// shat(t_k) of eq. (9), y_k, yhat_k (11), T_k, Tzeno_k (16) and, in intermittent mode,
+/// t_{k+1} ([I-4]). Returns shat(t_k).
+fn sample(p: &Parameters, c: &Constants, s: &mut State, t: f64, x: &[f64], y: f64) -> f64 {
+    let e = law::output_error(y, s.yhat);
+    let nu = law::nu(e, p.rho, p.epsilon);
+    let dhat = law::dhat(e, p.beta, c.cb, nu);
+    let shat = law::shat(law::dot(&c.sx, x), c.cb, s.u, dhat);
+    s.omega = law::omega(law::dot(&c.kx, x), c.ku, s.u, p.k, shat);
+    if s.event_count > 0 {
+        s.inter_event_time = t - s.t_k;
+    }
+    s.event_count = s.event_count.saturating_add(1);
+    s.t_k = t;
+    s.y_k = y;
+    s.yhat_k = s.yhat;
+    s.zeno_bound = trigger::zeno_bound(p, c, law::norm(x));
+    s.t_next = match p.trigger {
+        TriggerMode::Intermittent => trigger::next_scheduled(p, c, t, y, s.yhat),
+        _ => t + p.tau_min,
+    };
+    shat
+}

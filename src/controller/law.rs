@@ -1,0 +1,72 @@
+//! The pointwise equations of the controller (SPEC section 2): estimator injection,
+//! disturbance and sliding-variable estimates, and the sampled control rate.
+
+use nalgebra::DVector;
+
+/// sgn with sgn(0) = 0 (SPEC section 1); NaN maps to NaN.
+pub fn sgn(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        v * 0.0 // 0 for +-0, NaN for NaN
+    }
+}
+
+/// Row vector times a state slice, `r x`, without allocating. Lengths must agree.
+pub fn dot(r: &DVector<f64>, x: &[f64]) -> f64 {
+    r.iter().zip(x).map(|(a, b)| a * b).sum()
+}
+
+/// Euclidean norm of a state slice.
+pub fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+/// e = y - yhat, eq. (6).
+pub fn output_error(y: f64, yhat: f64) -> f64 {
+    y - yhat
+}
+
+/// nu = rho e / (|e| + epsilon), eq. (7).
+pub fn nu(e: f64, rho: f64, epsilon: f64) -> f64 {
+    rho * e / (e.abs() + epsilon)
+}
+
+/// dhat = beta e / CB + nu, eq. (8) read as algebraic (SPEC [I-2]).
+pub fn dhat(e: f64, beta: f64, cb: f64, nu: f64) -> f64 {
+    beta * e / cb + nu
+}
+
+/// shat = sx x + CB (u + dhat), eq. (9); `sx_x` is sx x.
+pub fn shat(sx_x: f64, cb: f64, u: f64, dhat: f64) -> f64 {
+    sx_x + cb * (u + dhat)
+}
+
+/// omega_k = CB u' = -kx x_k - ku u_k - K sgn(shat_k), eqs. (13), (26) with every term
+/// sampled at t_k (SPEC [I-3]); `kx_x` is kx x_k.
+pub fn omega(kx_x: f64, ku: f64, u: f64, k: f64, shat: f64) -> f64 {
+    -kx_x - ku * u - k * sgn(shat)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sgn_of_zero_is_zero() {
+        assert_eq!(sgn(0.0), 0.0);
+        assert_eq!(sgn(-0.0), 0.0);
+        assert_eq!(sgn(2.0), 1.0);
+        assert_eq!(sgn(-1e-300), -1.0);
+        assert!(sgn(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn nu_saturates_at_rho() {
+        assert_eq!(nu(0.0, 50.0, 0.5), 0.0);
+        assert!((nu(0.5, 50.0, 0.5) - 25.0).abs() < 1e-12);
+        assert!((nu(-1e9, 50.0, 0.5) + 50.0).abs() < 1e-6);
+    }
+}

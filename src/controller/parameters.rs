@@ -1,0 +1,319 @@
+//! Controller parameters, their SPEC defaults and their validation (SPEC sections 1, 3, 5, 8).
+
+use std::fmt;
+
+use nalgebra::{DMatrix, DVector};
+
+use super::constants::{induced_norm, relative_degree_gain};
+
+/// Which triggering rule decides the sampling instants t_k (SPEC section 3, Table I).
+#[repr(i32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TriggerMode {
+    /// Baseline: `t - t_k >= samplePeriod` (0: every monitoring instant).
+    Periodic = 1,
+    /// Output sampling with continuous monitoring: `g |y(t) - y_k| > gamma`.
+    OutputSampling = 2,
+    /// Output-estimate sampling with continuous monitoring, eqs. (12), (14):
+    /// `g |y(t) - yhat_k| > gamma`.
+    EstimateSampling = 3,
+    /// Output-estimate sampling with intermittent monitoring, eqs. (17)-(19), as the
+    /// self-trigger of SPEC [I-4].
+    Intermittent = 4,
+}
+
+impl TriggerMode {
+    /// Every mode, in enumeration order.
+    pub const ALL: [TriggerMode; 4] = [
+        TriggerMode::Periodic,
+        TriggerMode::OutputSampling,
+        TriggerMode::EstimateSampling,
+        TriggerMode::Intermittent,
+    ];
+
+    /// The mode with enumeration value `v` (1..=4), if any.
+    pub fn from_i32(v: i32) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| *m as i32 == v)
+    }
+
+    /// The enumeration item's name in the FMU's model description.
+    pub fn name(self) -> &'static str {
+        match self {
+            TriggerMode::Periodic => "periodic",
+            TriggerMode::OutputSampling => "outputSampling",
+            TriggerMode::EstimateSampling => "estimateSampling",
+            TriggerMode::Intermittent => "intermittent",
+        }
+    }
+}
+
+/// Every parameter of the controller FMU (SPEC section 5), with the SPEC's names in the docs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parameters {
+    /// `A`, n x n: plant model, eq. (1).
+    pub a: DMatrix<f64>,
+    /// `B`, n x 1: input (and matched disturbance) direction, eq. (1).
+    pub b: DVector<f64>,
+    /// `C`, 1 x n (stored as a column): output row, eq. (1).
+    pub c: DVector<f64>,
+    /// `lambda`: sliding surface s = y' + lambda y, eq. (2).
+    pub lambda: f64,
+    /// `K`: switching gain, eq. (13).
+    pub k: f64,
+    /// `beta`: linear estimator gain, eq. (7).
+    pub beta: f64,
+    /// `rho`: nonlinear estimator gain, eq. (7).
+    pub rho: f64,
+    /// `epsilon`: boundary layer of nu, eq. (7).
+    pub epsilon: f64,
+    /// `gamma`: triggering threshold, eqs. (14), (18).
+    pub gamma: f64,
+    /// `theta`: intermittent rule, eq. (19).
+    pub theta: f64,
+    /// `trigger`: the triggering rule (SPEC section 3).
+    pub trigger: TriggerMode,
+    /// `samplePeriod`: period of [`TriggerMode::Periodic`]; 0 samples at every communication point.
+    pub sample_period: f64,
+    /// `tauMin`: minimum inter-event time, honoured in every mode.
+    pub tau_min: f64,
+    /// `uStart`: u(t0) unless `start_on_surface`.
+    pub u_start: f64,
+    /// `startOnSurface`: u(t0) = -sx x0 / CB, so that shat(t0) = 0 (SPEC section 4).
+    pub start_on_surface: bool,
+    /// `estimatorTolerance`: absolute local error bound (units of y) of the estimator's integration.
+    pub estimator_tolerance: f64,
+}
+
+/// A parameter breaks a rule; `parameter` is its SPEC name, `message` a sentence naming both.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParameterError {
+    /// SPEC name of the offending parameter ("A", "epsilon", "tauMin", ...).
+    pub parameter: &'static str,
+    /// What is wrong, naming the parameter and the rule it breaks.
+    pub message: String,
+}
+
+impl ParameterError {
+    pub(crate) fn new(parameter: &'static str, message: String) -> Self {
+        Self { parameter, message }
+    }
+}
+
+impl fmt::Display for ParameterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for ParameterError {}
+
+impl Default for Parameters {
+    fn default() -> Self {
+        Self::section_va(2)
+    }
+}
+
+impl Parameters {
+    /// SPEC defaults (section 5, the paper's Section V-A example, eq. (24)) for state
+    /// dimension n. For n == 2 exactly the paper's. For n > 2: the paper's 2x2 block top-left,
+    /// -1 on the remaining diagonal, B = [0, 0.02, 0, ...], C = [0.8, 1.5, 0, ...].
+    /// For n == 1: A = [[-0.5]], B = [0.02], C = [1.5]. (n == 0 gives empty matrices, which
+    /// [`Parameters::validate`] rejects.)
+    pub fn section_va(n: usize) -> Self {
+        let (a, b, c) = match n {
+            0 => (DMatrix::zeros(0, 0), DVector::zeros(0), DVector::zeros(0)),
+            1 => (
+                DMatrix::from_element(1, 1, -0.5),
+                DVector::from_element(1, 0.02),
+                DVector::from_element(1, 1.5),
+            ),
+            _ => {
+                let mut a = DMatrix::zeros(n, n);
+                a[(0, 1)] = 0.5;
+                a[(1, 0)] = -15.0;
+                a[(1, 1)] = -0.5;
+                for i in 2..n {
+                    a[(i, i)] = -1.0;
+                }
+                let mut b = DVector::zeros(n);
+                b[1] = 0.02;
+                let mut c = DVector::zeros(n);
+                c[0] = 0.8;
+                c[1] = 1.5;
+                (a, b, c)
+            }
+        };
+        Self {
+            a,
+            b,
+            c,
+            lambda: 20.0,
+            k: 50.0,
+            beta: 0.1,
+            rho: 50.0,
+            epsilon: 0.5,
+            gamma: 1.0,
+            theta: 0.5,
+            trigger: TriggerMode::EstimateSampling,
+            sample_period: 0.0,
+            tau_min: 0.0,
+            u_start: 0.0,
+            start_on_surface: false,
+            estimator_tolerance: 1e-10,
+        }
+    }
+
+    /// The spring-mass-damper example of Section V-B, eqs. (28)-(29), with SPEC section 8's
+    /// completions: startOnSurface true, theta = 0.5 (x0 = [0.1, 0] is the caller's).
+    pub fn spring_mass_damper() -> Self {
+        Self {
+            a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -30.0, -0.65]),
+            b: DVector::from_column_slice(&[0.0, 0.001]),
+            c: DVector::from_column_slice(&[1.0, 8.5]),
+            lambda: 0.05,
+            k: 0.001,
+            beta: 2.0,
+            rho: 5.0,
+            epsilon: 1e-5,
+            gamma: 0.1,
+            theta: 0.5,
+            start_on_surface: true,
+            ..Self::section_va(2)
+        }
+    }
+
+    /// State dimension n (the number of rows of A).
+    pub fn n(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Checks every rule of SPEC sections 1, 3 and 5: dimensions consistent (n >= 1), all
+    /// values finite, CB != 0, ||A|| > 0, epsilon, rho, gamma, theta, estimatorTolerance > 0,
+    /// beta, K, samplePeriod, tauMin >= 0. The first broken rule is reported.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let n = self.a.nrows();
+        if n == 0 {
+            return Err(ParameterError::new(
+                "A",
+                "A is empty: the state dimension n must be at least 1".into(),
+            ));
+        }
+        if self.a.ncols() != n {
+            return Err(ParameterError::new(
+                "A",
+                format!("A is {} x {}: it must be square (n x n)", n, self.a.ncols()),
+            ));
+        }
+        if self.b.len() != n {
+            return Err(ParameterError::new(
+                "B",
+                format!(
+                    "B has {} entries: it must have n = {n} (one per state)",
+                    self.b.len()
+                ),
+            ));
+        }
+        if self.c.len() != n {
+            return Err(ParameterError::new(
+                "C",
+                format!(
+                    "C has {} entries: it must have n = {n} (one per state)",
+                    self.c.len()
+                ),
+            ));
+        }
+        for i in 0..n {
+            for j in 0..n {
+                let v = self.a[(i, j)];
+                if !v.is_finite() {
+                    return Err(ParameterError::new(
+                        "A",
+                        format!("A[{},{}] = {v} must be finite", i + 1, j + 1),
+                    ));
+                }
+            }
+        }
+        for (name, vec) in [("B", &self.b), ("C", &self.c)] {
+            if let Some((i, v)) = vec.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(ParameterError::new(
+                    name,
+                    format!("{name}[{}] = {v} must be finite", i + 1),
+                ));
+            }
+        }
+        let scalars: [(&'static str, f64); 10] = [
+            ("lambda", self.lambda),
+            ("K", self.k),
+            ("beta", self.beta),
+            ("rho", self.rho),
+            ("epsilon", self.epsilon),
+            ("gamma", self.gamma),
+            ("theta", self.theta),
+            ("samplePeriod", self.sample_period),
+            ("tauMin", self.tau_min),
+            ("uStart", self.u_start),
+        ];
+        for (name, v) in scalars {
+            if !v.is_finite() {
+                return Err(ParameterError::new(
+                    name,
+                    format!("{name} = {v} must be finite"),
+                ));
+            }
+        }
+        if !self.estimator_tolerance.is_finite() {
+            return Err(ParameterError::new(
+                "estimatorTolerance",
+                format!(
+                    "estimatorTolerance = {} must be finite",
+                    self.estimator_tolerance
+                ),
+            ));
+        }
+        if relative_degree_gain(self).is_none() {
+            let cb = self.c.dot(&self.b);
+            return Err(ParameterError::new(
+                "C",
+                format!(
+                    "CB = C B = {cb}: the output must have relative degree one, CB != 0 (SPEC 1)"
+                ),
+            ));
+        }
+        if induced_norm(&self.a) <= 0.0 {
+            return Err(ParameterError::new(
+                "A",
+                "||A|| = 0: A must be non-zero, beta1 = gamma / ||A|| (SPEC 1)".into(),
+            ));
+        }
+        let positive: [(&'static str, f64); 5] = [
+            ("epsilon", self.epsilon),
+            ("rho", self.rho),
+            ("gamma", self.gamma),
+            ("theta", self.theta),
+            ("estimatorTolerance", self.estimator_tolerance),
+        ];
+        for (name, v) in positive {
+            if v <= 0.0 {
+                return Err(ParameterError::new(
+                    name,
+                    format!("{name} = {v} must be > 0"),
+                ));
+            }
+        }
+        let non_negative: [(&'static str, f64); 4] = [
+            ("beta", self.beta),
+            ("K", self.k),
+            ("samplePeriod", self.sample_period),
+            ("tauMin", self.tau_min),
+        ];
+        for (name, v) in non_negative {
+            if v < 0.0 {
+                return Err(ParameterError::new(
+                    name,
+                    format!("{name} = {v} must be >= 0"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}

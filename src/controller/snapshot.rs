@@ -1,0 +1,121 @@
+//! Serialization of the controller's dynamic state (SPEC section 7: FMU state round trips
+//! are exact). Layout (little-endian, via `fmi2_export::codec`): magic, version, n, the
+//! state's scalars, then the outputs.
+
+use fmi2_export::codec::{DecodeError, Reader, Writer};
+
+use super::instance::{Controller, Outputs, State};
+
+const MAGIC: u32 = 0x4354_5345; // "ESTC"
+const VERSION: u32 = 1;
+
+impl Controller {
+    /// Writes every dynamic field (estimator state and remembered sub-step, samples, times,
+    /// counters, outputs) so that decode + continue is bit-identical.
+    pub fn encode_state(&self, w: &mut Writer) {
+        let s = &self.state;
+        w.u32(MAGIC);
+        w.u32(VERSION);
+        w.u64(self.constants().n() as u64);
+        for v in [
+            s.yhat,
+            s.u,
+            s.omega,
+            s.t_k,
+            s.y_k,
+            s.yhat_k,
+            s.t_next,
+            s.last_eval,
+            s.dt_sub,
+            s.inter_event_time,
+            s.zeno_bound,
+        ] {
+            w.f64(v);
+        }
+        w.i32(s.event_count);
+        let o = &self.outputs;
+        for v in [
+            o.u,
+            o.omega,
+            o.shat,
+            o.dhat,
+            o.yhat,
+            o.e,
+            o.inter_event_time,
+            o.next_event_time,
+            o.zeno_bound,
+        ] {
+            w.f64(v);
+        }
+        w.bool(o.triggered);
+        w.i32(o.event_count);
+    }
+
+    /// Restores a state written by [`Controller::encode_state`] of an instance built with the
+    /// same parameters. On error the instance is unchanged.
+    pub fn decode_state(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
+        let magic = r.u32()?;
+        if magic != MAGIC {
+            return Err(DecodeError(format!(
+                "serialized state is corrupted: {magic:#x} is not an etsmc controller state"
+            )));
+        }
+        let version = r.u32()?;
+        if version != VERSION {
+            return Err(DecodeError(format!(
+                "serialized state has layout version {version}, this controller reads {VERSION}"
+            )));
+        }
+        let n = r.u64()?;
+        if n != self.constants().n() as u64 {
+            return Err(DecodeError(format!(
+                "serialized state is for n = {n}, this controller has n = {}",
+                self.constants().n()
+            )));
+        }
+        let mut f = [0.0; 11];
+        for v in f.iter_mut() {
+            *v = r.f64()?;
+        }
+        let event_count = r.i32()?;
+        let mut g = [0.0; 9];
+        for v in g.iter_mut() {
+            *v = r.f64()?;
+        }
+        let triggered = r.bool()?;
+        let out_count = r.i32()?;
+        if event_count < 1 || out_count != event_count {
+            return Err(DecodeError(format!(
+                "serialized state is corrupted: event count {event_count} (outputs {out_count})"
+            )));
+        }
+        self.state = State {
+            yhat: f[0],
+            u: f[1],
+            omega: f[2],
+            t_k: f[3],
+            y_k: f[4],
+            yhat_k: f[5],
+            t_next: f[6],
+            last_eval: f[7],
+            dt_sub: f[8],
+            inter_event_time: f[9],
+            zeno_bound: f[10],
+            event_count,
+        };
+        self.outputs = Outputs {
+            u: g[0],
+            omega: g[1],
+            shat: g[2],
+            dhat: g[3],
+            yhat: g[4],
+            e: g[5],
+            inter_event_time: g[6],
+            next_event_time: g[7],
+            zeno_bound: g[8],
+            triggered,
+            event_count,
+        };
+        Ok(())
+    }
+}

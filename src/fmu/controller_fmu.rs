@@ -1,0 +1,556 @@
+//! `etsmc`: the controller of SPEC sections 2-5 as an FMI 2.0 Co-Simulation slave.
+
+use fmi2_export::codec::{DecodeError, Reader, Writer};
+use fmi2_export::{
+    DefaultExperiment, EnumerationType, Log, Model, ModelDescription, ModelResult, Start, VarType,
+    Variability, Variable, VariableTable,
+};
+
+use super::matrix_variables::{
+    MatrixElement, declare_plant_model, finite_input, get_element, set_element,
+};
+use crate::controller::{Constants, Controller, Inputs, Parameters, TriggerMode};
+
+/// Name of the FMI enumeration type of `trigger`.
+const TRIGGER_TYPE: &str = "TriggerMode";
+
+/// The variables of `etsmc`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerSlot {
+    Model(MatrixElement),
+    Lambda,
+    K,
+    Beta,
+    Rho,
+    Epsilon,
+    Gamma,
+    Theta,
+    Trigger,
+    SamplePeriod,
+    TauMin,
+    UStart,
+    StartOnSurface,
+    EstimatorTolerance,
+    X(usize),
+    Y,
+    U,
+    Omega,
+    Shat,
+    Dhat,
+    Yhat,
+    E,
+    Triggered,
+    EventCount,
+    InterEventTime,
+    NextEventTime,
+    ZenoBound,
+    Cb,
+    G,
+    SBand,
+}
+
+/// The controller FMU: parameters and inputs as set by the master, the core once initialized.
+#[derive(Clone, Debug)]
+pub struct ControllerFmu {
+    params: Parameters,
+    x: Vec<f64>,
+    y: f64,
+    /// First-order input derivatives (cleared whenever the input itself is set).
+    x_dot: Vec<f64>,
+    y_dot: f64,
+    has_derivatives: bool,
+    controller: Option<Controller>,
+}
+
+const NO_FEEDTHROUGH: Vec<u32> = Vec::new();
+
+fn trigger_enumeration() -> EnumerationType {
+    EnumerationType {
+        name: TRIGGER_TYPE,
+        description: "Triggering rule (SPEC section 3)",
+        items: vec![
+            (
+                "periodic",
+                TriggerMode::Periodic as i32,
+                "baseline: every samplePeriod (0: every communication point)",
+            ),
+            (
+                "outputSampling",
+                TriggerMode::OutputSampling as i32,
+                "g |y - y_k| > gamma, continuous monitoring",
+            ),
+            (
+                "estimateSampling",
+                TriggerMode::EstimateSampling as i32,
+                "g |y - yhat_k| > gamma, eqs. (12), (14)",
+            ),
+            (
+                "intermittent",
+                TriggerMode::Intermittent as i32,
+                "self-triggered schedule of eqs. (17)-(19)",
+            ),
+        ],
+    }
+}
+
+impl Model for ControllerFmu {
+    type Slot = ControllerSlot;
+
+    fn describe(n: usize) -> ModelDescription<ControllerSlot> {
+        use ControllerSlot as S;
+        let p = Parameters::section_va(n);
+        let mut t = VariableTable::default();
+        declare_plant_model(&mut t, &p.a, &p.b, &p.c, S::Model);
+        let real =
+            |name: &str, slot, v: f64, d: &str| Variable::parameter(name, slot, Start::Real(v), d);
+        t.add(real(
+            "lambda",
+            S::Lambda,
+            p.lambda,
+            "sliding surface s = C x' + lambda C x ... (9)",
+        ));
+        t.add(real("K", S::K, p.k, "switching gain of the law (13)"));
+        t.add(real("beta", S::Beta, p.beta, "estimator gain of (7)"));
+        t.add(real("rho", S::Rho, p.rho, "estimator gain of nu (7)"));
+        t.add(real(
+            "epsilon",
+            S::Epsilon,
+            p.epsilon,
+            "boundary layer of nu (7), > 0",
+        ));
+        t.add(real(
+            "gamma",
+            S::Gamma,
+            p.gamma,
+            "triggering threshold of (14)",
+        ));
+        t.add(real("theta", S::Theta, p.theta, "intermittent rule (19)"));
+        t.add(
+            Variable::parameter(
+                "trigger",
+                S::Trigger,
+                Start::Integer(p.trigger as i32),
+                "triggering rule",
+            )
+            .with_enumeration(TRIGGER_TYPE),
+        );
+        t.add(
+            real(
+                "samplePeriod",
+                S::SamplePeriod,
+                p.sample_period,
+                "periodic mode: period (0: every communication point)",
+            )
+            .with_unit("s"),
+        );
+        t.add(
+            real(
+                "tauMin",
+                S::TauMin,
+                p.tau_min,
+                "minimum inter-event time, every mode",
+            )
+            .with_unit("s"),
+        );
+        t.add(real(
+            "uStart",
+            S::UStart,
+            p.u_start,
+            "u(t0) unless startOnSurface",
+        ));
+        t.add(Variable::parameter(
+            "startOnSurface",
+            S::StartOnSurface,
+            Start::Boolean(p.start_on_surface),
+            "start with u(t0) = -sx x(t0) / CB, so that shat(t0) = 0",
+        ));
+        t.add(real(
+            "estimatorTolerance",
+            S::EstimatorTolerance,
+            p.estimator_tolerance,
+            "local error bound of the estimator's integration, in units of y",
+        ));
+        for i in 0..n {
+            t.add(Variable::input(
+                format!("x[{}]", i + 1),
+                S::X(i),
+                Start::Real(0.0),
+                "measured plant state",
+            ));
+        }
+        t.add(Variable::input(
+            "y",
+            S::Y,
+            Start::Real(0.0),
+            "measured plant output",
+        ));
+        let out = |name: &str, slot, d: &str| {
+            Variable::output(name, slot, VarType::Real, NO_FEEDTHROUGH, d)
+        };
+        t.add(out(
+            "u",
+            S::U,
+            "control to the plant (integral of omega / CB, (13))",
+        ));
+        t.add(
+            out("omega", S::Omega, "held rate of the law (13) [I-3]")
+                .with_variability(Variability::Discrete),
+        );
+        t.add(out("shat", S::Shat, "estimated sliding variable (9)"));
+        t.add(out("dhat", S::Dhat, "disturbance estimate (8) [I-2]"));
+        t.add(out("yhat", S::Yhat, "output estimate (7)"));
+        t.add(out("e", S::E, "estimation error y - yhat (6)"));
+        t.add(Variable::output(
+            "triggered",
+            S::Triggered,
+            VarType::Boolean,
+            NO_FEEDTHROUGH,
+            "did the last communication point trigger",
+        ));
+        t.add(Variable::output(
+            "eventCount",
+            S::EventCount,
+            VarType::Integer,
+            NO_FEEDTHROUGH,
+            "events so far (t0 counts)",
+        ));
+        t.add(
+            out(
+                "interEventTime",
+                S::InterEventTime,
+                "last inter-event time T_k",
+            )
+            .with_variability(Variability::Discrete)
+            .with_unit("s"),
+        );
+        t.add(
+            out(
+                "nextEventTime",
+                S::NextEventTime,
+                "scheduled t_{k+1} (intermittent) or earliest allowed next event",
+            )
+            .with_variability(Variability::Discrete)
+            .with_unit("s"),
+        );
+        t.add(
+            out("zenoBound", S::ZenoBound, "Tzeno_k of Theorem 3 (16)")
+                .with_variability(Variability::Discrete)
+                .with_unit("s"),
+        );
+        t.add(Variable::calculated_parameter(
+            "CB",
+            S::Cb,
+            "C B (relative degree one: non-zero)",
+        ));
+        t.add(Variable::calculated_parameter(
+            "g",
+            S::G,
+            "trigger gain ||A||^2 + |lambda| ||A|| of (14)",
+        ));
+        t.add(Variable::calculated_parameter(
+            "sBand",
+            S::SBand,
+            "Theorem 2 band gamma / ||A||",
+        ));
+        ModelDescription {
+            model_name: "etsmc",
+            model_identifier: "etsmc",
+            description: "Event-triggered sliding mode controller (Kong & Wang) with an output estimator and four triggering rules",
+            version: env!("CARGO_PKG_VERSION"),
+            dimension: n,
+            variables: t.into_variables(),
+            enumerations: vec![trigger_enumeration()],
+            default_experiment: DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 30.0,
+                step_size: 1e-3,
+            },
+            can_interpolate_inputs: true,
+            max_output_derivative_order: 1,
+            guid: String::new(),
+        }
+        .with_fingerprint()
+    }
+
+    fn new(n: usize) -> Self {
+        Self {
+            params: Parameters::section_va(n),
+            x: vec![0.0; n],
+            y: 0.0,
+            x_dot: vec![0.0; n],
+            y_dot: 0.0,
+            has_derivatives: false,
+            controller: None,
+        }
+    }
+
+    fn get_real(&self, slot: ControllerSlot) -> f64 {
+        use ControllerSlot as S;
+        let p = &self.params;
+        let out = self.controller.as_ref().map(Controller::outputs);
+        match slot {
+            S::Model(e) => get_element(&p.a, &p.b, &p.c, e),
+            S::Lambda => p.lambda,
+            S::K => p.k,
+            S::Beta => p.beta,
+            S::Rho => p.rho,
+            S::Epsilon => p.epsilon,
+            S::Gamma => p.gamma,
+            S::Theta => p.theta,
+            S::SamplePeriod => p.sample_period,
+            S::TauMin => p.tau_min,
+            S::UStart => p.u_start,
+            S::EstimatorTolerance => p.estimator_tolerance,
+            S::X(i) => self.x[i],
+            S::Y => self.y,
+            S::U => out.map_or(p.u_start, |o| o.u),
+            S::Omega => out.map_or(0.0, |o| o.omega),
+            S::Shat => out.map_or(0.0, |o| o.shat),
+            S::Dhat => out.map_or(0.0, |o| o.dhat),
+            S::Yhat => out.map_or(self.y, |o| o.yhat),
+            S::E => out.map_or(0.0, |o| o.e),
+            S::InterEventTime => out.map_or(0.0, |o| o.inter_event_time),
+            S::NextEventTime => out.map_or(0.0, |o| o.next_event_time),
+            S::ZenoBound => out.map_or(0.0, |o| o.zeno_bound),
+            S::Cb | S::G | S::SBand => self.calculated_parameter(slot),
+            S::Trigger | S::StartOnSurface | S::Triggered | S::EventCount => {
+                unreachable!("not a Real variable")
+            }
+        }
+    }
+
+    fn set_real(&mut self, slot: ControllerSlot, value: f64) -> ModelResult<()> {
+        use ControllerSlot as S;
+        let p = &mut self.params;
+        match slot {
+            S::Model(e) => set_element(&mut p.a, &mut p.b, &mut p.c, e, value),
+            S::Lambda => p.lambda = value,
+            S::K => p.k = value,
+            S::Beta => p.beta = value,
+            S::Rho => p.rho = value,
+            S::Epsilon => p.epsilon = value,
+            S::Gamma => p.gamma = value,
+            S::Theta => p.theta = value,
+            S::SamplePeriod => p.sample_period = value,
+            S::TauMin => p.tau_min = value,
+            S::UStart => p.u_start = value,
+            S::EstimatorTolerance => p.estimator_tolerance = value,
+            S::X(i) => {
+                self.x[i] = finite_input(value)?;
+                self.clear_derivatives();
+            }
+            S::Y => {
+                self.y = finite_input(value)?;
+                self.clear_derivatives();
+            }
+            _ => unreachable!("the layer only sets parameters and inputs"),
+        }
+        Ok(())
+    }
+
+    fn get_integer(&self, slot: ControllerSlot) -> i32 {
+        match slot {
+            ControllerSlot::Trigger => self.params.trigger as i32,
+            ControllerSlot::EventCount => self
+                .controller
+                .as_ref()
+                .map_or(0, |c| c.outputs().event_count),
+            _ => unreachable!("not an Integer variable"),
+        }
+    }
+
+    fn set_integer(&mut self, slot: ControllerSlot, value: i32) -> ModelResult<()> {
+        debug_assert_eq!(slot, ControllerSlot::Trigger);
+        self.params.trigger = TriggerMode::from_i32(value).ok_or_else(|| {
+            format!(
+                "trigger = {value} is not a TriggerMode (periodic = 1, outputSampling = 2, estimateSampling = 3, intermittent = 4)"
+            )
+        })?;
+        Ok(())
+    }
+
+    fn get_boolean(&self, slot: ControllerSlot) -> bool {
+        match slot {
+            ControllerSlot::StartOnSurface => self.params.start_on_surface,
+            ControllerSlot::Triggered => self
+                .controller
+                .as_ref()
+                .is_some_and(|c| c.outputs().triggered),
+            _ => unreachable!("not a Boolean variable"),
+        }
+    }
+
+    fn set_boolean(&mut self, slot: ControllerSlot, value: bool) -> ModelResult<()> {
+        debug_assert_eq!(slot, ControllerSlot::StartOnSurface);
+        self.params.start_on_surface = value;
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, start_time: f64, log: &Log) -> ModelResult<()> {
+        let controller = Controller::new(self.params.clone(), start_time, &self.x, self.y)
+            .map_err(|e| e.to_string())?;
+        log_event(log, &controller, start_time);
+        self.controller = Some(controller);
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> ModelResult<()> {
+        let controller = self
+            .controller
+            .as_mut()
+            .ok_or("the controller is not initialized")?;
+        let inputs = Inputs {
+            x: &self.x,
+            y: self.y,
+            x_dot: self.has_derivatives.then_some(self.x_dot.as_slice()),
+            y_dot: self.has_derivatives.then_some(self.y_dot),
+        };
+        let triggered = controller.step(t, h, &inputs).map_err(|e| e.0)?;
+        if triggered {
+            log_event(log, controller, t);
+        }
+        Ok(())
+    }
+
+    fn set_input_derivative(
+        &mut self,
+        slot: ControllerSlot,
+        _order: i32,
+        value: f64,
+    ) -> ModelResult<()> {
+        match slot {
+            ControllerSlot::X(i) => self.x_dot[i] = value,
+            ControllerSlot::Y => self.y_dot = value,
+            _ => return Err("not an input".into()),
+        }
+        self.has_derivatives = true;
+        Ok(())
+    }
+
+    fn output_derivative(&self, slot: ControllerSlot, _order: i32) -> ModelResult<f64> {
+        let controller = self
+            .controller
+            .as_ref()
+            .ok_or("the controller is not initialized")?;
+        use ControllerSlot as S;
+        match slot {
+            S::U => Ok(controller.u_derivative()),
+            // Held between events: piecewise constant.
+            S::Omega | S::InterEventTime | S::NextEventTime | S::ZenoBound => Ok(0.0),
+            _ => Err("only u, omega and the event times have output derivatives".into()),
+        }
+    }
+
+    fn encode(&self, w: &mut Writer) {
+        let p = &self.params;
+        w.f64s(p.a.as_slice());
+        w.f64s(p.b.as_slice());
+        w.f64s(p.c.as_slice());
+        for v in [
+            p.lambda,
+            p.k,
+            p.beta,
+            p.rho,
+            p.epsilon,
+            p.gamma,
+            p.theta,
+            p.sample_period,
+            p.tau_min,
+            p.u_start,
+            p.estimator_tolerance,
+        ] {
+            w.f64(v);
+        }
+        w.i32(p.trigger as i32);
+        w.bool(p.start_on_surface);
+        w.f64s(&self.x);
+        w.f64(self.y);
+        w.f64s(&self.x_dot);
+        w.f64(self.y_dot);
+        w.bool(self.has_derivatives);
+        w.bool(self.controller.is_some());
+        if let Some(c) = &self.controller {
+            // decode rebuilds the core from the parameters, then overwrites its dynamic state.
+            c.encode_state(w);
+        }
+    }
+
+    fn decode(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
+        let p = &mut self.params;
+        r.f64s_into(p.a.as_mut_slice())?;
+        r.f64s_into(p.b.as_mut_slice())?;
+        r.f64s_into(p.c.as_mut_slice())?;
+        for v in [
+            &mut p.lambda,
+            &mut p.k,
+            &mut p.beta,
+            &mut p.rho,
+            &mut p.epsilon,
+            &mut p.gamma,
+            &mut p.theta,
+            &mut p.sample_period,
+            &mut p.tau_min,
+            &mut p.u_start,
+            &mut p.estimator_tolerance,
+        ] {
+            *v = r.f64()?;
+        }
+        let trigger = r.i32()?;
+        p.trigger = TriggerMode::from_i32(trigger).ok_or_else(|| {
+            DecodeError(format!(
+                "serialized state is corrupted: trigger = {trigger}"
+            ))
+        })?;
+        p.start_on_surface = r.bool()?;
+        r.f64s_into(&mut self.x)?;
+        self.y = r.f64()?;
+        r.f64s_into(&mut self.x_dot)?;
+        self.y_dot = r.f64()?;
+        self.has_derivatives = r.bool()?;
+        self.controller = None;
+        if r.bool()? {
+            let mut c =
+                Controller::new(self.params.clone(), 0.0, &self.x, self.y).map_err(|e| {
+                    DecodeError(format!("serialized state holds invalid parameters: {e}"))
+                })?;
+            c.decode_state(r)?;
+            self.controller = Some(c);
+        }
+        Ok(())
+    }
+}
+
+impl ControllerFmu {
+    fn clear_derivatives(&mut self) {
+        if self.has_derivatives {
+            self.x_dot.iter_mut().for_each(|d| *d = 0.0);
+            self.y_dot = 0.0;
+            self.has_derivatives = false;
+        }
+    }
+
+    /// CB, g and sBand: from the core once initialized, computed from the current
+    /// parameters before (NaN while they are invalid).
+    fn calculated_parameter(&self, slot: ControllerSlot) -> f64 {
+        let pick = |c: &Constants| match slot {
+            ControllerSlot::Cb => c.cb,
+            ControllerSlot::G => c.g,
+            _ => c.s_band,
+        };
+        match &self.controller {
+            Some(controller) => pick(controller.constants()),
+            None => Constants::new(&self.params).map_or(f64::NAN, |c| pick(&c)),
+        }
+    }
+}
+
+/// The logEvents message of issue 3: time, shat, interval since the last event.
+fn log_event(log: &Log, controller: &Controller, t: f64) {
+    log.event(|| {
+        let o = controller.outputs();
+        format!(
+            "event {} at t = {t}: shat = {:.6e}, omega = {:.6e}, {} s since the last event",
+            o.event_count, o.shat, o.omega, o.inter_event_time
+        )
+    });
+}

@@ -1,0 +1,84 @@
+//! Declares the plant model `A[i,j]`, `B[i]`, `C[j]` shared by both FMUs, and the
+//! structured names (1-based indices) of vector and matrix variables.
+
+use fmi2_export::{Start, Variable, VariableTable};
+use nalgebra::{DMatrix, DVector};
+
+/// Which element of the plant model a slot refers to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MatrixElement {
+    A(usize, usize),
+    B(usize),
+    C(usize),
+}
+
+/// Declares `A[i,j]` (row-major), `B[i]` and `C[j]` as fixed parameters with the given
+/// start values.
+pub fn declare_plant_model<S>(
+    table: &mut VariableTable<S>,
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    c: &DVector<f64>,
+    slot: impl Fn(MatrixElement) -> S,
+) {
+    let n = b.len();
+    for i in 0..n {
+        for j in 0..n {
+            table.add(Variable::parameter(
+                format!("A[{},{}]", i + 1, j + 1),
+                slot(MatrixElement::A(i, j)),
+                Start::Real(a[(i, j)]),
+                "system matrix of x' = A x + B (u + d)",
+            ));
+        }
+    }
+    for i in 0..n {
+        table.add(Variable::parameter(
+            format!("B[{}]", i + 1),
+            slot(MatrixElement::B(i)),
+            Start::Real(b[i]),
+            "input vector of x' = A x + B (u + d)",
+        ));
+    }
+    for j in 0..n {
+        table.add(Variable::parameter(
+            format!("C[{}]", j + 1),
+            slot(MatrixElement::C(j)),
+            Start::Real(c[j]),
+            "output row of y = C x",
+        ));
+    }
+}
+
+/// Reads one element.
+pub fn get_element(a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, e: MatrixElement) -> f64 {
+    match e {
+        MatrixElement::A(i, j) => a[(i, j)],
+        MatrixElement::B(i) => b[i],
+        MatrixElement::C(j) => c[j],
+    }
+}
+
+/// Writes one element.
+pub fn set_element(
+    a: &mut DMatrix<f64>,
+    b: &mut DVector<f64>,
+    c: &mut DVector<f64>,
+    e: MatrixElement,
+    v: f64,
+) {
+    match e {
+        MatrixElement::A(i, j) => a[(i, j)] = v,
+        MatrixElement::B(i) => b[i] = v,
+        MatrixElement::C(j) => c[j] = v,
+    }
+}
+
+/// Rejects a non-finite input value (SPEC section 7).
+pub fn finite_input(value: f64) -> Result<f64, String> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(format!("input value {value} is not finite"))
+    }
+}

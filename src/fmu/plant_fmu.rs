@@ -1,0 +1,308 @@
+//! `lti_plant`: the plant of SPEC section 6 as an FMI 2.0 Co-Simulation slave.
+
+use fmi2_export::codec::{DecodeError, Reader, Writer};
+use fmi2_export::{
+    DefaultExperiment, Log, Model, ModelDescription, ModelResult, Start, VarType, Variable,
+    VariableTable,
+};
+
+use super::matrix_variables::{
+    MatrixElement, declare_plant_model, finite_input, get_element, set_element,
+};
+use crate::plant::{Plant, PlantParameters};
+
+/// The variables of `lti_plant`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantSlot {
+    Model(MatrixElement),
+    X0(usize),
+    DAmplitude,
+    DFrequency,
+    DPhase,
+    DOffset,
+    U,
+    DIn,
+    X(usize),
+    Y,
+    D,
+}
+
+/// The plant FMU: parameters and inputs as set by the master, and the core once initialized.
+#[derive(Clone, Debug)]
+pub struct PlantFmu {
+    params: PlantParameters,
+    /// Input u as last set, and its derivative (cleared whenever u is set).
+    u: f64,
+    u_dot: f64,
+    d_in: f64,
+    /// Time of the outputs: start time, then the end of the last step.
+    time: f64,
+    /// u extrapolated to `time` along the last step's ramp (for the output derivatives).
+    u_now: f64,
+    plant: Option<Plant>,
+}
+
+const VR_NONE: Vec<u32> = Vec::new();
+
+impl Model for PlantFmu {
+    type Slot = PlantSlot;
+
+    fn describe(n: usize) -> ModelDescription<PlantSlot> {
+        let p = PlantParameters::section_va(n);
+        let mut t = VariableTable::default();
+        declare_plant_model(&mut t, &p.a, &p.b, &p.c, PlantSlot::Model);
+        for i in 0..n {
+            t.add(Variable::parameter(
+                format!("x0[{}]", i + 1),
+                PlantSlot::X0(i),
+                Start::Real(p.x0[i]),
+                "initial state",
+            ));
+        }
+        let disturbance = "d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn";
+        t.add(Variable::parameter(
+            "dAmplitude",
+            PlantSlot::DAmplitude,
+            Start::Real(p.d_amplitude),
+            disturbance,
+        ));
+        t.add(
+            Variable::parameter(
+                "dFrequency",
+                PlantSlot::DFrequency,
+                Start::Real(p.d_frequency),
+                disturbance,
+            )
+            .with_unit("1/s"),
+        );
+        t.add(Variable::parameter(
+            "dPhase",
+            PlantSlot::DPhase,
+            Start::Real(p.d_phase),
+            disturbance,
+        ));
+        t.add(Variable::parameter(
+            "dOffset",
+            PlantSlot::DOffset,
+            Start::Real(p.d_offset),
+            disturbance,
+        ));
+        t.add(Variable::input(
+            "u",
+            PlantSlot::U,
+            Start::Real(0.0),
+            "control (held, or a ramp given its derivative)",
+        ));
+        let d_in = t.add(Variable::input(
+            "dIn",
+            PlantSlot::DIn,
+            Start::Real(0.0),
+            "extra external disturbance",
+        ));
+        for i in 0..n {
+            t.add(Variable::output(
+                format!("x[{}]", i + 1),
+                PlantSlot::X(i),
+                VarType::Real,
+                VR_NONE,
+                "state",
+            ));
+        }
+        t.add(Variable::output(
+            "y",
+            PlantSlot::Y,
+            VarType::Real,
+            VR_NONE,
+            "output y = C x",
+        ));
+        t.add(Variable::output(
+            "d",
+            PlantSlot::D,
+            VarType::Real,
+            vec![d_in],
+            "disturbance actually applied",
+        ));
+        ModelDescription {
+            model_name: "lti_plant",
+            model_identifier: "lti_plant",
+            description: "LTI plant x' = A x + B (u + d), y = C x with a sinusoidal matched disturbance, integrated exactly for held or ramp inputs",
+            version: env!("CARGO_PKG_VERSION"),
+            dimension: n,
+            variables: t.into_variables(),
+            enumerations: Vec::new(),
+            default_experiment: DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 30.0,
+                step_size: 1e-3,
+            },
+            can_interpolate_inputs: true,
+            max_output_derivative_order: 1,
+            guid: String::new(),
+        }
+        .with_fingerprint()
+    }
+
+    fn new(n: usize) -> Self {
+        let params = PlantParameters::section_va(n);
+        Self {
+            params,
+            u: 0.0,
+            u_dot: 0.0,
+            d_in: 0.0,
+            time: 0.0,
+            u_now: 0.0,
+            plant: None,
+        }
+    }
+
+    fn get_real(&self, slot: PlantSlot) -> f64 {
+        let p = &self.params;
+        match slot {
+            PlantSlot::Model(e) => get_element(&p.a, &p.b, &p.c, e),
+            PlantSlot::X0(i) => p.x0[i],
+            PlantSlot::DAmplitude => p.d_amplitude,
+            PlantSlot::DFrequency => p.d_frequency,
+            PlantSlot::DPhase => p.d_phase,
+            PlantSlot::DOffset => p.d_offset,
+            PlantSlot::U => self.u,
+            PlantSlot::DIn => self.d_in,
+            PlantSlot::X(i) => self.plant.as_ref().map_or(p.x0[i], |pl| pl.x()[i]),
+            PlantSlot::Y => self.plant.as_ref().map_or_else(|| p.c.dot(&p.x0), Plant::y),
+            PlantSlot::D => self.disturbance(),
+        }
+    }
+
+    fn set_real(&mut self, slot: PlantSlot, value: f64) -> ModelResult<()> {
+        let p = &mut self.params;
+        match slot {
+            PlantSlot::Model(e) => set_element(&mut p.a, &mut p.b, &mut p.c, e, value),
+            PlantSlot::X0(i) => p.x0[i] = value,
+            PlantSlot::DAmplitude => p.d_amplitude = value,
+            PlantSlot::DFrequency => p.d_frequency = value,
+            PlantSlot::DPhase => p.d_phase = value,
+            PlantSlot::DOffset => p.d_offset = value,
+            PlantSlot::U => {
+                self.u = finite_input(value)?;
+                self.u_dot = 0.0;
+                self.u_now = self.u;
+            }
+            PlantSlot::DIn => self.d_in = finite_input(value)?,
+            PlantSlot::X(_) | PlantSlot::Y | PlantSlot::D => {
+                unreachable!("outputs are not settable")
+            }
+        }
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, start_time: f64, _log: &Log) -> ModelResult<()> {
+        let plant = Plant::new(self.params.clone(), start_time).map_err(|e| e.to_string())?;
+        self.plant = Some(plant);
+        self.time = start_time;
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> ModelResult<()> {
+        let plant = self.plant.as_mut().ok_or("the plant is not initialized")?;
+        plant.step(t, h, self.u, self.u_dot, self.d_in);
+        self.time = t + h;
+        self.u_now = self.u + h * self.u_dot;
+        Ok(())
+    }
+
+    fn set_input_derivative(
+        &mut self,
+        slot: PlantSlot,
+        _order: i32,
+        value: f64,
+    ) -> ModelResult<()> {
+        match slot {
+            PlantSlot::U => {
+                self.u_dot = value;
+                Ok(())
+            }
+            _ => Err("only u can be interpolated (dIn is held over each step)".into()),
+        }
+    }
+
+    fn output_derivative(&self, slot: PlantSlot, _order: i32) -> ModelResult<f64> {
+        let plant = self.plant.as_ref().ok_or("the plant is not initialized")?;
+        match slot {
+            PlantSlot::X(i) => {
+                let mut all = vec![0.0; plant.n()];
+                plant.x_dot_into(self.time, self.u_now, self.d_in, &mut all);
+                Ok(all[i])
+            }
+            PlantSlot::Y => Ok(plant.y_dot(self.time, self.u_now, self.d_in)),
+            _ => Err("only x and y have output derivatives".into()),
+        }
+    }
+
+    fn encode(&self, w: &mut Writer) {
+        let p = &self.params;
+        w.f64s(p.a.as_slice());
+        w.f64s(p.b.as_slice());
+        w.f64s(p.c.as_slice());
+        w.f64s(p.x0.as_slice());
+        for v in [p.d_amplitude, p.d_frequency, p.d_phase, p.d_offset] {
+            w.f64(v);
+        }
+        for v in [self.u, self.u_dot, self.d_in, self.time, self.u_now] {
+            w.f64(v);
+        }
+        w.bool(self.plant.is_some());
+        if let Some(plant) = &self.plant {
+            w.f64(plant.time());
+            plant.encode_state(w);
+        }
+    }
+
+    fn decode(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
+        let p = &mut self.params;
+        r.f64s_into(p.a.as_mut_slice())?;
+        r.f64s_into(p.b.as_mut_slice())?;
+        r.f64s_into(p.c.as_mut_slice())?;
+        r.f64s_into(p.x0.as_mut_slice())?;
+        for v in [
+            &mut p.d_amplitude,
+            &mut p.d_frequency,
+            &mut p.d_phase,
+            &mut p.d_offset,
+        ] {
+            *v = r.f64()?;
+        }
+        for v in [
+            &mut self.u,
+            &mut self.u_dot,
+            &mut self.d_in,
+            &mut self.time,
+            &mut self.u_now,
+        ] {
+            *v = r.f64()?;
+        }
+        self.plant = None;
+        if r.bool()? {
+            let t = r.f64()?;
+            let mut plant = Plant::new(self.params.clone(), t).map_err(|e| {
+                DecodeError(format!("serialized state holds invalid parameters: {e}"))
+            })?;
+            plant.decode_state(r)?;
+            self.plant = Some(plant);
+        }
+        Ok(())
+    }
+}
+
+impl PlantFmu {
+    /// d at the output time, with dIn as currently set.
+    fn disturbance(&self) -> f64 {
+        match &self.plant {
+            Some(plant) => plant.disturbance(self.time, self.d_in),
+            None => {
+                let p = &self.params;
+                p.d_amplitude * (p.d_frequency * self.time + p.d_phase).sin()
+                    + p.d_offset
+                    + self.d_in
+            }
+        }
+    }
+}

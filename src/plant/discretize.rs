@@ -1,0 +1,110 @@
+//! Exact discretization of the plant over one communication step, via the matrix
+//! exponential of an augmented system, and a small cache of it per step size.
+//!
+//! Augmented state (n + 5): `z = [x; u; u_dot; s; c; k]` with `s = a sin(w t + phi)`,
+//! `c = a cos(w t + phi)`, `k = offset + dIn`:
+//!
+//! ```text
+//! x'     = A x + B (u + s + k)
+//! u'     = u_dot,   u_dot' = 0
+//! s'     = w c,     c'     = -w s
+//! k'     = 0
+//! ```
+//!
+//! so `z(t + h) = expm(M h) z(t)` exactly for a ramp control, a held `dIn` and the
+//! sinusoid. The amplitude `a` is carried in the state, so `M` depends only on `A`, `B`
+//! and `w`. Only the top n rows of the exponential are kept: `Phi` (n x n, acting on x)
+//! and `G` (n x 5, acting on `[u0, u_dot, s(t), c(t), k]`).
+
+use nalgebra::{DMatrix, DVector};
+
+/// Number of exogenous augmented states: u, u_dot, s, c, k.
+pub(crate) const EXO: usize = 5;
+
+/// How many distinct step sizes are remembered.
+const CAPACITY: usize = 4;
+
+/// The generator `M` of the augmented system (unscaled by h).
+pub(crate) fn augmented_generator(a: &DMatrix<f64>, b: &DVector<f64>, w: f64) -> DMatrix<f64> {
+    let n = a.nrows();
+    let mut m = DMatrix::zeros(n + EXO, n + EXO);
+    m.view_mut((0, 0), (n, n)).copy_from(a);
+    for i in 0..n {
+        m[(i, n)] = b[i]; // u
+        m[(i, n + 2)] = b[i]; // s = a sin(.)
+        m[(i, n + 4)] = b[i]; // k = offset + dIn
+    }
+    m[(n, n + 1)] = 1.0; // u' = u_dot
+    m[(n + 2, n + 3)] = w; // s' = w c
+    m[(n + 3, n + 2)] = -w; // c' = -w s
+    m
+}
+
+/// `Phi` and `G` for one step size, row-major.
+#[derive(Clone, Debug)]
+struct Entry {
+    h_bits: u64,
+    phi: Vec<f64>,
+    g: Vec<f64>,
+}
+
+impl Entry {
+    fn fill(&mut self, generator: &DMatrix<f64>, h: f64) {
+        let n = generator.nrows() - EXO;
+        let e = (generator * h).exp();
+        self.h_bits = h.to_bits();
+        self.phi.clear();
+        self.g.clear();
+        for i in 0..n {
+            self.phi.extend((0..n).map(|j| e[(i, j)]));
+            self.g.extend((n..n + EXO).map(|j| e[(i, j)]));
+        }
+    }
+}
+
+/// The last few distinct discretizations, most recently used first.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct DiscretizationCache {
+    entries: Vec<Entry>,
+}
+
+impl DiscretizationCache {
+    pub(crate) fn new() -> Self {
+        Self {
+            entries: Vec::with_capacity(CAPACITY),
+        }
+    }
+
+    /// Forgets everything (the generator changed).
+    pub(crate) fn clear(&mut self) {
+        self.entries.clear();
+    }
+
+    /// `(Phi, G)` for step `h`, row-major (n x n and n x 5). A hit allocates nothing.
+    pub(crate) fn get(&mut self, generator: &DMatrix<f64>, h: f64) -> (&[f64], &[f64]) {
+        let bits = h.to_bits();
+        match self.entries.iter().position(|e| e.h_bits == bits) {
+            Some(i) => self.entries[..=i].rotate_right(1),
+            None => {
+                if self.entries.len() < CAPACITY {
+                    self.entries.push(Entry {
+                        h_bits: bits,
+                        phi: Vec::new(),
+                        g: Vec::new(),
+                    });
+                }
+                // Reuse the least recently used slot (the last one).
+                let last = self.entries.len() - 1;
+                self.entries[last].fill(generator, h);
+                self.entries.rotate_right(1);
+            }
+        }
+        let front = &self.entries[0];
+        (&front.phi, &front.g)
+    }
+
+    /// Number of cached step sizes (for tests and diagnostics).
+    pub(crate) fn len(&self) -> usize {
+        self.entries.len()
+    }
+}
