@@ -405,8 +405,10 @@ impl Model for ControllerFmu {
             x_dot: self.has_derivatives.then_some(self.x_dot.as_slice()),
             y_dot: self.has_derivatives.then_some(self.y_dot),
         };
-        let triggered = controller.step(t, h, &inputs).map_err(|e| e.0)?;
-        if triggered {
+        let events_before = controller.outputs().event_count;
+        controller.step(t, h, &inputs).map_err(|e| e.0)?;
+        // The t0 sample also reads as "triggered" after the first step; it was logged at exit.
+        if controller.outputs().event_count != events_before {
             log_event(log, controller, t);
         }
         Ok(())
