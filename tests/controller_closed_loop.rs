@@ -94,3 +94,31 @@ fn section_va_event_counts_are_stable_in_the_tolerance() {
         );
     }
 }
+
+/// Section V-B with SPEC 8's completions (x0 = [0.1, 0], d = 0.8 sin t, T = 50 s, h = 1 ms):
+/// reported beside the paper's Table I (1084 output, 647 estimate, 2390 intermittent).
+#[test]
+fn spring_mass_damper_every_mode() {
+    for mode in TriggerMode::ALL {
+        let mut counts = Vec::new();
+        let tolerances: &[f64] = if mode == TriggerMode::Periodic {
+            &[1e-10]
+        } else {
+            &[1e-10, 1e-12]
+        };
+        for &tol in tolerances {
+            let p = Parameters {
+                trigger: mode,
+                estimator_tolerance: tol,
+                ..Parameters::spring_mass_damper()
+            };
+            let r = closed_loop(&p, &[0.1, 0.0], 0.8, 1.0, H, 50.0);
+            report(&format!("V-B {} tol {tol:e}", mode.name()), &r);
+            assert!(r.tail_max_abs_y.is_finite() && r.tail_max_abs_y < 1.0);
+            counts.push(r.events);
+        }
+        let (first, last) = (counts[0], counts[counts.len() - 1]);
+        let rel = f64::from((first - last).abs()) / f64::from(last);
+        assert!(rel <= 0.01, "{}: {counts:?}", mode.name());
+    }
+}

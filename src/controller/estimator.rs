@@ -10,10 +10,13 @@
 //! Over a step, x(tau) and y(tau) are linear (held, or extrapolated with the master's input
 //! derivatives) and u(tau) is a ramp, so the forcing is affine in tau: e' = p + q tau - phi(e)
 //! with phi(e) = CB rho e / (|e| + epsilon) + beta e. Inside the boundary layer |e| < epsilon
-//! the problem is stiff (phi' = CB rho / epsilon + beta at e = 0), so it is solved with the
-//! L-stable, stiffly accurate Rosenbrock method RODAS3 (order 3, embedded order 2; Sandu et
-//! al. 1997, Hairer & Wanner IV.7) under absolute local error control. The scalar Jacobian is
-//! exact, so the linear system of each stage is a division.
+//! the problem is stiff (phi' = CB rho / epsilon + beta at e = 0) and strongly nonlinear on the
+//! scale epsilon (phi has a kink in its curvature at e = 0). It is solved with the L-stable,
+//! stiffly accurate SDIRK4 of Hairer & Wanner (order 4, embedded order 3) under absolute local
+//! error control; each stage's scalar implicit equation is solved (to 1e-3 of the tolerance,
+//! or a few ulps) by a bracketed Newton iteration. (A linearly implicit Rosenbrock method was
+//! tried first: its single linearization per step misjudges steps across the kink, and its
+//! error estimate accepted wrong steps at loose tolerances when epsilon = 1e-9.)
 
 use std::fmt;
 
@@ -50,63 +53,142 @@ pub struct ErrorOde {
 impl ErrorOde {
     /// The right-hand side at (tau, e).
     pub fn rhs(&self, tau: f64, e: f64) -> f64 {
-        self.p + self.q * tau - self.cb_rho * e / (e.abs() + self.epsilon) - self.beta * e
+        self.p + self.q * tau - self.phi(e)
     }
 
-    /// d rhs / d e = -(CB rho epsilon / (|e| + epsilon)^2 + beta).
-    pub fn jacobian(&self, e: f64) -> f64 {
+    /// phi(e) = CB rho e / (|e| + epsilon) + beta e = CB nu(e) + beta e, eq. (7).
+    pub fn phi(&self, e: f64) -> f64 {
+        self.cb_rho * e / (e.abs() + self.epsilon) + self.beta * e
+    }
+
+    /// phi'(e) = CB rho epsilon / (|e| + epsilon)^2 + beta (= -d rhs / d e).
+    pub fn dphi(&self, e: f64) -> f64 {
         let d = e.abs() + self.epsilon;
-        -(self.cb_rho * self.epsilon / (d * d) + self.beta)
+        self.cb_rho * self.epsilon / (d * d) + self.beta
     }
 }
 
-/// Result of one RODAS3 step.
+/// Result of one SDIRK4 step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Rodas3Step {
-    /// The order-3 solution.
+pub struct SdirkStep {
+    /// The order-4 solution (the last stage: the method is stiffly accurate).
     pub e: f64,
-    /// The embedded error estimate (order-3 minus order-2 solution).
+    /// The embedded error estimate |order-4 - order-3 solution|, filtered by
+    /// (1 + dt gamma phi')^-1 (Hairer & Wanner IV.8) so that damped stiff transients do not
+    /// inflate it.
     pub err: f64,
-    /// A bound on the rounding error of the update, |e| + sum |M_i K_i| times a few ulps.
+    /// A bound on the rounding error of the step, a few ulps of the values combined.
     pub rounding: f64,
 }
 
-/// One step of RODAS3 from (tau, e) with step dt, in the formulation
-/// (1/(dt gamma) - J) K_i = f(tau + alpha_i dt, e + sum a_ij K_j) + sum c_ij K_j / dt + dt gamma_i f_t,
-/// e_new = e + sum m_i K_i, err = sum e_i K_i. Returns `None` if the stage matrix is singular.
-pub fn rodas3_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64) -> Option<Rodas3Step> {
-    const GAMMA: f64 = 0.5;
-    const C21: f64 = 4.0;
-    const C31: f64 = 1.0;
-    const C32: f64 = -1.0;
-    const C41: f64 = 1.0;
-    const C42: f64 = -1.0;
-    const C43: f64 = -8.0 / 3.0;
-    const GAMMA1: f64 = 0.5;
-    const GAMMA2: f64 = 1.5;
-    let j = ode.jacobian(e);
-    let g = 1.0 / (dt * GAMMA) - j;
-    if !(g.is_finite() && g.abs() > f64::MIN_POSITIVE) {
-        return None;
+/// SDIRK4 (Hairer & Wanner, Solving ODEs II, Table IV.6.5): 5 stages, gamma = 1/4, order 4,
+/// L-stable and stiffly accurate, with an embedded order-3 solution.
+const GAMMA: f64 = 0.25;
+const C: [f64; 5] = [0.25, 0.75, 11.0 / 20.0, 0.5, 1.0];
+const A: [[f64; 4]; 5] = [
+    [0.0, 0.0, 0.0, 0.0],
+    [0.5, 0.0, 0.0, 0.0],
+    [17.0 / 50.0, -1.0 / 25.0, 0.0, 0.0],
+    [371.0 / 1360.0, -137.0 / 2720.0, 15.0 / 544.0, 0.0],
+    [25.0 / 24.0, -49.0 / 48.0, 125.0 / 16.0, -85.0 / 12.0],
+];
+/// b - bhat, with b = the last row of A (and gamma), bhat = [59/48, -17/96, 225/32, -85/12, 0].
+const B_MINUS_BHAT: [f64; 5] = [
+    25.0 / 24.0 - 59.0 / 48.0,
+    -49.0 / 48.0 + 17.0 / 96.0,
+    125.0 / 16.0 - 225.0 / 32.0,
+    0.0,
+    0.25,
+];
+
+/// Newton iterations allowed per stage.
+const MAX_NEWTON: u32 = 60;
+
+/// Solves the stage equation E = known + dt gamma (r - phi(E)) exactly (to a few ulps, or
+/// `stage_tol`), by Newton's method safeguarded by bisection. For CB rho > 0 the left side
+/// minus the right is strictly increasing, so the root is unique and lies in
+/// [(R - w) / (1 + dt gamma beta), (R + w) / (1 + dt gamma beta)], R = known + dt gamma r,
+/// w = dt gamma |CB rho|. Returns `None` if it does not converge (then the step is rejected).
+fn solve_stage(
+    ode: &ErrorOde,
+    known: f64,
+    dtg: f64,
+    r: f64,
+    guess: f64,
+    stage_tol: f64,
+) -> Option<f64> {
+    let big_r = known + dtg * r;
+    let scale = 1.0 + dtg * ode.beta;
+    let w = dtg * ode.cb_rho.abs();
+    let (mut lo, mut hi) = ((big_r - w) / scale, (big_r + w) / scale);
+    let monotone = ode.cb_rho >= 0.0;
+    let mut x = guess.clamp(lo.min(hi), hi.max(lo));
+    if !monotone {
+        // Anti-stiff (CB < 0): no bracket; plain Newton from the guess, with dt kept small by
+        // the error control.
+        x = guess;
     }
-    let ft = ode.q;
-    // Stage 1 (alpha = 0).
-    let f1 = ode.rhs(tau, e);
-    let k1 = (f1 + dt * GAMMA1 * ft) / g;
-    // Stage 2: a_2j = 0, alpha = 0, so f2 = f1.
-    let k2 = (f1 + C21 * k1 / dt + dt * GAMMA2 * ft) / g;
-    // Stage 3: e + 2 K1 at tau + dt.
-    let f3 = ode.rhs(tau + dt, e + 2.0 * k1);
-    let k3 = (f3 + (C31 * k1 + C32 * k2) / dt) / g;
-    // Stage 4: e + 2 K1 + K3 at tau + dt.
-    let f4 = ode.rhs(tau + dt, e + 2.0 * k1 + k3);
-    let k4 = (f4 + (C41 * k1 + C42 * k2 + C43 * k3) / dt) / g;
-    let e_new = e + 2.0 * k1 + k3 + k4;
-    let rounding = 16.0 * f64::EPSILON * (e.abs() + 2.0 * k1.abs() + k3.abs() + k4.abs());
-    Some(Rodas3Step {
-        e: e_new,
-        err: k4.abs(),
-        rounding,
+    for _ in 0..MAX_NEWTON {
+        let g = x - big_r + dtg * ode.phi(x);
+        let dg = 1.0 + dtg * ode.dphi(x);
+        if !(g.is_finite() && dg.is_finite()) {
+            return None;
+        }
+        if g == 0.0 {
+            return Some(x);
+        }
+        if monotone {
+            if g > 0.0 {
+                hi = x;
+            } else {
+                lo = x;
+            }
+        } else if dg <= 0.0 {
+            return None;
+        }
+        let mut next = x - g / dg;
+        if monotone && !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        let dx = (next - x).abs();
+        x = next;
+        let ulps = 4.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE);
+        if dx <= stage_tol.max(ulps) || (monotone && (hi - lo) <= ulps) {
+            return Some(x);
+        }
+    }
+    None
+}
+
+/// One SDIRK4 step from (tau, e) with step dt. Each stage's implicit equation is solved by
+/// [`solve_stage`]; the stage derivatives are recovered from the stage equations, which stays
+/// accurate when dt phi' is huge. Returns `None` if a stage equation could not be solved.
+pub fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) -> Option<SdirkStep> {
+    let dtg = dt * GAMMA;
+    let mut f = [0.0f64; 5];
+    let mut stage = e;
+    let mut magnitude = e.abs();
+    for i in 0..5 {
+        let mut known = e;
+        for j in 0..i {
+            known += dt * A[i][j] * f[j];
+        }
+        let r = ode.p + ode.q * (tau + C[i] * dt);
+        stage = solve_stage(ode, known, dtg, r, stage, stage_tol)?;
+        f[i] = (stage - known) / dtg;
+        magnitude = magnitude.max(known.abs()).max(stage.abs());
+    }
+    let raw: f64 = dt
+        * f.iter()
+            .zip(B_MINUS_BHAT)
+            .map(|(fi, d)| fi * d)
+            .sum::<f64>();
+    let stiffness = ode.dphi(e).min(ode.dphi(stage)).max(0.0);
+    let err = raw.abs() / (1.0 + dtg * stiffness);
+    Some(SdirkStep {
+        e: stage,
+        err,
+        rounding: 64.0 * f64::EPSILON * magnitude,
     })
 }
 
@@ -131,7 +213,7 @@ fn step_factor(err: f64, tol: f64) -> f64 {
     if err <= 0.0 {
         FAC_MAX
     } else {
-        SAFETY * (tol / err).cbrt()
+        SAFETY * (tol / err).sqrt().sqrt()
     }
 }
 
@@ -166,7 +248,7 @@ pub fn integrate(
         // Take the rest of the step if it is within 1% of the proposal.
         let last = dt >= remaining * 0.99;
         let this_dt = if last { remaining } else { dt };
-        let attempt = rodas3_step(ode, tau, e, this_dt);
+        let attempt = sdirk4_step(ode, tau, e, this_dt, tol * 1e-3);
         match attempt {
             Some(s) if s.e.is_finite() && s.err.is_finite() && s.err <= tol.max(s.rounding) => {
                 accepted += 1;
@@ -217,9 +299,9 @@ pub fn integrate(
 mod tests {
     use super::*;
 
-    /// A smooth, non-autonomous, nonlinear case (e stays > 0): RODAS3 must show order 3.
+    /// A smooth, non-autonomous, nonlinear case (e stays > 0): SDIRK4 must show order 4.
     #[test]
-    fn rodas3_has_order_three() {
+    fn sdirk4_has_order_four() {
         let ode = ErrorOde {
             p: 3.0,
             q: -2.0,
@@ -231,7 +313,7 @@ mod tests {
             let dt = 1.0 / f64::from(n);
             let mut e = 1.0;
             for i in 0..n {
-                e = rodas3_step(&ode, f64::from(i) * dt, e, dt).unwrap().e;
+                e = sdirk4_step(&ode, f64::from(i) * dt, e, dt, 0.0).unwrap().e;
             }
             e
         };
@@ -239,6 +321,6 @@ mod tests {
         let e1 = (solve(20) - reference).abs();
         let e2 = (solve(40) - reference).abs();
         let ratio = e1 / e2;
-        assert!(ratio > 6.5 && ratio < 10.0, "global error ratio {ratio}");
+        assert!(ratio > 13.0 && ratio < 19.0, "global error ratio {ratio}");
     }
 }
