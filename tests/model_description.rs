@@ -17,7 +17,10 @@ fn committed(name: &str) -> String {
 #[test]
 fn committed_model_descriptions_are_up_to_date() {
     for (name, xml) in [
-        ("etsmc", write_model_description(&ControllerFmu::describe(2))),
+        (
+            "etsmc",
+            write_model_description(&ControllerFmu::describe(2)),
+        ),
         ("lti_plant", write_model_description(&PlantFmu::describe(2))),
     ] {
         assert!(
@@ -41,7 +44,10 @@ fn scalar_variables(xml: &str) -> Vec<(String, u32)> {
                         .map(|a| String::from_utf8(a.value.to_vec()).expect("utf-8"))
                         .expect("attribute present")
                 };
-                out.push((attr(b"name"), attr(b"valueReference").parse().expect("integer")));
+                out.push((
+                    attr(b"name"),
+                    attr(b"valueReference").parse().expect("integer"),
+                ));
             }
             Event::Eof => break,
             _ => {}
