@@ -26,11 +26,17 @@ use crate::logger::{Severity, Sink, to_c_string};
 use crate::model::Model;
 use crate::variables::ModelDescription;
 
-/// A byte whose address tags this library's instances and states.
-static LIBRARY_TAG: u8 = 0;
+/// Bytes whose addresses tag this library's instances and its saved states (two tags, so
+/// that a state passed where a component is expected is refused, and the other way round).
+static INSTANCE_TAG: u8 = 0;
+static STATE_TAG: u8 = 0;
 
 fn library_tag() -> usize {
-    &LIBRARY_TAG as *const u8 as usize
+    &INSTANCE_TAG as *const u8 as usize
+}
+
+fn state_tag() -> usize {
+    &STATE_TAG as *const u8 as usize
 }
 
 /// What an `fmi2Component` points to.
@@ -328,7 +334,7 @@ unsafe fn get<M: Model, C, T: Copy + Default>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut C,
-    read: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> Status,
+    mut read: impl FnMut(&mut Instance<M>, &[u32], &mut [T]) -> Status,
     convert: impl Fn(T) -> C,
 ) -> fmi2Status {
     unsafe {
@@ -336,22 +342,20 @@ unsafe fn get<M: Model, C, T: Copy + Default>(
             let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
                 return null_argument(inst, function, "vr or value");
             };
-            // Small requests (the usual case) use a stack buffer: no allocation per call.
-            let mut stack = [T::default(); 16];
-            let mut heap = Vec::new();
-            let buffer: &mut [T] = if nvr <= stack.len() {
-                &mut stack[..nvr]
-            } else {
-                heap.resize(nvr, T::default());
-                &mut heap
-            };
-            let status = read(inst, vrs, buffer);
-            if status == Status::Ok {
+            // Values pass through a stack buffer, 16 at a time: no allocation per call.
+            const CHUNK: usize = 16;
+            let mut buffer = [T::default(); CHUNK];
+            for (vrs, out) in vrs.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+                let buffer = &mut buffer[..vrs.len()];
+                let status = read(inst, vrs, buffer);
+                if status != Status::Ok {
+                    return status;
+                }
                 for (o, v) in out.iter_mut().zip(buffer.iter()) {
                     *o = convert(*v);
                 }
             }
-            status
+            Status::Ok
         })
     }
 }
@@ -487,18 +491,19 @@ pub unsafe fn set_boolean<M: Model>(
 ) -> fmi2Status {
     unsafe {
         set::<M, fmi2Boolean>(c, "fmi2SetBoolean", vr, nvr, value, |i, v, x| {
-            let mut stack = [false; 16];
-            let mut heap = Vec::new();
-            let values: &mut [bool] = if x.len() <= stack.len() {
-                &mut stack[..x.len()]
-            } else {
-                heap.resize(x.len(), false);
-                &mut heap
-            };
-            for (b, &raw) in values.iter_mut().zip(x) {
-                *b = raw != 0;
+            const CHUNK: usize = 16;
+            let mut buffer = [false; CHUNK];
+            for (vrs, raw) in v.chunks(CHUNK).zip(x.chunks(CHUNK)) {
+                let values = &mut buffer[..vrs.len()];
+                for (b, &r) in values.iter_mut().zip(raw) {
+                    *b = r != 0;
+                }
+                let status = i.set_boolean(vrs, values);
+                if status != Status::Ok {
+                    return status;
+                }
             }
-            i.set_boolean(v, values)
+            Status::Ok
         })
     }
 }
@@ -632,7 +637,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
             match inst.get_fmu_state() {
                 Ok(snapshot) => {
                     let ptr = Box::into_raw(Box::new(SavedState {
-                        tag: library_tag(),
+                        tag: state_tag(),
                         snapshot,
                     }));
                     live_states().insert(ptr as usize);
@@ -652,7 +657,7 @@ unsafe fn saved_state<'a, M>(state: fmi2FMUstate) -> Option<&'a SavedState<M>> {
     }
     // SAFETY: the registry holds exactly the live boxes allocated by `get_fmu_state`.
     let saved = unsafe { &*(state as *const SavedState<M>) };
-    (saved.tag == library_tag()).then_some(saved)
+    (saved.tag == state_tag()).then_some(saved)
 }
 
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
@@ -768,7 +773,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             match inst.deserialize(data) {
                 Ok(snapshot) => {
                     let ptr = Box::into_raw(Box::new(SavedState {
-                        tag: library_tag(),
+                        tag: state_tag(),
                         snapshot,
                     }));
                     live_states().insert(ptr as usize);

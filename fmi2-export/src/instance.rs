@@ -21,6 +21,11 @@ pub enum Status {
 /// one ended" and "the step does not pass the stop time": a few ulps, as the Reference FMUs.
 const TIME_ULPS: f64 = 8.0 * f64::EPSILON;
 
+/// Whether two times agree to a few ulps; false when either is NaN or infinite.
+fn within_ulps(a: f64, b: f64) -> bool {
+    a.is_finite() && b.is_finite() && (a - b).abs() <= TIME_ULPS * a.abs().max(b.abs())
+}
+
 /// Everything a saved FMU state holds.
 #[derive(Clone)]
 pub struct Snapshot<M> {
@@ -432,7 +437,7 @@ impl<M: Model> Instance<M> {
                 "{F}: communicationStepSize = {h} must be positive and finite"
             ));
         }
-        if !t.is_finite() || (t - self.time).abs() > TIME_ULPS * t.abs().max(self.time.abs()) {
+        if !within_ulps(t, self.time) {
             return self.fail(&format!(
                 "{F}: currentCommunicationPoint = {t} is not where the last step ended ({})",
                 self.time
@@ -440,7 +445,8 @@ impl<M: Model> Instance<M> {
         }
         let end = t + h;
         if let Some(stop) = self.stop_time
-            && end - stop > TIME_ULPS * end.abs().max(stop.abs())
+            && end > stop
+            && !within_ulps(end, stop)
         {
             return self.fail(&format!(
                 "{F}: the step to {end} passes the stop time {stop}"
@@ -551,7 +557,7 @@ impl<M: Model> Instance<M> {
             ));
         }
         let payload_len = r.u64().map_err(|e| e.0)?;
-        if payload_len != r.remaining() as u64 - 4 {
+        if r.remaining().checked_sub(4).map(|n| n as u64) != Some(payload_len) {
             return Err(format!(
                 "serialized state is truncated or padded: payload of {payload_len} bytes declared, {} present",
                 r.remaining().saturating_sub(4)
@@ -575,6 +581,11 @@ impl<M: Model> Instance<M> {
         let start_time = r.f64().map_err(|e| e.0)?;
         let stop_defined = r.bool().map_err(|e| e.0)?;
         let stop = r.f64().map_err(|e| e.0)?;
+        if !(time.is_finite() && start_time.is_finite() && !(stop_defined && stop.is_nan())) {
+            return Err(format!(
+                "serialized state is corrupted: time {time}, start time {start_time} or stop time {stop} is not a valid time"
+            ));
+        }
         let mut model = M::new(self.description.dimension);
         model.decode(&mut r).map_err(|e| e.0)?;
         if r.remaining() != 0 {

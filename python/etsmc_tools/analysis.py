@@ -62,6 +62,33 @@ def theorem1(run) -> dict:
     }
 
 
+def hypotheses(run) -> dict:
+    """The theorems' hypotheses for this run: rho > d0 (Theorem 1) and
+    K > sup|Delta p| + gamma (Theorem 2, Delta p = (CAB + lambda CB) d + CB d'), plus the
+    small-signal bandwidth of the estimator: for |e| << eps, d -> dhat is a / (s + a),
+    a = beta + CB rho / eps."""
+    cp, pp = run["meta"]["ctrl_params"], run["meta"]["plant_params"]
+    A = np.asarray(cp["A"], float)
+    B = np.asarray(cp["B"], float).reshape(-1)
+    C = np.asarray(cp["C"], float).reshape(-1)
+    lam, K, gamma = float(cp["lambda"]), float(cp["K"]), float(cp["gamma"])
+    rho, eps, beta = float(cp["rho"]), float(cp["epsilon"]), float(cp["beta"])
+    CB = float(C @ B)
+    CAB = float(C @ A @ B)
+    t = run["t"]
+    a_, w, ph = (float(pp.get(k, 0.0)) for k in ("dAmplitude", "dFrequency", "dPhase"))
+    dd = a_ * w * np.cos(w * t + ph)
+    dp = (CAB + lam * CB) * run["d"] + CB * dd
+    d0, _ = disturbance_bounds(run)
+    a = beta + CB * rho / eps
+    H = a / complex(a, w) if w > 0 else 1.0
+    return {"rho": rho, "d0": d0, "rho_gt_d0": rho > d0,
+            "K": K, "sup_dp": float(np.abs(dp).max()), "K_needed": float(np.abs(dp).max()) + gamma,
+            "K_ok": K > float(np.abs(dp).max()) + gamma,
+            "estimator_bandwidth": a, "d_frequency": w, "gain_at_w": abs(H),
+            "phase_at_w_deg": float(np.degrees(np.angle(H)))}
+
+
 def theorem2(run, windows=None) -> dict:
     band = float(run["meta"]["constants"]["sBand"])
     t = run["t"]
@@ -69,7 +96,12 @@ def theorem2(run, windows=None) -> dict:
     for name in ("shat", "s"):
         a = np.abs(run[name])
         ok = a < band
+        first = np.flatnonzero(ok)
+        T_first = float(t[first[0]]) if first.size else None
+        after = t >= (T_first if T_first is not None else t[-1] + 1)
         out[name] = {
+            "T_first": T_first,                  # first sample inside the band
+            "fraction_inside_after_first": float(ok[after].mean()) if after.any() else 0.0,
             "T_enter": _last_violation(t, ok),   # inside for every later sample
             "max_abs": float(a.max()),
             "max_abs_last_10pct": float(a[_tail(t, 0.1)].max()),

@@ -20,6 +20,7 @@ registers a single dispatcher and routes messages to instances by ``componentEnv
 
 from __future__ import annotations
 
+import collections
 import ctypes
 import itertools
 import math
@@ -70,7 +71,8 @@ def load(path) -> tuple:
 
 # ------------------------------------------------------------------------------------------
 # logger dispatch
-ORPHAN_LOG: list[tuple[str, int, str, str]] = []
+LogRecord = collections.namedtuple("LogRecord", "status category message instance")
+ORPHAN_LOG: list[LogRecord] = []
 _LOGS: dict[int, list] = {}
 _NAMES: dict[str, list] = {}
 
@@ -83,10 +85,8 @@ def _dispatch(env, instanceName, status, category, message):
         target = _LOGS.get(env) if env else None
         if target is None:
             target = _NAMES.get(name)
-        if target is None:
-            ORPHAN_LOG.append((name, int(status), cat, msg))
-        else:
-            target.append((int(status), cat, msg))
+        rec = LogRecord(int(status), cat, msg, name)
+        (ORPHAN_LOG if target is None else target).append(rec)
         if os.environ.get("ETSMC_PRINT_LOG"):
             print(f"[{name}] {STATUS[status] if 0 <= status < 6 else status} {cat}: {msg}")
     except Exception:   # never raise into C
@@ -112,11 +112,20 @@ def make_callbacks(env_key: int) -> fmi2CallbackFunctions:
 
 
 def python_logger_for(target: list):
-    """A logger for fmpy.simulate_fmu(logger=...) that appends (status, category, message)."""
+    """A logger for fmpy.simulate_fmu(logger=...) that appends LogRecords to target."""
     def logger(env, instanceName, status, category, message):
-        target.append((int(status), category.decode("utf-8", "replace") if category else "",
-                       message.decode("utf-8", "replace") if message else ""))
+        def dec(b):
+            return b.decode("utf-8", "replace") if b else ""
+        target.append(LogRecord(int(status), dec(category), dec(message), dec(instanceName)))
     return logger
+
+
+class InstantiateError(RuntimeError):
+    """fmi2Instantiate returned NULL; .log holds what the FMU logged."""
+
+    def __init__(self, msg, log):
+        super().__init__(msg)
+        self.log = log
 
 
 # ------------------------------------------------------------------------------------------
@@ -155,16 +164,24 @@ class Slave:
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.key = next(_COUNTER)
         self.name = instance_name or f"{self.md.coSimulation.modelIdentifier}_{self.key}"
-        self.log: list[tuple[int, str, str]] = []
+        self.log: list[LogRecord] = []
         _LOGS[self.key] = self.log
         _NAMES[self.name] = self.log
         self.callbacks = make_callbacks(self.key)
         self.fmu = FMU2Slave(guid=self.md.guid if guid is None else guid, unzipDirectory=self.unzipdir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=self.name, fmiCallLogger=fmi_call_logger)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
-        self.c = self.fmu.component
         self._freed = False
+        try:
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
+        except Exception as exc:
+            _LOGS.pop(self.key, None)
+            _NAMES.pop(self.name, None)
+            self.fmu.freeLibrary()
+            self._freed = True
+            text = "; ".join(r.message for r in self.log)
+            raise InstantiateError(f"fmi2Instantiate({self.name!r}) failed: {exc}. Log: {text}", self.log) from exc
+        self.c = self.fmu.component
 
     # --- values by name ---------------------------------------------------------------------
     def _typ(self, name):
@@ -218,12 +235,12 @@ class Slave:
     def exit_init(self):
         self.fmu.exitInitializationMode()
 
-    def do_step(self, t, h, no_prior=True):
+    def do_step(self, t, h, no_prior=False):
         self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h,
                         noSetFMUStatePriorToCurrentPoint=no_prior)
 
     def messages(self, min_status=0):
-        return [m for s, c, m in self.log if s >= min_status]
+        return [r.message for r in self.log if r.status >= min_status]
 
     def free(self):
         if not self._freed:
@@ -250,15 +267,19 @@ def _carr(ctype, n):
 
 def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float,
                        coupling: str = "derivative", t0: float = 0.0, ctrl_path=None,
-                       plant_path=None, progress=None, set_stop_time: bool = True) -> dict:
-    """The SPEC section 4 master over the FMUs; records the same arrays as the reference."""
+                       plant_path=None, progress=None, set_stop_time: bool = True,
+                       ctrl_derivatives: bool = False, logging_on: bool = False) -> dict:
+    """The SPEC section 4 master over the FMUs; records the same arrays as the reference.
+    ``logging_on``: instantiate with loggingOn (the log is returned in meta['ctrl_log']).
+    ``ctrl_derivatives``: also pass the plant's output derivatives x'(t), y'(t) (read after
+    u(t) was set on the plant) to the controller with fmi2SetRealInputDerivatives."""
     if coupling not in ("derivative", "hold"):
         raise ValueError("coupling must be 'derivative' or 'hold'")
     wall0 = _time.perf_counter()
     N = int(round(T / h))
     tgrid = t0 + h * np.arange(N + 1)
-    ctrl = Slave(ctrl_path or fmu_path("etsmc"), "controller")
-    plant = Slave(plant_path or fmu_path("lti_plant"), "plant")
+    ctrl = Slave(ctrl_path or fmu_path("etsmc"), "controller", logging_on=logging_on)
+    plant = Slave(plant_path or fmu_path("lti_plant"), "plant", logging_on=logging_on)
     try:
         n = len(np.asarray(plant_params["x0"]).reshape(-1))
         stop = tgrid[-1] if set_stop_time else None
@@ -294,6 +315,9 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
         ec = _carr(fmi2Integer, 1)
         vr_tr = (VR * 1)(ctrl.vr["triggered"])
         tr = _carr(fmi2Boolean, 1)
+        vr_p_der = (VR * (n + 1))(*[plant.vr[s] for s in p_out_names[: n + 1]])
+        order_n1 = (fmi2Integer * (n + 1))(*([1] * (n + 1)))
+        p_der = _carr(fmi2Real, n + 1)
 
         X = np.empty((N + 1, n))
         Y, U, D = np.empty(N + 1), np.empty(N + 1), np.empty(N + 1)
@@ -319,6 +343,11 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
                 break
             t = tgrid[i]
             u0 = pre[0]
+            if ctrl_derivatives:
+                p_u[0] = u0
+                P.fmi2SetReal(pc, vr_p_u, 1, p_u)
+                P.fmi2GetRealOutputDerivatives(pc, vr_p_der, n + 1, order_n1, p_der)
+                Cc.fmi2SetRealInputDerivatives(cc, vr_c_in, n + 1, order_n1, p_der)
             Cc.fmi2DoStep(cc, t, h, 1)
             Cc.fmi2GetReal(cc, vr_post, 5, post)
             Cc.fmi2GetInteger(cc, vr_ec, 1, ec)
@@ -340,6 +369,7 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
         EC[N] = EC[N - 1] if N > 0 else ctrl.get("eventCount")
         OM[N], IET[N], NET[N], ZB[N] = OM[N - 1], IET[N - 1], NET[N - 1], ZB[N - 1]
         consts = dict(zip(["CB", "g", "sBand"], ctrl.get(["CB", "g", "sBand"])))
+        consts.update(normA=float(np.linalg.norm(np.asarray(ctrl_params["A"], float), 2)))
     finally:
         ctrl_log, plant_log = list(ctrl.log), list(plant.log)
         ctrl.free()
@@ -348,13 +378,24 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
     ev_idx = np.concatenate([[0], 1 + np.flatnonzero(np.diff(EC[:N]) > 0)]).astype(np.int64) if N > 0 \
         else np.array([0], np.int64)
     zeno_ev = ZB[ev_idx]
+    # e, dhat, shat as the trigger check sees them: SPEC (6), (8), (9) from the FMU's yhat, u
+    # and the inputs at t_i.  The FMU's own outputs (read after the inputs at t_i were set)
+    # are kept as *_out: they have no direct feedthrough (ModelStructure dependencies="").
+    sx = np.asarray(_sx(ctrl_params))
+    CB = consts["CB"]
+    rho, eps, beta = (float(ctrl_params[k]) for k in ("rho", "epsilon", "beta"))
+    Ef = Y - YH
+    DHf = beta * Ef / CB + rho * Ef / (np.abs(Ef) + eps)
+    SHf = X @ sx + CB * (U + DHf)
     return {
         "t": tgrid, "x": X, "y": Y, "u": U, "d": D,
-        "s": X @ np.asarray(_sx(ctrl_params)) + consts["CB"] * (U + D),
-        "shat": SH, "dhat": DH, "yhat": YH, "e": E, "omega": OM, "triggered": TRIG,
+        "s": X @ sx + CB * (U + D),
+        "shat": SHf, "dhat": DHf, "yhat": YH, "e": Ef,
+        "e_out": E, "dhat_out": DH, "shat_out": SH, "omega": OM, "triggered": TRIG,
         "eventCount": EC, "interEventTime": IET, "nextEventTime": NET, "zenoBound": ZB,
         "event_times": tgrid[ev_idx], "event_zeno": zeno_ev, "event_index": ev_idx,
         "meta": {"source": "fmu", "coupling": coupling, "T": T, "h": h, "N": N,
+                 "ctrl_derivatives": ctrl_derivatives,
                  "mode": ctrl_params.get("trigger"), "wall": _time.perf_counter() - wall0,
                  "ctrl_params": dict(ctrl_params), "plant_params": dict(plant_params),
                  "constants": consts, "ctrl_log": ctrl_log, "plant_log": plant_log},
@@ -387,7 +428,7 @@ def first_divergence(a: np.ndarray, b: np.ndarray, atol: float, rtol: float = 0.
     return int(idx[0]) if idx.size else None
 
 
-def compare_runs(ref: dict, fmu: dict, names=("x", "y", "u", "yhat", "e", "dhat", "shat", "omega")) -> dict:
+def compare_runs(ref: dict, fmu: dict, names=("x", "y", "u", "yhat", "e", "dhat", "shat", "e_out", "dhat_out", "shat_out", "omega")) -> dict:
     """Max abs difference per variable, first divergent event, for reporting."""
     rep = {}
     for k in names:

@@ -23,7 +23,11 @@ Recorded arrays (index i <-> communication point t_i = t0 + i h, i = 0..N):
 =================  =============================================================
 t, x, y, d         plant time, state, output, applied disturbance at t_i
 u, yhat            controller state at t_i (before the step from t_i)
-e, dhat, shat      SPEC (6), (8), (9) from the inputs at t_i and the state at t_i
+e, dhat, shat      SPEC (6), (8), (9) from the inputs at t_i and the state at t_i (what
+                   the trigger check at t_i sees)
+e_out, dhat_out,   the same quantities with the inputs of the step that ended at t_i
+shat_out           (y(t_i-1), x(t_i-1) held): what an FMU whose outputs have no direct
+                   feedthrough reports at t_i
 s                  true sliding variable sx x + CB (u + d) (not available to an FMU)
 omega              held rate in force over [t_i, t_i+1] (after the trigger check at t_i)
 triggered          the trigger check at t_i fired (index 0: the initial sample, True;
@@ -285,7 +289,10 @@ class ReferencePlant:
     cos' = -w sin, 1' = 0.  dIn (held over a step) is added to u.
     """
 
-    def __init__(self, params: dict):
+    def __init__(self, params: dict, transition_scale: float = 1.0):
+        """transition_scale != 1 multiplies the step's transition matrix (sensitivity
+        studies: 1 + 2**-52 is a persistent one-ulp perturbation of every step)."""
+        self.transition_scale = transition_scale
         self.A = np.array(params["A"], float)
         self.B = np.array(params["B"], float).reshape(-1)
         self.C = np.array(params["C"], float).reshape(-1)
@@ -319,7 +326,7 @@ class ReferencePlant:
     def transition(self, h: float) -> np.ndarray:
         P = self._cache.get(h)
         if P is None:
-            P = expm(self.augmented_matrix() * h)[: self.n, :]
+            P = expm(self.augmented_matrix() * h)[: self.n, :] * self.transition_scale
             self._cache[h] = P
         return P
 
@@ -352,14 +359,19 @@ class ReferencePlant:
 
 def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float,
                        coupling: str = "derivative", t0: float = 0.0, method: str = "LSODA",
-                       progress=None) -> dict:
-    """Run the SPEC section 4 master over [t0, t0+T] with N = round(T/h) steps of size h."""
+                       progress=None, transition_scale: float = 1.0,
+                       ctrl_derivatives: bool = False) -> dict:
+    """Run the SPEC section 4 master over [t0, t0+T] with N = round(T/h) steps of size h.
+    ``transition_scale``: see :class:`ReferencePlant` (1.0: the exact plant).
+    ``ctrl_derivatives``: beyond SPEC 4, the master also hands the controller the plant's
+    output derivatives x'(t), y'(t) (with u(t) applied) as first-order input derivatives, so
+    that the estimator sees x and y extrapolated over the step instead of held."""
     if coupling not in ("derivative", "hold"):
         raise ValueError("coupling must be 'derivative' or 'hold'")
     wall0 = _time.perf_counter()
     N = int(round(T / h))
     ctrl = ReferenceController(ctrl_params, method=method)
-    plant = ReferencePlant(plant_params)
+    plant = ReferencePlant(plant_params, transition_scale)
     plant.initialize(t0)
     c = ctrl.c
     n = plant.n
@@ -367,12 +379,15 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
     X = np.empty((N + 1, n))
     Y, U, D, S = (np.empty(N + 1) for _ in range(4))
     SH, DH, YH, E, OM, IET, NET, ZB = (np.empty(N + 1) for _ in range(8))
+    EO, DHO, SHO = (np.empty(N + 1) for _ in range(3))
     TRIG = np.zeros(N + 1, bool)
     EC = np.zeros(N + 1, np.int64)
 
     x = plant.x.copy()
     y = plant.y
     ctrl.initialize(t0, x, y)
+    out0 = ctrl.outputs(x, y)
+    EO[0], DHO[0], SHO[0] = out0["e"], out0["dhat"], out0["shat"]
     derivative = coupling == "derivative"
     sx, CB = c.sx, c.CB
     for i in range(N + 1):
@@ -388,10 +403,16 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
         if i == N:
             break
         u0 = ctrl.u
-        ctrl.do_step(ti, h, x, y)
+        if ctrl_derivatives:
+            xd, yd = plant.derivatives(ti, u0, 0.0)
+            ctrl.do_step(ti, h, x, y, xd, yd)
+        else:
+            ctrl.do_step(ti, h, x, y)
         u1 = ctrl.u
         TRIG[i] = ctrl.triggered
         EC[i] = ctrl.eventCount
+        oo = ctrl.outputs(x, y)
+        EO[i + 1], DHO[i + 1], SHO[i + 1] = oo["e"], oo["dhat"], oo["shat"]
         OM[i], IET[i], NET[i], ZB[i] = ctrl.omega, ctrl.interEventTime, ctrl.nextEventTime, ctrl.zenoBound
         plant.do_step(ti, h, u0, (u1 - u0) / h if derivative else 0.0)
         x = plant.x
@@ -404,11 +425,12 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
     ev_t = np.array(ctrl.event_times)
     return {
         "t": t, "x": X, "y": Y, "u": U, "d": D, "s": S, "shat": SH, "dhat": DH, "yhat": YH, "e": E,
-        "omega": OM, "triggered": TRIG, "eventCount": EC, "interEventTime": IET,
+        "e_out": EO, "dhat_out": DHO, "shat_out": SHO, "omega": OM, "triggered": TRIG, "eventCount": EC, "interEventTime": IET,
         "nextEventTime": NET, "zenoBound": ZB,
         "event_times": ev_t, "event_zeno": np.array(ctrl.event_zeno),
         "event_index": np.rint((ev_t - t0) / h).astype(np.int64),
         "meta": {"source": "reference", "coupling": coupling, "T": T, "h": h, "N": N,
+                 "ctrl_derivatives": ctrl_derivatives,
                  "mode": c.mode, "wall": _time.perf_counter() - wall0,
                  "ctrl_params": dict(ctrl_params), "plant_params": dict(plant_params),
                  "constants": {"CB": c.CB, "g": c.g, "sBand": c.sBand, "normA": c.normA,
@@ -418,12 +440,14 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
 
 def run_coupled(example: str = "va", mode: str = "estimateSampling", coupling: str = "derivative",
                 T: float | None = None, h: float | None = None, overrides: dict | None = None,
-                method: str = "LSODA", progress=None) -> dict:
+                method: str = "LSODA", progress=None, transition_scale: float = 1.0,
+                ctrl_derivatives: bool = False) -> dict:
     """Reference run of an example (see :mod:`etsmc_tools.examples`); same signature as
     :func:`etsmc_tools.master.run_coupled`."""
     ctrl, plant, T0, h0 = example_params(example, mode, overrides)
     res = run_coupled_params(ctrl, plant, T0 if T is None else T, h0 if h is None else h,
-                             coupling, method=method, progress=progress)
+                             coupling, method=method, progress=progress,
+                             transition_scale=transition_scale, ctrl_derivatives=ctrl_derivatives)
     res["meta"]["example"] = example
     return res
 

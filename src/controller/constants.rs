@@ -63,6 +63,20 @@ impl Constants {
         let g = norm_a * norm_a + p.lambda.abs() * norm_a;
         let rho1_gain = norm_a + p.lambda.abs() * norm_c;
         let beta1 = p.gamma / norm_a;
+        let derived_finite = [cb, ku, norm_a, norm_c, g, rho1_gain, beta1]
+            .iter()
+            .chain(ca.iter())
+            .chain(kx.iter())
+            .chain(sx.iter())
+            .all(|v| v.is_finite());
+        if !derived_finite {
+            return Err(ParameterError::new(
+                "A",
+                format!(
+                    "the constants of SPEC 1 (C A, C A A + lambda C A, ||A||, g = {g}, ...) overflow: A, B, C or lambda are too large"
+                ),
+            ));
+        }
         Ok(Self {
             cb,
             ca,

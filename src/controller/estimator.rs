@@ -121,6 +121,10 @@ fn solve_stage(
     let scale = 1.0 + dtg * ode.beta;
     let w = dtg * ode.cb_rho.abs();
     let (mut lo, mut hi) = ((big_r - w) / scale, (big_r + w) / scale);
+    if !(lo.is_finite() && hi.is_finite()) {
+        // Overflow (e.g. a sub-normal dt with huge forcing): reject, never panic in clamp.
+        return None;
+    }
     let monotone = ode.cb_rho >= 0.0;
     let mut x = guess.clamp(lo.min(hi), hi.max(lo));
     if !monotone {
@@ -174,7 +178,9 @@ pub fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) ->
             known += dt * A[i][j] * f[j];
         }
         let r = ode.p + ode.q * (tau + C[i] * dt);
-        stage = solve_stage(ode, known, dtg, r, stage, stage_tol)?;
+        // Predictor: the previous stage's derivative carried over (one Newton step fewer).
+        let guess = if i == 0 { e } else { known + dtg * f[i - 1] };
+        stage = solve_stage(ode, known, dtg, r, guess, stage_tol)?;
         f[i] = (stage - known) / dtg;
         magnitude = magnitude.max(known.abs()).max(stage.abs());
     }

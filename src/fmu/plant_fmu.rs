@@ -227,11 +227,7 @@ impl Model for PlantFmu {
     fn output_derivative(&self, slot: PlantSlot, _order: i32) -> ModelResult<f64> {
         let plant = self.plant.as_ref().ok_or("the plant is not initialized")?;
         match slot {
-            PlantSlot::X(i) => {
-                let mut all = vec![0.0; plant.n()];
-                plant.x_dot_into(self.time, self.u_now, self.d_in, &mut all);
-                Ok(all[i])
-            }
+            PlantSlot::X(i) => Ok(plant.x_dot_component(self.time, self.u_now, self.d_in, i)),
             PlantSlot::Y => Ok(plant.y_dot(self.time, self.u_now, self.d_in)),
             _ => Err("only x and y have output derivatives".into()),
         }

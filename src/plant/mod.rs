@@ -129,15 +129,20 @@ impl Plant {
             self.x.len(),
             "x_dot_into: output length must be n"
         );
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.x_dot_component(t, u, d_in, i);
+        }
+    }
+
+    /// Component `i` of `x' = A x + B (u + d(t))` (O(n), no allocation).
+    pub fn x_dot_component(&self, t: f64, u: f64, d_in: f64, i: usize) -> f64 {
         let f = u + self.disturbance(t, d_in);
         let a = &self.params.a;
-        for (i, o) in out.iter_mut().enumerate() {
-            let mut acc = self.params.b[i] * f;
-            for (j, xj) in self.x.iter().enumerate() {
-                acc += a[(i, j)] * xj;
-            }
-            *o = acc;
+        let mut acc = self.params.b[i] * f;
+        for (j, xj) in self.x.iter().enumerate() {
+            acc += a[(i, j)] * xj;
         }
+        acc
     }
 
     /// `y' = C A x + C B (u + d(t))` at the current state.

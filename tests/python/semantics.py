@@ -138,3 +138,88 @@ def check_all(run):
     skipped = check_trigger_rule(run)
     check_zeno_and_next(run)
     return skipped
+
+
+# ---------------------------------------------------------------------------------------------
+# FMU-vs-reference tolerances, derived from the error sources (not fitted):
+#  * x, y: both sides step the plant exactly (augmented expm); only rounding accumulates:
+#    measured <= 2e-14 over the 30 000 steps of V-A, bound 1e-11 * scale.
+#  * u, omega: u integrates a held rate that changes only at (identical) events; rounding
+#    only: measured <= 2e-14 * max|u| in V-A, bound 1e-11 * scale.
+#  * yhat, e: the FMU integrates the estimator to estimatorTolerance (1e-10 local, in units
+#    of y); local errors add up over the estimator's time constant 1/(beta + CB rho/eps)
+#    (about 320 steps in V-A): measured 1.6e-9, bound 1000 * estimatorTolerance.
+#    The run converges to the reference as estimatorTolerance shrinks (1e-14 -> 8e-13).
+#  * dhat = beta e/CB + nu(e): amplifies e errors by at most beta/|CB| + rho/eps.
+#  * shat = sx x + CB (u + dhat): |CB| * tol(dhat) + the u part.
+def tolerances(run) -> dict:
+    cp = run["meta"]["ctrl_params"]
+    c = ControllerConstants(cp)
+    tol_e = 1000.0 * float(cp["estimatorTolerance"])
+    tol_dhat = (abs(c.beta / c.CB) + c.rho / c.eps) * tol_e
+    su = float(np.abs(run["u"]).max())
+    return {
+        "x": 1e-11 * max(1.0, float(np.abs(run["x"]).max())),
+        "y": 1e-11 * max(1.0, float(np.abs(run["y"]).max())),
+        "u": 1e-11 * max(1.0, su),
+        "omega": 1e-11 * max(1.0, float(np.abs(run["omega"]).max())),
+        "yhat": tol_e, "e": tol_e,
+        "dhat": tol_dhat,
+        "shat": abs(c.CB) * tol_dhat + 1e-11 * abs(c.CB) * max(1.0, su),
+    }
+
+
+def sensitivity_tolerances(ref, perturbed, factor=10.0) -> dict:
+    """tolerances(ref) widened to `factor` x the difference between the reference and the
+    reference with a persistent one-ulp perturbation of every plant step (a lightly damped
+    loop such as V-B amplifies rounding; the FMU cannot be asked to beat that)."""
+    tol = tolerances(ref)
+    for k in tol:
+        d = np.abs(np.asarray(ref[k]) - np.asarray(perturbed[k])).max()
+        tol[k] = max(tol[k], factor * float(d))
+    return tol
+
+
+def compare(ref, fmu, tol=None, names=("x", "y", "u", "omega", "yhat", "e", "dhat", "shat")):
+    """list of human-readable violations (empty when the runs agree)."""
+    tol = tol or tolerances(ref)
+    bad = []
+    for k in names:
+        d = np.abs(np.asarray(fmu[k]) - np.asarray(ref[k]))
+        if d.ndim > 1:
+            d = d.max(axis=1)
+        over = np.flatnonzero(d > tol[k])
+        if over.size:
+            i = over[0]
+            bad.append(f"{k}: first |fmu-ref| > {tol[k]:.3g} at t={ref['t'][i]:.4f} "
+                       f"(fmu {np.asarray(fmu[k])[i]!r}, ref {np.asarray(ref[k])[i]!r}); max {d.max():.3g} "
+                       f"at t={ref['t'][int(np.argmax(d))]:.4f}")
+    return bad
+
+
+def event_mismatch(ref, fmu):
+    """None when both runs have the same event times (to 1e-6 h), else a description."""
+    er, ef = np.asarray(ref["event_times"]), np.asarray(fmu["event_times"])
+    h = ref["meta"]["h"]
+    m = min(er.size, ef.size)
+    diff = np.flatnonzero(np.abs(er[:m] - ef[:m]) > 1e-6 * h)
+    if er.size == ef.size and diff.size == 0:
+        return None
+    j = int(diff[0]) if diff.size else m
+    return (f"event counts ref {er.size} fmu {ef.size}; first differing event #{j + 1}: "
+            f"ref t={er[j] if j < er.size else None} fmu t={ef[j] if j < ef.size else None}")
+
+
+def rule_margin(run, i):
+    """distance of the trigger quantity from its threshold at check i (in the rule's units)."""
+    c = ControllerConstants(run["meta"]["ctrl_params"])
+    idx = np.asarray(run["event_index"])
+    k = int(idx[idx < i].max())
+    t, y, yhat = run["t"], run["y"], run["yhat"]
+    if c.mode == "outputSampling":
+        return abs(c.g * abs(y[i] - y[k]) - c.gamma)
+    if c.mode == "estimateSampling":
+        return abs(c.g * abs(y[i] - yhat[k]) - c.gamma)
+    if c.mode == "intermittent":
+        return abs(t[i] - (t[k] + max(c.theta * abs(yhat[k]) / c.c_k(y[k]), c.tauMin)))
+    return abs((t[i] - t[k]) - c.samplePeriod)

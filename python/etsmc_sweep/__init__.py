@@ -1,0 +1,11 @@
+"""Parameter sweeps of the ETSMC FMUs on Dask distributed (``scripts/sweep STUDY.toml``).
+
+Modules
+-------
+study    study files (TOML): example, horizon, coupling, grid / seeded random points, ids
+runner   the worker side: one coupled FMU run per point, FMUs cached per worker process
+store    the crash-safe, append-only results table (resume without loss or repetition)
+report   Pareto fronts, the events vs integral-of-y^2 PNG, the summary
+cli      the command line (``python -m etsmc_sweep``)
+bench    ``python -m etsmc_sweep.bench``: fmi2Reset against re-instantiation per point
+"""

@@ -1,0 +1,203 @@
+"""``scripts/sweep STUDY.toml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume]``
+
+Runs every point of a study (see :mod:`etsmc_sweep.study`) as one Dask task: by default on
+an embedded ``LocalCluster`` (worker processes, one thread each, one per core), or on an
+existing cluster given by ``--scheduler tcp://HOST:PORT`` (its workers need this package and
+``etsmc_tools`` importable and the FMU files at the same paths).  Results are written to
+``DIR/results.csv`` as they arrive (``as_completed``), one fsync-ed row per point; an
+interrupted sweep continues with ``--resume``.  At the end: ``DIR/pareto.png`` (events
+against the integral of y^2 per trigger mode, Pareto fronts marked) and ``DIR/summary.txt``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import shutil
+import signal
+import sys
+import time
+
+from etsmc_tools import master
+
+from . import report
+from .runner import FMUCachePlugin, run_point
+from .store import TAIL_COLUMNS, ResultStore, StoreError, read_table
+from .study import Study, StudyError
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(prog="scripts/sweep", description=__doc__.split("\n\n")[1],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("study", help="study file (TOML)")
+    ap.add_argument("--out", help="output directory (default out/sweeps/<study name>)")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="LocalCluster worker processes (default: one per core)")
+    ap.add_argument("--scheduler", help="address of an existing Dask scheduler to use instead")
+    ap.add_argument("--resume", action="store_true",
+                    help="continue the table in --out: run only the points not in it yet")
+    ap.add_argument("--limit", type=int, default=None,
+                    help="run only the first N points of the study (a subset; same ids)")
+    ap.add_argument("--dist", default=None,
+                    help="directory of etsmc.fmu and lti_plant.fmu (default $ETSMC_DIST or dist/)")
+    ap.add_argument("--reuse", choices=("reset", "instantiate"), default="reset",
+                    help="between points: fmi2Reset the cached instances (default) or make new ones")
+    ap.add_argument("--png", action="append", default=[],
+                    help="also copy the Pareto PNG here (repeatable)")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return ap.parse_args(argv)
+
+
+def _fmu_paths(args):
+    if args.dist:
+        d = pathlib.Path(args.dist)
+        return (d / "etsmc.fmu").resolve(), (d / "lti_plant.fmu").resolve()
+    return master.fmu_path("etsmc").resolve(), master.fmu_path("lti_plant").resolve()
+
+
+def _sigterm(signum, frame):
+    raise KeyboardInterrupt
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        study = Study.load(args.study)
+    except (OSError, StudyError) as exc:
+        print(f"sweep: {exc}", file=sys.stderr)
+        return 2
+    ctrl_path, plant_path = _fmu_paths(args)
+    for p in (ctrl_path, plant_path):
+        if not p.is_file():
+            print(f"sweep: FMU {p} is missing (build: cargo run --release -q -p packaging -- "
+                  f"--out dist)", file=sys.stderr)
+            return 2
+    points = study.points()
+    if args.limit is not None:
+        points = points[: max(args.limit, 0)]
+    out = pathlib.Path(args.out or pathlib.Path("out") / "sweeps" / study.name)
+    param_cols = list(study.swept) + [k for k in study.fixed if k not in study.swept]
+    columns = ["id"] + param_cols + study.metrics + TAIL_COLUMNS
+    try:
+        store = ResultStore(out, columns, resume=args.resume)
+    except StoreError as exc:
+        print(f"sweep: {exc}", file=sys.stderr)
+        return 2
+    info = store.info
+    if info["torn_bytes"] or info["bad_lines"] or info["duplicates"]:
+        print(f"sweep: resume: dropped a torn last line of {info['torn_bytes']} bytes, "
+              f"{info['bad_lines']} unreadable and {info['duplicates']} duplicate rows",
+              file=sys.stderr)
+    (out / "study.toml").write_bytes(pathlib.Path(args.study).read_bytes())
+    todo = [p for p in points if p["id"] not in store.done]
+    default_mode = "estimateSampling" if "controller.trigger" not in study.fixed \
+        else study.fixed["controller.trigger"]
+    print(f"sweep {study.name}: {len(points)} points ({len(points) - len(todo)} already in "
+          f"{store.path}), example {study.example}, T = {study.T:g} s, h = {study.h:g} s, "
+          f"coupling {study.coupling}", flush=True)
+
+    settings = dict(study.settings, ctrl_path=str(ctrl_path), plant_path=str(plant_path),
+                    reuse=args.reuse)
+    old_term = signal.signal(signal.SIGTERM, _sigterm)
+    cluster = client = None
+    futures = []
+    interrupted = False
+    t_start = time.perf_counter()
+    t_cluster = 0.0
+    submitted = set()
+    try:
+        if todo:
+            from distributed import Client, LocalCluster, as_completed
+            if args.scheduler:
+                client = Client(args.scheduler)
+            else:
+                n = args.workers or os.cpu_count() or 1
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, host="127.0.0.1",
+                                       silence_logs=40)
+                client = Client(cluster)
+            client.register_plugin(FMUCachePlugin(str(ctrl_path), str(plant_path)))
+            nworkers = len(client.scheduler_info(n_workers=-1)["workers"])
+            t_cluster = time.perf_counter() - t_start
+            print(f"cluster: {client.scheduler.address}, {nworkers} workers "
+                  f"(ready in {t_cluster:.1f} s)", flush=True)
+            byid = {p["id"]: p for p in todo}
+            t_run = time.perf_counter()
+            futures = [client.submit(run_point, {"id": p["id"], "overrides": p["overrides"]},
+                                     settings, key=f"etsmc-point-{p['id']}", pure=False)
+                       for p in todo]
+            bar = None
+            if not args.no_progress:
+                from tqdm import tqdm
+                bar = tqdm(total=len(points), initial=len(points) - len(todo), unit="pt",
+                           dynamic_ncols=True, smoothing=0.05)
+            n_err = 0
+            for fut in as_completed(futures):
+                pid = fut.key.rsplit("-", 1)[-1]
+                try:
+                    row = fut.result()
+                except Exception as exc:   # e.g. KilledWorker: the point crashed its worker
+                    row = {"id": pid, "status": "error", "wall": float("nan"),
+                           "cpu": float("nan"), "worker": "",
+                           "error": f"{type(exc).__name__}: {exc}"}
+                fut.release()
+                row.update(byid[pid]["params"])
+                store.append(row)
+                submitted.add(pid)
+                n_err += row["status"] != "ok"
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix(failed=n_err, refresh=False)
+            if bar is not None:
+                bar.close()
+            t_sweep = time.perf_counter() - t_run
+        else:
+            t_sweep = 0.0
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+        store.close()
+        if client is not None:
+            try:
+                if futures:
+                    client.cancel(futures)
+                client.close(timeout=10)
+            except Exception:
+                pass
+        if cluster is not None:
+            try:
+                cluster.close(timeout=10)
+            except Exception:
+                pass
+    wall = time.perf_counter() - t_start
+    if interrupted:
+        print(f"\nsweep: interrupted; {len(submitted)} points written this run, "
+              f"{len(store.done)} in {store.path}. Continue with --resume.", file=sys.stderr)
+        return 130
+
+    header, rows, _ = read_table(store.path)
+    ids = {p["id"] for p in points}
+    png = out / "pareto.png"
+    made = report.pareto_png([r for r in rows if r["id"] in ids], png,
+                             f"{study.name}: example {study.example}, T = {study.T:g} s, "
+                             f"h = {study.h:g} s, {study.coupling} coupling", default_mode)
+    for extra in args.png:
+        if made:
+            pathlib.Path(extra).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(png, extra)
+    lines = report.summary_lines(rows, ids, study.swept, default_mode, wall_s=wall,
+                                 submitted=submitted)
+    if todo:
+        lines.insert(1, f"workers: {nworkers}; cluster start {t_cluster:.1f} s, points "
+                        f"{t_sweep:.1f} s ({t_sweep / max(len(todo), 1):.3f} s/point)")
+    lines.append(f"results: {store.path}" + (f"; plot: {png}" if made else ""))
+    text = "\n".join(lines)
+    print(text)
+    (out / "summary.txt").write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,137 @@
+"""The results table: an append-only CSV, one physical line per finished point.
+
+Crash safety: a row is formatted completely in memory and written with ONE ``os.write`` on
+an ``O_APPEND`` descriptor, then ``fsync``-ed, before the next result is taken; the error
+message is folded to one line, so every complete line is one complete row.  What a crash
+can leave is therefore at most a torn LAST line (no final newline).  Reading ignores it;
+opening for ``--resume`` cuts it off (so the point is run again, once).  A complete line
+that does not parse (wrong number of fields, no id) is ignored and reported as well.  Each
+point's id is a hash of its parameters (``study.point_id``), so resuming submits exactly
+the ids not yet in the table.  A lock file keeps two sweeps from writing one table.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import io
+import math
+import os
+import pathlib
+
+TAIL_COLUMNS = ["status", "error", "wall", "cpu", "worker"]
+
+
+class StoreError(RuntimeError):
+    pass
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("nan" if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, list):
+        return repr(v)
+    if v is None:
+        return ""
+    return " ".join(str(v).split())   # one physical line
+
+
+def read_table(path) -> tuple[list[str] | None, list[dict], dict]:
+    """(header, rows, info) of a table; info: torn_bytes, bad_lines, duplicates, valid_end."""
+    path = pathlib.Path(path)
+    info = {"torn_bytes": 0, "bad_lines": 0, "duplicates": 0, "valid_end": 0}
+    if not path.exists():
+        return None, [], info
+    data = path.read_bytes()
+    end = data.rfind(b"\n") + 1          # everything after the last newline is a torn row
+    info["torn_bytes"] = len(data) - end
+    info["valid_end"] = end
+    lines = data[:end].decode("utf-8", "replace").splitlines()
+    if not lines:
+        return None, [], info
+    header = next(csv.reader([lines[0]]))
+    rows, seen = [], set()
+    for line in lines[1:]:
+        try:
+            fields = next(csv.reader([line]))
+        except (csv.Error, StopIteration):
+            info["bad_lines"] += 1
+            continue
+        if len(fields) != len(header) or not fields[0]:
+            info["bad_lines"] += 1
+            continue
+        row = dict(zip(header, fields))
+        if row.get("status") not in ("ok", "error"):
+            info["bad_lines"] += 1
+            continue
+        if row["id"] in seen:
+            info["duplicates"] += 1
+            continue
+        seen.add(row["id"])
+        rows.append(row)
+    return header, rows, info
+
+
+class ResultStore:
+    def __init__(self, directory, columns: list[str], resume: bool = False):
+        self.dir = pathlib.Path(directory)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.path = self.dir / "results.csv"
+        self.columns = list(columns)
+        self._lock = open(self.dir / ".lock", "w")
+        try:
+            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._lock.close()
+            raise StoreError(f"{self.dir}: another sweep is writing this table") from None
+        self.info = {"torn_bytes": 0, "bad_lines": 0, "duplicates": 0}
+        self.done: dict[str, dict] = {}
+        if self.path.exists() and self.path.stat().st_size > 0:
+            if not resume:
+                self.close()
+                raise StoreError(f"{self.path} exists: pass --resume to continue it, "
+                                 f"or choose another --out")
+            header, rows, info = read_table(self.path)
+            self.info = info
+            if header is not None and header != self.columns:
+                self.close()
+                raise StoreError(f"{self.path}: its columns {header} are not this study's "
+                                 f"{self.columns}")
+            if info["torn_bytes"]:
+                with open(self.path, "r+b") as f:     # cut the torn last line off
+                    f.truncate(info["valid_end"])
+                    os.fsync(f.fileno())
+            self.done = {r["id"]: r for r in rows}
+        self.fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        if os.fstat(self.fd).st_size == 0:
+            self._write(self.columns)
+
+    def _write(self, values):
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow([_fmt(v) for v in values])
+        os.write(self.fd, buf.getvalue().encode("utf-8"))
+        os.fsync(self.fd)
+
+    def append(self, row: dict):
+        if row["id"] in self.done:        # never write a point twice
+            return False
+        self._write([row.get(c, "") for c in self.columns])
+        self.done[row["id"]] = {c: _fmt(row.get(c, "")) for c in self.columns}
+        return True
+
+    def close(self):
+        if getattr(self, "fd", None) is not None:
+            os.close(self.fd)
+            self.fd = None
+        if self._lock is not None:
+            try:
+                fcntl.flock(self._lock, fcntl.LOCK_UN)
+            finally:
+                self._lock.close()
+                self._lock = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

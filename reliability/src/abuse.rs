@@ -1,0 +1,1464 @@
+//! The abuse harness: random call sequences with random (often invalid) arguments over
+//! both libraries, checked against a shadow of the FMI 2.0 state machine (SPEC section 9).
+//!
+//! Null pointers are passed only where fmi2-export/src/ffi.rs documents that they are
+//! handled: a null component, null arrays with a non-zero count, null state pointers. A
+//! component of the *other* library is also passed (ffi.rs: the tag check rejects it).
+
+use std::collections::BTreeMap;
+use std::ptr;
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+use crate::fmi2::*;
+use crate::{ERROR, FATAL, Inst, InstOpts, OK, Which, lib, status_name};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shadow {
+    Instantiated,
+    Init,
+    StepComplete,
+    Terminated,
+    Error,
+    /// After restoring a state whose content the harness does not know (a blob mutated
+    /// with a recomputed CRC that the FMU accepted).
+    Unknown,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Rule {
+    Allowed,
+    Forbidden,
+    DontCare,
+}
+
+/// SPEC section 9, written from the SPEC (not from state_machine.rs).
+fn rule(call: &str, s: Shadow) -> Rule {
+    use Rule::*;
+    use Shadow::*;
+    if s == Unknown {
+        return DontCare;
+    }
+    let yes = |b: bool| if b { Allowed } else { Forbidden };
+    match call {
+        "fmi2SetDebugLogging" => Allowed,
+        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => yes(s == Instantiated),
+        "fmi2ExitInitializationMode" => yes(s == Init),
+        "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => {
+            yes(matches!(s, Instantiated | Init | StepComplete))
+        }
+        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => {
+            yes(matches!(s, Init | StepComplete | Terminated | Error))
+        }
+        "fmi2SetRealInputDerivatives" => yes(matches!(s, Instantiated | Init | StepComplete)),
+        "fmi2GetRealOutputDerivatives" => match s {
+            StepComplete | Terminated => Allowed,
+            Error => DontCare,
+            _ => Forbidden,
+        },
+        "fmi2DoStep" => yes(s == StepComplete),
+        "fmi2Terminate" => yes(s == StepComplete),
+        "fmi2Reset"
+        | "fmi2GetFMUstate"
+        | "fmi2SetFMUstate"
+        | "fmi2FreeFMUstate"
+        | "fmi2SerializedFMUstateSize"
+        | "fmi2SerializeFMUstate"
+        | "fmi2DeSerializeFMUstate" => Allowed,
+        "fmi2CancelStep" | "fmi2GetDirectionalDerivative" => Forbidden,
+        _ => DontCare,
+    }
+}
+
+struct Tracked {
+    dead: bool,
+    inst: Inst,
+    shadow: Shadow,
+    time: f64,
+    stop: Option<f64>,
+}
+
+#[derive(Clone)]
+struct Saved {
+    which: Which,
+    ptr: fmi2FMUstate,
+    shadow: Shadow,
+    time: f64,
+    stop: Option<f64>,
+}
+
+#[derive(Clone)]
+struct Blob {
+    which: Which,
+    bytes: Vec<u8>,
+    shadow: Shadow,
+    time: f64,
+    stop: Option<f64>,
+}
+
+/// What the harness found.
+#[derive(Default, Debug)]
+pub struct Report {
+    pub sequences: u64,
+    pub calls: u64,
+    pub instances_created: u64,
+    pub max_live_instances: usize,
+    /// function -> status name -> count
+    pub histogram: BTreeMap<&'static str, BTreeMap<&'static str, u64>>,
+    pub violations: Vec<String>,
+    pub violation_count: u64,
+    pub fatal: u64,
+    pub messages_logged: u64,
+}
+
+impl Report {
+    pub fn print(&self) {
+        println!("sequences: {}", self.sequences);
+        println!("calls: {}", self.calls);
+        println!(
+            "instances created: {}, max live at once: {}",
+            self.instances_created, self.max_live_instances
+        );
+        println!("messages logged: {}", self.messages_logged);
+        println!("status histogram per function:");
+        for (f, h) in &self.histogram {
+            let cells: Vec<String> = h.iter().map(|(s, n)| format!("{s}={n}")).collect();
+            println!("  {f:<32} {}", cells.join(" "));
+        }
+        println!("invariant violations: {}", self.violation_count);
+        for v in &self.violations {
+            println!("  VIOLATION: {v}");
+        }
+        println!("fatal (caught panics): {}", self.fatal);
+        println!("crashes: 0");
+    }
+}
+
+const MAX_LIVE: usize = 12;
+
+pub struct Harness {
+    rng: StdRng,
+    live: Vec<Tracked>,
+    saved: Vec<Saved>,
+    freed: Vec<(Which, usize)>,
+    blobs: Vec<Blob>,
+    pub report: Report,
+    seq: u64,
+    /// Leave out h = 5e-324 (the known estimator panic), to see what else is found.
+    pub exclude_tiny_h: bool,
+}
+
+fn real_value(rng: &mut StdRng) -> f64 {
+    match rng.gen_range(0..20) {
+        0 => f64::NAN,
+        1 => f64::INFINITY,
+        2 => f64::NEG_INFINITY,
+        3 => f64::MAX,
+        4 => -f64::MAX,
+        5 => 1e300,
+        6 => 5e-324,
+        7 => -0.0,
+        8 => 0.0,
+        9 => 1e-300,
+        10 => -1.0,
+        _ => rng.gen_range(-5.0..5.0),
+    }
+}
+
+impl Harness {
+    pub fn new(seed: u64) -> Harness {
+        Harness {
+            rng: StdRng::seed_from_u64(seed),
+            live: Vec::new(),
+            saved: Vec::new(),
+            freed: Vec::new(),
+            blobs: Vec::new(),
+            report: Report::default(),
+            seq: 0,
+            exclude_tiny_h: false,
+        }
+    }
+
+    fn violation(&mut self, msg: String) {
+        self.report.violation_count += 1;
+        if self.report.violations.len() < 40 {
+            self.report
+                .violations
+                .push(format!("seq {}: {msg}", self.seq));
+        }
+    }
+
+    /// Records a status; checks R1 (never Fatal/Pending/invalid) and returns it.
+    fn rec(&mut self, f: &'static str, s: fmi2Status) -> fmi2Status {
+        self.report.calls += 1;
+        *self
+            .report
+            .histogram
+            .entry(f)
+            .or_default()
+            .entry(status_name(s))
+            .or_default() += 1;
+        if s == FATAL {
+            self.report.fatal += 1;
+            self.violation(format!("{f} returned fmi2Fatal (a caught panic)"));
+        } else if s > FATAL {
+            self.violation(format!("{f} returned status {s}"));
+        }
+        s
+    }
+
+    /// Records a call on live instance `i`, checks the state rule and the expected error,
+    /// and updates the shadow (Error on fmi2Error; `on_ok` otherwise).
+    fn post(
+        &mut self,
+        i: usize,
+        f: &'static str,
+        s: fmi2Status,
+        expect_error: bool,
+        on_ok: impl FnOnce(&mut Tracked),
+    ) {
+        self.rec(f, s);
+        if s == FATAL {
+            let m = self.live[i].inst.last_message();
+            self.violation(format!("{f}: fatal message: {m}"));
+        }
+        self.live[i].inst.clear_messages();
+        let shadow = self.live[i].shadow;
+        let r = rule(f, shadow);
+        if r == Rule::Forbidden && s != ERROR {
+            let m = self.live[i].inst.last_message();
+            self.violation(format!(
+                "{f} in state {shadow:?} returned {} (must be Error) [{m}]",
+                status_name(s)
+            ));
+        }
+        if expect_error && s != ERROR && r != Rule::Forbidden && shadow != Shadow::Unknown {
+            self.violation(format!(
+                "{f} with an invalid argument in state {shadow:?} returned {}",
+                status_name(s)
+            ));
+        }
+        if s == ERROR {
+            self.live[i].shadow = Shadow::Error;
+        } else if s == FATAL {
+            // Only freeing is left (recorded as a violation by `rec`).
+            self.live[i].shadow = Shadow::Unknown;
+            self.live[i].dead = true;
+        } else if s == OK || s == crate::WARNING {
+            on_ok(&mut self.live[i]);
+        }
+    }
+
+    fn which(&mut self) -> Which {
+        if self.rng.gen_bool(0.5) {
+            Which::Etsmc
+        } else {
+            Which::Plant
+        }
+    }
+
+    fn create(&mut self) {
+        if self.live.len() >= MAX_LIVE {
+            return;
+        }
+        let which = self.which();
+        let l = lib(which);
+        let mut bad = false;
+        let guid;
+        let mut fmu_type = fmi2Type_fmi2CoSimulation;
+        let name = format!(
+            "abuse-{}-{}",
+            which.identifier(),
+            self.report.instances_created
+        );
+        match self.rng.gen_range(0..10) {
+            0 => {
+                guid = "{00000000-bad-guid}".to_string();
+                bad = true;
+            }
+            1 => {
+                guid = lib(which.other()).md.guid.clone();
+                bad = true;
+            }
+            2 => {
+                guid = l.md.guid.clone();
+                fmu_type = if self.rng.gen_bool(0.5) {
+                    fmi2Type_fmi2ModelExchange
+                } else {
+                    7
+                };
+                bad = true;
+            }
+            _ => guid = l.md.guid.clone(),
+        }
+        let logging_on = self.rng.gen_bool(0.3);
+        let r = Inst::instantiate_with(
+            which,
+            InstOpts {
+                name: &name,
+                guid: Some(&guid),
+                fmu_type,
+                logging_on,
+                keep_messages: true,
+            },
+        );
+        self.report.calls += 1;
+        let h = self.report.histogram.entry("fmi2Instantiate").or_default();
+        match r {
+            Ok(inst) => {
+                *h.entry("non-NULL").or_default() += 1;
+                if bad {
+                    self.violation(format!("fmi2Instantiate with a bad GUID/fmuType returned an instance ({guid}, {fmu_type})"));
+                }
+                self.report.instances_created += 1;
+                self.live.push(Tracked {
+                    dead: false,
+                    inst,
+                    shadow: Shadow::Instantiated,
+                    time: 0.0,
+                    stop: None,
+                });
+                self.report.max_live_instances =
+                    self.report.max_live_instances.max(self.live.len());
+            }
+            Err(msgs) => {
+                *h.entry("NULL").or_default() += 1;
+                let _ = msgs;
+                if !bad {
+                    self.violation("fmi2Instantiate with the right GUID returned NULL".into());
+                }
+            }
+        }
+    }
+
+    fn free(&mut self, i: usize) {
+        let t = self.live.swap_remove(i);
+        self.report.messages_logged += t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
+        self.report.calls += 1;
+        *self
+            .report
+            .histogram
+            .entry("fmi2FreeInstance")
+            .or_default()
+            .entry("void")
+            .or_default() += 1;
+        drop(t); // fmi2FreeInstance
+    }
+
+    /// A value reference of the instance's FMU: mostly valid, sometimes unknown.
+    fn vrs(&mut self, i: usize, pick: impl Fn(&crate::VarInfo) -> bool) -> (Vec<u32>, bool) {
+        let md = &self.live[i].inst.lib.md;
+        let pool: Vec<u32> = md.vars.iter().filter(|v| pick(v)).map(|v| v.vr).collect();
+        let unknown = md.unknown_vr();
+        let n = match self.rng.gen_range(0..10) {
+            0 => 0,
+            1 => 20, // beyond the stack buffer of the getters
+            _ => self.rng.gen_range(1..4),
+        };
+        let mut bad = false;
+        let mut out = Vec::with_capacity(n);
+        for _ in 0..n {
+            if pool.is_empty() || self.rng.gen_bool(0.08) {
+                bad = true;
+                out.push(match self.rng.gen_range(0..3) {
+                    0 => unknown,
+                    1 => u32::MAX,
+                    _ => unknown + self.rng.gen_range(0..1000),
+                });
+            } else {
+                out.push(pool[self.rng.gen_range(0..pool.len())]);
+            }
+        }
+        (out, bad)
+    }
+
+    fn comp(&mut self, i: usize) -> (fmi2Component, bool) {
+        // Occasionally the other library's live component or NULL (both: Error, ffi.rs).
+        match self.rng.gen_range(0..40) {
+            0 => (ptr::null_mut(), true),
+            1 => {
+                let which = self.live[i].inst.lib.which;
+                match self.live.iter().find(|t| t.inst.lib.which != which) {
+                    Some(t) => (t.inst.c, true),
+                    None => (self.live[i].inst.c, false),
+                }
+            }
+            _ => (self.live[i].inst.c, false),
+        }
+    }
+
+    /// All Real variables (name=value), for the report of a step that panicked.
+    fn dump(&self, i: usize) -> String {
+        let inst = &self.live[i].inst;
+        let md = &inst.lib.md;
+        let vrs: Vec<u32> = md
+            .vars
+            .iter()
+            .filter(|v| v.is_real())
+            .map(|v| v.vr)
+            .collect();
+        let (s, v) = inst.get_real(&vrs);
+        if s != OK {
+            return format!("(GetReal: {})", status_name(s));
+        }
+        let mut out: Vec<String> = md
+            .vars
+            .iter()
+            .filter(|v| v.is_real())
+            .zip(v)
+            .map(|(var, x)| format!("{}={x:e}", var.name))
+            .collect();
+        if inst.lib.which == Which::Etsmc {
+            let (_, tr) = inst.get_integer(&[md.vr("trigger")]);
+            out.push(format!("trigger={tr:?}"));
+        }
+        out.join(" ")
+    }
+
+    fn step_call(&mut self, i: usize, c: fmi2Component, t: f64, h: f64, bad: bool) {
+        let before = if self.live[i].shadow == Shadow::StepComplete {
+            self.dump(i)
+        } else {
+            String::new()
+        };
+        let s = unsafe { self.live[i].inst.lib.b.fmi2DoStep(c, t, h, 0) };
+        if bad && s == OK && self.live[i].shadow == Shadow::StepComplete {
+            let (time, stop) = (self.live[i].time, self.live[i].stop);
+            self.violation(format!(
+                "fmi2DoStep(t = {t:e}, h = {h:e}) accepted; shadow time {time:e}, stop {stop:?}"
+            ));
+        }
+        if s == FATAL {
+            self.violation(format!(
+                "fmi2DoStep(t = {t:e}, h = {h:e}) panicked; before: {before}"
+            ));
+        }
+        self.post(i, "fmi2DoStep", s, bad, |tr| tr.time = t + h);
+    }
+
+    /// One random call on live instance `i`.
+    fn op(&mut self, i: usize) {
+        let (c, foreign) = self.comp(i);
+        let l = self.live[i].inst.lib.clone();
+        let b = &l.b;
+        if foreign {
+            // Any entry point on a null/foreign component: fmi2Error, instance untouched.
+            let s = match self.rng.gen_range(0..4) {
+                0 => unsafe { b.fmi2DoStep(c, 0.0, 1e-3, 1) },
+                1 => unsafe { b.fmi2Reset(c) },
+                2 => {
+                    let mut v = [0.0];
+                    unsafe { b.fmi2GetReal(c, [0u32].as_ptr(), 1, v.as_mut_ptr()) }
+                }
+                _ => {
+                    let mut st: fmi2FMUstate = ptr::null_mut();
+                    unsafe { b.fmi2GetFMUstate(c, &mut st) }
+                }
+            };
+            self.rec("(null or foreign component)", s);
+            if s != ERROR {
+                self.violation(format!(
+                    "call on a null/foreign component returned {}",
+                    status_name(s)
+                ));
+            }
+            return;
+        }
+        let which = l.which;
+        let shadow = self.live[i].shadow;
+        match self.rng.gen_range(0..100) {
+            0..=3 => {
+                let start = if self.rng.gen_bool(0.8) {
+                    0.0
+                } else {
+                    real_value(&mut self.rng)
+                };
+                let stop = match self.rng.gen_range(0..4) {
+                    0 => Some(start + 0.05),
+                    1 => Some(real_value(&mut self.rng)),
+                    _ => None,
+                };
+                let bad = !start.is_finite() || stop.is_some_and(|s| s.is_nan() || s < start);
+                let s = unsafe {
+                    b.fmi2SetupExperiment(
+                        c,
+                        self.rng.gen_bool(0.5) as i32,
+                        1e-6,
+                        start,
+                        stop.is_some() as i32,
+                        stop.unwrap_or(0.0),
+                    )
+                };
+                self.post(i, "fmi2SetupExperiment", s, bad, |t| {
+                    t.time = start;
+                    t.stop = stop;
+                });
+            }
+            4..=7 => {
+                let s = unsafe { b.fmi2EnterInitializationMode(c) };
+                self.post(i, "fmi2EnterInitializationMode", s, false, |t| {
+                    t.shadow = Shadow::Init
+                });
+            }
+            8..=12 => {
+                let s = unsafe { b.fmi2ExitInitializationMode(c) };
+                self.post(i, "fmi2ExitInitializationMode", s, false, |t| {
+                    t.shadow = Shadow::StepComplete
+                });
+            }
+            13..=32 => self.op_step(i, c),
+            33..=45 => self.op_set_real(i, c),
+            46..=49 => {
+                let (vrs, bad) = self.vrs(i, |v| v.is_integer_access());
+                let vals: Vec<i32> = vrs
+                    .iter()
+                    .map(|_| match self.rng.gen_range(0..5) {
+                        0 => 7,
+                        1 => i32::MIN,
+                        2 => 0,
+                        _ => self.rng.gen_range(1..5),
+                    })
+                    .collect();
+                let null = self.rng.gen_bool(0.05) && !vrs.is_empty();
+                let s = unsafe {
+                    b.fmi2SetInteger(
+                        c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        if null { ptr::null() } else { vals.as_ptr() },
+                    )
+                };
+                let bad = bad
+                    || null
+                    || (which == Which::Etsmc && vals.iter().any(|&v| !(1..=4).contains(&v)));
+                self.post(i, "fmi2SetInteger", s, bad, |_| {});
+            }
+            50..=52 => {
+                let (vrs, bad) = self.vrs(i, |v| v.ty == crate::md::VarType::Boolean);
+                let vals: Vec<i32> = vrs.iter().map(|_| self.rng.gen_range(-1..3)).collect();
+                let s = unsafe { b.fmi2SetBoolean(c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) };
+                self.post(i, "fmi2SetBoolean", s, bad, |_| {});
+            }
+            53..=54 => {
+                let (vrs, _) = self.vrs(i, |_| true);
+                let strs = [c"x".as_ptr(); 20];
+                let s = unsafe { b.fmi2SetString(c, vrs.as_ptr(), vrs.len(), strs.as_ptr()) };
+                self.post(i, "fmi2SetString", s, !vrs.is_empty(), |_| {});
+                let mut out = [ptr::null::<std::ffi::c_char>(); 20];
+                let s = unsafe { b.fmi2GetString(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+                self.post(i, "fmi2GetString", s, !vrs.is_empty(), |_| {});
+            }
+            55..=62 => {
+                let (vrs, bad) = self.vrs(i, |v| v.is_real());
+                let null = self.rng.gen_bool(0.05) && !vrs.is_empty();
+                let mut out = vec![0.0; vrs.len()];
+                let s = unsafe {
+                    b.fmi2GetReal(
+                        c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        if null {
+                            ptr::null_mut()
+                        } else {
+                            out.as_mut_ptr()
+                        },
+                    )
+                };
+                self.post(i, "fmi2GetReal", s, bad || null, |_| {});
+                if s == OK && shadow == Shadow::Error {
+                    // getters in the error state answer: fine.
+                }
+                if s != OK && shadow == Shadow::Error && !bad && !null {
+                    self.violation(format!(
+                        "fmi2GetReal in the error state returned {}",
+                        status_name(s)
+                    ));
+                }
+            }
+            63..=65 => {
+                let (vrs, bad) = self.vrs(i, |v| v.is_integer_access());
+                let mut out = vec![0; vrs.len()];
+                let s = unsafe { b.fmi2GetInteger(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+                self.post(i, "fmi2GetInteger", s, bad, |_| {});
+                let (vrs, bad) = self.vrs(i, |v| v.ty == crate::md::VarType::Boolean);
+                let mut out = vec![0; vrs.len()];
+                let s = unsafe { b.fmi2GetBoolean(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+                self.post(i, "fmi2GetBoolean", s, bad, |_| {});
+            }
+            66..=68 => {
+                let (vrs, _) = self.vrs(i, |v| v.is_real());
+                let orders: Vec<i32> = vrs.iter().map(|_| self.rng.gen_range(0..3)).collect();
+                let vals: Vec<f64> = vrs.iter().map(|_| real_value(&mut self.rng)).collect();
+                let s = unsafe {
+                    b.fmi2SetRealInputDerivatives(
+                        c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        orders.as_ptr(),
+                        vals.as_ptr(),
+                    )
+                };
+                self.post(i, "fmi2SetRealInputDerivatives", s, false, |_| {});
+                let mut out = vec![0.0; vrs.len()];
+                let s = unsafe {
+                    b.fmi2GetRealOutputDerivatives(
+                        c,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        orders.as_ptr(),
+                        out.as_mut_ptr(),
+                    )
+                };
+                self.post(i, "fmi2GetRealOutputDerivatives", s, false, |_| {});
+            }
+            69..=70 => {
+                let s = unsafe { b.fmi2Terminate(c) };
+                self.post(i, "fmi2Terminate", s, false, |t| {
+                    t.shadow = Shadow::Terminated
+                });
+            }
+            71..=73 => {
+                let s = unsafe { b.fmi2Reset(c) };
+                self.post(i, "fmi2Reset", s, false, |t| {
+                    t.shadow = Shadow::Instantiated;
+                    t.time = 0.0;
+                    t.stop = None;
+                });
+            }
+            74..=75 => {
+                let cats = [
+                    c"logEvents".as_ptr(),
+                    c"logAll".as_ptr(),
+                    c"logStatusError".as_ptr(),
+                    c"noSuchCategory".as_ptr(),
+                ];
+                let n = self.rng.gen_range(0..=3usize);
+                let start = self.rng.gen_range(0..=(4 - n).min(3));
+                let slice = &cats[start..start + n];
+                let bad = slice.iter().any(|&p| p == cats[3]);
+                let null = n > 0 && self.rng.gen_bool(0.1);
+                // Never switch logStatusError off for good: on with prob. 0.8.
+                let on = self.rng.gen_bool(0.8) as i32;
+                let s = unsafe {
+                    b.fmi2SetDebugLogging(c, on, n, if null { ptr::null() } else { slice.as_ptr() })
+                };
+                self.post(i, "fmi2SetDebugLogging", s, bad || null, |_| {});
+            }
+            76..=77 => {
+                let s = unsafe { b.fmi2CancelStep(c) };
+                self.post(i, "fmi2CancelStep", s, true, |_| {});
+                let s = unsafe {
+                    b.fmi2GetDirectionalDerivative(
+                        c,
+                        ptr::null(),
+                        0,
+                        ptr::null(),
+                        0,
+                        ptr::null(),
+                        ptr::null_mut(),
+                    )
+                };
+                self.post(i, "fmi2GetDirectionalDerivative", s, true, |_| {});
+            }
+            78..=79 => {
+                let kind = self.rng.gen_range(0..5);
+                let null = self.rng.gen_bool(0.1);
+                let s = match self.rng.gen_range(0..5) {
+                    0 => {
+                        let mut v: fmi2Status = 0;
+                        unsafe {
+                            b.fmi2GetStatus(c, kind, if null { ptr::null_mut() } else { &mut v })
+                        }
+                    }
+                    1 => {
+                        let mut v = 0.0;
+                        let s = unsafe {
+                            b.fmi2GetRealStatus(
+                                c,
+                                kind,
+                                if null { ptr::null_mut() } else { &mut v },
+                            )
+                        };
+                        if s == OK && !null && kind == fmi2StatusKind_fmi2LastSuccessfulTime {
+                            let t = self.live[i].time;
+                            if self.live[i].shadow == Shadow::StepComplete
+                                && v.to_bits() != t.to_bits()
+                            {
+                                self.violation(format!(
+                                    "fmi2LastSuccessfulTime = {v}, expected {t}"
+                                ));
+                            }
+                        }
+                        s
+                    }
+                    2 => {
+                        let mut v = 0;
+                        unsafe {
+                            b.fmi2GetIntegerStatus(
+                                c,
+                                kind,
+                                if null { ptr::null_mut() } else { &mut v },
+                            )
+                        }
+                    }
+                    3 => {
+                        let mut v = 0;
+                        unsafe {
+                            b.fmi2GetBooleanStatus(
+                                c,
+                                kind,
+                                if null { ptr::null_mut() } else { &mut v },
+                            )
+                        }
+                    }
+                    _ => {
+                        let mut v = ptr::null();
+                        unsafe {
+                            b.fmi2GetStringStatus(
+                                c,
+                                kind,
+                                if null { ptr::null_mut() } else { &mut v },
+                            )
+                        }
+                    }
+                };
+                self.post(i, "fmi2Get*Status", s, null, |_| {});
+            }
+            _ => self.op_state(i, c),
+        }
+    }
+
+    fn op_step(&mut self, i: usize, c: fmi2Component) {
+        let (time, stop) = (self.live[i].time, self.live[i].stop);
+        let mut bad = false;
+        let t = match self.rng.gen_range(0..12) {
+            0 => time + 1.0,
+            1 => time - 1e-3,
+            2 => [f64::NAN, f64::INFINITY, -f64::INFINITY][self.rng.gen_range(0..3)],
+            3 => time + 2.0 * f64::EPSILON * time.abs(), // within the few-ulps tolerance
+            _ => time,
+        };
+        // Off by more than a few ulps (at |t| ~ 1e300, time +- 1e-3 is time itself).
+        if !t.is_finite() || (t - time).abs() > 1e-9 * time.abs().max(1e-300) {
+            bad = true;
+        }
+        let h = match self.rng.gen_range(0..16) {
+            0 => {
+                bad = true;
+                0.0
+            }
+            1 => {
+                bad = true;
+                -1e-3
+            }
+            2 => {
+                bad = true;
+                [f64::NAN, f64::INFINITY, -0.0][self.rng.gen_range(0..3)]
+            }
+            3 => {
+                let h = [1e300, 1e10, 5e-324, 1e-12][self.rng.gen_range(0..4)];
+                if self.exclude_tiny_h && h == 5e-324 {
+                    1e-300
+                } else {
+                    h
+                }
+            }
+            4 => self.rng.gen_range(1e-5..0.1),
+            _ => 1e-3,
+        };
+        if let Some(stop) = stop
+            && t.is_finite()
+            && h.is_finite()
+            && (t + h) - stop > 1e-9 * (t + h).abs().max(stop.abs()).max(1.0)
+        {
+            bad = true;
+        }
+        self.step_call(i, c, t, h, bad);
+    }
+
+    fn op_set_real(&mut self, i: usize, c: fmi2Component) {
+        let (vrs, mut bad) = self.vrs(i, |v| v.is_real());
+        let md = self.live[i].inst.lib.md.clone();
+        let mut vals = Vec::with_capacity(vrs.len());
+        let shadow = self.live[i].shadow;
+        for &vr in &vrs {
+            let v = if self.rng.gen_bool(0.7) {
+                // A plausible value: near the start value's size.
+                self.rng.gen_range(-2.0..2.0)
+            } else {
+                real_value(&mut self.rng)
+            };
+            if let Some(var) = md.vars.iter().find(|x| x.vr == vr) {
+                if var.causality == "input" && !v.is_finite() {
+                    bad = true;
+                }
+                if matches!(
+                    var.causality.as_str(),
+                    "output" | "calculatedParameter" | "local"
+                ) {
+                    bad = true;
+                }
+                if var.causality == "parameter"
+                    && var.variability == "fixed"
+                    && shadow == Shadow::StepComplete
+                {
+                    bad = true;
+                }
+            }
+            vals.push(v);
+        }
+        let null = self.rng.gen_bool(0.05) && !vrs.is_empty();
+        let s = unsafe {
+            self.live[i].inst.lib.b.fmi2SetReal(
+                c,
+                vrs.as_ptr(),
+                vrs.len(),
+                if null { ptr::null() } else { vals.as_ptr() },
+            )
+        };
+        self.post(i, "fmi2SetReal", s, bad || null, |_| {});
+    }
+
+    fn op_state(&mut self, i: usize, c: fmi2Component) {
+        let l = self.live[i].inst.lib.clone();
+        let b = &l.b;
+        let which = l.which;
+        let k = self.rng.gen_range(0..12);
+        match k {
+            0 | 1 => {
+                // fmi2GetFMUstate: new, or update an existing one (ours, foreign, freed), or NULL.
+                let mode = self.rng.gen_range(0..10);
+                let mut st: fmi2FMUstate = ptr::null_mut();
+                let mut expect_error = false;
+                let mut update: Option<usize> = None;
+                if mode == 0 {
+                    let s = unsafe { b.fmi2GetFMUstate(c, ptr::null_mut()) };
+                    self.post(i, "fmi2GetFMUstate", s, true, |_| {});
+                    return;
+                } else if mode == 1 && !self.saved.is_empty() {
+                    let j = self.rng.gen_range(0..self.saved.len());
+                    st = self.saved[j].ptr;
+                    if self.saved[j].which == which {
+                        update = Some(j);
+                    } else {
+                        expect_error = true;
+                    }
+                } else if mode == 2 && !self.freed.is_empty() {
+                    let (w, p) = self.freed[self.rng.gen_range(0..self.freed.len())];
+                    if !self
+                        .saved
+                        .iter()
+                        .any(|s| s.ptr as usize == p && s.which == which)
+                    {
+                        st = p as fmi2FMUstate;
+                        expect_error = true;
+                        let _ = w;
+                    }
+                }
+                let s = unsafe { b.fmi2GetFMUstate(c, &mut st) };
+                let (sh, t, stop) = (self.live[i].shadow, self.live[i].time, self.live[i].stop);
+                self.post(i, "fmi2GetFMUstate", s, expect_error, |_| {});
+                if s == OK {
+                    match update {
+                        Some(j) => {
+                            self.saved[j].shadow = sh;
+                            self.saved[j].time = t;
+                            self.saved[j].stop = stop;
+                        }
+                        None if !expect_error => {
+                            if st.is_null() {
+                                self.violation(
+                                    "fmi2GetFMUstate returned OK and a NULL state".into(),
+                                );
+                            } else {
+                                self.saved.push(Saved {
+                                    which,
+                                    ptr: st,
+                                    shadow: sh,
+                                    time: t,
+                                    stop,
+                                });
+                            }
+                        }
+                        None => {}
+                    }
+                }
+            }
+            2 | 3 => {
+                // fmi2SetFMUstate: ours (this or another instance), the other FMU's, freed, NULL.
+                let mode = self.rng.gen_range(0..10);
+                let (st, known): (fmi2FMUstate, Option<Saved>) = if mode == 0 {
+                    (ptr::null_mut(), None)
+                } else if mode == 1 && !self.freed.is_empty() {
+                    let (_, p) = self.freed[self.rng.gen_range(0..self.freed.len())];
+                    if self.saved.iter().any(|s| s.ptr as usize == p) {
+                        return;
+                    }
+                    (p as fmi2FMUstate, None)
+                } else if !self.saved.is_empty() {
+                    let j = self.rng.gen_range(0..self.saved.len());
+                    let sv = self.saved[j].clone();
+                    if sv.which == which {
+                        (sv.ptr, Some(sv))
+                    } else {
+                        (sv.ptr, None)
+                    }
+                } else {
+                    return;
+                };
+                let s = unsafe { b.fmi2SetFMUstate(c, st) };
+                let expect_error = known.is_none();
+                self.post(i, "fmi2SetFMUstate", s, expect_error, |t| {
+                    if let Some(sv) = &known {
+                        t.shadow = sv.shadow;
+                        t.time = sv.time;
+                        t.stop = sv.stop;
+                    }
+                });
+                if known.is_some() && s != OK {
+                    self.violation(format!(
+                        "fmi2SetFMUstate with a live state of this FMU returned {}",
+                        status_name(s)
+                    ));
+                }
+            }
+            4 => {
+                // fmi2FreeFMUstate: ours, foreign, NULL pointer, pointer to NULL.
+                let mode = self.rng.gen_range(0..8);
+                if mode == 0 {
+                    let s = unsafe { b.fmi2FreeFMUstate(c, ptr::null_mut()) };
+                    self.post(i, "fmi2FreeFMUstate", s, false, |_| {});
+                    return;
+                }
+                if mode == 1 {
+                    let mut st: fmi2FMUstate = ptr::null_mut();
+                    let s = unsafe { b.fmi2FreeFMUstate(c, &mut st) };
+                    self.post(i, "fmi2FreeFMUstate", s, false, |_| {});
+                    return;
+                }
+                if self.saved.is_empty() {
+                    return;
+                }
+                let j = self.rng.gen_range(0..self.saved.len());
+                let mut st = self.saved[j].ptr;
+                let ours = self.saved[j].which == which;
+                let s = unsafe { b.fmi2FreeFMUstate(c, &mut st) };
+                self.post(i, "fmi2FreeFMUstate", s, !ours, |_| {});
+                if s == OK && ours {
+                    if !st.is_null() {
+                        self.violation("fmi2FreeFMUstate did not set the state to NULL".into());
+                    }
+                    let sv = self.saved.swap_remove(j);
+                    self.freed.push((sv.which, sv.ptr as usize));
+                    if self.freed.len() > 64 {
+                        self.freed.remove(0);
+                    }
+                } else if ours && self.live[i].shadow != Shadow::Unknown {
+                    self.violation(format!(
+                        "fmi2FreeFMUstate of a live state returned {}",
+                        status_name(s)
+                    ));
+                }
+            }
+            5 | 6 => {
+                // Serialize a saved state (sizes right or wrong, null buffers).
+                if self.saved.is_empty() {
+                    let s =
+                        unsafe { b.fmi2SerializedFMUstateSize(c, ptr::null_mut(), &mut 0usize) };
+                    self.post(i, "fmi2SerializedFMUstateSize", s, true, |_| {});
+                    return;
+                }
+                let j = self.rng.gen_range(0..self.saved.len());
+                let sv = self.saved[j].clone();
+                let ours = sv.which == which;
+                let null_size = self.rng.gen_bool(0.05);
+                let mut size = 0usize;
+                let s = unsafe {
+                    b.fmi2SerializedFMUstateSize(
+                        c,
+                        sv.ptr,
+                        if null_size {
+                            ptr::null_mut()
+                        } else {
+                            &mut size
+                        },
+                    )
+                };
+                self.post(
+                    i,
+                    "fmi2SerializedFMUstateSize",
+                    s,
+                    !ours || null_size,
+                    |_| {},
+                );
+                if s != OK {
+                    return;
+                }
+                let (req, mut bad) = match self.rng.gen_range(0..10) {
+                    0 => (size + 1, true),
+                    1 => (size.saturating_sub(1), true),
+                    _ => (size, false),
+                };
+                let null = self.rng.gen_bool(0.05);
+                bad |= null;
+                let mut buf = vec![0u8; req];
+                let s = unsafe {
+                    b.fmi2SerializeFMUstate(
+                        c,
+                        sv.ptr,
+                        if null {
+                            ptr::null_mut()
+                        } else {
+                            buf.as_mut_ptr() as *mut fmi2Byte
+                        },
+                        req,
+                    )
+                };
+                self.post(i, "fmi2SerializeFMUstate", s, bad, |_| {});
+                if s == OK && !bad {
+                    self.blobs.push(Blob {
+                        which,
+                        bytes: buf,
+                        shadow: sv.shadow,
+                        time: sv.time,
+                        stop: sv.stop,
+                    });
+                    if self.blobs.len() > 32 {
+                        self.blobs.remove(0);
+                    }
+                }
+            }
+            _ => self.op_deserialize(i, c),
+        }
+        // Keep the number of saved states bounded (free the oldest through its own library).
+        if self.saved.len() > 48 {
+            let sv = self.saved.remove(0);
+            if let Some(t) = self.live.iter().find(|t| t.inst.lib.which == sv.which) {
+                let mut p = sv.ptr;
+                let s = unsafe { t.inst.lib.b.fmi2FreeFMUstate(t.inst.c, &mut p) };
+                if s == OK {
+                    self.freed.push((sv.which, sv.ptr as usize));
+                } else {
+                    self.saved.insert(0, sv); // instance in a state that refuses: retry later
+                }
+            } else {
+                self.saved.insert(0, sv);
+            }
+        }
+    }
+
+    fn op_deserialize(&mut self, i: usize, c: fmi2Component) {
+        let l = self.live[i].inst.lib.clone();
+        let which = l.which;
+        let base = if self.blobs.is_empty() {
+            None
+        } else {
+            Some(self.blobs[self.rng.gen_range(0..self.blobs.len())].clone())
+        };
+        // (bytes, must fail, restorable shadow when accepted)
+        let (bytes, must_fail, known): (Vec<u8>, bool, Option<Blob>) =
+            match (self.rng.gen_range(0..8), base) {
+                (0, Some(bl)) if bl.which == which => (bl.bytes.clone(), false, Some(bl)),
+                (0 | 1, Some(bl)) if bl.which != which => (bl.bytes, true, None), // foreign
+                (1 | 2, Some(mut bl)) => {
+                    // 1..3 bit flips: the CRC-32 catches all of them.
+                    let flips = self.rng.gen_range(1..=3);
+                    let mut positions = Vec::new();
+                    while positions.len() < flips {
+                        let p = self.rng.gen_range(0..bl.bytes.len() * 8);
+                        if !positions.contains(&p) {
+                            positions.push(p);
+                        }
+                    }
+                    for p in positions {
+                        bl.bytes[p / 8] ^= 1 << (p % 8);
+                    }
+                    (bl.bytes, flips == 1, None)
+                }
+                (3, Some(mut bl)) => {
+                    let n = self.rng.gen_range(0..bl.bytes.len());
+                    bl.bytes.truncate(n);
+                    (bl.bytes, true, None)
+                }
+                (4, Some(mut bl)) => {
+                    let extra = self.rng.gen_range(1..9);
+                    bl.bytes.extend((0..extra).map(|_| self.rng.r#gen::<u8>()));
+                    (bl.bytes, true, None)
+                }
+                (5, Some(mut bl)) => {
+                    // Payload changed with a recomputed CRC: may be accepted; must not crash.
+                    let guid_len =
+                        u32::from_le_bytes(bl.bytes[12..16].try_into().unwrap()) as usize;
+                    let start = 24 + guid_len;
+                    let end = bl.bytes.len() - 4;
+                    if end > start {
+                        for _ in 0..self.rng.gen_range(1..4) {
+                            let p = self.rng.gen_range(start..end);
+                            bl.bytes[p] = match self.rng.gen_range(0..4) {
+                                0 => 0xff,
+                                1 => 0x7f,
+                                2 => 0,
+                                _ => self.rng.r#gen(),
+                            };
+                        }
+                        let crc = crc32fast::hash(&bl.bytes[..end]);
+                        bl.bytes[end..].copy_from_slice(&crc.to_le_bytes());
+                    }
+                    (bl.bytes, false, None)
+                }
+                _ => {
+                    let n = self.rng.gen_range(0..300);
+                    let mut v: Vec<u8> = (0..n).map(|_| self.rng.r#gen()).collect();
+                    if self.rng.gen_bool(0.5) && v.len() >= 8 {
+                        v[..8].copy_from_slice(b"FMI2STAT");
+                    }
+                    (v, true, None)
+                }
+            };
+        let null_bytes = !bytes.is_empty() && self.rng.gen_bool(0.03);
+        let null_out = self.rng.gen_bool(0.03);
+        let mut st: fmi2FMUstate = ptr::null_mut();
+        let s = unsafe {
+            l.b.fmi2DeSerializeFMUstate(
+                c,
+                if null_bytes {
+                    ptr::null()
+                } else {
+                    bytes.as_ptr() as *const fmi2Byte
+                },
+                bytes.len(),
+                if null_out { ptr::null_mut() } else { &mut st },
+            )
+        };
+        let expect_error = must_fail || null_bytes || null_out;
+        self.post(i, "fmi2DeSerializeFMUstate", s, expect_error, |_| {});
+        if s == OK && !null_out {
+            if st.is_null() {
+                self.violation("fmi2DeSerializeFMUstate returned OK and a NULL state".into());
+                return;
+            }
+            let (shadow, time, stop) = match &known {
+                Some(bl) => (bl.shadow, bl.time, bl.stop),
+                None => (Shadow::Unknown, f64::NAN, None),
+            };
+            self.saved.push(Saved {
+                which,
+                ptr: st,
+                shadow,
+                time,
+                stop,
+            });
+        }
+        if known.is_some() && s != OK && !null_bytes && !null_out {
+            self.violation(format!(
+                "fmi2DeSerializeFMUstate of an intact blob returned {}",
+                status_name(s)
+            ));
+        }
+    }
+
+    /// The next call of a valid protocol for the instance's state (recovery from errors
+    /// by fmi2Reset or fmi2SetFMUstate), so that sequences reach deep states.
+    fn guided(&mut self, i: usize) {
+        let l = self.live[i].inst.lib.clone();
+        let c = self.live[i].inst.c;
+        let b = &l.b;
+        let which = l.which;
+        let md = &l.md;
+        let inputs: Vec<u32> = md
+            .filter(|v| v.causality == "input" && v.is_real())
+            .iter()
+            .map(|v| v.vr)
+            .collect();
+        let set_inputs = |h: &mut Harness, i: usize| {
+            let vals: Vec<f64> = inputs.iter().map(|_| h.rng.gen_range(-1.0..1.0)).collect();
+            let s = unsafe { b.fmi2SetReal(c, inputs.as_ptr(), inputs.len(), vals.as_ptr()) };
+            h.post(i, "fmi2SetReal", s, false, |_| {});
+            if s != OK && h.live[i].shadow != Shadow::Unknown {
+                let m = h.live[i].inst.last_message();
+                h.violation(format!(
+                    "fmi2SetReal of finite inputs returned {} [{m}]",
+                    status_name(s)
+                ));
+            }
+        };
+        match self.live[i].shadow {
+            Shadow::Instantiated => {
+                if self.rng.gen_bool(0.5) {
+                    let stop = if self.rng.gen_bool(0.3) {
+                        Some(0.5)
+                    } else {
+                        None
+                    };
+                    let s = unsafe {
+                        b.fmi2SetupExperiment(
+                            c,
+                            0,
+                            0.0,
+                            0.0,
+                            stop.is_some() as i32,
+                            stop.unwrap_or(0.0),
+                        )
+                    };
+                    self.post(i, "fmi2SetupExperiment", s, false, |t| {
+                        t.time = 0.0;
+                        t.stop = stop;
+                    });
+                } else {
+                    let s = unsafe { b.fmi2EnterInitializationMode(c) };
+                    self.post(i, "fmi2EnterInitializationMode", s, false, |t| {
+                        t.shadow = Shadow::Init
+                    });
+                }
+            }
+            Shadow::Init => {
+                if which == Which::Etsmc && self.rng.gen_bool(0.3) {
+                    let m = self.rng.gen_range(1..=4);
+                    let s = unsafe { b.fmi2SetInteger(c, &md.vr("trigger"), 1, &m) };
+                    self.post(i, "fmi2SetInteger", s, false, |_| {});
+                } else if self.rng.gen_bool(0.4) {
+                    set_inputs(self, i);
+                } else {
+                    let s = unsafe { b.fmi2ExitInitializationMode(c) };
+                    let t0 = self.live[i].time;
+                    self.post(i, "fmi2ExitInitializationMode", s, false, |t| {
+                        t.shadow = Shadow::StepComplete;
+                        t.time = t0;
+                    });
+                }
+            }
+            Shadow::StepComplete => {
+                let steps = self.rng.gen_range(1..20);
+                for _ in 0..steps {
+                    if self.live[i].shadow != Shadow::StepComplete {
+                        break;
+                    }
+                    let (t, stop) = (self.live[i].time, self.live[i].stop);
+                    let h = if self.rng.gen_bool(0.8) {
+                        1e-3
+                    } else {
+                        self.rng.gen_range(1e-4..2e-2)
+                    };
+                    if stop.is_some_and(|s| t + h > s) {
+                        let s = unsafe { b.fmi2Terminate(c) };
+                        self.post(i, "fmi2Terminate", s, false, |t| {
+                            t.shadow = Shadow::Terminated
+                        });
+                        break;
+                    }
+                    set_inputs(self, i);
+                    self.step_call(i, c, t, h, false);
+                }
+                if self.rng.gen_bool(0.2) {
+                    self.op_state(i, c);
+                }
+            }
+            Shadow::Error | Shadow::Unknown | Shadow::Terminated => {
+                let own: Vec<Saved> = self
+                    .saved
+                    .iter()
+                    .filter(|s| s.which == which && s.shadow != Shadow::Unknown)
+                    .cloned()
+                    .collect();
+                if !own.is_empty() && self.rng.gen_bool(0.5) {
+                    let sv = own[self.rng.gen_range(0..own.len())].clone();
+                    let s = unsafe { b.fmi2SetFMUstate(c, sv.ptr) };
+                    self.post(i, "fmi2SetFMUstate", s, false, |t| {
+                        t.shadow = sv.shadow;
+                        t.time = sv.time;
+                        t.stop = sv.stop;
+                    });
+                    if s != OK {
+                        self.violation(format!(
+                            "recovery by fmi2SetFMUstate returned {}",
+                            status_name(s)
+                        ));
+                    }
+                } else {
+                    let s = unsafe { b.fmi2Reset(c) };
+                    self.post(i, "fmi2Reset", s, false, |t| {
+                        t.shadow = Shadow::Instantiated;
+                        t.time = 0.0;
+                        t.stop = None;
+                    });
+                    if s != OK {
+                        self.violation(format!(
+                            "recovery by fmi2Reset returned {}",
+                            status_name(s)
+                        ));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Invariants after a sequence, on every live instance.
+    fn check(&mut self) {
+        for i in 0..self.live.len() {
+            let l = self.live[i].inst.lib.clone();
+            let c = self.live[i].inst.c;
+            let md = &l.md;
+            let out_vr = md.filter(|v| v.causality == "output" && v.is_real())[0].vr;
+            let in_vr = md.filter(|v| v.causality == "input" && v.is_real())[0].vr;
+            match self.live[i].shadow {
+                Shadow::Error => {
+                    let t = self.live[i].time;
+                    let s = unsafe { l.b.fmi2DoStep(c, t, 1e-3, 0) };
+                    self.rec("check: DoStep in error state", s);
+                    if s != ERROR {
+                        self.violation(format!(
+                            "DoStep in the error state returned {}",
+                            status_name(s)
+                        ));
+                    }
+                    let s = unsafe { l.b.fmi2SetReal(c, &in_vr, 1, &0.25) };
+                    self.rec("check: SetReal in error state", s);
+                    if s != ERROR {
+                        self.violation(format!(
+                            "SetReal in the error state returned {}",
+                            status_name(s)
+                        ));
+                    }
+                    let mut v = 0.0;
+                    let s = unsafe { l.b.fmi2GetReal(c, &out_vr, 1, &mut v) };
+                    self.rec("check: GetReal in error state", s);
+                    if s != OK {
+                        self.violation(format!(
+                            "GetReal in the error state returned {}",
+                            status_name(s)
+                        ));
+                    }
+                }
+                Shadow::StepComplete => {
+                    // Determinism: save, step, restore, step again: bit-identical outputs.
+                    let t = self.live[i].time;
+                    let stop = self.live[i].stop;
+                    if stop.is_some_and(|s| t + 1e-3 > s) || !t.is_finite() {
+                        continue;
+                    }
+                    let mut st: fmi2FMUstate = ptr::null_mut();
+                    if unsafe { l.b.fmi2GetFMUstate(c, &mut st) } != OK {
+                        self.violation("GetFMUstate in step complete failed".into());
+                        continue;
+                    }
+                    let outs: Vec<u32> = md
+                        .filter(|v| v.causality == "output" && v.is_real())
+                        .iter()
+                        .map(|v| v.vr)
+                        .collect();
+                    let mut runs = Vec::new();
+                    for _ in 0..2 {
+                        let s1 = unsafe { l.b.fmi2SetReal(c, &in_vr, 1, &0.125) };
+                        let s2 = unsafe { l.b.fmi2DoStep(c, t, 1e-3, 0) };
+                        let mut v = vec![0.0; outs.len()];
+                        let s3 = unsafe {
+                            l.b.fmi2GetReal(c, outs.as_ptr(), outs.len(), v.as_mut_ptr())
+                        };
+                        runs.push((s1, s2, s3, crate::bits(&v)));
+                        let s = unsafe { l.b.fmi2SetFMUstate(c, st) };
+                        self.rec("check: SetFMUstate (determinism)", s);
+                    }
+                    if runs[0] != runs[1] {
+                        self.violation(format!(
+                            "re-running a step from a saved state differs: {:?} vs {:?}",
+                            runs[0].1, runs[1].1
+                        ));
+                    }
+                    let s = unsafe { l.b.fmi2FreeFMUstate(c, &mut st) };
+                    self.rec("check: FreeFMUstate", s);
+                    if s != OK {
+                        // still live: track it so that its address is never taken for a freed one
+                        self.saved.push(Saved {
+                            which: l.which,
+                            ptr: st,
+                            shadow: Shadow::Unknown,
+                            time: f64::NAN,
+                            stop: None,
+                        });
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// One sequence: a burst of calls over the pool, biased towards a valid protocol.
+    pub fn sequence(&mut self) {
+        self.seq += 1;
+        let n = self.rng.gen_range(10..60);
+        for _ in 0..n {
+            let r = self.rng.gen_range(0..100);
+            if self.live.is_empty() || r < 4 {
+                self.create();
+            } else if r < 7 {
+                let i = self.rng.gen_range(0..self.live.len());
+                self.free(i);
+            } else {
+                let i = self.rng.gen_range(0..self.live.len());
+                if self.rng.gen_bool(0.6) {
+                    self.guided(i);
+                } else {
+                    self.op(i);
+                }
+                if self.live.iter().any(|t| t.dead) {
+                    self.live.retain(|t| !t.dead); // fmi2FreeInstance: all that is left
+                }
+            }
+        }
+        self.check();
+        self.report.sequences += 1;
+    }
+
+    /// Frees every state and instance.
+    pub fn finish(mut self) -> Report {
+        for sv in std::mem::take(&mut self.saved) {
+            if let Some(t) = self.live.iter().find(|t| t.inst.lib.which == sv.which) {
+                let mut p = sv.ptr;
+                let s = unsafe { t.inst.lib.b.fmi2FreeFMUstate(t.inst.c, &mut p) };
+                if s != OK {
+                    // Free needs an instance in a state that allows it: reset a fresh one.
+                    let tmp = Inst::instantiate_with(
+                        sv.which,
+                        InstOpts {
+                            keep_messages: false,
+                            ..Default::default()
+                        },
+                    )
+                    .unwrap();
+                    let mut p = sv.ptr;
+                    unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
+                }
+            } else {
+                let tmp = Inst::instantiate_with(
+                    sv.which,
+                    InstOpts {
+                        keep_messages: false,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                let mut p = sv.ptr;
+                unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
+            }
+        }
+        while !self.live.is_empty() {
+            self.free(0);
+        }
+        self.report
+    }
+}
+
+/// Runs `sequences` sequences from `seed`.
+pub fn run(seed: u64, sequences: u64) -> Report {
+    run_with(seed, sequences, false)
+}
+
+pub fn run_with(seed: u64, sequences: u64, exclude_tiny_h: bool) -> Report {
+    let mut h = Harness::new(seed);
+    h.exclude_tiny_h = exclude_tiny_h;
+    for _ in 0..sequences {
+        h.sequence();
+    }
+    h.finish()
+}
