@@ -209,25 +209,35 @@ impl<M: Model> Instance<M> {
     }
 
     /// Looks a value reference up and checks its type.
+    #[inline]
     fn variable(
         &mut self,
         function: &str,
         vr: u32,
         access: Access,
     ) -> Result<&'static Variable<M::Slot>, Status> {
+        match self.description.variables.get(vr as usize) {
+            Some(v) if v.ty.access() == access => Ok(v),
+            _ => Err(self.unknown_variable(function, vr, access)),
+        }
+    }
+
+    /// The error of [`Instance::variable`], kept out of the hot path.
+    #[cold]
+    #[inline(never)]
+    fn unknown_variable(&mut self, function: &str, vr: u32, access: Access) -> Status {
         let description = self.description;
         match description.variables.get(vr as usize) {
-            None => Err(self.fail(&format!(
+            None => self.fail(&format!(
                 "{function}: unknown value reference {vr} (this FMU has {} variables)",
                 description.variables.len()
-            ))),
-            Some(v) if v.ty.access() != access => Err(self.fail(&format!(
+            )),
+            Some(v) => self.fail(&format!(
                 "{function}: value reference {vr} is \"{}\", a {} variable, not {}",
                 v.name,
                 v.ty.access().name(),
                 access.name()
-            ))),
-            Some(v) => Ok(v),
+            )),
         }
     }
 

@@ -66,6 +66,16 @@ impl ErrorOde {
         let d = e.abs() + self.epsilon;
         self.cb_rho * self.epsilon / (d * d) + self.beta
     }
+
+    /// (phi(e), phi'(e)) with one division.
+    fn phi_and_dphi(&self, e: f64) -> (f64, f64) {
+        let inv = 1.0 / (e.abs() + self.epsilon);
+        let nu_gain = self.cb_rho * inv;
+        (
+            nu_gain * e + self.beta * e,
+            nu_gain * self.epsilon * inv + self.beta,
+        )
+    }
 }
 
 /// Result of one SDIRK4 step.
@@ -118,9 +128,9 @@ fn solve_stage(
     stage_tol: f64,
 ) -> Option<f64> {
     let big_r = known + dtg * r;
-    let scale = 1.0 + dtg * ode.beta;
+    let inv_scale = 1.0 / (1.0 + dtg * ode.beta);
     let w = dtg * ode.cb_rho.abs();
-    let (mut lo, mut hi) = ((big_r - w) / scale, (big_r + w) / scale);
+    let (mut lo, mut hi) = ((big_r - w) * inv_scale, (big_r + w) * inv_scale);
     if !(lo.is_finite() && hi.is_finite()) {
         // Overflow (e.g. a sub-normal dt with huge forcing): reject, never panic in clamp.
         return None;
@@ -133,8 +143,9 @@ fn solve_stage(
         x = guess;
     }
     for _ in 0..MAX_NEWTON {
-        let g = x - big_r + dtg * ode.phi(x);
-        let dg = 1.0 + dtg * ode.dphi(x);
+        let (phi, dphi) = ode.phi_and_dphi(x);
+        let g = x - big_r + dtg * phi;
+        let dg = 1.0 + dtg * dphi;
         if !(g.is_finite() && dg.is_finite()) {
             return None;
         }
