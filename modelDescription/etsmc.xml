@@ -143,10 +143,10 @@
     <Outputs>
       <Unknown index="25" dependencies=""/>
       <Unknown index="26" dependencies=""/>
-      <Unknown index="27" dependencies=""/>
-      <Unknown index="28" dependencies=""/>
+      <Unknown index="27" dependencies="22 23 24"/>
+      <Unknown index="28" dependencies="24"/>
       <Unknown index="29" dependencies=""/>
-      <Unknown index="30" dependencies=""/>
+      <Unknown index="30" dependencies="24"/>
       <Unknown index="31" dependencies=""/>
       <Unknown index="32" dependencies=""/>
       <Unknown index="33" dependencies=""/>

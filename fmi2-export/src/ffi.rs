@@ -344,6 +344,9 @@ unsafe fn get<M: Model, C, T: Copy + Default>(
             };
             // Values pass through a stack buffer, 16 at a time: no allocation per call.
             const CHUNK: usize = 16;
+            if vrs.is_empty() {
+                return read(inst, &[], &mut []); // still checks the state
+            }
             let mut buffer = [T::default(); CHUNK];
             for (vrs, out) in vrs.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
                 let buffer = &mut buffer[..vrs.len()];
@@ -492,6 +495,9 @@ pub unsafe fn set_boolean<M: Model>(
     unsafe {
         set::<M, fmi2Boolean>(c, "fmi2SetBoolean", vr, nvr, value, |i, v, x| {
             const CHUNK: usize = 16;
+            if v.is_empty() {
+                return i.set_boolean(&[], &[]); // still checks the state
+            }
             let mut buffer = [false; CHUNK];
             for (vrs, raw) in v.chunks(CHUNK).zip(x.chunks(CHUNK)) {
                 let values = &mut buffer[..vrs.len()];

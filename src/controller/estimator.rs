@@ -13,7 +13,9 @@
 //! the problem is stiff (phi' = CB rho / epsilon + beta at e = 0) and strongly nonlinear on the
 //! scale epsilon (phi has a kink in its curvature at e = 0). It is solved with the L-stable,
 //! stiffly accurate SDIRK4 of Hairer & Wanner (order 4, embedded order 3) under absolute local
-//! error control; each stage's scalar implicit equation is solved (to 1e-3 of the tolerance,
+//! error control: a step never straddles a fast zero crossing of e, where nu(e) jumps
+//! ([`crossing_fraction`]), and a step across e = 0 inside the boundary layer is checked
+//! by step doubling ([`kink_checked_step`]); each stage's scalar implicit equation is solved (to 1e-3 of the tolerance,
 //! or a few ulps) by a bracketed Newton iteration. (A linearly implicit Rosenbrock method was
 //! tried first: its single linearization per step misjudges steps across the kink, and its
 //! error estimate accepted wrong steps at loose tolerances when epsilon = 1e-9.)
@@ -89,6 +91,9 @@ pub struct SdirkStep {
     pub err: f64,
     /// A bound on the rounding error of the step, a few ulps of the values combined.
     pub rounding: f64,
+    /// Whether the step's values (start, stages, end) take both signs: e crossed zero, where
+    /// nu(e) turns within |e| ~ epsilon.
+    pub crosses_kink: bool,
 }
 
 /// SDIRK4 (Hairer & Wanner, Solving ODEs II, Table IV.6.5): 5 stages, gamma = 1/4, order 4,
@@ -114,11 +119,15 @@ const B_MINUS_BHAT: [f64; 5] = [
 /// Newton iterations allowed per stage.
 const MAX_NEWTON: u32 = 60;
 
-/// Solves the stage equation E = known + dt gamma (r - phi(E)) exactly (to a few ulps, or
-/// `stage_tol`), by Newton's method safeguarded by bisection. For CB rho > 0 the left side
-/// minus the right is strictly increasing, so the root is unique and lies in
-/// [(R - w) / (1 + dt gamma beta), (R + w) / (1 + dt gamma beta)], R = known + dt gamma r,
-/// w = dt gamma |CB rho|. Returns `None` if it does not converge (then the step is rejected).
+/// Solves the stage equation E = known + dt gamma (r - phi(E)) for E.
+///
+/// With CB rho >= 0 (beta >= 0 is validated) the left side minus the right is strictly
+/// increasing and odd in (E, R), R = known + dt gamma r, so the root has the sign of R, and
+/// multiplying by |E| + epsilon turns the equation into a quadratic with exactly one root of
+/// that sign: solved in closed form, with the cancellation-free formula. (Newton's method is
+/// a poor fit here: on the steep side of the boundary layer its corrections are tiny far from
+/// the root.) With CB < 0 the equation is not monotone and Newton's method from `guess` is
+/// used, the error control keeping dt small. Returns `None` if no finite root is found.
 fn solve_stage(
     ode: &ErrorOde,
     known: f64,
@@ -128,47 +137,33 @@ fn solve_stage(
     stage_tol: f64,
 ) -> Option<f64> {
     let big_r = known + dtg * r;
-    let inv_scale = 1.0 / (1.0 + dtg * ode.beta);
-    let w = dtg * ode.cb_rho.abs();
-    let (mut lo, mut hi) = ((big_r - w) * inv_scale, (big_r + w) * inv_scale);
-    if !(lo.is_finite() && hi.is_finite()) {
-        // Overflow (e.g. a sub-normal dt with huge forcing): reject, never panic in clamp.
-        return None;
+    if ode.cb_rho >= 0.0 {
+        // s |E| (|E| + eps) + dtg CB rho |E| = |R| (|E| + eps)  for |E|, then sign(E) = sign(R).
+        let s = 1.0 + dtg * ode.beta;
+        let m = big_r.abs();
+        let b = s * ode.epsilon + dtg * ode.cb_rho - m;
+        // sqrt(b^2 + 4 s m eps), without overflowing for huge b.
+        let root_disc = b.hypot(2.0 * (s * m * ode.epsilon).sqrt());
+        let magnitude = if b < 0.0 {
+            (root_disc - b) / (2.0 * s)
+        } else {
+            2.0 * m * ode.epsilon / (b + root_disc)
+        };
+        let e = magnitude.copysign(big_r);
+        return (e.is_finite() && root_disc.is_finite()).then_some(if m == 0.0 { 0.0 } else { e });
     }
-    let monotone = ode.cb_rho >= 0.0;
-    let mut x = guess.clamp(lo.min(hi), hi.max(lo));
-    if !monotone {
-        // Anti-stiff (CB < 0): no bracket; plain Newton from the guess, with dt kept small by
-        // the error control.
-        x = guess;
-    }
+    let mut x = guess;
     for _ in 0..MAX_NEWTON {
         let (phi, dphi) = ode.phi_and_dphi(x);
         let g = x - big_r + dtg * phi;
         let dg = 1.0 + dtg * dphi;
-        if !(g.is_finite() && dg.is_finite()) {
+        if !(g.is_finite() && dg.is_finite()) || dg <= 0.0 {
             return None;
         }
-        if g == 0.0 {
-            return Some(x);
-        }
-        if monotone {
-            if g > 0.0 {
-                hi = x;
-            } else {
-                lo = x;
-            }
-        } else if dg <= 0.0 {
-            return None;
-        }
-        let mut next = x - g / dg;
-        if monotone && !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
-        }
+        let next = x - g / dg;
         let dx = (next - x).abs();
         x = next;
-        let ulps = 4.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE);
-        if dx <= stage_tol.max(ulps) || (monotone && (hi - lo) <= ulps) {
+        if dx <= stage_tol.max(4.0 * f64::EPSILON * x.abs()) {
             return Some(x);
         }
     }
@@ -183,6 +178,7 @@ pub fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) ->
     let mut f = [0.0f64; 5];
     let mut stage = e;
     let mut magnitude = e.abs();
+    let (mut lowest, mut highest) = (e, e);
     for i in 0..5 {
         let mut known = e;
         for j in 0..i {
@@ -194,18 +190,64 @@ pub fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) ->
         stage = solve_stage(ode, known, dtg, r, guess, stage_tol)?;
         f[i] = (stage - known) / dtg;
         magnitude = magnitude.max(known.abs()).max(stage.abs());
+        lowest = lowest.min(stage);
+        highest = highest.max(stage);
     }
     let raw: f64 = dt
         * f.iter()
             .zip(B_MINUS_BHAT)
             .map(|(fi, d)| fi * d)
             .sum::<f64>();
-    let stiffness = ode.dphi(e).min(ode.dphi(stage)).max(0.0);
-    let err = raw.abs() / (1.0 + dtg * stiffness);
+    let err = raw.abs();
     Some(SdirkStep {
         e: stage,
         err,
         rounding: 64.0 * f64::EPSILON * magnitude,
+        crosses_kink: lowest < 0.0 && highest > 0.0,
+    })
+}
+
+/// Where a step that crosses e = 0 outside the boundary layer should end instead, as a
+/// fraction of it; `None` when the step may stand.
+///
+/// When e crosses zero fast (the crossing takes far less than the step, as when epsilon is
+/// tiny), nu(e) jumps from -rho to rho within the step: e' is practically discontinuous, the
+/// method's order and its error estimate collapse there, and the step must not straddle the
+/// crossing. So it is cut at the crossing (linear interpolation of e, kept within
+/// [0.05, 0.95] of the step) until the step starts within `tol` of zero, where what is left
+/// of the jump costs at most about `tol`. Inside the boundary layer (|e| <= epsilon on both
+/// ends) nu is smooth on the scale of the step and nothing is done.
+fn crossing_fraction(ode: &ErrorOde, e: f64, s: &SdirkStep, tol: f64) -> Option<f64> {
+    let leaves_layer = e.abs().max(s.e.abs()) > ode.epsilon;
+    if !(s.crosses_kink && s.e.is_finite() && leaves_layer && e.abs() > tol) {
+        return None;
+    }
+    let fraction = if e.signum() != s.e.signum() {
+        e / (e - s.e)
+    } else {
+        0.5
+    };
+    Some(fraction.clamp(0.05, 0.95))
+}
+
+/// A step across e = 0 inside the boundary layer, checked by step doubling: phi is only C^1
+/// at e = 0 (phi'' jumps by 4 CB rho / epsilon^2), which the embedded estimate does not see;
+/// the difference between the step and two half steps (whose result is kept) does.
+fn kink_checked_step(
+    ode: &ErrorOde,
+    tau: f64,
+    e: f64,
+    dt: f64,
+    stage_tol: f64,
+    full: SdirkStep,
+) -> Option<SdirkStep> {
+    let first = sdirk4_step(ode, tau, e, 0.5 * dt, stage_tol)?;
+    let second = sdirk4_step(ode, tau + 0.5 * dt, first.e, 0.5 * dt, stage_tol)?;
+    Some(SdirkStep {
+        e: second.e,
+        err: (full.e - second.e).abs().max(first.err + second.err),
+        rounding: full.rounding.max(first.rounding).max(second.rounding),
+        crosses_kink: true,
     })
 }
 
@@ -226,9 +268,13 @@ const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 5.0;
 
-fn step_factor(err: f64, tol: f64) -> f64 {
+/// The step-size factor for an error `err` against `tol`: local error ~ dt^5 where phi is
+/// smooth, ~ dt^3 across its C^1 point e = 0.
+fn step_factor(err: f64, tol: f64, across_kink: bool) -> f64 {
     if err <= 0.0 {
         FAC_MAX
+    } else if across_kink {
+        SAFETY * (tol / err).cbrt()
     } else {
         SAFETY * (tol / err).sqrt().sqrt()
     }
@@ -266,12 +312,27 @@ pub fn integrate(
         let last = dt >= remaining * 0.99;
         let this_dt = if last { remaining } else { dt };
         let attempt = sdirk4_step(ode, tau, e, this_dt, tol * 1e-3);
+        if let Some(s) = attempt
+            && let Some(fraction) = crossing_fraction(ode, e, &s, tol)
+        {
+            // Land just short of the crossing instead; the next steps approach it.
+            dt = this_dt * fraction;
+            rejected += 1;
+            last_rejected = true;
+            continue;
+        }
+        let attempt = match attempt {
+            Some(full) if full.crosses_kink && full.e.is_finite() => {
+                kink_checked_step(ode, tau, e, this_dt, tol * 1e-3, full)
+            }
+            other => other,
+        };
         match attempt {
             Some(s) if s.e.is_finite() && s.err.is_finite() && s.err <= tol.max(s.rounding) => {
                 accepted += 1;
                 let tol_eff = tol.max(s.rounding);
                 let cap = if last_rejected { 1.0 } else { FAC_MAX };
-                let fac = step_factor(s.err, tol_eff).clamp(FAC_MIN, cap);
+                let fac = step_factor(s.err, tol_eff, s.crosses_kink).clamp(FAC_MIN, cap);
                 let proposal = this_dt * fac;
                 tau = if last { h } else { tau + this_dt };
                 e = s.e;
@@ -288,7 +349,8 @@ pub fn integrate(
                 rejected += 1;
                 let fac = match other {
                     Some(s) if s.err.is_finite() => {
-                        step_factor(s.err, tol.max(s.rounding)).clamp(FAC_MIN, SAFETY)
+                        step_factor(s.err, tol.max(s.rounding), s.crosses_kink)
+                            .clamp(FAC_MIN, SAFETY)
                     }
                     _ => FAC_MIN,
                 };

@@ -70,6 +70,8 @@ pub(crate) struct State {
     pub event_count: i32,
     pub inter_event_time: f64,
     pub zeno_bound: f64,
+    /// shat(t_k), the value whose sign the law (13) holds.
+    pub shat_k: f64,
 }
 
 /// The event-triggered sliding mode controller of Kong & Wang (SPEC sections 1-4).
@@ -140,6 +142,7 @@ impl Controller {
             event_count: 0,
             inter_event_time: 0.0,
             zeno_bound: 0.0,
+            shat_k: 0.0,
         };
         let shat0 = sample(&params, &consts, &mut state, t0, x0, y0);
         let outputs = Outputs {
@@ -253,6 +256,25 @@ impl Controller {
         &self.consts
     }
 
+    /// e (6), dhat (8) and shat (9) at the end of the last step for measurements `x`, `y`
+    /// taken then (the outputs use the inputs extrapolated over the step instead).
+    pub fn estimates_for(&self, x: &[f64], y: f64) -> (f64, f64, f64) {
+        let (p, c) = (&self.params, &self.consts);
+        let e = law::output_error(y, self.state.yhat);
+        let nu = law::nu(e, p.rho, p.epsilon);
+        let dhat = law::dhat(e, p.beta, c.cb, nu);
+        (
+            e,
+            dhat,
+            law::shat(law::dot(&c.sx, x), c.cb, self.state.u, dhat),
+        )
+    }
+
+    /// shat(t_k) at the last event: the value that decided sgn(shat) in (13).
+    pub fn shat_at_last_event(&self) -> f64 {
+        self.state.shat_k
+    }
+
     /// The parameters the controller was built with.
     pub fn params(&self) -> &Parameters {
         &self.params
@@ -283,6 +305,7 @@ fn sample(p: &Parameters, c: &Constants, s: &mut State, t: f64, x: &[f64], y: f6
     let dhat = law::dhat(e, p.beta, c.cb, nu);
     let shat = law::shat(law::dot(&c.sx, x), c.cb, s.u, dhat);
     s.omega = law::omega(law::dot(&c.kx, x), c.ku, s.u, p.k, shat);
+    s.shat_k = shat;
     if s.event_count > 0 {
         s.inter_event_time = t - s.t_k;
     }

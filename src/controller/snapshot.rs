@@ -29,6 +29,7 @@ impl Controller {
             s.dt_sub,
             s.inter_event_time,
             s.zeno_bound,
+            s.shat_k,
         ] {
             w.f64(v);
         }
@@ -73,7 +74,7 @@ impl Controller {
                 self.constants().n()
             )));
         }
-        let mut f = [0.0; 11];
+        let mut f = [0.0; 12];
         for v in f.iter_mut() {
             *v = r.f64()?;
         }
@@ -101,6 +102,7 @@ impl Controller {
             dt_sub: f[8],
             inter_event_time: f[9],
             zeno_bound: f[10],
+            shat_k: f[11],
             event_count,
         };
         self.outputs = Outputs {

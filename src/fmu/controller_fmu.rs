@@ -59,6 +59,8 @@ pub struct ControllerFmu {
     x_dot: Vec<f64>,
     y_dot: f64,
     has_derivatives: bool,
+    /// Whether x or y was set since the last step: then e, dhat and shat follow them.
+    inputs_fresh: bool,
     controller: Option<Controller>,
 }
 
@@ -170,20 +172,26 @@ impl Model for ControllerFmu {
             p.estimator_tolerance,
             "local error bound of the estimator's integration, in units of y",
         ));
+        let mut x_and_y = Vec::with_capacity(n + 1);
         for i in 0..n {
-            t.add(Variable::input(
+            x_and_y.push(t.add(Variable::input(
                 format!("x[{}]", i + 1),
                 S::X(i),
                 Start::Real(0.0),
                 "measured plant state",
-            ));
+            )));
         }
-        t.add(Variable::input(
+        let y = t.add(Variable::input(
             "y",
             S::Y,
             Start::Real(0.0),
             "measured plant output",
         ));
+        x_and_y.push(y);
+        // e, dhat and shat follow inputs set after a step (see README): direct feedthrough.
+        let fed = |name: &str, slot, inputs: &[u32], d: &str| {
+            Variable::output(name, slot, VarType::Real, inputs.to_vec(), d)
+        };
         let out = |name: &str, slot, d: &str| {
             Variable::output(name, slot, VarType::Real, NO_FEEDTHROUGH, d)
         };
@@ -196,10 +204,15 @@ impl Model for ControllerFmu {
             out("omega", S::Omega, "held rate of the law (13) [I-3]")
                 .with_variability(Variability::Discrete),
         );
-        t.add(out("shat", S::Shat, "estimated sliding variable (9)"));
-        t.add(out("dhat", S::Dhat, "disturbance estimate (8) [I-2]"));
+        t.add(fed(
+            "shat",
+            S::Shat,
+            &x_and_y,
+            "estimated sliding variable (9)",
+        ));
+        t.add(fed("dhat", S::Dhat, &[y], "disturbance estimate (8) [I-2]"));
         t.add(out("yhat", S::Yhat, "output estimate (7)"));
-        t.add(out("e", S::E, "estimation error y - yhat (6)"));
+        t.add(fed("e", S::E, &[y], "estimation error y - yhat (6)"));
         t.add(Variable::output(
             "triggered",
             S::Triggered,
@@ -280,6 +293,7 @@ impl Model for ControllerFmu {
             x_dot: vec![0.0; n],
             y_dot: 0.0,
             has_derivatives: false,
+            inputs_fresh: false,
             controller: None,
         }
     }
@@ -305,10 +319,8 @@ impl Model for ControllerFmu {
             S::Y => self.y,
             S::U => out.map_or(p.u_start, |o| o.u),
             S::Omega => out.map_or(0.0, |o| o.omega),
-            S::Shat => out.map_or(0.0, |o| o.shat),
-            S::Dhat => out.map_or(0.0, |o| o.dhat),
+            S::E | S::Dhat | S::Shat => self.estimate(slot),
             S::Yhat => out.map_or(self.y, |o| o.yhat),
-            S::E => out.map_or(0.0, |o| o.e),
             S::InterEventTime => out.map_or(0.0, |o| o.inter_event_time),
             S::NextEventTime => out.map_or(0.0, |o| o.next_event_time),
             S::ZenoBound => out.map_or(0.0, |o| o.zeno_bound),
@@ -337,11 +349,11 @@ impl Model for ControllerFmu {
             S::EstimatorTolerance => p.estimator_tolerance = value,
             S::X(i) => {
                 self.x[i] = finite_input(value)?;
-                self.clear_derivatives();
+                self.input_changed();
             }
             S::Y => {
                 self.y = finite_input(value)?;
-                self.clear_derivatives();
+                self.input_changed();
             }
             _ => unreachable!("the layer only sets parameters and inputs"),
         }
@@ -407,6 +419,7 @@ impl Model for ControllerFmu {
         };
         let events_before = controller.outputs().event_count;
         controller.step(t, h, &inputs).map_err(|e| e.0)?;
+        self.inputs_fresh = false;
         // The t0 sample also reads as "triggered" after the first step; it was logged at exit.
         if controller.outputs().event_count != events_before {
             log_event(log, controller, t);
@@ -470,6 +483,7 @@ impl Model for ControllerFmu {
         w.f64s(&self.x_dot);
         w.f64(self.y_dot);
         w.bool(self.has_derivatives);
+        w.bool(self.inputs_fresh);
         w.bool(self.controller.is_some());
         if let Some(c) = &self.controller {
             // decode rebuilds the core from the parameters, then overwrites its dynamic state.
@@ -509,6 +523,7 @@ impl Model for ControllerFmu {
         r.f64s_into(&mut self.x_dot)?;
         self.y_dot = r.f64()?;
         self.has_derivatives = r.bool()?;
+        self.inputs_fresh = r.bool()?;
         self.controller = None;
         if r.bool()? {
             let mut c =
@@ -523,11 +538,32 @@ impl Model for ControllerFmu {
 }
 
 impl ControllerFmu {
-    fn clear_derivatives(&mut self) {
+    /// A new input value: its derivatives no longer apply, and the estimates follow it.
+    fn input_changed(&mut self) {
+        self.inputs_fresh = true;
         if self.has_derivatives {
             self.x_dot.iter_mut().for_each(|d| *d = 0.0);
             self.y_dot = 0.0;
             self.has_derivatives = false;
+        }
+    }
+
+    /// e, dhat or shat: with the inputs as last set when they were set after the last step
+    /// (direct feedthrough), else the step's own values at its end (inputs extrapolated or held).
+    fn estimate(&self, slot: ControllerSlot) -> f64 {
+        let Some(controller) = &self.controller else {
+            return 0.0;
+        };
+        let (e, dhat, shat) = if self.inputs_fresh {
+            controller.estimates_for(&self.x, self.y)
+        } else {
+            let o = controller.outputs();
+            (o.e, o.dhat, o.shat)
+        };
+        match slot {
+            ControllerSlot::E => e,
+            ControllerSlot::Dhat => dhat,
+            _ => shat,
         }
     }
 
@@ -552,7 +588,10 @@ fn log_event(log: &Log, controller: &Controller, t: f64) {
         let o = controller.outputs();
         format!(
             "event {} at t = {t}: shat = {:.6e}, omega = {:.6e}, {} s since the last event",
-            o.event_count, o.shat, o.omega, o.inter_event_time
+            o.event_count,
+            controller.shat_at_last_event(),
+            o.omega,
+            o.inter_event_time
         )
     });
 }

@@ -148,8 +148,9 @@ def check_all(run):
 #    only: measured <= 2e-14 * max|u| in V-A, bound 1e-11 * scale.
 #  * yhat, e: the FMU integrates the estimator to estimatorTolerance (1e-10 local, in units
 #    of y); local errors add up over the estimator's time constant 1/(beta + CB rho/eps)
-#    (about 320 steps in V-A): measured 1.6e-9, bound 1000 * estimatorTolerance.
-#    The run converges to the reference as estimatorTolerance shrinks (1e-14 -> 8e-13).
+#    (about 320 steps in V-A): measured 6.9e-9 (an earlier build: 1.6e-9), bound
+#    1000 * estimatorTolerance.  The run converges to the reference as estimatorTolerance
+#    shrinks (test_fmu_estimator.py).
 #  * dhat = beta e/CB + nu(e): amplifies e errors by at most beta/|CB| + rho/eps.
 #  * shat = sx x + CB (u + dhat): |CB| * tol(dhat) + the u part.
 def tolerances(run) -> dict:

@@ -2,7 +2,7 @@
 checked directly on the FMUs' recorded outputs.
 
 Event counts: required EQUAL (same event times to 1e-6 h).  Both sides apply the same rules
-to values that agree to ~1e-9 (yhat) and ~1e-14 (x, y); a decision can only flip when the
+to values that agree to ~7e-9 (yhat) and ~1e-14 (x, y); a decision can only flip when the
 rule's quantity is within that perturbation of its threshold.  In the 30 s V-A runs the
 closest decisions are 1.2e-7 (estimateSampling, hold; in units of g |y - yhat_k|) and 2.9e-8 s
 (intermittent schedule) away from their thresholds, and all eight runs agree exactly.  If a
@@ -210,9 +210,6 @@ def test_coupled_with_controller_input_derivatives(etsmc_fmu, plant_fmu, couplin
     semantics.check_all(fmu)
 
 
-@pytest.mark.xfail(strict=True, reason="FMU defect (reported): the logEvents line of event k names t_k but "
-                   "prints shat after the step from t_k (e.g. event 2 of V-A intermittent at t = 0.011 logs "
-                   "-4.908482, shat(t_k) = -5.343298); remove this marker when fixed")
 def test_event_log_once_per_event(etsmc_fmu, plant_fmu):
     """With loggingOn every event is logged once (category logEvents), at its time, with the
     shat that decided sgn(shat(t_k)) (the fresh one, inputs at t_k)."""

@@ -32,18 +32,11 @@ def _open_loop(etsmc_fmu, cp, h, nsteps):
     return np.array(out), ref["yhat"]
 
 
-STIFF_DEFECT = pytest.mark.xfail(strict=True, reason=(
-    "FMU defect (reported): with epsilon = 1e-9 (CB rho/eps = 1.5e9 /s) and h = 0.1 s the "
-    "estimator's error control fails: yhat deviates from the converged solution by 1.6e-4 "
-    "(estimatorTolerance 1e-10) and 1.5e-2 (1e-8) within 5 steps; remove when fixed"))
-
-
 @pytest.mark.parametrize("eps, h, tol", [
     (0.5, 1e-3, 1e-10), (0.5, 0.1, 1e-8), (1e-3, 0.1, 1e-8), (1e-3, 0.1, 1e-10),
     (1e-6, 1e-3, 1e-10), (1e-6, 0.1, 1e-8), (1e-6, 0.1, 1e-10),
     (1e-9, 1e-3, 1e-10), (1e-9, 1e-2, 1e-10),
-    pytest.param(1e-9, 0.1, 1e-10, marks=STIFF_DEFECT),
-    pytest.param(1e-9, 0.1, 1e-8, marks=STIFF_DEFECT),
+    (1e-9, 0.1, 1e-10), (1e-9, 0.1, 1e-8),
 ])
 def test_estimator_error_controlled(etsmc_fmu, eps, h, tol):
     """Standalone controller (periodic: an event every step), inputs x = [cos t, -sin t],
@@ -59,7 +52,8 @@ def test_estimator_error_controlled(etsmc_fmu, eps, h, tol):
 
 def test_estimator_converges_as_tolerance_shrinks(etsmc_fmu, plant_fmu, ref_run):
     """V-A (2 s, estimateSampling): the FMU's yhat approaches the reference as the tolerance
-    shrinks (measured: 3.9e-7, 1.6e-9, 1.0e-11, 7.6e-13 for 1e-8 ... 1e-14)."""
+    shrinks (measured with the build of 2026-12-13 03:55: 7.4e-9, 6.9e-9, 8.5e-10 for 1e-8,
+    1e-10, 1e-12; an earlier build gave 3.9e-7, 1.6e-9, 1.0e-11)."""
     ref = ref_run("va", "estimateSampling", "derivative", T=2.0)
     errs = []
     for tol in (1e-8, 1e-10, 1e-12):
@@ -69,3 +63,23 @@ def test_estimator_converges_as_tolerance_shrinks(etsmc_fmu, plant_fmu, ref_run)
         errs.append(np.abs(f["yhat"] - ref["yhat"]).max())
     assert errs[0] > errs[1] > errs[2], errs
     assert errs[1] <= 1000 * 1e-10 and errs[2] <= 1000 * 1e-12, errs
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8, 1e-10, 1e-12])
+def test_local_error_within_tolerance(etsmc_fmu, plant_fmu, ref_run, tol):
+    """V-A (2 s, estimateSampling): the per-step change of yhat_fmu - yhat_ref (the local
+    error: the estimator's error propagation over one 1 ms step is ~1 - 3.1 h) stays below
+    10 x estimatorTolerance.  reference.py's own per-step error here is ~1e-14 (LSODA against
+    DOP853 at rtol 1e-13)."""
+    ref = ref_run("va", "estimateSampling", "derivative", T=2.0)
+    f = M.run_coupled("va", "estimateSampling", T=2.0, overrides={"estimatorTolerance": tol},
+                      ctrl_path=etsmc_fmu, plant_path=plant_fmu)
+    assert semantics_events_equal(ref, f)
+    inc = np.abs(np.diff(f["yhat"] - ref["yhat"]))
+    j = int(np.argmax(inc))
+    assert inc[j] <= 10 * tol, f"local error {inc[j]:.3g} at t={ref['t'][j]:.3f} > 10 x {tol:g}"
+
+
+def semantics_events_equal(a, b):
+    return a["event_times"].size == b["event_times"].size and np.allclose(a["event_times"], b["event_times"],
+                                                                          rtol=0, atol=1e-9)
