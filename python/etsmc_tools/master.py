@@ -9,7 +9,7 @@
   (``coupling='hold'``).  Same signature and same recorded arrays as
   :func:`etsmc_tools.reference.run_coupled`.
 
-The FMUs are looked up in ``$ETSMC_DIST`` (default ``/work/main/dist``).
+The FMUs are looked up in ``$ETSMC_DIST`` (default: ``dist/`` of this repository).
 
 Logging: fmpy's native logger proxy (``fmpy.logging.addLoggerProxy``, which formats the
 printf-style message) keeps ONE global Python target, the last one registered.  This module
@@ -38,7 +38,8 @@ from fmpy import calloc, free
 
 from .examples import TRIGGER_MODES, example_params
 
-DEFAULT_DIST = "/work/main/dist"
+# The repository root is two levels above this package (python/etsmc_tools).
+DEFAULT_DIST = str(pathlib.Path(__file__).resolve().parents[2] / "dist")
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
 

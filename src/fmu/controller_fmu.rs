@@ -7,7 +7,8 @@ use fmi2_export::{
 };
 
 use super::matrix_variables::{
-    MatrixElement, declare_plant_model, finite_input, get_element, set_element,
+    MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model, finite_input,
+    get_element, set_element,
 };
 use crate::controller::{Constants, Controller, Inputs, Parameters, TriggerMode};
 
@@ -458,9 +459,7 @@ impl Model for ControllerFmu {
 
     fn encode(&self, w: &mut Writer) {
         let p = &self.params;
-        w.f64s(p.a.as_slice());
-        w.f64s(p.b.as_slice());
-        w.f64s(p.c.as_slice());
+        encode_plant_model(w, &p.a, &p.b, &p.c);
         for v in [
             p.lambda,
             p.k,
@@ -493,9 +492,7 @@ impl Model for ControllerFmu {
 
     fn decode(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
         let p = &mut self.params;
-        r.f64s_into(p.a.as_mut_slice())?;
-        r.f64s_into(p.b.as_mut_slice())?;
-        r.f64s_into(p.c.as_mut_slice())?;
+        decode_plant_model(r, &mut p.a, &mut p.b, &mut p.c)?;
         for v in [
             &mut p.lambda,
             &mut p.k,

@@ -1,6 +1,7 @@
 //! Declares the plant model `A[i,j]`, `B[i]`, `C[j]` shared by both FMUs, and the
 //! structured names (1-based indices) of vector and matrix variables.
 
+use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{Start, Variable, VariableTable};
 use nalgebra::{DMatrix, DVector};
 
@@ -81,4 +82,23 @@ pub fn finite_input(value: f64) -> Result<f64, String> {
     } else {
         Err(format!("input value {value} is not finite"))
     }
+}
+
+/// Writes A, B and C into a serialized FMU state.
+pub fn encode_plant_model(w: &mut Writer, a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>) {
+    w.f64s(a.as_slice());
+    w.f64s(b.as_slice());
+    w.f64s(c.as_slice());
+}
+
+/// Reads what [`encode_plant_model`] wrote (the dimensions must match).
+pub fn decode_plant_model(
+    r: &mut Reader,
+    a: &mut DMatrix<f64>,
+    b: &mut DVector<f64>,
+    c: &mut DVector<f64>,
+) -> Result<(), DecodeError> {
+    r.f64s_into(a.as_mut_slice())?;
+    r.f64s_into(b.as_mut_slice())?;
+    r.f64s_into(c.as_mut_slice())
 }

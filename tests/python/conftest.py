@@ -1,6 +1,6 @@
 """Shared fixtures of the Python test suite.
 
-The FMUs are taken from $ETSMC_DIST (default /work/main/dist).  A missing FMU is a test
+The FMUs are taken from $ETSMC_DIST (default: dist/ of this repository).  A missing FMU is a test
 FAILURE, not a skip: the test command builds them first
 (``cargo run --release -p packaging -- --out dist``), so a missing file means the build
 is broken.  Tests of reference.py alone do not request these fixtures.
