@@ -48,7 +48,7 @@
     <ScalarVariable name="C[2]" valueReference="7" description="output row of y = C x" causality="parameter" variability="fixed" initial="exact">
       <Real start="1.5"/>
     </ScalarVariable>
-    <ScalarVariable name="lambda" valueReference="8" description="sliding surface s = C x&apos; + lambda C x ... (9)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lambda" valueReference="8" description="sliding variable s = y&apos; + lambda y, eq. (9)" causality="parameter" variability="fixed" initial="exact">
       <Real start="20"/>
     </ScalarVariable>
     <ScalarVariable name="K" valueReference="9" description="switching gain of the law (13)" causality="parameter" variability="fixed" initial="exact">

@@ -110,7 +110,7 @@ impl Model for ControllerFmu {
             "lambda",
             S::Lambda,
             p.lambda,
-            "sliding surface s = C x' + lambda C x ... (9)",
+            "sliding variable s = y' + lambda y, eq. (9)",
         ));
         t.add(real("K", S::K, p.k, "switching gain of the law (13)"));
         t.add(real("beta", S::Beta, p.beta, "estimator gain of (7)"));
