@@ -79,7 +79,6 @@ impl Sink for CallbackSink {
         let status = match severity {
             Severity::Ok => fmi2Status_fmi2OK,
             Severity::Warning => fmi2Status_fmi2Warning,
-            Severity::Discard => fmi2Status_fmi2Discard,
             Severity::Error => fmi2Status_fmi2Error,
             Severity::Fatal => fmi2Status_fmi2Fatal,
         };
@@ -327,38 +326,22 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe { with_instance::<M>(c, "fmi2Reset", |i| i.reset()) }
 }
 
-/// Shared shape of the fmi2Get* functions.
-unsafe fn get<M: Model, C, T: Copy + Default>(
+/// Shared shape of the fmi2Get* functions: the instance writes straight into the C array
+/// (Booleans converted on the way by `From<bool> for fmi2Boolean`), so nothing is allocated.
+unsafe fn get<M: Model, C>(
     c: fmi2Component,
     function: &'static str,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut C,
-    mut read: impl FnMut(&mut Instance<M>, &[u32], &mut [T]) -> Status,
-    convert: impl Fn(T) -> C,
+    read: impl FnOnce(&mut Instance<M>, &[u32], &mut [C]) -> Status,
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, function, |inst| {
             let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
                 return null_argument(inst, function, "vr or value");
             };
-            // Values pass through a stack buffer, 16 at a time: no allocation per call.
-            const CHUNK: usize = 16;
-            if vrs.is_empty() {
-                return read(inst, &[], &mut []); // still checks the state
-            }
-            let mut buffer = [T::default(); CHUNK];
-            for (vrs, out) in vrs.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
-                let buffer = &mut buffer[..vrs.len()];
-                let status = read(inst, vrs, buffer);
-                if status != Status::Ok {
-                    return status;
-                }
-                for (o, v) in out.iter_mut().zip(buffer.iter()) {
-                    *o = convert(*v);
-                }
-            }
-            Status::Ok
+            read(inst, vrs, out)
         })
     }
 }
@@ -369,17 +352,7 @@ pub unsafe fn get_real<M: Model>(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    unsafe {
-        get::<M, f64, f64>(
-            c,
-            "fmi2GetReal",
-            vr,
-            nvr,
-            value,
-            |i, v, o| i.get_real(v, o),
-            |x| x,
-        )
-    }
+    unsafe { get::<M, _>(c, "fmi2GetReal", vr, nvr, value, |i, v, o| i.get_real(v, o)) }
 }
 
 pub unsafe fn get_integer<M: Model>(
@@ -389,15 +362,9 @@ pub unsafe fn get_integer<M: Model>(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     unsafe {
-        get::<M, i32, i32>(
-            c,
-            "fmi2GetInteger",
-            vr,
-            nvr,
-            value,
-            |i, v, o| i.get_integer(v, o),
-            |x| x,
-        )
+        get::<M, _>(c, "fmi2GetInteger", vr, nvr, value, |i, v, o| {
+            i.get_integer(v, o)
+        })
     }
 }
 
@@ -407,22 +374,11 @@ pub unsafe fn get_boolean<M: Model>(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
+    const _: () = assert!(fmi2True == 1 && fmi2False == 0); // what From<bool> for i32 gives
     unsafe {
-        get::<M, fmi2Boolean, bool>(
-            c,
-            "fmi2GetBoolean",
-            vr,
-            nvr,
-            value,
-            |i, v, o| i.get_boolean(v, o),
-            |b| {
-                if b {
-                    fmi2True as fmi2Boolean
-                } else {
-                    fmi2False as fmi2Boolean
-                }
-            },
-        )
+        get::<M, _>(c, "fmi2GetBoolean", vr, nvr, value, |i, v, o| {
+            i.get_boolean(v, o)
+        })
     }
 }
 
@@ -433,15 +389,9 @@ pub unsafe fn get_string<M: Model>(
     value: *mut fmi2String,
 ) -> fmi2Status {
     unsafe {
-        get::<M, fmi2String, bool>(
-            c,
-            "fmi2GetString",
-            vr,
-            nvr,
-            value,
-            |i, v, _| i.get_string(v),
-            |_| std::ptr::null(),
-        )
+        get::<M, _>(c, "fmi2GetString", vr, nvr, value, |i, v, _| {
+            i.get_string(v)
+        })
     }
 }
 
@@ -494,22 +444,7 @@ pub unsafe fn set_boolean<M: Model>(
 ) -> fmi2Status {
     unsafe {
         set::<M, fmi2Boolean>(c, "fmi2SetBoolean", vr, nvr, value, |i, v, x| {
-            const CHUNK: usize = 16;
-            if v.is_empty() {
-                return i.set_boolean(&[], &[]); // still checks the state
-            }
-            let mut buffer = [false; CHUNK];
-            for (vrs, raw) in v.chunks(CHUNK).zip(x.chunks(CHUNK)) {
-                let values = &mut buffer[..vrs.len()];
-                for (b, &r) in values.iter_mut().zip(raw) {
-                    *b = r != 0;
-                }
-                let status = i.set_boolean(vrs, values);
-                if status != Status::Ok {
-                    return status;
-                }
-            }
-            Status::Ok
+            i.set_boolean(v, x)
         })
     }
 }

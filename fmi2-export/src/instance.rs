@@ -96,10 +96,7 @@ impl<M: Model> Instance<M> {
 
     /// Reports a warning (the call goes on).
     pub fn warn(&self, message: &str) {
-        if self.categories.warnings {
-            self.sink
-                .emit(Severity::Warning, "logStatusWarning", message);
-        }
+        self.log().warning(message);
     }
 
     /// Reports a fatal error (a panic caught at the C boundary); only freeing is left.
@@ -269,12 +266,12 @@ impl<M: Model> Instance<M> {
         )))
     }
 
-    fn get_values<T>(
+    fn get_values<T, O: From<T>>(
         &mut self,
         function: &str,
         access: Access,
         vrs: &[u32],
-        values: &mut [T],
+        values: &mut [O],
         read: impl Fn(&M, M::Slot) -> T,
     ) -> Status {
         if let Err(s) = self.enter(Call::GetVariable, function) {
@@ -282,7 +279,7 @@ impl<M: Model> Instance<M> {
         }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
             match self.variable(function, *vr, access) {
-                Ok(v) => *value = read(&self.model, v.slot),
+                Ok(v) => *value = O::from(read(&self.model, v.slot)),
                 Err(s) => return s,
             }
         }
@@ -325,7 +322,8 @@ impl<M: Model> Instance<M> {
             m.get_integer(s)
         })
     }
-    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Status {
+    /// Into `bool`s, or straight into C `fmi2Boolean`s (`From<bool> for i32`: 1 and 0).
+    pub fn get_boolean<O: From<bool>>(&mut self, vrs: &[u32], values: &mut [O]) -> Status {
         self.get_values("fmi2GetBoolean", Access::Boolean, vrs, values, |m, s| {
             m.get_boolean(s)
         })
@@ -333,7 +331,7 @@ impl<M: Model> Instance<M> {
     /// The models have no String variables: every value reference is refused by type,
     /// so no string pointer is ever handed out.
     pub fn get_string(&mut self, vrs: &[u32]) -> Status {
-        let mut none: Vec<()> = vec![(); vrs.len()];
+        let mut none = vec![(); vrs.len()]; // zero-sized: no allocation
         self.get_values("fmi2GetString", Access::String, vrs, &mut none, |_, _| ())
     }
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
@@ -346,9 +344,10 @@ impl<M: Model> Instance<M> {
             m.set_integer(s, v)
         })
     }
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+    /// From `bool`s, or straight from C `fmi2Boolean`s (non-zero is true).
+    pub fn set_boolean<I: Copy + Into<i64>>(&mut self, vrs: &[u32], values: &[I]) -> Status {
         self.set_values("fmi2SetBoolean", Access::Boolean, vrs, values, |m, s, v| {
-            m.set_boolean(s, v)
+            m.set_boolean(s, v.into() != 0)
         })
     }
     pub fn set_string(&mut self, vrs: &[u32]) -> Status {

@@ -50,7 +50,6 @@ impl Categories {
 pub enum Severity {
     Ok,
     Warning,
-    Discard,
     Error,
     Fatal,
 }
@@ -69,11 +68,6 @@ pub struct Log<'a> {
 impl<'a> Log<'a> {
     pub fn new(sink: &'a dyn Sink, categories: Categories) -> Self {
         Self { sink, categories }
-    }
-
-    /// Whether event messages are wanted (so a model can skip formatting them).
-    pub fn events_enabled(&self) -> bool {
-        self.categories.events
     }
 
     /// Logs an event message in category logEvents, formatting it only when enabled.

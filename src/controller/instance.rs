@@ -289,11 +289,6 @@ impl Controller {
     pub fn last_event_time(&self) -> f64 {
         self.state.t_k
     }
-
-    /// The trigger mode in force.
-    pub fn trigger(&self) -> TriggerMode {
-        self.params.trigger
-    }
 }
 
 /// Samples and holds at the event t (SPEC 2, [I-3]): omega_k from eqs. (13)/(26) with
