@@ -21,6 +21,16 @@ fn causality(c: Causality) -> &'static str {
     }
 }
 
+/// The model's equations and how it behaves in each interface (hand-written HTML beside this
+/// file; the variable table below is generated).
+fn model_text(identifier: &str) -> &'static str {
+    if identifier == "etsmc" {
+        include_str!("doc/etsmc.html")
+    } else {
+        include_str!("doc/lti_plant.html")
+    }
+}
+
 fn example(identifier: &str) -> &'static str {
     if identifier == "etsmc" {
         r#"from fmpy import simulate_fmu
@@ -80,7 +90,7 @@ pub fn index_html<S>(d: &ModelDescription<S>) -> String {
 communication step sizes, first-order input interpolation (canInterpolateInputs), output
 derivatives of order 1, FMU state get/set/serialize. Log categories: logEvents,
 logStatusWarning, logStatusError, logAll.</p>
-{enums}<h2>Variables</h2>
+{model_text}{enums}<h2>Variables</h2>
 <table><tr><th>name</th><th>value reference</th><th>causality</th><th>start</th><th>description</th></tr>
 {rows}</table>
 <h2>Example (fmpy)</h2>
@@ -91,6 +101,7 @@ logStatusWarning, logStatusError, logAll.</p>
         description = escape(d.description),
         n = d.dimension,
         guid = d.guid,
+        model_text = model_text(d.model_identifier),
         example = escape(example(d.model_identifier)),
     )
 }
