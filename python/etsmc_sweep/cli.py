@@ -2,8 +2,9 @@
 
 Runs every point of a study (see :mod:`etsmc_sweep.study`) as one Dask task: by default on
 an embedded ``LocalCluster`` (worker processes, one thread each, one per core), or on an
-existing cluster given by ``--scheduler tcp://HOST:PORT`` (its workers need this package and
-``etsmc_tools`` importable and the FMU files at the same paths).  Results are written to
+existing cluster given by ``--scheduler tcp://HOST:PORT``.  Either way the workers need only
+the pinned third-party packages: the code and the FMU files travel with the sweep
+(:mod:`etsmc_sweep.shipping`).  Results are written to
 ``DIR/results.csv`` as they arrive (``as_completed``), one fsync-ed row per point; an
 interrupted sweep continues with ``--resume``.  At the end: ``DIR/pareto.png`` (events
 against the integral of y^2 per trigger mode, Pareto fronts marked) and ``DIR/summary.txt``.
@@ -22,7 +23,7 @@ import time
 from etsmc_tools import master
 
 from . import report
-from .runner import FMUCachePlugin, run_point
+from . import shipping
 from .store import TAIL_COLUMNS, ResultStore, StoreError, read_table
 from .study import Study, StudyError
 
@@ -54,6 +55,12 @@ def _fmu_paths(args):
         d = pathlib.Path(args.dist)
         return (d / "etsmc.fmu").resolve(), (d / "lti_plant.fmu").resolve()
     return master.fmu_path("etsmc").resolve(), master.fmu_path("lti_plant").resolve()
+
+
+class WorkerSetupError(RuntimeError):
+    def __init__(self, address, exc):
+        super().__init__(f"preparing the workers of {address} failed: "
+                         f"{' '.join(f'{type(exc).__name__}: {exc}'.split())}")
 
 
 def _sigterm(signum, frame):
@@ -97,12 +104,13 @@ def main(argv=None) -> int:
           f"{store.path}), example {study.example}, T = {study.T:g} s, h = {study.h:g} s, "
           f"coupling {study.coupling}", flush=True)
 
-    settings = dict(study.settings, ctrl_path=str(ctrl_path), plant_path=str(plant_path),
-                    reuse=args.reuse)
+    code_plugin, fmu_plugin, fmu_settings = shipping.plugins_for(ctrl_path, plant_path)
+    settings = dict(study.settings, **fmu_settings, reuse=args.reuse)
     old_term = signal.signal(signal.SIGTERM, _sigterm)
     cluster = client = None
     futures = []
     interrupted = False
+    setup_error = None
     t_start = time.perf_counter()
     t_cluster = 0.0
     submitted = set()
@@ -117,14 +125,18 @@ def main(argv=None) -> int:
                                        dashboard_address=None, host="127.0.0.1",
                                        silence_logs=40)
                 client = Client(cluster)
-            client.register_plugin(FMUCachePlugin(str(ctrl_path), str(plant_path)))
+            try:
+                client.register_plugin(code_plugin)
+                client.register_plugin(fmu_plugin)
+            except Exception as exc:   # e.g. an FMU that does not load on a worker's platform
+                raise WorkerSetupError(client.scheduler.address, exc) from exc
             nworkers = len(client.scheduler_info(n_workers=-1)["workers"])
             t_cluster = time.perf_counter() - t_start
             print(f"cluster: {client.scheduler.address}, {nworkers} workers "
                   f"(ready in {t_cluster:.1f} s)", flush=True)
             byid = {p["id"]: p for p in todo}
             t_run = time.perf_counter()
-            futures = [client.submit(run_point, {"id": p["id"], "overrides": p["overrides"]},
+            futures = [client.submit(shipping.run_task, {"id": p["id"], "overrides": p["overrides"]},
                                      settings, key=f"etsmc-point-{p['id']}", pure=False)
                        for p in todo]
             bar = None
@@ -156,6 +168,8 @@ def main(argv=None) -> int:
             t_sweep = 0.0
     except KeyboardInterrupt:
         interrupted = True
+    except WorkerSetupError as exc:
+        setup_error = exc
     finally:
         signal.signal(signal.SIGTERM, old_term)
         store.close()
@@ -172,6 +186,9 @@ def main(argv=None) -> int:
             except Exception:
                 pass
     wall = time.perf_counter() - t_start
+    if setup_error is not None:
+        print(f"sweep: {setup_error}", file=sys.stderr)
+        return 2
     if interrupted:
         print(f"\nsweep: interrupted; {len(submitted)} points written this run, "
               f"{len(store.done)} in {store.path}. Continue with --resume.", file=sys.stderr)

@@ -270,24 +270,3 @@ def run_point(point: dict, settings: dict) -> dict:
     row["cpu"] = time.process_time() - cpu0   # < wall when the cores are shared
     return row
 
-
-# ------------------------------------------------------------------------------------------
-try:
-    from distributed.diagnostics.plugin import WorkerPlugin
-except Exception:   # pragma: no cover - dask not installed: the runner still works alone
-    WorkerPlugin = object
-
-
-class FMUCachePlugin(WorkerPlugin):
-    """Loads (extracts, instantiates) the two FMUs when a worker starts, frees them at exit."""
-
-    name = "etsmc-fmu-cache"
-
-    def __init__(self, ctrl_path: str, plant_path: str):
-        self.ctrl_path, self.plant_path = str(ctrl_path), str(plant_path)
-
-    def setup(self, worker=None):
-        warm(self.ctrl_path, self.plant_path)
-
-    def teardown(self, worker=None):
-        free_all()

@@ -1,0 +1,107 @@
+"""``scripts/sweep --scheduler`` against a real cluster, started the way a new user would.
+
+A ``dask scheduler`` and two ``dask worker`` processes of the project's venv, started from
+another directory without PYTHONPATH (so nothing of this repository is importable there),
+on loopback only.  The scheduler takes a free port (``--port 0``, its address from the
+scheduler file) so that parallel runs of the test command do not meet on 8786.  Every
+process the test starts is stopped at the end, also on failure: each runs in its own
+session, and the whole process group (nanny, worker, their helpers) gets SIGTERM, then
+SIGKILL after a grace period.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import distributed
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+DASK = pathlib.Path(sys.executable).parent / "dask"
+STUDY = ROOT / "studies" / "small_random.toml"
+RUN_COLUMNS_THAT_DIFFER = {"wall", "cpu", "worker"}   # timings and who ran the point
+
+
+def _start(args, cwd, env, log):
+    return subprocess.Popen(args, cwd=cwd, env=env, stdout=log, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+
+
+def _stop(procs):
+    for p in procs:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGTERM)
+    deadline = time.monotonic() + 5
+    for p in procs:
+        try:
+            p.wait(timeout=max(deadline - time.monotonic(), 0.1))
+        except subprocess.TimeoutExpired:
+            pass
+        try:
+            os.killpg(p.pid, signal.SIGKILL)   # also what is left of the group
+        except ProcessLookupError:
+            pass
+        p.wait()
+
+
+def _sweep(args, env):
+    return subprocess.run([str(ROOT / "scripts" / "sweep"), str(STUDY), "--no-progress", *args],
+                          cwd=ROOT, env=dict(env, PYTHON=sys.executable), capture_output=True,
+                          text=True, timeout=120)
+
+
+def _results(out):
+    with open(out / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    return rows, {r["id"]: {k: v for k, v in r.items() if k not in RUN_COLUMNS_THAT_DIFFER}
+                  for r in rows}
+
+
+def test_sweep_on_a_scheduler_and_two_workers_without_the_package(tmp_path, etsmc_fmu, plant_fmu):
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    sched_file = elsewhere / "scheduler.json"
+    procs = []
+    with open(elsewhere / "cluster.log", "wb") as log:
+        try:
+            procs.append(_start([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                                 "--no-dashboard", "--scheduler-file", str(sched_file)],
+                                elsewhere, env, log))
+            deadline = time.monotonic() + 30
+            while not sched_file.is_file() and time.monotonic() < deadline:
+                assert procs[0].poll() is None, "the scheduler stopped"
+                time.sleep(0.1)
+            address = json.loads(sched_file.read_text())["address"]
+            assert address.startswith("tcp://127.0.0.1:")
+            for i in range(2):
+                procs.append(_start([str(DASK), "worker", address, "--nthreads", "1",
+                                     "--no-dashboard", "--local-directory",
+                                     str(elsewhere / f"w{i}")], elsewhere, env, log))
+            with distributed.Client(address, timeout=30) as client:
+                client.wait_for_workers(2, timeout=30)
+                # the premise: nothing of this repository is importable on the workers
+                assert set(client.run(importlib.util.find_spec, "etsmc_sweep").values()) == {None}
+
+            remote = _sweep(["--scheduler", address, "--out", str(tmp_path / "remote"),
+                             "--dist", str(etsmc_fmu.parent)], env)
+            assert remote.returncode == 0, remote.stderr
+            assert "2 workers" in remote.stdout
+        finally:
+            _stop(procs[1:] + procs[:1])
+    local = _sweep(["--workers", "2", "--out", str(tmp_path / "local"),
+                    "--dist", str(etsmc_fmu.parent)], env)
+    assert local.returncode == 0, local.stderr
+
+    rows, got = _results(tmp_path / "remote")
+    _, want = _results(tmp_path / "local")
+    assert len(rows) == 24 and all(r["status"] == "ok" for r in rows), rows
+    assert len({r["worker"] for r in rows}) == 2          # both workers ran points
+    assert got == want                                     # to the last printed digit
