@@ -1,21 +1,11 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="etsmc" guid="{6edc391a-6607-ec43-f16f-cd246ecad42c}" description="Event-triggered sliding mode controller (Kong &amp; Wang) with an output estimator and four triggering rules" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="etsmc" guid="{e8ab2136-28e6-186b-7b33-123c61f194f0}" description="Event-triggered sliding mode controller (Kong &amp; Wang) with an output estimator and four triggering rules" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="etsmc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
       <BaseUnit s="1"/>
     </Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="TriggerMode" description="Triggering rule (SPEC section 3)">
-      <Enumeration>
-        <Item name="periodic" value="1" description="baseline: every samplePeriod (0: every communication point)"/>
-        <Item name="outputSampling" value="2" description="g |y - y_k| &gt; gamma, continuous monitoring"/>
-        <Item name="estimateSampling" value="3" description="g |y - yhat_k| &gt; gamma, eqs. (12), (14)"/>
-        <Item name="intermittent" value="4" description="self-triggered schedule of eqs. (17)-(19)"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Controller events and other discrete changes"/>
     <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
@@ -69,8 +59,8 @@
     <ScalarVariable name="theta" valueReference="14" description="intermittent rule (19)" causality="parameter" variability="fixed" initial="exact">
       <Real start="0.5"/>
     </ScalarVariable>
-    <ScalarVariable name="trigger" valueReference="15" description="triggering rule" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="TriggerMode" start="3"/>
+    <ScalarVariable name="trigger" valueReference="15" description="triggering rule, semantics section 3: 1 = periodic (every samplePeriod, 0: every communication point); 2 = outputSampling (g |y - y_k| &gt; gamma); 3 = estimateSampling (g |y - yhat_k| &gt; gamma, eqs. (12), (14)); 4 = intermittent (self-triggered schedule of eqs. (17)-(19))" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="4" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="samplePeriod" valueReference="16" description="periodic mode: period (0: every communication point)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0"/>

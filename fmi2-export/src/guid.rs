@@ -40,6 +40,9 @@ fn canonical<S>(d: &ModelDescription<S>) -> String {
             "{vr}|{}|{:?}|{:?}|{:?}|{:?}|{start}\n",
             v.name, v.ty, v.causality, v.variability, v.initial
         ));
+        if let Some((min, max)) = v.range {
+            text.push_str(&format!("{vr}|range {min}..={max}\n"));
+        }
     }
     text
 }

@@ -219,6 +219,11 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
         if let Some(u) = v.unit {
             type_attrs.push(("unit", u));
         }
+        let range = v.range.map(|(min, max)| (min.to_string(), max.to_string()));
+        if let Some((min, max)) = &range {
+            type_attrs.push(("min", min));
+            type_attrs.push(("max", max));
+        }
         if let Some(s) = &start {
             type_attrs.push(("start", s));
         }

@@ -91,6 +91,8 @@ pub struct Variable<S> {
     pub start: Option<Start>,
     pub description: String,
     pub unit: Option<&'static str>,
+    /// For Integer variables: the `min` and `max` attributes (inclusive).
+    pub range: Option<(i32, i32)>,
     /// For outputs: value references of the inputs it depends on directly
     /// (`Some(vec![])`: no direct feedthrough). `None` leaves the dependencies undeclared.
     pub output_dependencies: Option<Vec<u32>>,
@@ -198,6 +200,7 @@ impl<S> Variable<S> {
             start: None,
             description: String::new(),
             unit: None,
+            range: None,
             output_dependencies: None,
         }
     }
@@ -292,6 +295,13 @@ impl<S> Variable<S> {
     /// Sets the unit.
     pub fn with_unit(mut self, unit: &'static str) -> Self {
         self.unit = Some(unit);
+        self
+    }
+
+    /// Sets the `min` and `max` attributes of an Integer variable.
+    pub fn with_range(mut self, min: i32, max: i32) -> Self {
+        debug_assert_eq!(self.ty, VarType::Integer);
+        self.range = Some((min, max));
         self
     }
 

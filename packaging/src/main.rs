@@ -2,11 +2,14 @@
 //!
 //! Builds the release shared libraries of `etsmc` and `lti_plant` for state dimension N
 //! (default 2) and writes `DIR/etsmc.fmu` and `DIR/lti_plant.fmu` (default `dist`).
-//! `--model-descriptions DIR` only writes the two modelDescription.xml files (the
-//! committed copies under `modelDescription/` are made this way, for N = 2).
+//! It also writes `DIR/closed_loop.ssp`, the SSP archive of the loop of both FMUs (for
+//! N = 2 the paper's Section V-A example). `--model-descriptions DIR` only writes the two
+//! modelDescription.xml files (the committed copies under `modelDescription/` are made this
+//! way, for N = 2).
 
 mod archive;
 mod documentation;
+mod ssp;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -117,6 +120,11 @@ fn run(options: &Options) -> Result<(), String> {
         let library = target_dir().join("release").join(fmu.library);
         let path = options.out.join(format!("{}.fmu", fmu.identifier));
         archive::write_fmu(&path, fmu.identifier, &fmu.xml, &fmu.html, &library)?;
+        println!("wrote {} (n = {})", path.display(), options.n);
+    }
+    if !options.model_descriptions_only {
+        let path = options.out.join("closed_loop.ssp");
+        ssp::write_ssp(&path, options.n, &options.out)?;
         println!("wrote {} (n = {})", path.display(), options.n);
     }
     Ok(())

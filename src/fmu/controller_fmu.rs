@@ -2,8 +2,8 @@
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, EnumerationType, Log, Model, ModelDescription, ModelResult, Start, VarType,
-    Variability, Variable, VariableTable,
+    DefaultExperiment, Log, Model, ModelDescription, ModelResult, Start, VarType, Variability,
+    Variable, VariableTable,
 };
 
 use super::matrix_variables::{
@@ -11,9 +11,6 @@ use super::matrix_variables::{
     get_element, set_element,
 };
 use crate::controller::{Constants, Controller, Inputs, Parameters, TriggerMode};
-
-/// Name of the FMI enumeration type of `trigger`.
-const TRIGGER_TYPE: &str = "TriggerMode";
 
 /// The variables of `etsmc`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,33 +64,39 @@ pub struct ControllerFmu {
 
 const NO_FEEDTHROUGH: Vec<u32> = Vec::new();
 
-fn trigger_enumeration() -> EnumerationType {
-    EnumerationType {
-        name: TRIGGER_TYPE,
-        description: "Triggering rule (SPEC section 3)",
-        items: vec![
-            (
-                "periodic",
-                TriggerMode::Periodic as i32,
-                "baseline: every samplePeriod (0: every communication point)",
-            ),
-            (
-                "outputSampling",
-                TriggerMode::OutputSampling as i32,
-                "g |y - y_k| > gamma, continuous monitoring",
-            ),
-            (
-                "estimateSampling",
-                TriggerMode::EstimateSampling as i32,
-                "g |y - yhat_k| > gamma, eqs. (12), (14)",
-            ),
-            (
-                "intermittent",
-                TriggerMode::Intermittent as i32,
-                "self-triggered schedule of eqs. (17)-(19)",
-            ),
-        ],
+/// What each triggering rule fires on (semantics section 3).
+fn rule(mode: TriggerMode) -> &'static str {
+    match mode {
+        TriggerMode::Periodic => "every samplePeriod, 0: every communication point",
+        TriggerMode::OutputSampling => "g |y - y_k| > gamma",
+        TriggerMode::EstimateSampling => "g |y - yhat_k| > gamma, eqs. (12), (14)",
+        TriggerMode::Intermittent => "self-triggered schedule of eqs. (17)-(19)",
     }
+}
+
+/// The codes of `trigger` with their names, e.g. "1 = periodic, 2 = outputSampling, ...".
+fn trigger_codes() -> String {
+    TriggerMode::ALL
+        .map(|m| format!("{} = {}", m as i32, m.name()))
+        .join(", ")
+}
+
+/// `trigger` is an Integer, not an FMI Enumeration: libcosim (Open Simulation Platform)
+/// drops Enumeration variables, and every FMI 2.0 importer handles an Integer. The names
+/// travel in the description (shown by fmpy, FMI Library-based tools and libcosim) and in
+/// the log message of the initialization (see the README, "trigger is an Integer").
+fn trigger_variable(start: TriggerMode) -> Variable<ControllerSlot> {
+    let items = TriggerMode::ALL.map(|m| format!("{} = {} ({})", m as i32, m.name(), rule(m)));
+    Variable::parameter(
+        "trigger",
+        ControllerSlot::Trigger,
+        Start::Integer(start as i32),
+        format!("triggering rule, semantics section 3: {}", items.join("; ")),
+    )
+    .with_range(
+        TriggerMode::ALL[0] as i32,
+        TriggerMode::ALL[TriggerMode::ALL.len() - 1] as i32,
+    )
 }
 
 impl Model for ControllerFmu {
@@ -128,15 +131,7 @@ impl Model for ControllerFmu {
             "triggering threshold of (14)",
         ));
         t.add(real("theta", S::Theta, p.theta, "intermittent rule (19)"));
-        t.add(
-            Variable::parameter(
-                "trigger",
-                S::Trigger,
-                Start::Integer(p.trigger as i32),
-                "triggering rule",
-            )
-            .with_enumeration(TRIGGER_TYPE),
-        );
+        t.add(trigger_variable(p.trigger));
         t.add(
             real(
                 "samplePeriod",
@@ -273,7 +268,7 @@ impl Model for ControllerFmu {
             version: env!("CARGO_PKG_VERSION"),
             dimension: n,
             variables: t.into_variables(),
-            enumerations: vec![trigger_enumeration()],
+            enumerations: Vec::new(),
             default_experiment: DefaultExperiment {
                 start_time: 0.0,
                 stop_time: 30.0,
@@ -376,7 +371,8 @@ impl Model for ControllerFmu {
         debug_assert_eq!(slot, ControllerSlot::Trigger);
         self.params.trigger = TriggerMode::from_i32(value).ok_or_else(|| {
             format!(
-                "trigger = {value} is not a TriggerMode (periodic = 1, outputSampling = 2, estimateSampling = 3, intermittent = 4)"
+                "trigger = {value} is not a triggering rule ({})",
+                trigger_codes()
             )
         })?;
         Ok(())
@@ -402,6 +398,8 @@ impl Model for ControllerFmu {
     fn exit_initialization(&mut self, start_time: f64, log: &Log) -> ModelResult<()> {
         let controller = Controller::new(self.params.clone(), start_time, &self.x, self.y)
             .map_err(|e| e.to_string())?;
+        let mode = self.params.trigger;
+        log.event(|| format!("triggering rule {} = {}", mode as i32, mode.name()));
         log_event(log, &controller, start_time);
         self.controller = Some(controller);
         Ok(())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
@@ -50,9 +52,11 @@ def test_controller_interface(etsmc_fmu):
         assert name in v, name
         assert v[name].causality == "parameter" and v[name].variability == "fixed", name
         if name == "trigger":
-            assert v[name].type == "Enumeration"
-            items = {it.name: int(it.value) for it in v[name].declaredType.items}
-            assert items == TRIGGER_MODES
+            # an Integer (libcosim drops Enumerations) whose description names every code
+            assert v[name].type == "Integer" and v[name].declaredType is None
+            assert (int(v[name].min), int(v[name].max)) == (1, 4)
+            named = dict(re.findall(r"(\d) = (\w+) \(", v[name].description))
+            assert {mode: int(code) for code, mode in named.items()} == TRIGGER_MODES
             assert int(v[name].start) == TRIGGER_MODES[default]
         elif name == "startOnSurface":
             assert v[name].type == "Boolean" and v[name].start in (False, "false")

@@ -1,0 +1,159 @@
+"""The Section V-A loop through other co-simulation masters: libcosim (Open Simulation
+Platform, through libcosimpy) with the shipped ``osp/OspSystemStructure.xml``, and fmpy's SSP
+master (``fmpy.ssp.simulation.simulate_ssp``) with the ``dist/closed_loop.ssp`` that
+``packaging`` writes.
+
+* :func:`run_libcosim` -- libcosim's fixed-step algorithm on the OSP configuration, with the
+  trigger rule chosen through the Integer parameter ``trigger``.
+* :func:`run_ssp` -- ``simulate_ssp`` on the SSP archive.  fmpy's SSP master ignores the
+  archive's ParameterBindings; a trigger rule is passed as its ``parameter_set`` argument.
+* :func:`run_zero_start_hold` -- our hold-u master started the way fmpy's SSP master starts
+  (no inputs set before initialization, every connection 0 in the first step), to show that
+  this start alone explains the SSP master's event counts.
+
+``python -m etsmc_tools.interop [--out FILE]`` compares all of them with the hold-u and the
+derivative masters of :mod:`etsmc_tools.master` over the full 30 s, all four modes (the
+committed copy is ``docs/results/interop.md``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import time
+
+import numpy as np
+
+from . import master
+from .examples import ALL_MODES, TRIGGER_MODES, example_params
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+OSP_DIR = ROOT / "osp"
+
+
+def ssp_path() -> pathlib.Path:
+    return master.dist_dir() / "closed_loop.ssp"
+
+
+def run_libcosim(mode: str = "estimateSampling", T: float = 30.0, osp_dir=OSP_DIR) -> dict:
+    """libcosim's fixed-step run of the OSP configuration in ``osp_dir`` to time T with the
+    trigger rule ``mode`` (set with ``integer_initial_value``, overriding the configuration's
+    InitialValue).  Returns the controller's eventCount and trigger, the plant's y, the end
+    time reached (s), whether simulate_until succeeded, and the wall time."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.WARNING)
+    wall0 = time.perf_counter()
+    ex = CosimExecution.from_osp_config_file(osp_path=str(osp_dir))
+    ctrl = ex.slave_index_from_instance_name("controller")
+    plant = ex.slave_index_from_instance_name("plant")
+    cvr = {v.name.decode(): v.reference for v in ex.slave_variables(ctrl)}
+    pvr = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}
+    if not ex.integer_initial_value(ctrl, cvr["trigger"], TRIGGER_MODES[mode]):
+        raise RuntimeError(f"libcosim refused trigger = {TRIGGER_MODES[mode]}")
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    ok = ex.simulate_until(target_time=int(round(T * 1e9)))
+    events, trigger = observer.last_integer_values(ctrl, [cvr["eventCount"], cvr["trigger"]])
+    (y,) = observer.last_real_values(plant, [pvr["y"]])
+    return {"ok": bool(ok), "eventCount": int(events), "trigger": int(trigger), "y": float(y),
+            "time": ex.status().current_time * 1e-9, "wall": time.perf_counter() - wall0}
+
+
+def run_ssp(mode: str | None = None, T: float = 30.0, h: float = 1e-3, path=None) -> np.ndarray:
+    """``simulate_ssp`` of the SSP archive to time T with step h.  ``mode``: the trigger rule,
+    handed to fmpy as ``parameter_set`` (None: the FMU's default, estimateSampling)."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+    from fmpy.ssp.simulation import simulate_ssp
+
+    parameter_set = None
+    if mode is not None:
+        parameter_set = ParameterSet(name="trigger")
+        parameter_set.parameters.append(
+            Parameter(name="controller.trigger", type="Integer", value=TRIGGER_MODES[mode]))
+    return simulate_ssp(str(path or ssp_path()), stop_time=T, step_size=h,
+                        parameter_set=parameter_set)
+
+
+def run_zero_start_hold(mode: str = "estimateSampling", T: float = 30.0, h: float = 1e-3) -> int:
+    """Event count of the hold-u loop started as fmpy's SSP master starts it: both FMUs
+    initialized with no inputs set (the controller sees x = 0, y = 0 at t0) and the first
+    step taken with every connection 0; afterwards the loop of :func:`master.run_coupled`
+    with coupling 'hold' (Jacobi and Gauss-Seidel agree here: u has no feedthrough)."""
+    ctrl_params, plant_params, _, _ = example_params("va", mode)
+    ctrl = master.Slave(master.fmu_path("etsmc"), "controller")
+    plant = master.Slave(master.fmu_path("lti_plant"), "plant")
+    try:
+        n = len(plant_params["x0"])
+        xs = ctrl.vec("x", n) + ["y"]
+        for s, p in ((ctrl, ctrl_params), (plant, plant_params)):
+            s.setup(0.0)
+            s.set_params(p)
+            s.enter_init()
+            s.exit_init()
+        inputs, u = [0.0] * (n + 1), 0.0
+        for k in range(int(round(T / h))):
+            t = k * h
+            ctrl.set(dict(zip(xs, inputs)))
+            plant.set({"u": u})
+            ctrl.do_step(t, h)
+            plant.do_step(t, h)
+            inputs, u = plant.get(xs), ctrl.get("u")
+        return int(ctrl.get("eventCount"))
+    finally:
+        ctrl.free()
+        plant.free()
+
+
+def compare(T: float = 30.0) -> list[dict]:
+    """Every mode of Section V-A through every master: event counts and wall times."""
+    rows = []
+    for mode in ALL_MODES:
+        osp = run_libcosim(mode, T)
+        ssp = run_ssp(mode, T)
+        rows.append({
+            "mode": mode,
+            "derivative": int(master.run_coupled("va", mode, "derivative", T=T)["eventCount"][-1]),
+            "hold": int(master.run_coupled("va", mode, "hold", T=T)["eventCount"][-1]),
+            "libcosim": osp["eventCount"], "libcosim_wall": osp["wall"],
+            "ssp": int(ssp["controller.eventCount"][-1]),
+            "zero_start_hold": run_zero_start_hold(mode, T),
+        })
+    return rows
+
+
+def report(rows: list[dict], T: float) -> str:
+    lines = [
+        f"# Section V-A through libcosim and fmpy's SSP master (T = {T:g} s, h = 1 ms)",
+        "",
+        "Events including the one at t0. derivative / hold: the masters of "
+        "`python/etsmc_tools/master.py`; libcosim: its fixed-step algorithm on "
+        "`osp/OspSystemStructure.xml`; SSP: `fmpy.ssp.simulation.simulate_ssp` on "
+        "`dist/closed_loop.ssp`; zero-start hold: the hold master started as the SSP master "
+        "starts (no inputs before initialization, every connection 0 in the first step).",
+        "",
+        "| mode | derivative | hold | libcosim | SSP (fmpy) | zero-start hold | libcosim wall (s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r['mode']} | {r['derivative']} | {r['hold']} | {r['libcosim']} | "
+                     f"{r['ssp']} | {r['zero_start_hold']} | {r['libcosim_wall']:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--T", type=float, default=30.0)
+    ap.add_argument("--out", type=pathlib.Path, default=None)
+    args = ap.parse_args(argv)
+    text = report(compare(args.T), args.T)
+    print(text, end="")
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
