@@ -77,11 +77,13 @@ def run_ssp(mode: str | None = None, T: float = 30.0, h: float = 1e-3, path=None
                         parameter_set=parameter_set)
 
 
-def run_zero_start_hold(mode: str = "estimateSampling", T: float = 30.0, h: float = 1e-3) -> int:
-    """Event count of the hold-u loop started as fmpy's SSP master starts it: both FMUs
-    initialized with no inputs set (the controller sees x = 0, y = 0 at t0) and the first
-    step taken with every connection 0; afterwards the loop of :func:`master.run_coupled`
-    with coupling 'hold' (Jacobi and Gauss-Seidel agree here: u has no feedthrough)."""
+def run_zero_start_hold(mode: str = "estimateSampling", T: float = 30.0, h: float = 1e-3) -> dict:
+    """The hold-u loop started as fmpy's SSP master starts it: both FMUs initialized with no
+    inputs set (the controller sees x = 0, y = 0 at t0) and the first step taken with every
+    connection 0; afterwards the loop of :func:`master.run_coupled` with coupling 'hold'
+    (Jacobi and Gauss-Seidel agree here: u has no feedthrough).  Time advances as in
+    simulate_ssp (t += h while t < T).  Returns the final eventCount, the number of steps and
+    the last step's start time."""
     ctrl_params, plant_params, _, _ = example_params("va", mode)
     ctrl = master.Slave(master.fmu_path("etsmc"), "controller")
     plant = master.Slave(master.fmu_path("lti_plant"), "plant")
@@ -94,14 +96,16 @@ def run_zero_start_hold(mode: str = "estimateSampling", T: float = 30.0, h: floa
             s.enter_init()
             s.exit_init()
         inputs, u = [0.0] * (n + 1), 0.0
-        for k in range(int(round(T / h))):
-            t = k * h
+        t, steps, t_last = 0.0, 0, 0.0
+        while t < T:
             ctrl.set(dict(zip(xs, inputs)))
             plant.set({"u": u})
             ctrl.do_step(t, h)
             plant.do_step(t, h)
             inputs, u = plant.get(xs), ctrl.get("u")
-        return int(ctrl.get("eventCount"))
+            t_last, steps = t, steps + 1
+            t += h
+        return {"eventCount": int(ctrl.get("eventCount")), "steps": steps, "t_last": t_last}
     finally:
         ctrl.free()
         plant.free()
@@ -119,7 +123,7 @@ def compare(T: float = 30.0) -> list[dict]:
             "hold": int(master.run_coupled("va", mode, "hold", T=T)["eventCount"][-1]),
             "libcosim": osp["eventCount"], "libcosim_wall": osp["wall"],
             "ssp": int(ssp["controller.eventCount"][-1]),
-            "zero_start_hold": run_zero_start_hold(mode, T),
+            "zero_start_hold": run_zero_start_hold(mode, T)["eventCount"],
         })
     return rows
 
