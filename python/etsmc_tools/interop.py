@@ -5,6 +5,8 @@ master (``fmpy.ssp.simulation.simulate_ssp``) with the ``dist/closed_loop.ssp`` 
 
 * :func:`run_libcosim` -- libcosim's fixed-step algorithm on the OSP configuration, with the
   trigger rule chosen through the Integer parameter ``trigger``.
+* :func:`run_libcosim_ssp` -- libcosim's fixed-step algorithm on the SSP archive as it is
+  (libcosim applies the archive's ParameterBindings).
 * :func:`run_ssp` -- ``simulate_ssp`` on the SSP archive.  fmpy's SSP master ignores the
   archive's ParameterBindings; a trigger rule is passed as its ``parameter_set`` argument.
 * :func:`run_zero_start_hold` -- our hold-u master started the way fmpy's SSP master starts
@@ -20,6 +22,8 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+import re
+import tempfile
 import time
 
 import numpy as np
@@ -35,23 +39,24 @@ def ssp_path() -> pathlib.Path:
     return master.dist_dir() / "closed_loop.ssp"
 
 
-def run_libcosim(mode: str = "estimateSampling", T: float = 30.0, osp_dir=OSP_DIR) -> dict:
-    """libcosim's fixed-step run of the OSP configuration in ``osp_dir`` to time T with the
-    trigger rule ``mode`` (set with ``integer_initial_value``, overriding the configuration's
-    InitialValue).  Returns the controller's eventCount and trigger, the plant's y, the end
-    time reached (s), whether simulate_until succeeded, and the wall time."""
+def _libcosim():
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
 
     log_output_level(CosimLogLevel.WARNING)
-    wall0 = time.perf_counter()
-    ex = CosimExecution.from_osp_config_file(osp_path=str(osp_dir))
+    return CosimExecution
+
+
+def _simulate(ex, T: float, mode: str | None, wall0: float) -> dict:
+    """Runs a libcosim execution of the loop to time T, with the trigger rule ``mode`` set
+    by ``integer_initial_value`` (None: as the configuration has it)."""
+    from libcosimpy.CosimObserver import CosimObserver
+
     ctrl = ex.slave_index_from_instance_name("controller")
     plant = ex.slave_index_from_instance_name("plant")
     cvr = {v.name.decode(): v.reference for v in ex.slave_variables(ctrl)}
     pvr = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}
-    if not ex.integer_initial_value(ctrl, cvr["trigger"], TRIGGER_MODES[mode]):
+    if mode is not None and not ex.integer_initial_value(ctrl, cvr["trigger"], TRIGGER_MODES[mode]):
         raise RuntimeError(f"libcosim refused trigger = {TRIGGER_MODES[mode]}")
     observer = CosimObserver.create_last_value()
     ex.add_observer(observer)
@@ -60,6 +65,24 @@ def run_libcosim(mode: str = "estimateSampling", T: float = 30.0, osp_dir=OSP_DI
     (y,) = observer.last_real_values(plant, [pvr["y"]])
     return {"ok": bool(ok), "eventCount": int(events), "trigger": int(trigger), "y": float(y),
             "time": ex.status().current_time * 1e-9, "wall": time.perf_counter() - wall0}
+
+
+def run_libcosim(mode: str | None = "estimateSampling", T: float = 30.0, osp_dir=OSP_DIR) -> dict:
+    """libcosim's fixed-step run of the OSP configuration in ``osp_dir`` to time T with the
+    trigger rule ``mode`` (set with ``integer_initial_value``, overriding the configuration's
+    InitialValue; None keeps it).  Returns the controller's eventCount and trigger, the
+    plant's y, the end time reached (s), whether simulate_until succeeded, and the wall time."""
+    wall0 = time.perf_counter()
+    ex = _libcosim().from_osp_config_file(osp_path=str(osp_dir))
+    return _simulate(ex, T, mode, wall0)
+
+
+def run_libcosim_ssp(path=None, T: float = 30.0, h: float = 1e-3) -> dict:
+    """libcosim's fixed-step run (step h) of the SSP archive as it is: unlike fmpy's SSP
+    master, libcosim applies its ParameterBindings.  Returns what :func:`run_libcosim` does."""
+    wall0 = time.perf_counter()
+    ex = _libcosim().from_ssp_file(ssp_path=str(path or ssp_path()), step_size=int(round(h * 1e9)))
+    return _simulate(ex, T, None, wall0)
 
 
 def run_ssp(mode: str | None = None, T: float = 30.0, h: float = 1e-3, path=None) -> np.ndarray:
@@ -75,6 +98,25 @@ def run_ssp(mode: str | None = None, T: float = 30.0, h: float = 1e-3, path=None
             Parameter(name="controller.trigger", type="Integer", value=TRIGGER_MODES[mode]))
     return simulate_ssp(str(path or ssp_path()), stop_time=T, step_size=h,
                         parameter_set=parameter_set)
+
+
+def with_trigger_binding(out, mode: str, path=None) -> pathlib.Path:
+    """Writes to ``out`` a copy of the SSP archive whose controller ParameterBinding sets
+    ``trigger`` to ``mode`` instead of the default 3, and returns ``out``."""
+    import zipfile
+
+    src_path = path or ssp_path()
+    with zipfile.ZipFile(src_path) as src:
+        ssd = src.read("SystemStructure.ssd").decode()
+    binding = re.compile(r'(<ssv:Parameter name="trigger">\s*<ssv:Integer value=")3(")')
+    ssd, count = binding.subn(rf"\g<1>{TRIGGER_MODES[mode]}\g<2>", ssd)
+    if count != 1:
+        raise ValueError(f"{src_path}: no binding of trigger to 3")
+    with zipfile.ZipFile(src_path) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            data = ssd.encode() if item.filename == "SystemStructure.ssd" else src.read(item)
+            dst.writestr(item, data)
+    return pathlib.Path(out)
 
 
 def run_zero_start_hold(mode: str = "estimateSampling", T: float = 30.0, h: float = 1e-3) -> dict:
@@ -114,10 +156,14 @@ def run_zero_start_hold(mode: str = "estimateSampling", T: float = 30.0, h: floa
 def compare(T: float = 30.0) -> list[dict]:
     """Every mode of Section V-A through every master: event counts and wall times."""
     rows = []
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix="interop_"))
     for mode in ALL_MODES:
         osp = run_libcosim(mode, T)
         ssp = run_ssp(mode, T)
+        archive = ssp_path() if mode == "estimateSampling" else \
+            with_trigger_binding(tmp / f"{mode}.ssp", mode)
         rows.append({
+            "libcosim_ssp": run_libcosim_ssp(archive, T)["eventCount"],
             "mode": mode,
             "derivative": int(master.run_coupled("va", mode, "derivative", T=T)["eventCount"][-1]),
             "hold": int(master.run_coupled("va", mode, "hold", T=T)["eventCount"][-1]),
@@ -135,14 +181,17 @@ def report(rows: list[dict], T: float) -> str:
         "Events including the one at t0. derivative / hold: the masters of "
         "`python/etsmc_tools/master.py`; libcosim: its fixed-step algorithm on "
         "`osp/OspSystemStructure.xml`; SSP: `fmpy.ssp.simulation.simulate_ssp` on "
-        "`dist/closed_loop.ssp`; zero-start hold: the hold master started as the SSP master "
+        "`dist/closed_loop.ssp` (the mode passed as its parameter_set); libcosim SSP: "
+        "libcosim on the same archive, the mode in its ParameterBinding; zero-start hold: the hold master started as the SSP master "
         "starts (no inputs before initialization, every connection 0 in the first step).",
         "",
-        "| mode | derivative | hold | libcosim | SSP (fmpy) | zero-start hold | libcosim wall (s) |",
-        "|---|---|---|---|---|---|---|",
+        "| mode | derivative | hold | libcosim | libcosim SSP | SSP (fmpy) | zero-start hold "
+        "| libcosim wall (s) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(f"| {r['mode']} | {r['derivative']} | {r['hold']} | {r['libcosim']} | "
+                     f"{r['libcosim_ssp']} | "
                      f"{r['ssp']} | {r['zero_start_hold']} | {r['libcosim_wall']:.2f} |")
     return "\n".join(lines) + "\n"
 

@@ -45,9 +45,37 @@ def test_config_names_every_trigger_code():
 
 @pytest.mark.parametrize("mode", ALL_MODES)
 def test_libcosim_run_equals_hold_master(mode, fmu_run):
-    run = interop.run_libcosim(mode, T=30.0)
+    # estimateSampling: the configuration as it is (its InitialValue trigger = 3); the other
+    # modes through libcosim's integer_initial_value
+    run = interop.run_libcosim(None if mode == "estimateSampling" else mode, T=30.0)
     assert run["ok"] and run["time"] == pytest.approx(30.0, abs=1e-12)
     assert run["trigger"] == TRIGGER_MODES[mode]
     hold = fmu_run("va", mode, "hold")
     assert run["eventCount"] == hold["eventCount"][-1]
     assert run["y"] == pytest.approx(hold["y"][-1], rel=1e-12, abs=1e-12)
+
+
+def test_trigger_names_in_the_log_and_in_the_error(etsmc_fmu):
+    """Without an Enumeration the names reach the user through the logger: the rule chosen
+    at the end of initialization, and every code when a code is refused."""
+    from fmpy.fmi1 import FMICallException
+
+    from etsmc_tools import master
+
+    s = master.Slave(etsmc_fmu, "names", logging_on=True)
+    try:
+        s.setup(0.0)
+        with pytest.raises(FMICallException):
+            s.set({"trigger": 5})
+        refused = s.messages()[-1]
+        assert "trigger = 5" in refused
+        for mode, code in TRIGGER_MODES.items():
+            assert f"{code} = {mode}" in refused
+        s.fmu.reset()
+        s.setup(0.0)
+        s.set({"trigger": TRIGGER_MODES["intermittent"]})
+        s.enter_init()
+        s.exit_init()
+        assert "triggering rule 4 = intermittent" in s.messages()
+    finally:
+        s.free()

@@ -2,16 +2,16 @@
 checked against the SSP 1.0 schema that fmpy ships, both FMUs with their connections and
 parameter values, and a run of ``fmpy.ssp.simulation.simulate_ssp``.
 
-fmpy's SSP master initializes both FMUs with no inputs set (every connection starts at 0) and
-ignores the archive's ParameterBindings: its event counts are those of our hold-u master
-started that way (``interop.run_zero_start_hold``), not those of a properly started loop.
+libcosim runs the same archive, bindings applied, exactly as the hold-u master. fmpy's SSP
+master initializes both FMUs with no inputs set (every connection starts at 0) and ignores
+the archive's ParameterBindings: its event counts are those of our hold-u master started
+that way (``interop.run_zero_start_hold``), not those of a properly started loop.
 The full 30 s comparison is ``python -m etsmc_tools.interop`` (docs/results/interop.md).
 """
 
 from __future__ import annotations
 
 import pathlib
-import shutil
 import zipfile
 
 import pytest
@@ -95,17 +95,20 @@ def test_simulate_ssp_is_the_zero_start_hold_loop(ssp, mode, fmu_run):
 
 def test_simulate_ssp_ignores_the_parameter_bindings(ssp, tmp_path):
     """An archive whose binding says intermittent runs fmpy's default mode all the same."""
-    edited = tmp_path / "intermittent.ssp"
-    shutil.copy(ssp, edited)
-    with zipfile.ZipFile(ssp) as src:
-        ssd = src.read("SystemStructure.ssd").decode()
-    old = '<ssv:Parameter name="trigger">\n                    <ssv:Integer value="3"/>'
-    assert old in ssd
-    ssd = ssd.replace(old, old.replace('value="3"', f'value="{TRIGGER_MODES["intermittent"]}"'))
-    with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(edited, "w") as dst:
-        for item in src.infolist():
-            data = ssd.encode() if item.filename == "SystemStructure.ssd" else src.read(item)
-            dst.writestr(item, data)
+    edited = interop.with_trigger_binding(tmp_path / "intermittent.ssp", "intermittent", ssp)
     as_built = interop.run_ssp(None, T=1.0)["controller.eventCount"][-1]
     assert interop.run_ssp(None, T=1.0, path=edited)["controller.eventCount"][-1] == as_built
     assert interop.run_ssp("intermittent", T=1.0)["controller.eventCount"][-1] != as_built
+
+
+@pytest.mark.parametrize("mode", ["estimateSampling", "intermittent"])
+def test_libcosim_runs_the_archive_with_its_bindings(ssp, tmp_path, mode, fmu_run):
+    """libcosim loads the same archive, applies its ParameterBindings and sets the inputs
+    before initialization: the hold-u master's counts over 30 s (3 is the archive's own
+    binding; 4 an edited one)."""
+    path = ssp if mode == "estimateSampling" else \
+        interop.with_trigger_binding(tmp_path / "edited.ssp", mode, ssp)
+    run = interop.run_libcosim_ssp(path, T=30.0)
+    assert run["ok"] and run["time"] == pytest.approx(30.0, abs=1e-12)
+    assert run["trigger"] == TRIGGER_MODES[mode]
+    assert run["eventCount"] == fmu_run("va", mode, "hold")["eventCount"][-1]
