@@ -16,6 +16,8 @@ use zip::write::SimpleFileOptions;
 const SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 const SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+/// The Open Simulation Platform's annotations, which libcosim reads for its algorithm.
+const OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
 
 /// Instance names of the two components (also their names in the connections).
 const CONTROLLER: &str = "controller";
@@ -208,6 +210,7 @@ fn system_structure(n: usize) -> (String, [Component; 2]) {
             ("xmlns:ssd", SSD),
             ("xmlns:ssc", SSC),
             ("xmlns:ssv", SSV),
+            ("xmlns:osp", OSP),
             ("version", "1.0"),
             ("name", "etsmc_closed_loop"),
             (
@@ -244,14 +247,26 @@ fn system_structure(n: usize) -> (String, [Component; 2]) {
     }
     x.end("ssd:Connections");
     x.end("ssd:System");
+    // SSP 1.0 has no step size: libcosim takes its fixed-step algorithm from this annotation.
     let e = controller.default_experiment;
-    x.empty(
+    x.start(
         "ssd:DefaultExperiment",
         &[
             ("startTime", &format_real(e.start_time)),
             ("stopTime", &format_real(e.stop_time)),
         ],
     );
+    x.start("ssd:Annotations", &[]);
+    x.start("ssc:Annotation", &[("type", "com.opensimulationplatform")]);
+    x.start("osp:Algorithm", &[]);
+    x.empty(
+        "osp:FixedStepAlgorithm",
+        &[("baseStepSize", &format_real(e.step_size))],
+    );
+    x.end("osp:Algorithm");
+    x.end("ssc:Annotation");
+    x.end("ssd:Annotations");
+    x.end("ssd:DefaultExperiment");
     x.end("ssd:SystemStructureDescription");
     let mut text = String::from_utf8(x.w.into_inner()).expect("quick-xml writes UTF-8");
     text.push('\n');

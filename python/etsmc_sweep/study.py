@@ -29,11 +29,11 @@ seed = 1
 Parameter names: ``controller.NAME`` (or ``ctrl.NAME``) and ``plant.NAME`` address one FMU's
 start value by its SPEC / modelDescription name (a matrix either whole, ``plant.x0 = [1, 0]``,
 or one element, ``"plant.x0[1]" = 0.5``); a bare ``A``, ``B`` or ``C`` sets both FMUs so that
-the controller's model stays the plant.  ``controller.trigger`` takes the enumeration item
-name or its number (1 periodic, 2 outputSampling, 3 estimateSampling, 4 intermittent).
+the controller's model stays the plant.  ``controller.trigger`` takes the mode's
+name or its code (1 periodic, 2 outputSampling, 3 estimateSampling, 4 intermittent).
 
 A point's id is the first 16 hex digits of the SHA-256 of its canonical JSON (example, T, h,
-coupling and every set parameter, sorted; numbers as floats, enumerations by name), so the
+coupling and every set parameter, sorted; numbers as floats, trigger modes by name), so the
 same point always has the same id, whatever order or file it comes from.
 """
 

@@ -1,4 +1,4 @@
-"""Parameter sets of the paper's examples (SPEC section 8) and the trigger enumeration.
+"""Parameter sets of the paper's examples (docs/semantics.md section 8) and the trigger codes.
 
 Parameters are keyed by the SPEC symbol names.  Matrices are nested lists; the FMU
 master expands them to the structured scalar names ``A[1,1]``, ``B[1]``, ``C[1]``,
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import copy
 
-# fmi2 Enumeration items of the controller parameter ``trigger`` (SPEC section 3/5)
+# codes of the controller's Integer parameter ``trigger`` (docs/semantics.md sections 3, 5)
 TRIGGER_MODES = {"periodic": 1, "outputSampling": 2, "estimateSampling": 3, "intermittent": 4}
 EVENT_MODES = ["outputSampling", "estimateSampling", "intermittent"]
 ALL_MODES = ["periodic", "outputSampling", "estimateSampling", "intermittent"]

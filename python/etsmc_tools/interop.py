@@ -77,11 +77,12 @@ def run_libcosim(mode: str | None = "estimateSampling", T: float = 30.0, osp_dir
     return _simulate(ex, T, mode, wall0)
 
 
-def run_libcosim_ssp(path=None, T: float = 30.0, h: float = 1e-3) -> dict:
-    """libcosim's fixed-step run (step h) of the SSP archive as it is: unlike fmpy's SSP
-    master, libcosim applies its ParameterBindings.  Returns what :func:`run_libcosim` does."""
+def run_libcosim_ssp(path=None, T: float = 30.0) -> dict:
+    """libcosim's run of the SSP archive as it is: its fixed-step algorithm and step size from
+    the archive's OSP annotation, and, unlike fmpy's SSP master, its ParameterBindings
+    applied.  Returns what :func:`run_libcosim` does."""
     wall0 = time.perf_counter()
-    ex = _libcosim().from_ssp_file(ssp_path=str(path or ssp_path()), step_size=int(round(h * 1e9)))
+    ex = _libcosim().from_ssp_file(ssp_path=str(path or ssp_path()))
     return _simulate(ex, T, None, wall0)
 
 
