@@ -1,0 +1,496 @@
+"""Closed-loop Model Exchange master: controller and plant FMUs integrated together by CVODE.
+
+``python -m etsmc_tools.me_master --example va --mode estimateSampling --tau-min 1e-3``
+
+Both FMUs are instantiated as FMI 2.0 Model Exchange (``fmpy.fmi2.FMU2Model``) and integrated
+as ONE ODE in the state vector [x (plant), yhat, u (controller)] by SUNDIALS CVODE (BDF,
+dense Newton, through fmpy's bindings ``fmpy.sundials``) with root finding on the
+controller's event indicators (semantics section 10):
+
+* every right-hand-side and root evaluation sets the time and the states of both FMUs, hands
+  the controller's ``u`` to the plant and the plant's ``x``, ``y`` to the controller (no
+  algebraic loop: u is a state and y = C x), then reads the derivatives / event indicators;
+* CVODE runs in CV_ONE_STEP mode with its stop time at the next time event (the FMUs'
+  ``nextEventTime``) or the end time: after EVERY accepted step both FMUs get
+  ``fmi2CompletedIntegratorStep``;
+* at a time event, a state event (a root of an event indicator, located by CVODE inside the
+  step) or a step event both FMUs enter event mode and ``fmi2NewDiscreteStates`` is called
+  until neither needs more, then continuous-time mode and CVODE is re-initialized;
+* the end time is not a monitoring instant: an event due exactly at it is not taken (as in
+  the co-simulation masters, which run no trigger check at the last point).
+
+:func:`run_me` / :func:`run_me_params` return the arrays of the co-simulation masters
+(:func:`etsmc_tools.master.run_coupled`): one row per output-grid point (states interpolated
+by CVODE's dense output at the point, outputs read from the FMUs there) and one row per event
+(the values right after the event iteration), sorted by time; ``event_index`` are the event
+rows.  ``meta`` adds the solver statistics (accepted steps, right-hand sides, root returns,
+time / state / step events, the largest number of fmi2NewDiscreteStates calls an event took).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import json
+import math
+import pathlib
+import sys
+import time as _time
+from ctypes import POINTER, byref, c_int, c_long, c_void_p
+
+import numpy as np
+from fmpy.fmi2 import FMU2Model, fmi2Boolean, fmi2EventInfo, fmi2Integer, fmi2Real, fmi2ValueReference
+from fmpy.sundials import (CV_BDF, CV_ROOT_RETURN, CV_SUCCESS, CVode, CVodeCreate, CVodeFree,
+                           CVodeGetRootInfo, CVodeInit, CVodeReInit, CVodeRootInit,
+                           CVodeSetLinearSolver, CVodeSetMaxNumSteps, CVodeSetMaxStep,
+                           CVodeSetNoInactiveRootWarn, CVodeSVtolerances, CVRhsFn, CVRootFn,
+                           N_VDestroy_Serial, N_VNew_Serial, NV_DATA_S, SUN_COMM_NULL, SUNContext,
+                           SUNContext_Create, SUNDenseMatrix, SUNLinSol_Dense, realtype)
+from fmpy.sundials.libraries import sundials_core, sundials_cvode
+from fmpy.sundials.sundials_nvector import N_Vector
+
+from .examples import example_params
+from .master import (_COUNTER, _LOGS, _NAMES, InstantiateError, LogRecord, expand_params, fmu_path,
+                     load, make_callbacks)
+
+# CVODE functions fmpy does not bind
+CV_ONE_STEP = 2
+CV_TSTOP_RETURN = 1
+_CVodeSetStopTime = sundials_cvode.CVodeSetStopTime
+_CVodeSetStopTime.argtypes = [c_void_p, realtype]
+_CVodeSetStopTime.restype = c_int
+_CVodeGetDky = sundials_cvode.CVodeGetDky
+_CVodeGetDky.argtypes = [c_void_p, realtype, c_int, N_Vector]
+_CVodeGetDky.restype = c_int
+_CVodeGetNumRhsEvals = sundials_cvode.CVodeGetNumRhsEvals
+_CVodeGetNumRhsEvals.argtypes = [c_void_p, POINTER(c_long)]
+_CVodeGetNumRhsEvals.restype = c_int
+# ... and the destructors (fmpy's own CVodeSolver leaves these objects to the process)
+_SUNMatDestroy = sundials_core.SUNMatDestroy
+_SUNMatDestroy.argtypes = [c_void_p]
+_SUNMatDestroy.restype = None
+_SUNLinSolFree = sundials_core.SUNLinSolFree
+_SUNLinSolFree.argtypes = [c_void_p]
+_SUNLinSolFree.restype = c_int
+_SUNContext_Free = sundials_core.SUNContext_Free
+_SUNContext_Free.argtypes = [c_void_p]
+_SUNContext_Free.restype = c_int
+
+
+def _check(flag, what):
+    if flag < 0:
+        raise RuntimeError(f"CVODE: {what} failed with flag {flag}")
+
+
+class MEModel:
+    """An instantiated Model Exchange FMU: values by name, a captured log (``.log``), and the
+    raw fmi2 functions with preallocated arrays for the hot loop."""
+
+    def __init__(self, path, instance_name: str, logging_on: bool = False):
+        self.path = pathlib.Path(path)
+        self.md, self.unzipdir = load(self.path)
+        if self.md.modelExchange is None:
+            raise ValueError(f"{self.path} has no <ModelExchange> element")
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.nx = len(self.md.derivatives)
+        self.nz = int(self.md.numberOfEventIndicators or 0)
+        self.key = next(_COUNTER)
+        self.name = instance_name
+        self.log: list[LogRecord] = []
+        _LOGS[self.key] = self.log
+        _NAMES[self.name] = self.log
+        self.callbacks = make_callbacks(self.key)
+        self.fmu = FMU2Model(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                             modelIdentifier=self.md.modelExchange.modelIdentifier,
+                             instanceName=self.name)
+        self._freed = False
+        try:
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
+        except Exception as exc:
+            self._forget()
+            self.fmu.freeLibrary()
+            self._freed = True
+            raise InstantiateError(f"fmi2Instantiate({self.name!r}, ModelExchange) failed: {exc}. "
+                                   f"Log: {'; '.join(r.message for r in self.log)}", self.log) from exc
+        self.c = self.fmu.component
+        self.event_info = fmi2EventInfo()
+
+    def _forget(self):
+        _LOGS.pop(self.key, None)
+        _NAMES.pop(self.name, None)
+
+    def _typ(self, name):
+        t = self.vars[name].type
+        return "Integer" if t == "Enumeration" else t
+
+    def set(self, values: dict):
+        for name, val in values.items():
+            typ, vr = self._typ(name), [self.vr[name]]
+            if typ == "Real":
+                self.fmu.setReal(vr, [float(val)])
+            elif typ == "Integer":
+                self.fmu.setInteger(vr, [int(val)])
+            elif typ == "Boolean":
+                self.fmu.setBoolean(vr, [bool(val)])
+            else:
+                self.fmu.setString(vr, [str(val)])
+
+    def set_params(self, params: dict):
+        self.set(expand_params(params, self.md))
+
+    def get(self, name):
+        typ = self._typ(name)
+        return {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger,
+                "Boolean": self.fmu.getBoolean, "String": self.fmu.getString}[typ]([self.vr[name]])[0]
+
+    def new_discrete_states(self) -> bool:
+        """fmi2NewDiscreteStates; returns newDiscreteStatesNeeded (event_info has the rest)."""
+        self.fmu.fmi2NewDiscreteStates(self.c, byref(self.event_info))
+        return bool(self.event_info.newDiscreteStatesNeeded)
+
+    def next_time_event(self) -> float:
+        ei = self.event_info
+        return float(ei.nextEventTime) if ei.nextEventTimeDefined else math.inf
+
+    def free(self):
+        if not self._freed:
+            self._freed = True
+            try:
+                self.fmu.terminate()
+            except Exception:
+                pass
+            self.fmu.freeInstance()
+            self._forget()
+
+
+class _Loop:
+    """The coupled evaluation of both FMUs at (t, z) and the recorded rows."""
+
+    def __init__(self, ctrl: MEModel, plant: MEModel, n: int):
+        self.ctrl, self.plant, self.n = ctrl, plant, n
+        VR = fmi2ValueReference
+        self.C, self.P = ctrl.fmu, plant.fmu
+        self.cc, self.pc = ctrl.c, plant.c
+        p_out = [f"x[{i + 1}]" for i in range(n)] + ["y"]
+        self.vr_p_out = (VR * (n + 1))(*[plant.vr[s] for s in p_out])
+        self.vr_c_in = (VR * (n + 1))(*[ctrl.vr[s] for s in p_out])
+        self.xy = (fmi2Real * (n + 1))()
+        self.vr_c_u = (VR * 1)(ctrl.vr["u"])
+        self.vr_p_u = (VR * 1)(plant.vr["u"])
+        self.u = (fmi2Real * 1)()
+        self.nxp, self.nxc = plant.nx, ctrl.nx
+        self.nz = ctrl.nz + plant.nz
+        self.rec_c = ["u", "yhat", "e", "dhat", "shat", "omega", "interEventTime", "nextEventTime", "zenoBound"]
+        self.vr_rec_c = (VR * len(self.rec_c))(*[ctrl.vr[s] for s in self.rec_c])
+        self.rec_cv = (fmi2Real * len(self.rec_c))()
+        self.vr_rec_p = (VR * (n + 2))(*([plant.vr[s] for s in p_out] + [plant.vr["d"]]))
+        self.rec_pv = (fmi2Real * (n + 2))()
+        self.vr_ec = (VR * 1)(ctrl.vr["eventCount"])
+        self.ec = (fmi2Integer * 1)()
+        self.vr_tr = (VR * 1)(ctrl.vr["triggered"])
+        self.tr = (fmi2Boolean * 1)()
+        self.rows: dict[str, list] = {k: [] for k in ("t", "x", "y", "d", "trig", "ec", *self.rec_c)}
+        self.event_rows: list[int] = []
+
+    def exchange(self, t: float, zp) -> None:
+        """time, states (zp: pointer to [x, yhat, u]) and the coupling u -> plant, x, y -> ctrl."""
+        C, P, cc, pc = self.C, self.P, self.cc, self.pc
+        if t is not None:
+            C.fmi2SetTime(cc, t)
+            P.fmi2SetTime(pc, t)
+        if zp is not None:
+            P.fmi2SetContinuousStates(pc, zp, self.nxp)
+            C.fmi2SetContinuousStates(cc, _offset(zp, self.nxp), self.nxc)
+        C.fmi2GetReal(cc, self.vr_c_u, 1, self.u)
+        P.fmi2SetReal(pc, self.vr_p_u, 1, self.u)
+        P.fmi2GetReal(pc, self.vr_p_out, self.n + 1, self.xy)
+        C.fmi2SetReal(cc, self.vr_c_in, self.n + 1, self.xy)
+
+    def derivatives(self, dp) -> None:
+        self.P.fmi2GetDerivatives(self.pc, dp, self.nxp)
+        self.C.fmi2GetDerivatives(self.cc, _offset(dp, self.nxp), self.nxc)
+
+    def indicators(self, gp) -> None:
+        if self.ctrl.nz:
+            self.C.fmi2GetEventIndicators(self.cc, gp, self.ctrl.nz)
+        if self.plant.nz:
+            self.P.fmi2GetEventIndicators(self.pc, _offset(gp, self.ctrl.nz), self.plant.nz)
+
+    def get_states(self, zp) -> None:
+        self.P.fmi2GetContinuousStates(self.pc, zp, self.nxp)
+        self.C.fmi2GetContinuousStates(self.cc, _offset(zp, self.nxp), self.nxc)
+
+    def nominals(self, zp) -> None:
+        self.P.fmi2GetNominalsOfContinuousStates(self.pc, zp, self.nxp)
+        self.C.fmi2GetNominalsOfContinuousStates(self.cc, _offset(zp, self.nxp), self.nxc)
+
+    def record(self, t: float, event: bool) -> None:
+        """one row from the FMUs' current outputs (the exchange at t must have been done)."""
+        self.P.fmi2GetReal(self.pc, self.vr_rec_p, self.n + 2, self.rec_pv)
+        self.C.fmi2GetReal(self.cc, self.vr_rec_c, len(self.rec_c), self.rec_cv)
+        self.C.fmi2GetInteger(self.cc, self.vr_ec, 1, self.ec)
+        r = self.rows
+        if event:
+            self.event_rows.append(len(r["t"]))
+        r["t"].append(t)
+        pv = list(self.rec_pv)
+        r["x"].append(pv[: self.n])
+        r["y"].append(pv[self.n])
+        r["d"].append(pv[self.n + 1])
+        for k, v in zip(self.rec_c, self.rec_cv):
+            r[k].append(v)
+        r["ec"].append(int(self.ec[0]))
+        r["trig"].append(event)
+
+
+def _offset(p, k: int):
+    """p + k for a POINTER(c_double)."""
+    if k == 0:
+        return p
+    return ctypes.cast(ctypes.addressof(p.contents) + 8 * k, POINTER(fmi2Real))
+
+
+def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float = 1e-8,
+                  atol: float | None = None, output_interval: float = 1e-3, t0: float = 0.0,
+                  max_step: float = math.inf, ctrl_path=None, plant_path=None,
+                  logging_on: bool = False, max_events: int = 50_000_000) -> dict:
+    """Simulate the closed loop in Model Exchange over [t0, t0 + T] (see the module docstring).
+
+    ``rtol``: CVODE's relative tolerance; ``atol``: absolute tolerance of every state (default
+    rtol times the FMUs' state nominals, as fmpy does); ``output_interval``: spacing of the
+    grid rows; ``max_step``: CVODE's largest step."""
+    wall0 = _time.perf_counter()
+    n = len(np.asarray(plant_params["x0"]).reshape(-1))
+    t_end = t0 + T
+    ctrl = MEModel(ctrl_path or fmu_path("etsmc"), "controller", logging_on)
+    plant = MEModel(plant_path or fmu_path("lti_plant"), "plant", logging_on)
+    stats = {"steps": 0, "rhs": 0, "roots": 0, "time_events": 0, "state_events": 0,
+             "step_events": 0, "spurious_roots": 0, "max_iterations": 0}
+    sunctx = SUNContext()
+    mem = A = LS = None
+    vectors = []
+    try:
+        for m, p in ((plant, plant_params), (ctrl, ctrl_params)):
+            m.fmu.setupExperiment(tolerance=rtol, startTime=t0, stopTime=t_end)
+            m.set_params(p)
+            m.fmu.enterInitializationMode()
+        loop = _Loop(ctrl, plant, n)
+        nz = loop.nz
+        nx = plant.nx + ctrl.nx
+        # plant first: its x(t0), y(t0) are the controller's inputs when it leaves initialization
+        plant.fmu.exitInitializationMode()
+        loop.exchange(None, None)
+        ctrl.fmu.exitInitializationMode()
+
+        def event_iteration(t):
+            """both FMUs are in event mode at t: fmi2NewDiscreteStates until settled."""
+            it = 0
+            while True:
+                loop.exchange(t, None)
+                it += 1
+                need = ctrl.new_discrete_states() | plant.new_discrete_states()
+                if ctrl.event_info.terminateSimulation or plant.event_info.terminateSimulation:
+                    raise RuntimeError(f"an FMU asked to terminate at t = {t}")
+                if not need:
+                    break
+                if it > 100:
+                    raise RuntimeError(f"event iteration at t = {t} did not settle in 100 calls")
+            stats["max_iterations"] = max(stats["max_iterations"], it)
+            loop.exchange(t, None)
+
+        event_iteration(t0)
+        for m in (ctrl, plant):
+            m.fmu.enterContinuousTimeMode()
+        loop.exchange(t0, None)
+        loop.record(t0, True)          # event 1 at t0
+
+        _check(SUNContext_Create(SUN_COMM_NULL, byref(sunctx)), "SUNContext_Create")
+        z, zdense, abstol = vectors = [N_VNew_Serial(nx, sunctx) for _ in range(3)]
+        zp = NV_DATA_S(z)
+        loop.get_states(zp)
+        tolp = NV_DATA_S(abstol)
+        if atol is None:
+            loop.nominals(tolp)
+            for i in range(nx):
+                tolp[i] = rtol * tolp[i]
+        else:
+            for i in range(nx):
+                tolp[i] = atol
+
+        def rhs(t, y, ydot, _):
+            try:
+                stats["rhs"] += 1
+                loop.exchange(t, NV_DATA_S(y))
+                loop.derivatives(NV_DATA_S(ydot))
+                return 0
+            except Exception:
+                return -1
+
+        def roots(t, y, gout, _):
+            try:
+                loop.exchange(t, NV_DATA_S(y))
+                loop.indicators(gout)
+                return 0
+            except Exception:
+                return -1
+
+        rhs_c, roots_c = CVRhsFn(rhs), CVRootFn(roots)
+        mem = CVodeCreate(CV_BDF, sunctx)
+        _check(CVodeInit(mem, rhs_c, t0, z), "CVodeInit")
+        _check(CVodeSVtolerances(mem, rtol, abstol), "CVodeSVtolerances")
+        _check(CVodeRootInit(mem, nz, roots_c), "CVodeRootInit")
+        A = SUNDenseMatrix(nx, nx, sunctx)
+        LS = SUNLinSol_Dense(z, A, sunctx)
+        _check(CVodeSetLinearSolver(mem, LS, A), "CVodeSetLinearSolver")
+        _check(CVodeSetMaxStep(mem, max_step), "CVodeSetMaxStep")
+        _check(CVodeSetMaxNumSteps(mem, 100000), "CVodeSetMaxNumSteps")
+        _check(CVodeSetNoInactiveRootWarn(mem), "CVodeSetNoInactiveRootWarn")
+        rootsfound = (c_int * max(nz, 1))()
+        tret = realtype(t0)
+        grid = t0 + output_interval * np.arange(1, int(math.floor(T / output_interval + 1e-9)) + 1)
+        gi = 0
+        t = t0
+        t_event = min(ctrl.next_time_event(), plant.next_time_event())
+        eps_t = 1e-12 * max(1.0, abs(t_end))
+        while t < t_end - eps_t and stats["time_events"] + stats["state_events"] < max_events:
+            tstop = min(t_event, t_end)
+            _check(_CVodeSetStopTime(mem, tstop), "CVodeSetStopTime")
+            t_prev = t
+            flag = CVode(mem, tstop, z, byref(tret), CV_ONE_STEP)
+            _check(flag, f"CVode at t = {t}")
+            t = tret.value
+            stats["steps"] += 1
+            # grid rows passed by this step: CVODE's interpolant, outputs from the FMUs there
+            while gi < grid.size and grid[gi] <= t + (0.0 if flag != CV_TSTOP_RETURN else eps_t):
+                tg = min(float(grid[gi]), t)
+                if tg > t_prev or (tg == t_prev and gi == 0 and tg > t0):
+                    _check(_CVodeGetDky(mem, tg, 0, zdense), "CVodeGetDky")
+                    loop.exchange(tg, NV_DATA_S(zdense))
+                    loop.record(tg, False)
+                gi += 1
+            loop.exchange(t, zp)
+            step_event = False
+            for m in (ctrl, plant):
+                enter, terminate = m.fmu.completedIntegratorStep()
+                step_event |= bool(enter)
+                if terminate:
+                    raise RuntimeError(f"{m.name} asked to terminate at t = {t}")
+            state_event = flag == CV_ROOT_RETURN
+            time_event = flag == CV_TSTOP_RETURN and t >= t_event - eps_t and t < t_end - eps_t
+            if state_event:
+                stats["roots"] += 1
+                _check(CVodeGetRootInfo(mem, rootsfound), "CVodeGetRootInfo")
+            if not (state_event or time_event or step_event):
+                continue
+            count_before = ctrl.get("eventCount")
+            for m in (ctrl, plant):
+                m.fmu.enterEventMode()
+            event_iteration(t)
+            for m in (ctrl, plant):
+                m.fmu.enterContinuousTimeMode()
+            fired = ctrl.get("eventCount") > count_before
+            stats["time_events"] += int(time_event)
+            stats["state_events"] += int(state_event and not time_event)
+            stats["step_events"] += int(step_event)
+            stats["spurious_roots"] += int(state_event and not fired)
+            loop.get_states(zp)
+            loop.exchange(t, zp)
+            if fired:
+                loop.record(t, True)
+            t_event = min(ctrl.next_time_event(), plant.next_time_event())
+            _check(CVodeReInit(mem, t, z), "CVodeReInit")
+        nrhs = c_long()
+        _CVodeGetNumRhsEvals(mem, byref(nrhs))
+        consts = {k: ctrl.get(k) for k in ("CB", "g", "sBand")}
+        consts["normA"] = float(np.linalg.norm(np.asarray(ctrl_params["A"], float), 2))
+    finally:
+        if mem is not None:
+            CVodeFree(byref(c_void_p(mem)))
+        if LS is not None:
+            _SUNLinSolFree(LS)
+        if A is not None:
+            _SUNMatDestroy(A)
+        for v in vectors:
+            N_VDestroy_Serial(v)
+        if sunctx:
+            _SUNContext_Free(byref(sunctx))
+        ctrl_log, plant_log = list(ctrl.log), list(plant.log)
+        ctrl.free()
+        plant.free()
+    r = loop.rows
+    tt = np.asarray(r["t"])
+    ev = np.asarray(loop.event_rows, np.int64)
+    sx = _sx(ctrl_params)
+    X = np.asarray(r["x"]).reshape(-1, n)
+    U, D = np.asarray(r["u"]), np.asarray(r["d"])
+    ZB = np.asarray(r["zenoBound"])
+    out = {"t": tt, "x": X, "y": np.asarray(r["y"]), "u": U, "d": D,
+           "s": X @ sx + consts["CB"] * (U + D),
+           "triggered": np.asarray(r["trig"], bool), "eventCount": np.asarray(r["ec"], np.int64),
+           "event_times": tt[ev], "event_zeno": ZB[ev], "event_index": ev}
+    for k in ("yhat", "e", "dhat", "shat", "omega", "interEventTime", "nextEventTime", "zenoBound"):
+        out[k] = np.asarray(r[k])
+    for k in ("e", "dhat", "shat"):
+        out[k + "_out"] = out[k]
+    out["meta"] = {"source": "fmu", "interface": "ModelExchange", "master": "me", "T": T,
+                   "h": output_interval, "rtol": rtol, "atol": atol, "mode": ctrl_params.get("trigger"),
+                   "wall": _time.perf_counter() - wall0, "cvode_rhs": int(nrhs.value), **stats,
+                   "ctrl_params": dict(ctrl_params), "plant_params": dict(plant_params),
+                   "constants": consts, "ctrl_log": ctrl_log, "plant_log": plant_log}
+    return out
+
+
+def _sx(p):
+    A = np.asarray(p["A"], float)
+    C = np.asarray(p["C"], float).reshape(-1)
+    return C @ A + float(p["lambda"]) * C
+
+
+def run_me(example: str = "va", mode: str = "estimateSampling", T: float | None = None,
+           overrides: dict | None = None, **kw) -> dict:
+    """Model Exchange run of an example (parameters as :func:`etsmc_tools.examples.example_params`;
+    ``tauMin`` etc. through ``overrides``)."""
+    ctrl, plant, T0, _ = example_params(example, mode, overrides)
+    res = run_me_params(ctrl, plant, T0 if T is None else T, **kw)
+    res["meta"]["example"] = example
+    return res
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m etsmc_tools.me_master", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--example", choices=["va", "vb"], default="va")
+    ap.add_argument("--mode", default="estimateSampling",
+                    choices=["periodic", "outputSampling", "estimateSampling", "intermittent"])
+    ap.add_argument("--tau-min", type=float, default=None, help="tauMin [s] (default: the FMU's, 1e-3)")
+    ap.add_argument("--sample-period", type=float, default=None, help="samplePeriod [s] (periodic; > 0)")
+    ap.add_argument("--T", type=float, default=None, help="horizon [s] (default: the example's)")
+    ap.add_argument("--rtol", type=float, default=1e-8)
+    ap.add_argument("--atol", type=float, default=None)
+    ap.add_argument("--output-interval", type=float, default=1e-3)
+    ap.add_argument("--ctrl", default=None, help="controller FMU (default: dist/etsmc.fmu)")
+    ap.add_argument("--plant", default=None, help="plant FMU (default: dist/lti_plant.fmu)")
+    ap.add_argument("--out", default=None, help="write the result arrays to this .npz file")
+    a = ap.parse_args(argv)
+    over = {}
+    if a.tau_min is not None:
+        over["tauMin"] = a.tau_min
+    if a.sample_period is not None:
+        over["samplePeriod"] = a.sample_period
+    if "tauMin" not in over:
+        over["tauMin"] = 1e-3
+    r = run_me(a.example, a.mode, T=a.T, overrides=over, rtol=a.rtol, atol=a.atol,
+               output_interval=a.output_interval, ctrl_path=a.ctrl, plant_path=a.plant)
+    m = r["meta"]
+    summary = {"example": a.example, "mode": a.mode, "T": m["T"], "tauMin": over["tauMin"], "rtol": a.rtol,
+               "events": int(r["event_times"].size), "steps": m["steps"], "rhs": m["cvode_rhs"],
+               "state_events": m["state_events"], "time_events": m["time_events"],
+               "max_iterations": m["max_iterations"], "wall_s": round(m["wall"], 3)}
+    print(json.dumps(summary))
+    if a.out:
+        np.savez_compressed(a.out, **{k: v for k, v in r.items() if k != "meta"})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
