@@ -166,16 +166,19 @@ def run_continuous_params(ctrl_params: dict, plant_params: dict, T: float, t0: f
     level_rule = c.mode in ("outputSampling", "estimateSampling")
     t = t0
     t_next = fire(t, z)
+    # the end time is not a monitoring instant (as in the co-simulation masters); an event
+    # due within a few ulps of it (accumulated periodic times) counts as due at it
+    t_last = t_end - 1e-12 * max(1.0, abs(t_end))
     while t < t_end and rec.count < max_events:
         tb = min(t_next, t_end)
         if not level_rule:
             t, z, _ = integrate(t, tb, z)
             if t >= t_next:
-                t_next = fire(t, z)
+                t_next = fire(t, z) if t < t_last else math.inf
             continue
         if tb > t:                      # the dwell: f is not looked at before t_k + tauMin
             t, z, _ = integrate(t, tb, z)
-        if t >= t_end:
+        if t >= t_last:
             break
         if loop.f(z) > 0.0:             # the time event at t_k + tauMin fires at once
             t_next = fire(t, z)
@@ -191,7 +194,7 @@ def run_continuous_params(ctrl_params: dict, plant_params: dict, T: float, t0: f
         for ev in (up, down):
             ev.terminal, ev.direction = True, 1.0
         t, z, hit = integrate(t, t_end, z, [up, down])
-        if hit:
+        if hit and t < t_last:
             t_next = fire(t, z)
     return rec.result(loop, ctrl_params, plant_params, T, rtol, atol, output_interval, wall0)
 

@@ -191,31 +191,42 @@ class _Loop:
         self.vr_tr = (VR * 1)(ctrl.vr["triggered"])
         self.tr = (fmi2Boolean * 1)()
         self.rows: dict[str, list] = {k: [] for k in ("t", "x", "y", "d", "trig", "ec", *self.rec_c)}
+        # the hot loop calls the C functions directly (fmpy's wrappers add a Python frame
+        # and a status check per call; _ok checks the status here)
+        fc, fp = ctrl.fmu._functions, plant.fmu._functions
+        self.raw = {"c_time": fc["fmi2SetTime"], "p_time": fp["fmi2SetTime"],
+                    "c_states": fc["fmi2SetContinuousStates"], "p_states": fp["fmi2SetContinuousStates"],
+                    "c_get": fc["fmi2GetReal"], "c_set": fc["fmi2SetReal"],
+                    "p_get": fp["fmi2GetReal"], "p_set": fp["fmi2SetReal"],
+                    "c_der": fc["fmi2GetDerivatives"], "p_der": fp["fmi2GetDerivatives"],
+                    "c_ind": fc["fmi2GetEventIndicators"], "p_ind": fp["fmi2GetEventIndicators"]}
         self.event_rows: list[int] = []
 
     def exchange(self, t: float, zp) -> None:
         """time, states (zp: pointer to [x, yhat, u]) and the coupling u -> plant, x, y -> ctrl."""
-        C, P, cc, pc = self.C, self.P, self.cc, self.pc
+        f, cc, pc = self.raw, self.cc, self.pc
         if t is not None:
-            C.fmi2SetTime(cc, t)
-            P.fmi2SetTime(pc, t)
+            _ok(f["c_time"](cc, t), self.ctrl, "fmi2SetTime")
+            _ok(f["p_time"](pc, t), self.plant, "fmi2SetTime")
         if zp is not None:
-            P.fmi2SetContinuousStates(pc, zp, self.nxp)
-            C.fmi2SetContinuousStates(cc, _offset(zp, self.nxp), self.nxc)
-        C.fmi2GetReal(cc, self.vr_c_u, 1, self.u)
-        P.fmi2SetReal(pc, self.vr_p_u, 1, self.u)
-        P.fmi2GetReal(pc, self.vr_p_out, self.n + 1, self.xy)
-        C.fmi2SetReal(cc, self.vr_c_in, self.n + 1, self.xy)
+            _ok(f["p_states"](pc, zp, self.nxp), self.plant, "fmi2SetContinuousStates")
+            _ok(f["c_states"](cc, _offset(zp, self.nxp), self.nxc), self.ctrl, "fmi2SetContinuousStates")
+        _ok(f["c_get"](cc, self.vr_c_u, 1, self.u), self.ctrl, "fmi2GetReal")
+        _ok(f["p_set"](pc, self.vr_p_u, 1, self.u), self.plant, "fmi2SetReal")
+        _ok(f["p_get"](pc, self.vr_p_out, self.n + 1, self.xy), self.plant, "fmi2GetReal")
+        _ok(f["c_set"](cc, self.vr_c_in, self.n + 1, self.xy), self.ctrl, "fmi2SetReal")
 
     def derivatives(self, dp) -> None:
-        self.P.fmi2GetDerivatives(self.pc, dp, self.nxp)
-        self.C.fmi2GetDerivatives(self.cc, _offset(dp, self.nxp), self.nxc)
+        f = self.raw
+        _ok(f["p_der"](self.pc, dp, self.nxp), self.plant, "fmi2GetDerivatives")
+        _ok(f["c_der"](self.cc, _offset(dp, self.nxp), self.nxc), self.ctrl, "fmi2GetDerivatives")
 
     def indicators(self, gp) -> None:
         if self.ctrl.nz:
-            self.C.fmi2GetEventIndicators(self.cc, gp, self.ctrl.nz)
+            _ok(self.raw["c_ind"](self.cc, gp, self.ctrl.nz), self.ctrl, "fmi2GetEventIndicators")
         if self.plant.nz:
-            self.P.fmi2GetEventIndicators(self.pc, _offset(gp, self.ctrl.nz), self.plant.nz)
+            _ok(self.raw["p_ind"](self.pc, _offset(gp, self.ctrl.nz), self.plant.nz), self.plant,
+                "fmi2GetEventIndicators")
 
     def get_states(self, zp) -> None:
         self.P.fmi2GetContinuousStates(self.pc, zp, self.nxp)
@@ -242,6 +253,16 @@ class _Loop:
             r[k].append(v)
         r["ec"].append(int(self.ec[0]))
         r["trig"].append(event)
+
+
+class FMUCallError(RuntimeError):
+    """An fmi2 function returned fmi2Error or worse; the message has the FMU's last log line."""
+
+
+def _ok(status: int, model: MEModel, fname: str) -> None:
+    if status > 1:
+        last = model.log[-1].message if model.log else "(nothing logged)"
+        raise FMUCallError(f"{model.name}: {fname} returned status {status}: {last}")
 
 
 def _offset(p, k: int):
@@ -318,13 +339,16 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
             for i in range(nx):
                 tolp[i] = atol
 
+        failure: list[BaseException] = []      # an exception in a callback, raised after CVode returns
+
         def rhs(t, y, ydot, _):
             try:
                 stats["rhs"] += 1
                 loop.exchange(t, NV_DATA_S(y))
                 loop.derivatives(NV_DATA_S(ydot))
                 return 0
-            except Exception:
+            except Exception as exc:            # never raise into C
+                failure.append(exc)
                 return -1
 
         def roots(t, y, gout, _):
@@ -332,7 +356,8 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
                 loop.exchange(t, NV_DATA_S(y))
                 loop.indicators(gout)
                 return 0
-            except Exception:
+            except Exception as exc:
+                failure.append(exc)
                 return -1
 
         rhs_c, roots_c = CVRhsFn(rhs), CVRootFn(roots)
@@ -358,6 +383,8 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
             _check(_CVodeSetStopTime(mem, tstop), "CVodeSetStopTime")
             t_prev = t
             flag = CVode(mem, tstop, z, byref(tret), CV_ONE_STEP)
+            if failure:
+                raise failure[0]
             _check(flag, f"CVode at t = {t}")
             t = tret.value
             stats["steps"] += 1

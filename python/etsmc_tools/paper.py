@@ -16,6 +16,11 @@ reference.py (``--no-reference`` skips it; those runs use ``--jobs`` processes).
 Writes to OUTDIR: fig01-04 (V-A: states, shat, u, inter-event times) + fig05 (V-A d against
 dhat), fig06-13 (V-B as the paper's captions) + fig14 (V-B d against dhat), table_I.md,
 table_I.csv, theorems.md, summary.json.  Ends by printing Table I and OUTDIR.
+
+Continuous monitoring (:mod:`etsmc_tools.paper_continuous`, skipped by --no-model-exchange):
+Table I's Model Exchange columns, fig15 (event instants of Model Exchange and Co-Simulation,
+V-B output sampling) and the theorem report's section on Theorem 3 under continuous
+monitoring; its runs are cached in OUTDIR/continuous_cache.
 """
 
 from __future__ import annotations
@@ -240,7 +245,8 @@ def _d_dhat(plt, runs, ex, path, windows, src):
 
 
 # ------------------------------------------------------------------------------------------
-def table_I(runs, refs, out: pathlib.Path):
+def table_I(runs, refs, out: pathlib.Path, extra_cols=(), extra_note=()):
+    """``extra_cols``: [(column name, {mode: count})] appended (the Model Exchange columns)."""
     cols = ["Table I row", "paper (V-B)"]
     keys = []
     for ex in ("vb", "va"):
@@ -258,7 +264,10 @@ def table_I(runs, refs, out: pathlib.Path):
             store = runs if src == "fmu" else refs
             r = store.get((ex, mode, cpl, cd))
             row.append(str(int(r["eventCount"][-1])) if r is not None else "-")
+        for _, counts in extra_cols:
+            row.append("-" if counts.get(mode) is None else str(counts[mode]))
         rows.append(row)
+    cols += [name for name, _ in extra_cols]
     with open(out / "table_I.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(cols)
@@ -275,7 +284,8 @@ def table_I(runs, refs, out: pathlib.Path):
            "'hold' = u(t) held over the step (a master without input derivatives, e.g. fmpy's container);",
            "'derivative+ctrl-der.' = as 'derivative' and the controller also receives x'(t), y'(t)",
            "(fmi2SetRealInputDerivatives), so its estimator extrapolates the measurements instead of",
-           "holding them.  'reference' = the independent numpy/scipy implementation (reference.py)."]
+           "holding them.  'reference' = the independent numpy/scipy implementation (reference.py).",
+           *extra_note]
     (out / "table_I.md").write_text("\n".join(md) + "\n")
     return cols, rows
 
@@ -288,7 +298,7 @@ def _f(v, fmt="{:.3g}"):
     return fmt.format(v)
 
 
-def theorems(runs, out: pathlib.Path, src: str):
+def theorems(runs, out: pathlib.Path, src: str, extra_lines=()):
     lines = ["# The paper's Theorems 1-3 on the simulations", "",
              f"Source: the {src} runs (Section V-A: 30 s, V-B: 50 s, h = 1 ms).  All quantities are",
              "evaluated on the communication grid t_i (the only instants a co-simulation defines).",
@@ -421,6 +431,7 @@ def theorems(runs, out: pathlib.Path, src: str):
         lines.append(f"| {name(k)} | {c['intervals']} | {c['violations']} | {_f(c['first_violation_t'], '{:.3f} s')} | "
                      f"{c['worst_ratio']:.3g} | {c['worst_at_t']:.3f} s | {c['min_T']:.3g} | {c['max_zeno']:.3g} | "
                      f"{c['zeno_above_h']} |")
+    lines += list(extra_lines)
     (out / "theorems.md").write_text("\n".join(lines) + "\n")
     return {f"{k[0]}/{k[1]}/{VARIANT_LABEL[k[2:]]}": {"theorem1": v[0], "theorem2": v[1], "theorem3": v[2]}
             for k, v in res.items()}
@@ -434,6 +445,8 @@ def main(argv=None):
                     help="what produces the figures (default: fmu if dist/*.fmu exist)")
     ap.add_argument("--no-reference", action="store_true", help="skip the reference.py columns")
     ap.add_argument("--jobs", type=int, default=max(1, os.cpu_count() or 1))
+    ap.add_argument("--no-model-exchange", action="store_true",
+                    help="skip the continuous-monitoring runs (Model Exchange columns, fig15, Theorem 3 section)")
     a = ap.parse_args(argv)
     out = a.out
     out.mkdir(parents=True, exist_ok=True)
@@ -480,8 +493,15 @@ def main(argv=None):
 
     src = "FMU" if engine == "fmu" else "reference.py"
     files = make_figures(runs, out, src)
-    cols, rows = table_I(runs, refs if not a.no_reference or engine == "reference" else {}, out)
-    summary = theorems(runs, out, src)
+    me_cols, me_lines, me_note = (), (), ()
+    if engine == "fmu" and not a.no_model_exchange:
+        from . import paper_continuous as pc
+        me = pc.run(out, a.jobs)
+        me_cols, me_lines, me_note = pc.table_columns(me), pc.theorem_section(me), pc.TABLE_NOTE
+        files.append(pc.figure(me, runs[("vb", "outputSampling", "derivative", False)], out))
+    cols, rows = table_I(runs, refs if not a.no_reference or engine == "reference" else {}, out,
+                         me_cols, me_note)
+    summary = theorems(runs, out, src, me_lines)
     # FMU vs reference agreement (event counts and largest state deviation)
     agree = {}
     if engine == "fmu":

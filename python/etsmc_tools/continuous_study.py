@@ -1,0 +1,347 @@
+"""Continuous monitoring studies: ``python -m etsmc_tools.continuous_study --out docs/results``.
+
+Writes ``continuous_monitoring.md`` and ``continuous_monitoring.json`` (the committed copy is
+under docs/results).  Every run is cached in ``--cache`` (default ``out/continuous_cache``) by
+its parameters, so the report can be rebuilt and the study resumed.
+
+1. **Tolerance**: the closed-loop Model Exchange master (:mod:`etsmc_tools.me_master`) on both
+   examples over their full horizons, all four modes, tauMin = 1e-3 and 1e-4 (and 0 for
+   outputSampling; periodic with samplePeriod = 1 ms, the Co-Simulation baseline's rate), at
+   three CVODE tolerances: the event counts.
+2. **Against Co-Simulation**: the SPEC 4 master (u ramp, the plant's x', y' also handed to the
+   controller) at h = 1e-3, 1e-4, 1e-5 (and 1e-6 for intermittent) under the same tauMin, over
+   the same horizons, against the Model Exchange count at the tightest tolerance.  Uses the
+   native runner (:mod:`etsmc_tools.native`) when it is built, else the fmpy master.
+3. **Against the independent reference** (:mod:`etsmc_tools.continuous`): event times over all
+   of V-B and the first 2 s of V-A.
+4. **Zeno under continuous monitoring** (Theorem 3): estimate sampling and the intermittent
+   schedule in Model Exchange against tauMin = 1e-3, 1e-4, 1e-5, and the Co-Simulation counts
+   (tauMin = 0, the old default) against h = 1e-3, 1e-4, 1e-5, with the events that the
+   condition g |e(t_k)| > gamma re-fires and the intervals the schedule makes near yhat_k = 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import hashlib
+import json
+import math
+import pathlib
+import time
+
+import numpy as np
+
+from .examples import ALL_MODES, EXAMPLES, example_params
+
+ME_TOLS = (1e-6, 1e-8, 1e-10)
+TAUS = (1e-3, 1e-4)
+CS_H = (1e-3, 1e-4, 1e-5)
+ZENO_TAUS = (1e-3, 1e-4, 1e-5)
+REF_RTOL_ME, REF_RTOL = 1e-13, 1e-12
+EX = {"va": "V-A", "vb": "V-B"}
+
+
+def me_over(mode: str, tau: float) -> dict:
+    o = {"tauMin": tau}
+    if mode == "periodic":
+        o["samplePeriod"] = 1e-3
+    return o
+
+
+def _key(kind: str, **kw) -> str:
+    return kind + "-" + hashlib.sha1(json.dumps(kw, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _summary(r, kind, **kw) -> dict:
+    et = np.asarray(r["event_times"])
+    ev = np.asarray(r["event_index"])
+    out = {"kind": kind, **kw, "events": int(et.size), "wall": float(r["meta"]["wall"])}
+    if et.size > 1:
+        T = np.diff(et)
+        out.update(min_T=float(T.min()), median_T=float(np.median(T)))
+    if kind in ("me", "ref") and et.size > 1:
+        cp = r["meta"]["ctrl_params"]
+        tau = float(cp["tauMin"])
+        g, gamma = float(r["meta"]["constants"]["g"]), float(cp["gamma"])
+        e_k = np.abs(np.asarray(r["e"])[ev])
+        out["at_dwell_end"] = int((np.abs(np.diff(et) - tau) < 1e-9).sum()) if tau > 0 else 0
+        out["hot_after_event"] = int((g * e_k > gamma).sum())       # g |e(t_k)| > gamma
+        yh = np.abs(np.asarray(r["yhat"])[ev])
+        out["min_abs_yhat_k"] = float(yh.min())
+        for k in ("steps", "rhs", "state_events", "time_events", "max_iterations"):
+            if k in r["meta"]:
+                out[k] = int(r["meta"][k])
+    return out
+
+
+def job(spec: dict) -> dict:
+    """One run (in a worker process); returns its summary and event times."""
+    kind = spec["kind"]
+    ex, mode, T = spec["example"], spec["mode"], spec["T"]
+    over = dict(spec["over"])
+    if kind == "me":
+        from .me_master import run_me
+        r = run_me(ex, mode, T=T, overrides=over, rtol=spec["rtol"], atol=spec.get("atol"))
+    elif kind == "ref":
+        from .continuous import run_continuous
+        r = run_continuous(ex, mode, T=T, overrides=over, rtol=spec["rtol"], atol=spec["atol"])
+    else:
+        r = _cs_events(ex, mode, T, spec["h"], over)
+    s = _summary(r, kind, **{k: v for k, v in spec.items() if k != "kind"})
+    return {"summary": s, "event_times": np.asarray(r["event_times"]).tolist()}
+
+
+def _cs_events(example, mode, T, h, over) -> dict:
+    """Event times of the SPEC 4 master with the plant's x', y' handed to the controller."""
+    t0 = time.perf_counter()
+    try:
+        from . import native
+    except ImportError:
+        native = None
+    if native is not None and native.available():
+        ctrl, plant, _, _ = example_params(example, mode, over)
+        sig = native.run(ctrl, plant, T, h, ["controller.eventCount"], "derivative",
+                         ctrl_derivatives=True)
+        ec = sig["controller.eventCount"]
+        # the count recorded at t_{i+1} includes the check at t_i
+        idx = np.concatenate([[0], np.flatnonzero(np.diff(ec) > 0)])
+        et = h * idx
+        engine = "native"
+    else:
+        from . import master
+        r = master.run_coupled(example, mode, "derivative", T=T, h=h, overrides=over, ctrl_derivatives=True)
+        et = r["event_times"]
+        engine = "fmpy"
+    return {"event_times": et, "event_index": np.arange(len(et)),
+            "meta": {"wall": time.perf_counter() - t0, "engine": engine}}
+
+
+def specs(quick: bool = False) -> dict[str, list[dict]]:
+    """All runs of the study, by part."""
+    out: dict[str, list[dict]] = {"tolerance": [], "cs": [], "reference": [], "zeno": []}
+    for ex in ("va", "vb"):
+        T = EXAMPLES[ex]["T"] if not quick else 2.0
+        for mode in ALL_MODES:
+            taus = (1e-3,) if mode == "periodic" else TAUS + ((0.0,) if mode == "outputSampling" else ())
+            for tau in taus:
+                for rtol in ME_TOLS:
+                    out["tolerance"].append({"kind": "me", "example": ex, "mode": mode, "T": T,
+                                             "over": me_over(mode, tau), "rtol": rtol})
+                if mode != "periodic" and tau > 0:
+                    hs = CS_H + ((1e-6,) if mode == "intermittent" else ())
+                    for h in hs:
+                        out["cs"].append({"kind": "cs", "example": ex, "mode": mode, "T": T,
+                                          "over": {"tauMin": tau}, "h": h})
+        Tr = (EXAMPLES[ex]["T"] if ex == "vb" else 2.0) if not quick else 2.0
+        for mode in ALL_MODES:
+            over = me_over(mode, 1e-3)
+            out["reference"].append({"kind": "me", "example": ex, "mode": mode, "T": Tr, "over": over,
+                                     "rtol": REF_RTOL_ME, "atol": 1e-16})
+            out["reference"].append({"kind": "ref", "example": ex, "mode": mode, "T": Tr, "over": over,
+                                     "rtol": REF_RTOL, "atol": 1e-14})
+        for mode in ("estimateSampling", "intermittent"):
+            for tau in ZENO_TAUS:
+                out["zeno"].append({"kind": "me", "example": ex, "mode": mode, "T": T,
+                                    "over": {"tauMin": tau}, "rtol": 1e-8})
+            for h in CS_H:
+                out["zeno"].append({"kind": "cs", "example": ex, "mode": mode, "T": T,
+                                    "over": {"tauMin": 0.0}, "h": h})
+    return out
+
+
+def _native_available() -> bool:
+    try:
+        from . import native
+    except ImportError:           # the native runner's wrapper is not in this tree
+        return False
+    return native.available()
+
+
+def run_all(parts: dict, cache: pathlib.Path, jobs: int = 1, log=print) -> dict:
+    cache.mkdir(parents=True, exist_ok=True)
+    todo, results, skipped = [], {}, 0
+    for part, lst in parts.items():
+        for s in lst:
+            k = _key(**s)
+            f = cache / f"{k}.json"
+            if f.is_file():
+                results[k] = json.loads(f.read_text())
+            elif s["kind"] == "cs" and s["h"] < 1e-4 and not _native_available():
+                skipped += 1                # hours through the fmpy master: needs the native runner
+            elif k not in [t[0] for t in todo]:
+                todo.append((k, s))
+    log(f"continuous study: {len(results)} cached runs, {len(todo)} to do"
+        + (f", {skipped} fine-h co-simulations left out (build the native runner)" if skipped else ""))
+
+    def done(k, res):
+        results[k] = res
+        (cache / f"{k}.json").write_text(json.dumps(res))
+        s = res["summary"]
+        log(f"  {s['kind']:3s} {s['example']} {s['mode']:16s} {json.dumps(s.get('over'))} "
+            f"rtol={s.get('rtol', '-')} h={s.get('h', '-')}: {s['events']} events, {s['wall']:.1f} s")
+
+    if jobs > 1:
+        with cf.ProcessPoolExecutor(jobs) as pool:
+            futs = {pool.submit(job, s): k for k, s in todo}
+            for fu in cf.as_completed(futs):
+                done(futs[fu], fu.result())
+    else:
+        for k, s in todo:
+            done(k, job(s))
+    return results
+
+
+def _get(results, **s):
+    return results.get(_key(**s))
+
+
+def _events(results, **s):
+    r = _get(results, **s)
+    return None if r is None else r["summary"]["events"]
+
+
+def _c(v):
+    return "-" if v is None else str(v)
+
+
+def _pct(a, b):
+    return 100.0 * (a - b) / b if b else math.nan
+
+
+def _cached(cache: pathlib.Path) -> dict:
+    return {f.stem: json.loads(f.read_text()) for f in cache.glob("*.json")} if cache.is_dir() else {}
+
+
+def report(parts: dict, results: dict, out: pathlib.Path) -> dict:
+    lines = ["# Continuous monitoring: the closed loop in Model Exchange", "",
+             "Output of `scripts/study-continuous` (`python -m etsmc_tools.continuous_study`). Both FMUs in",
+             "Model Exchange, integrated together by CVODE (BDF) with root finding through",
+             "`etsmc_tools.me_master`; events counted with the one at t0. V-A: 30 s, V-B: 50 s",
+             "(semantics section 8).", ""]
+    js: dict = {"tolerance": [], "cs": [], "reference": [], "zeno": []}
+
+    # 1. tolerance
+    lines += ["## 1. Event counts against the solver tolerance", "",
+              "| example | mode | tauMin | " + " | ".join(f"rtol {t:g}" for t in ME_TOLS) + " | spread |",
+              "|---|---|---|" + "---|" * len(ME_TOLS) + "---|"]
+    seen = set()
+    for s in parts["tolerance"]:
+        key = (s["example"], s["mode"], s["over"]["tauMin"])
+        if key in seen:
+            continue
+        seen.add(key)
+        cnt = [_events(results, **{**s, "rtol": r}) for r in ME_TOLS]
+        have = [c for c in cnt if c is not None]
+        spread = f"{100.0 * (max(have) - min(have)) / have[-1]:.2f} %" if len(have) > 1 else "-"
+        lbl = s["mode"] + (" (samplePeriod 1 ms)" if s["mode"] == "periodic" else "")
+        lines.append(f"| {EX[s['example']]} | {lbl} | {s['over']['tauMin']:g} | "
+                     + " | ".join(_c(c) for c in cnt) + f" | {spread} |")
+        js["tolerance"].append({"example": s["example"], "mode": s["mode"], "tauMin": s["over"]["tauMin"],
+                                "counts": dict(zip([f"{t:g}" for t in ME_TOLS], cnt))})
+
+    # 2. against co-simulation
+    lines += ["", "## 2. Against Co-Simulation as h shrinks (same tauMin)", "",
+              "SPEC 4 master with the plant's x', y' handed to the controller; Model Exchange at rtol "
+              f"{ME_TOLS[-1]:g}. The deviation is (CS - ME) / ME.", "",
+              "| example | mode | tauMin | ME | " + " | ".join(f"CS h={h:g}" for h in CS_H + (1e-6,)) + " |",
+              "|---|---|---|---|" + "---|" * (len(CS_H) + 1)]
+    seen = set()
+    for s in parts["cs"]:
+        key = (s["example"], s["mode"], s["over"]["tauMin"])
+        if key in seen:
+            continue
+        seen.add(key)
+        me = _events(results, kind="me", example=s["example"], mode=s["mode"], T=s["T"],
+                     over=me_over(s["mode"], s["over"]["tauMin"]), rtol=ME_TOLS[-1])
+        cells, row = [], {}
+        for h in CS_H + (1e-6,):
+            k = _key(**{**s, "h": h})
+            if k in results:
+                c = results[k]["summary"]["events"]
+                cells.append(f"{c} ({_pct(c, me):+.1f} %)" if me else str(c))
+                row[f"{h:g}"] = c
+            else:
+                cells.append("-")
+        lines.append(f"| {EX[s['example']]} | {s['mode']} | {s['over']['tauMin']:g} | {_c(me)} | " + " | ".join(cells) + " |")
+        js["cs"].append({"example": s["example"], "mode": s["mode"], "tauMin": s["over"]["tauMin"], "me": me, "cs": row})
+
+    # 3. against the reference
+    lines += ["", "## 3. Event times against the independent continuous-time reference", "",
+              f"Model Exchange master at rtol {REF_RTOL_ME:g} (atol 1e-16) against `etsmc_tools.continuous` "
+              f"(scipy Radau, event location on its dense output, rtol {REF_RTOL:g}, atol 1e-14), tauMin = 1e-3 "
+              "(periodic: samplePeriod 1 ms); all of V-B, the first 2 s of V-A.", "",
+              "| example | mode | horizon | events ME / reference | max abs difference of event times | events off by > 1e-6 s |",
+              "|---|---|---|---|---|---|"]
+    for s in parts["reference"]:
+        if s["kind"] != "me":
+            continue
+        me = _get(results, **s)
+        ref = _get(results, **{**s, "kind": "ref", "rtol": REF_RTOL, "atol": 1e-14})
+        if me is None or ref is None:
+            continue
+        a, b = np.asarray(me["event_times"]), np.asarray(ref["event_times"])
+        m = min(a.size, b.size)
+        d = np.abs(a[:m] - b[:m])
+        mx = float(d.max()) if m else 0.0
+        lines.append(f"| {EX[s['example']]} | {s['mode']} | {s['T']:g} s | {a.size} / {b.size} | "
+                     f"{mx:.2g} s | {int((d > 1e-6).sum())} |")
+        js["reference"].append({"example": s["example"], "mode": s["mode"], "T": s["T"], "me": int(a.size),
+                                "ref": int(b.size), "max_abs_dt": mx, "off_1e-6": int((d > 1e-6).sum())})
+
+    # 4. zeno
+    lines += ["", "## 4. Theorem 3 under continuous monitoring: counts against tauMin and h", "",
+              "Model Exchange (rtol 1e-8) against tauMin, and Co-Simulation with tauMin = 0 (the old default; "
+              "the SPEC 4 master with x', y' to the controller) against h. 'dwell end' = events that fired the "
+              "moment the dwell ended (T_k = tauMin), 'g|e_k| > gamma' = events after which the estimate-sampling "
+              "rule holds at once.", "",
+              "| example | mode | " + " | ".join(f"ME tauMin {t:g}" for t in ZENO_TAUS) + " | "
+              + " | ".join(f"CS h {h:g}" for h in CS_H) + " |",
+              "|---|---|" + "---|" * (len(ZENO_TAUS) + len(CS_H))]
+    for ex in ("va", "vb"):
+        for mode in ("estimateSampling", "intermittent"):
+            sel = [s for s in parts["zeno"] if s["example"] == ex and s["mode"] == mode]
+            cells, row = [], {"me": {}, "cs": {}}
+            for s in sel:
+                r = _get(results, **s)
+                if r is None:
+                    cells.append("-")
+                    continue
+                r = r["summary"]
+                if s["kind"] == "me":
+                    extra = (f"; dwell end {r.get('at_dwell_end', 0)}, g\\|e_k\\| > gamma {r.get('hot_after_event', 0)}"
+                             if mode == "estimateSampling" else f"; min T_k {r.get('min_T', 0):.2g} s, min \\|yhat_k\\| {r.get('min_abs_yhat_k', 0):.2g}")
+                    cells.append(f"{r['events']}{extra}")
+                    row["me"][f"{s['over']['tauMin']:g}"] = r
+                else:
+                    cells.append(f"{r['events']}")
+                    row["cs"][f"{s['h']:g}"] = r["events"]
+            lines.append(f"| {EX[ex]} | {mode} | " + " | ".join(cells) + " |")
+            js["zeno"].append({"example": ex, "mode": mode, **row})
+    lines.append("")
+    (out / "continuous_monitoring.md").write_text("\n".join(lines) + "\n")
+    (out / "continuous_monitoring.json").write_text(json.dumps(js, indent=1))
+    return js
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m etsmc_tools.continuous_study", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="out", help="directory for continuous_monitoring.md/.json")
+    ap.add_argument("--cache", default="out/continuous_cache", help="cache of finished runs")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--parts", default="tolerance,cs,reference,zeno")
+    ap.add_argument("--quick", action="store_true", help="2 s horizons (a smoke test of the study)")
+    a = ap.parse_args(argv)
+    out = pathlib.Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    allp = specs(a.quick)
+    wanted = a.parts.split(",")
+    results = run_all({p: (allp[p] if p in wanted else []) for p in allp}, pathlib.Path(a.cache), a.jobs)
+    # the report shows every part; runs not done (yet) are '-'
+    report(allp, {**_cached(pathlib.Path(a.cache)), **results}, out)
+    print(f"wrote {out / 'continuous_monitoring.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
