@@ -6,7 +6,7 @@ its parameters, so the report can be rebuilt and the study resumed.
 
 1. **Tolerance**: the closed-loop Model Exchange master (:mod:`etsmc_tools.me_master`) on both
    examples over their full horizons, all four modes, tauMin = 1e-3 and 1e-4 (and 0 for
-   outputSampling; periodic with samplePeriod = 1 ms, the Co-Simulation baseline's rate), at
+   outputSampling; periodic with samplePeriod = 10 ms), at
    three CVODE tolerances: the event counts.
 2. **Against Co-Simulation**: the SPEC 4 master (u ramp, the plant's x', y' also handed to the
    controller) at h = 1e-3, 1e-4, 1e-5 (and 1e-6 for intermittent) under the same tauMin, over
@@ -42,10 +42,12 @@ REF_RTOL_ME, REF_RTOL = 1e-13, 1e-12
 EX = {"va": "V-A", "vb": "V-B"}
 
 
-def me_over(mode: str, tau: float) -> dict:
+def me_over(mode: str, tau: float, period: float = 1e-2) -> dict:
+    """tauMin, and for periodic the samplePeriod (the study uses 10 ms: the periodic counts are
+    T / samplePeriod whatever the tolerance, and a 1 ms period costs 30,000-50,000 restarts)."""
     o = {"tauMin": tau}
     if mode == "periodic":
-        o["samplePeriod"] = 1e-3
+        o["samplePeriod"] = period
     return o
 
 
@@ -234,7 +236,7 @@ def report(parts: dict, results: dict, out: pathlib.Path) -> dict:
         cnt = [_events(results, **{**s, "rtol": r}) for r in ME_TOLS]
         have = [c for c in cnt if c is not None]
         spread = f"{100.0 * (max(have) - min(have)) / have[-1]:.2f} %" if len(have) > 1 else "-"
-        lbl = s["mode"] + (" (samplePeriod 1 ms)" if s["mode"] == "periodic" else "")
+        lbl = s["mode"] + (" (samplePeriod 10 ms)" if s["mode"] == "periodic" else "")
         lines.append(f"| {EX[s['example']]} | {lbl} | {s['over']['tauMin']:g} | "
                      + " | ".join(_c(c) for c in cnt) + f" | {spread} |")
         js["tolerance"].append({"example": s["example"], "mode": s["mode"], "tauMin": s["over"]["tauMin"],
@@ -270,7 +272,7 @@ def report(parts: dict, results: dict, out: pathlib.Path) -> dict:
     lines += ["", "## 3. Event times against the independent continuous-time reference", "",
               f"Model Exchange master at rtol {REF_RTOL_ME:g} (atol 1e-16) against `etsmc_tools.continuous` "
               f"(scipy Radau, event location on its dense output, rtol {REF_RTOL:g}, atol 1e-14), tauMin = 1e-3 "
-              "(periodic: samplePeriod 1 ms); all of V-B, the first 2 s of V-A.", "",
+              "(periodic: samplePeriod 10 ms); all of V-B, the first 2 s of V-A.", "",
               "| example | mode | horizon | events ME / reference | max abs difference of event times | events off by > 1e-6 s |",
               "|---|---|---|---|---|---|"]
     for s in parts["reference"]:

@@ -474,11 +474,18 @@ def _sx(p):
     return C @ A + float(p["lambda"]) * C
 
 
+ME_DEFAULTS = {"tauMin": 1e-3, "samplePeriod": 1e-3}
+
+
 def run_me(example: str = "va", mode: str = "estimateSampling", T: float | None = None,
            overrides: dict | None = None, **kw) -> dict:
-    """Model Exchange run of an example (parameters as :func:`etsmc_tools.examples.example_params`;
-    ``tauMin`` etc. through ``overrides``)."""
-    ctrl, plant, T0, _ = example_params(example, mode, overrides)
+    """Model Exchange run of an example (parameters as :func:`etsmc_tools.examples.example_params`,
+    changed through ``overrides``).  Unless overridden, tauMin is the FMU's default 1e-3 s
+    (the examples' co-simulation parameter sets keep tauMin = 0, which Model Exchange refuses
+    for estimateSampling and intermittent) and periodic runs every samplePeriod = 1e-3 s."""
+    over = dict(ME_DEFAULTS)
+    over.update(overrides or {})
+    ctrl, plant, T0, _ = example_params(example, mode, over)
     res = run_me_params(ctrl, plant, T0 if T is None else T, **kw)
     res["meta"]["example"] = example
     return res
@@ -504,12 +511,10 @@ def main(argv=None) -> int:
         over["tauMin"] = a.tau_min
     if a.sample_period is not None:
         over["samplePeriod"] = a.sample_period
-    if "tauMin" not in over:
-        over["tauMin"] = 1e-3
     r = run_me(a.example, a.mode, T=a.T, overrides=over, rtol=a.rtol, atol=a.atol,
                output_interval=a.output_interval, ctrl_path=a.ctrl, plant_path=a.plant)
     m = r["meta"]
-    summary = {"example": a.example, "mode": a.mode, "T": m["T"], "tauMin": over["tauMin"], "rtol": a.rtol,
+    summary = {"example": a.example, "mode": a.mode, "T": m["T"], "tauMin": m["ctrl_params"]["tauMin"], "rtol": a.rtol,
                "events": int(r["event_times"].size), "steps": m["steps"], "rhs": m["cvode_rhs"],
                "state_events": m["state_events"], "time_events": m["time_events"],
                "max_iterations": m["max_iterations"], "wall_s": round(m["wall"], 3)}

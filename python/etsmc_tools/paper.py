@@ -494,8 +494,10 @@ def main(argv=None):
     src = "FMU" if engine == "fmu" else "reference.py"
     files = make_figures(runs, out, src)
     me_cols, me_lines, me_note = (), (), ()
-    if engine == "fmu" and not a.no_model_exchange:
-        from . import paper_continuous as pc
+    from . import paper_continuous as pc
+    if engine == "fmu" and not a.no_model_exchange and not pc.available():
+        print("the FMUs have no Model Exchange interface: no continuous-monitoring part", flush=True)
+    elif engine == "fmu" and not a.no_model_exchange:
         me = pc.run(out, a.jobs)
         me_cols, me_lines, me_note = pc.table_columns(me), pc.theorem_section(me), pc.TABLE_NOTE
         files.append(pc.figure(me, runs[("vb", "outputSampling", "derivative", False)], out))

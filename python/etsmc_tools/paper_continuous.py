@@ -25,7 +25,7 @@ ZENO_RTOL = 1e-8
 
 
 def parts() -> dict:
-    table = [{"kind": "me", "example": ex, "mode": m, "T": EXAMPLES[ex]["T"], "over": cs.me_over(m, 1e-3),
+    table = [{"kind": "me", "example": ex, "mode": m, "T": EXAMPLES[ex]["T"], "over": cs.me_over(m, 1e-3, period=1e-3),
               "rtol": TABLE_RTOL} for ex in ("vb", "va") for m in ALL_MODES]
     zeno = []
     for ex in ("va", "vb"):
@@ -36,6 +36,17 @@ def parts() -> dict:
             zeno += [{"kind": "cs", "example": ex, "mode": mode, "T": T, "over": {"tauMin": 0.0}, "h": h}
                      for h in cs.CS_H]
     return {"table": table, "zeno": zeno}
+
+
+def available() -> bool:
+    """Both FMUs in dist have a <ModelExchange> element."""
+    from fmpy import read_model_description
+    from .master import fmu_path
+    try:
+        return all(read_model_description(str(fmu_path(n))).modelExchange is not None
+                   for n in ("etsmc", "lti_plant"))
+    except Exception:
+        return False
 
 
 def run(out: pathlib.Path, jobs: int, log=print) -> dict:
@@ -66,7 +77,7 @@ def figure(results: dict, cs_run: dict, out: pathlib.Path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     me = cs._get(results, kind="me", example="vb", mode="outputSampling", T=EXAMPLES["vb"]["T"],
-                 over=cs.me_over("outputSampling", 1e-3), rtol=TABLE_RTOL)
+                 over=cs.me_over("outputSampling", 1e-3, period=1e-3), rtol=TABLE_RTOL)
     a = np.asarray(me["event_times"])
     b = np.asarray(cs_run["event_times"])
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), dpi=120)
