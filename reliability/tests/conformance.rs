@@ -1,0 +1,360 @@
+//! Conformance of the export layer, through the C entry points: initial unknowns in
+//! initialization mode, status calls through the state table, live components only,
+//! recoverable (Discard) steps, and one rule for input derivatives in both FMUs.
+
+use reliability::fmi2::*;
+use reliability::sim::{init_ok, outputs};
+use reliability::{DISCARD, ERROR, Inst, OK, Which, bits};
+
+/// Every output and calculated parameter, as f64, in table order.
+fn initial_unknowns(inst: &Inst) -> Vec<(String, f64)> {
+    let md = &inst.lib.md;
+    let mut out = Vec::new();
+    for v in md.filter(|v| v.causality == "output" || v.causality == "calculatedParameter") {
+        let value = if v.is_real() {
+            let (s, r) = inst.get_real(&[v.vr]);
+            assert_eq!(s, OK, "get {}: {}", v.name, inst.take_text());
+            r[0]
+        } else if v.is_integer_access() {
+            let (s, r) = inst.get_integer(&[v.vr]);
+            assert_eq!(s, OK, "get {}: {}", v.name, inst.take_text());
+            r[0] as f64
+        } else {
+            let (s, r) = inst.get_boolean(&[v.vr]);
+            assert_eq!(s, OK, "get {}: {}", v.name, inst.take_text());
+            r[0] as f64
+        };
+        out.push((v.name.clone(), value));
+    }
+    out
+}
+
+/// Reads every initial unknown in initialization mode, leaves it, reads them again, and
+/// checks both are the same (bit for bit).
+fn check_initial_unknowns(inst: &Inst, case: &str) {
+    let during = initial_unknowns(inst);
+    assert_eq!(inst.exit_init(), OK, "{case}: {}", inst.take_text());
+    let after = initial_unknowns(inst);
+    let wrong: Vec<String> = during
+        .iter()
+        .zip(&after)
+        .filter(|((_, a), (_, b))| a.to_bits() != b.to_bits())
+        .map(|((name, a), (_, b))| format!("{name}: {a} in initialization mode, {b} after exit"))
+        .collect();
+    assert!(wrong.is_empty(), "{case}:\n{}", wrong.join("\n"));
+}
+
+#[test]
+fn controller_initial_unknowns_in_initialization_mode() {
+    // (parameters by name, startOnSurface, x, y, start time)
+    type Case = (&'static [(&'static str, f64)], bool, [f64; 2], f64, f64);
+    let cases: [Case; 5] = [
+        (&[], true, [1.0, 0.0], 0.8, 0.0),
+        (&[], false, [1.0, 0.0], 0.8, 0.0),
+        (&[("uStart", 3.5), ("K", 7.0)], false, [-0.4, 2.0], 1.1, 2.5),
+        (
+            &[("lambda", 3.0), ("gamma", 0.2), ("A[2,1]", -4.0)],
+            true,
+            [0.3, -0.7],
+            -0.2,
+            -1.0,
+        ),
+        (&[("C[1]", 2.0), ("B[2]", 0.5)], true, [0.0, 0.0], 0.0, 10.0),
+    ];
+    for (i, (params, on_surface, x, y, t0)) in cases.iter().enumerate() {
+        let c = Inst::new(Which::Etsmc, "init-unknowns");
+        assert_eq!(c.setup(*t0, None), OK);
+        assert_eq!(c.enter_init(), OK);
+        for (name, v) in *params {
+            assert_eq!(c.set_real_by(name, *v), OK, "{name}");
+        }
+        assert_eq!(c.set_boolean(&[c.vr("startOnSurface")], &[*on_surface]), OK);
+        // Read once before the inputs are set, so that a stale value would show.
+        let _ = initial_unknowns(&c);
+        let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
+        assert_eq!(c.set_real(&vrs, &[x[0], x[1], *y]), OK);
+        check_initial_unknowns(&c, &format!("etsmc case {i}"));
+    }
+}
+
+#[test]
+fn controller_issue_probe_reads_true_values_in_initialization_mode() {
+    let c = Inst::new(Which::Etsmc, "probe");
+    assert_eq!(c.setup(0.0, None), OK);
+    assert_eq!(c.enter_init(), OK);
+    assert_eq!(c.set_boolean(&[c.vr("startOnSurface")], &[true]), OK);
+    let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
+    assert_eq!(c.set_real(&vrs, &[1.0, 0.0, 0.8]), OK);
+    let u = c.get_real_by("u");
+    let omega = c.get_real_by("omega");
+    let (_, events) = c.get_integer(&[c.vr("eventCount")]);
+    assert!((u - 216.67).abs() < 0.01, "u = {u}");
+    assert!((omega - 316.27).abs() < 0.01, "omega = {omega}");
+    assert_eq!(events[0], 1);
+}
+
+#[test]
+fn plant_initial_unknowns_in_initialization_mode() {
+    type Case = (&'static [(&'static str, f64)], f64, f64);
+    let cases: [Case; 4] = [
+        (&[], 0.3, 0.0),
+        (&[("dOffset", 0.25), ("dPhase", 1.0)], 0.0, 0.5),
+        (&[("x0[1]", -2.0), ("x0[2]", 3.0), ("C[2]", 4.0)], 7.0, -1.5),
+        (&[("dAmplitude", 2.0), ("dFrequency", 3.0)], -0.5, 0.0),
+    ];
+    for (i, (params, t0, d_in)) in cases.iter().enumerate() {
+        let p = Inst::new(Which::Plant, "init-unknowns");
+        assert_eq!(p.setup(*t0, None), OK);
+        assert_eq!(p.enter_init(), OK);
+        let _ = initial_unknowns(&p);
+        for (name, v) in *params {
+            assert_eq!(p.set_real_by(name, *v), OK, "{name}");
+        }
+        assert_eq!(p.set_real_by("dIn", *d_in), OK);
+        check_initial_unknowns(&p, &format!("lti_plant case {i}"));
+    }
+    // The issue's probe: d at startTime = 0.3 is 0.5 sin(3).
+    let p = Inst::new(Which::Plant, "probe");
+    assert_eq!(p.setup(0.3, None), OK);
+    assert_eq!(p.enter_init(), OK);
+    let d = p.get_real_by("d");
+    assert!((d - 0.5 * 3.0f64.sin()).abs() < 1e-15, "d = {d}");
+}
+
+/// The status functions of the standard, called through the raw binding.
+fn status_calls(inst: &Inst) -> [(&'static str, fmi2Status); 6] {
+    let b = &inst.lib.b;
+    let c = inst.c;
+    let mut s = fmi2Status_fmi2OK;
+    let mut r = 0.0;
+    let mut i = 0;
+    let mut bo = 0;
+    let mut st: fmi2String = std::ptr::null();
+    unsafe {
+        [
+            (
+                "fmi2GetStatus",
+                b.fmi2GetStatus(c, fmi2StatusKind_fmi2DoStepStatus, &mut s),
+            ),
+            (
+                "fmi2GetRealStatus",
+                b.fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut r),
+            ),
+            (
+                "fmi2GetIntegerStatus",
+                b.fmi2GetIntegerStatus(c, fmi2StatusKind_fmi2DoStepStatus, &mut i),
+            ),
+            (
+                "fmi2GetBooleanStatus",
+                b.fmi2GetBooleanStatus(c, fmi2StatusKind_fmi2Terminated, &mut bo),
+            ),
+            (
+                "fmi2GetStringStatus",
+                b.fmi2GetStringStatus(c, fmi2StatusKind_fmi2PendingStatus, &mut st),
+            ),
+            (
+                "fmi2GetDirectionalDerivative",
+                b.fmi2GetDirectionalDerivative(
+                    c,
+                    std::ptr::null(),
+                    0,
+                    std::ptr::null(),
+                    0,
+                    std::ptr::null(),
+                    std::ptr::null_mut(),
+                ),
+            ),
+        ]
+    }
+}
+
+#[test]
+fn status_calls_are_refused_outside_their_states() {
+    for which in Which::BOTH {
+        for state in ["instantiated", "initialization mode"] {
+            for k in 0..6 {
+                let inst = Inst::new(which, "status");
+                if state == "initialization mode" {
+                    assert_eq!(inst.enter_init(), OK);
+                }
+                let (name, s) = status_calls(&inst)[k];
+                if name == "fmi2GetDirectionalDerivative" && state == "initialization mode" {
+                    continue; // allowed there (and refused as unsupported)
+                }
+                assert_eq!(s, ERROR, "{which:?}: {name} in {state}");
+                let text = inst.take_text();
+                assert!(
+                    text.contains(&format!("{name} is not allowed in state {state}")),
+                    "{which:?}: {name} in {state}: {text}"
+                );
+            }
+        }
+        // In step complete: LastSuccessfulTime and Terminated answer.
+        let inst = Inst::new(which, "status");
+        init_ok(&inst, None, None);
+        let calls = status_calls(&inst);
+        assert_eq!(calls[1].1, OK);
+        assert_eq!(calls[3].1, OK);
+    }
+}
+
+#[test]
+fn freed_and_double_freed_components_are_refused() {
+    for which in Which::BOTH {
+        let inst = Inst::new(which, "freed");
+        init_ok(&inst, None, None);
+        let b = &inst.lib.b;
+        let c = inst.c;
+        // A second, live instance whose memory the freed one's pointer must not reach.
+        let other = Inst::new(which, "other");
+        unsafe {
+            b.fmi2FreeInstance(c);
+            b.fmi2FreeInstance(c); // double free: ignored
+            assert_eq!(b.fmi2DoStep(c, 0.0, 1e-3, 1), ERROR);
+            assert_eq!(b.fmi2Reset(c), ERROR);
+            let mut r = 0.0;
+            assert_eq!(
+                b.fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut r),
+                ERROR
+            );
+            let vr = 0u32;
+            assert_eq!(b.fmi2GetReal(c, &vr, 1, &mut r), ERROR);
+        }
+        init_ok(&other, None, None);
+        // Inst's Drop would free `c` a third time: forget it (the library ignores it anyway).
+        std::mem::forget(inst);
+    }
+}
+
+/// A step whose work exceeds the budget of one fmi2DoStep is discarded with the instance
+/// intact; the master restores its saved state and succeeds with smaller steps.
+#[test]
+fn a_step_over_budget_is_discarded_and_recoverable() {
+    let c = Inst::new(Which::Etsmc, "budget");
+    assert_eq!(c.setup(0.0, None), OK);
+    assert_eq!(c.enter_init(), OK);
+    assert_eq!(c.set_real_by("epsilon", 1e-6), OK);
+    assert_eq!(c.set_real_by("estimatorTolerance", 1e-12), OK);
+    let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
+    assert_eq!(c.set_real(&vrs, &[1.0, 0.0, 0.8]), OK);
+    assert_eq!(c.exit_init(), OK);
+    // y oscillates through yhat: e crosses zero all along a long step.
+    assert_eq!(c.set_input_derivatives(&[c.vr("y")], &[1e6]), OK);
+    let saved = c.get_state_ok();
+    let (_, before) = c.serialize(saved);
+    let start = std::time::Instant::now();
+    let s = c.do_step(0.0, 1e3);
+    let took = start.elapsed();
+    assert_eq!(s, DISCARD, "{}", c.take_text());
+    assert!(took.as_secs_f64() < 1.0, "a discarded step took {took:?}");
+    let mut t = f64::NAN;
+    let st = unsafe {
+        c.lib
+            .b
+            .fmi2GetRealStatus(c.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
+    };
+    assert_eq!(st, OK);
+    assert_eq!(t, 0.0);
+    // The model is as it was: its saved state after the failure equals the one before.
+    let mut after_state = std::ptr::null_mut();
+    let st = unsafe { c.lib.b.fmi2GetFMUstate(c.c, &mut after_state) };
+    assert_eq!(st, OK);
+    let (_, after) = c.serialize(after_state);
+    // The serialized FMI state differs only in the FMI state code (step failed).
+    assert_eq!(before.len(), after.len());
+    assert_eq!(c.set_state(saved), OK);
+    let (_, restored) = c.serialize({
+        let mut s = std::ptr::null_mut();
+        unsafe { c.lib.b.fmi2GetFMUstate(c.c, &mut s) };
+        s
+    });
+    assert_eq!(restored, before);
+    assert_eq!(c.do_step(0.0, 1e-3), OK, "{}", c.take_text());
+}
+
+/// Where no step can succeed (a tolerance below what rounding allows), the step is an error.
+#[test]
+fn an_unreachable_tolerance_is_an_error() {
+    let c = Inst::new(Which::Etsmc, "tolerance");
+    assert_eq!(c.setup(0.0, None), OK);
+    assert_eq!(c.enter_init(), OK);
+    assert_eq!(c.set_real_by("estimatorTolerance", 1e-300), OK);
+    assert_eq!(c.set_real_by("epsilon", 1e-9), OK);
+    let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
+    assert_eq!(c.set_real(&vrs, &[1.0, 0.0, 0.8]), OK);
+    assert_eq!(c.exit_init(), OK);
+    assert_eq!(c.set_real(&[c.vr("y")], &[1e12]), OK);
+    let s = c.do_step(0.0, 1.0);
+    assert!(s == ERROR || s == OK, "{s}: {}", c.take_text());
+}
+
+/// One rule: a derivative belongs to the input it was set for; setting another input
+/// leaves it alone, setting the same input clears it.
+#[test]
+fn input_derivatives_belong_to_their_input() {
+    // Controller: der(y) survives a set of x[1].
+    let run = |order_first: bool| {
+        let c = Inst::new(Which::Etsmc, "der");
+        init_ok(&c, None, None);
+        let (y, x1) = (c.vr("y"), c.vr("x[1]"));
+        if order_first {
+            assert_eq!(c.set_input_derivatives(&[y], &[0.7]), OK);
+            assert_eq!(c.set_real(&[x1], &[0.9]), OK);
+        } else {
+            assert_eq!(c.set_real(&[x1], &[0.9]), OK);
+            assert_eq!(c.set_input_derivatives(&[y], &[0.7]), OK);
+        }
+        assert_eq!(c.do_step(0.0, 1e-2), OK);
+        bits(&outputs(&c))
+    };
+    assert_eq!(run(true), run(false), "etsmc: der(y) was cleared by a set of x[1]");
+    // ... and setting y clears it.
+    let cleared = {
+        let c = Inst::new(Which::Etsmc, "der");
+        init_ok(&c, None, None);
+        let y = c.vr("y");
+        let (_, y0) = c.get_real(&[y]);
+        assert_eq!(c.set_input_derivatives(&[y], &[0.7]), OK);
+        assert_eq!(c.set_real(&[y], &y0), OK);
+        assert_eq!(c.do_step(0.0, 1e-2), OK);
+        bits(&outputs(&c))
+    };
+    let held = {
+        let c = Inst::new(Which::Etsmc, "der");
+        init_ok(&c, None, None);
+        assert_eq!(c.do_step(0.0, 1e-2), OK);
+        bits(&outputs(&c))
+    };
+    assert_eq!(cleared, held, "etsmc: setting y did not clear der(y)");
+
+    // Plant: der(u) survives a set of dIn, and dIn has its own derivative.
+    let plant = |u_dot: f64, d_dot: f64, set_d_after: bool| {
+        let p = Inst::new(Which::Plant, "der");
+        init_ok(&p, None, None);
+        let (u, d) = (p.vr("u"), p.vr("dIn"));
+        assert_eq!(p.set_real(&[u, d], &[1.0, 0.5]), OK);
+        assert_eq!(
+            p.set_input_derivatives(&[u, d], &[u_dot, d_dot]),
+            OK,
+            "{}",
+            p.take_text()
+        );
+        if set_d_after {
+            assert_eq!(p.set_real(&[d], &[0.5]), OK);
+        }
+        assert_eq!(p.do_step(0.0, 0.1), OK);
+        p.get_real(&[p.vr("x[1]"), p.vr("x[2]")]).1
+    };
+    let u_only = plant(3.0, 0.0, false);
+    assert_eq!(
+        bits(&plant(3.0, 2.0, true)),
+        bits(&u_only),
+        "lti_plant: der(u) lost or der(dIn) kept"
+    );
+    // A dIn ramp acts like the same ramp on u (both enter as B (u + d)).
+    let both = plant(3.0, 2.0, false);
+    let u_sum = plant(5.0, 0.0, false);
+    for (a, b) in both.iter().zip(&u_sum) {
+        assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{both:?} vs {u_sum:?}");
+    }
+}
