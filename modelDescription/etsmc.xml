@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="etsmc" guid="{e8ab2136-28e6-186b-7b33-123c61f194f0}" description="Event-triggered sliding mode controller (Kong &amp; Wang) with an output estimator and four triggering rules" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="etsmc" guid="{e2dc2742-863c-496a-3ff4-235608ee0c05}" description="Event-triggered sliding mode controller (Kong &amp; Wang) with an output estimator and four triggering rules" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="etsmc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -8,7 +8,7 @@
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Controller events and other discrete changes"/>
-    <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning or fmi2Discard"/>
     <Category name="logStatusError" description="Calls that return fmi2Error or fmi2Fatal"/>
     <Category name="logAll" description="Everything"/>
   </LogCategories>
@@ -41,7 +41,7 @@
     <ScalarVariable name="lambda" valueReference="8" description="sliding variable s = y&apos; + lambda y, eq. (9)" causality="parameter" variability="fixed" initial="exact">
       <Real start="20"/>
     </ScalarVariable>
-    <ScalarVariable name="K" valueReference="9" description="switching gain of the law (13)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K" valueReference="9" description="switching gain of the law (13)" causality="parameter" variability="tunable" initial="exact">
       <Real start="50"/>
     </ScalarVariable>
     <ScalarVariable name="beta" valueReference="10" description="estimator gain of (7)" causality="parameter" variability="fixed" initial="exact">
@@ -53,19 +53,19 @@
     <ScalarVariable name="epsilon" valueReference="12" description="boundary layer of nu (7), &gt; 0" causality="parameter" variability="fixed" initial="exact">
       <Real start="0.5"/>
     </ScalarVariable>
-    <ScalarVariable name="gamma" valueReference="13" description="triggering threshold of (14)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="gamma" valueReference="13" description="triggering threshold of (14)" causality="parameter" variability="tunable" initial="exact">
       <Real start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="theta" valueReference="14" description="intermittent rule (19)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="theta" valueReference="14" description="intermittent rule (19)" causality="parameter" variability="tunable" initial="exact">
       <Real start="0.5"/>
     </ScalarVariable>
-    <ScalarVariable name="trigger" valueReference="15" description="triggering rule, semantics section 3: 1 = periodic (every samplePeriod, 0: every communication point); 2 = outputSampling (g |y - y_k| &gt; gamma); 3 = estimateSampling (g |y - yhat_k| &gt; gamma, eqs. (12), (14)); 4 = intermittent (self-triggered schedule of eqs. (17)-(19))" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="trigger" valueReference="15" description="triggering rule, semantics section 3: 1 = periodic (every samplePeriod, 0: every communication point); 2 = outputSampling (g |y - y_k| &gt; gamma); 3 = estimateSampling (g |y - yhat_k| &gt; gamma, eqs. (12), (14)); 4 = intermittent (self-triggered schedule of eqs. (17)-(19))" causality="parameter" variability="tunable" initial="exact">
       <Integer min="1" max="4" start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="samplePeriod" valueReference="16" description="periodic mode: period (0: every communication point)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="samplePeriod" valueReference="16" description="periodic mode: period (0: every communication point)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="s" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="tauMin" valueReference="17" description="minimum inter-event time, every mode" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tauMin" valueReference="17" description="minimum inter-event time, every mode" causality="parameter" variability="tunable" initial="exact">
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="uStart" valueReference="18" description="u(t0) unless startOnSurface" causality="parameter" variability="fixed" initial="exact">
@@ -74,7 +74,7 @@
     <ScalarVariable name="startOnSurface" valueReference="19" description="start with u(t0) = -sx x(t0) / CB, so that shat(t0) = 0" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="estimatorTolerance" valueReference="20" description="local error bound of the estimator&apos;s integration, in units of y" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="estimatorTolerance" valueReference="20" description="local error bound of the estimator&apos;s integration, in units of y" causality="parameter" variability="tunable" initial="exact">
       <Real start="1e-10"/>
     </ScalarVariable>
     <ScalarVariable name="x[1]" valueReference="21" description="measured plant state" causality="input" variability="continuous">

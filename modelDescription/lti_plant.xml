@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="lti_plant" guid="{cead346d-41de-c585-6caf-004644b68894}" description="LTI plant x&apos; = A x + B (u + d), y = C x with a sinusoidal matched disturbance, integrated exactly for held or ramp inputs" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="lti_plant" guid="{afb269a7-14fa-91c7-313f-32571a5abb96}" description="LTI plant x&apos; = A x + B (u + d), y = C x with a sinusoidal matched disturbance, integrated exactly for held or ramp inputs" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="lti_plant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/s">
@@ -8,7 +8,7 @@
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Controller events and other discrete changes"/>
-    <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning or fmi2Discard"/>
     <Category name="logStatusError" description="Calls that return fmi2Error or fmi2Fatal"/>
     <Category name="logAll" description="Everything"/>
   </LogCategories>
@@ -44,22 +44,22 @@
     <ScalarVariable name="x0[2]" valueReference="9" description="initial state" causality="parameter" variability="fixed" initial="exact">
       <Real start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="dAmplitude" valueReference="10" description="d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dAmplitude" valueReference="10" description="d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn" causality="parameter" variability="tunable" initial="exact">
       <Real start="0.5"/>
     </ScalarVariable>
-    <ScalarVariable name="dFrequency" valueReference="11" description="d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dFrequency" valueReference="11" description="d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s" start="10"/>
     </ScalarVariable>
-    <ScalarVariable name="dPhase" valueReference="12" description="d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dPhase" valueReference="12" description="d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn" causality="parameter" variability="tunable" initial="exact">
       <Real start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="dOffset" valueReference="13" description="d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dOffset" valueReference="13" description="d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn" causality="parameter" variability="tunable" initial="exact">
       <Real start="0"/>
     </ScalarVariable>
     <ScalarVariable name="u" valueReference="14" description="control (held, or a ramp given its derivative)" causality="input" variability="continuous">
       <Real start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="dIn" valueReference="15" description="extra external disturbance" causality="input" variability="continuous">
+    <ScalarVariable name="dIn" valueReference="15" description="extra external disturbance (held, or a ramp given its derivative)" causality="input" variability="continuous">
       <Real start="0"/>
     </ScalarVariable>
     <ScalarVariable name="x[1]" valueReference="16" description="state" causality="output" variability="continuous" initial="calculated">

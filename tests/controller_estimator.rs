@@ -4,7 +4,7 @@
 mod controller_common;
 
 use controller_common::closed_loop;
-use etsmc::controller::estimator::{ErrorOde, MAX_SUBSTEPS, integrate};
+use etsmc::controller::estimator::{ErrorOde, MAX_SUBSTEPS, StepError, integrate};
 use etsmc::controller::{Constants, Parameters};
 
 /// Classical RK4 with n fixed steps: an independent reference for moderately stiff cases.
@@ -173,7 +173,7 @@ fn bounded_and_accurate_for_any_epsilon_and_step() {
 }
 
 #[test]
-fn sub_step_budget_is_a_step_error() {
+fn sub_step_budget_is_an_over_budget_step_error() {
     let ode = ErrorOde {
         p: 0.5,
         q: -20.0,
@@ -182,7 +182,10 @@ fn sub_step_budget_is_a_step_error() {
         beta: 0.1,
     };
     let err = integrate(&ode, 1e-3, 0.1, 1e-12, f64::INFINITY, 5).unwrap_err();
-    assert!(err.0.contains("sub-steps"), "{err}");
+    assert!(
+        matches!(&err, StepError::OverBudget(m) if m.contains("sub-steps")),
+        "{err:?}"
+    );
 }
 
 #[test]

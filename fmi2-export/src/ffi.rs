@@ -5,19 +5,23 @@
 //! `catch_unwind`, so that no panic crosses into the importer. [`crate::export_fmu!`]
 //! emits the `#[no_mangle]` symbols that call these, once per shared library.
 //!
-//! Pointer rules (decided where the standard requires valid pointers): a null
-//! `fmi2Component` returns fmi2Error without logging (there is no logger to reach); a
-//! non-null component is checked for this library's tag, which catches most stale or
-//! foreign pointers but cannot make arbitrary garbage safe. Null array arguments with a
-//! non-zero count are an error; with a zero count they are fine. In-memory FMU states
-//! are only accepted if this library allocated them and has not freed them (a registry).
+//! Pointer rules (decided where the standard requires valid pointers): a component or an
+//! in-memory FMU state is only dereferenced if this library allocated it and has not
+//! freed it: two registries of live addresses (with the model type they hold) are checked
+//! before any dereference. A null, foreign, freed or double-freed component returns
+//! fmi2Error without logging (there is no logger to reach) and without touching its
+//! memory; a stale state is refused with a message. Null array arguments with a non-zero
+//! count are an error; with a zero count they are fine.
 
 #![allow(clippy::missing_safety_doc)]
 
-use std::collections::BTreeSet;
+use std::any::TypeId;
+use std::cell::Cell;
+use std::collections::BTreeMap;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use fmi_sys::fmi2::*;
 
@@ -26,40 +30,78 @@ use crate::logger::{Severity, Sink, to_c_string};
 use crate::model::Model;
 use crate::variables::ModelDescription;
 
-/// Bytes whose addresses tag this library's instances and its saved states (two tags, so
-/// that a state passed where a component is expected is refused, and the other way round).
-static INSTANCE_TAG: u8 = 0;
-static STATE_TAG: u8 = 0;
+/// Live addresses this library handed out, each with the model type behind it (so that a
+/// state passed as a component, or the other way round, is refused).
+type Registry = Mutex<BTreeMap<usize, TypeId>>;
 
-fn library_tag() -> usize {
-    &INSTANCE_TAG as *const u8 as usize
-}
+/// The live components (`Box<Instance<M>>`).
+static LIVE_INSTANCES: Registry = Mutex::new(BTreeMap::new());
+/// The live in-memory FMU states (`Box<Snapshot<M>>`).
+static LIVE_STATES: Registry = Mutex::new(BTreeMap::new());
 
-fn state_tag() -> usize {
-    &STATE_TAG as *const u8 as usize
-}
-
-/// What an `fmi2Component` points to.
-#[repr(C)]
-struct Slave<M: Model> {
-    tag: usize,
-    instance: Instance<M>,
-}
-
-/// What an in-memory `fmi2FMUstate` points to.
-#[repr(C)]
-struct SavedState<M> {
-    tag: usize,
-    snapshot: Snapshot<M>,
-}
-
-/// Addresses of the live in-memory states this library handed out.
-static LIVE_STATES: Mutex<BTreeSet<usize>> = Mutex::new(BTreeSet::new());
-
-fn live_states() -> std::sync::MutexGuard<'static, BTreeSet<usize>> {
-    LIVE_STATES
+fn lock(registry: &'static Registry) -> std::sync::MutexGuard<'static, BTreeMap<usize, TypeId>> {
+    registry
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Whether `ptr` is a live allocation of this library holding a `T`.
+fn is_live<T: 'static>(registry: &'static Registry, ptr: *const std::ffi::c_void) -> bool {
+    !ptr.is_null() && lock(registry).get(&(ptr as usize)) == Some(&TypeId::of::<T>())
+}
+
+/// How many components have been freed: a component found live stays live until then.
+static FREED_INSTANCES: AtomicU64 = AtomicU64::new(0);
+
+/// Slots of the per-thread cache of components found live.
+const LIVE_CACHE_SLOTS: usize = 4;
+
+thread_local! {
+    /// (address, model type, [`FREED_INSTANCES`] when found live), by address bits.
+    static LIVE_CACHE: Cell<[(usize, Option<TypeId>, u64); LIVE_CACHE_SLOTS]> =
+        const { Cell::new([(0, None, 0); LIVE_CACHE_SLOTS]) };
+}
+
+/// [`is_live`] for components, on the path of every call: a hit in this thread's cache is
+/// valid while no component was freed since (one atomic load, no lock).
+fn is_live_instance<T: 'static>(ptr: *const std::ffi::c_void) -> bool {
+    let freed = FREED_INSTANCES.load(Ordering::Acquire);
+    let key = (ptr as usize, Some(TypeId::of::<T>()), freed);
+    let slot = (ptr as usize >> 4) % LIVE_CACHE_SLOTS;
+    if LIVE_CACHE.with(|c| c.get()[slot] == key) && !ptr.is_null() {
+        return true;
+    }
+    let live = is_live::<T>(&LIVE_INSTANCES, ptr);
+    if live {
+        LIVE_CACHE.with(|c| {
+            let mut entries = c.get();
+            entries[slot] = key;
+            c.set(entries);
+        });
+    }
+    live
+}
+
+/// Boxes `value` and registers its address as live.
+fn register<T: 'static>(registry: &'static Registry, value: T) -> *mut T {
+    let ptr = Box::into_raw(Box::new(value));
+    lock(registry).insert(ptr as usize, TypeId::of::<T>());
+    ptr
+}
+
+/// Unregisters `ptr` if it is a live `T`, handing back ownership of its box.
+fn unregister<T: 'static>(
+    registry: &'static Registry,
+    ptr: *mut std::ffi::c_void,
+) -> Option<Box<T>> {
+    let mut live = lock(registry);
+    if ptr.is_null() || live.get(&(ptr as usize)) != Some(&TypeId::of::<T>()) {
+        return None;
+    }
+    live.remove(&(ptr as usize));
+    // SAFETY: the registry held this address for a `Box<T>` made by `register`, and
+    // removing it under the lock makes this the only owner.
+    Some(unsafe { Box::from_raw(ptr as *mut T) })
 }
 
 /// Calls the importer's logger with the message as a "%s" argument.
@@ -79,6 +121,7 @@ impl Sink for CallbackSink {
         let status = match severity {
             Severity::Ok => fmi2Status_fmi2OK,
             Severity::Warning => fmi2Status_fmi2Warning,
+            Severity::Discard => fmi2Status_fmi2Discard,
             Severity::Error => fmi2Status_fmi2Error,
             Severity::Fatal => fmi2Status_fmi2Fatal,
         };
@@ -119,15 +162,15 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Resolves a component to its instance, or None for null and foreign pointers.
-unsafe fn slave<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Slave<M>> {
-    if c.is_null() || !(c as usize).is_multiple_of(std::mem::align_of::<Slave<M>>()) {
+/// Resolves a component to its instance, or None unless it is live (nothing is read from
+/// a pointer that is not).
+unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
+    if !is_live_instance::<Instance<M>>(c) {
         return None;
     }
-    // SAFETY: non-null and aligned; the tag check rejects pointers this library did not
-    // create (the standard makes any other pointer the importer's error).
-    let slave = unsafe { &mut *(c as *mut Slave<M>) };
-    (slave.tag == library_tag()).then_some(slave)
+    // SAFETY: a live box made by `instantiate`; FMI 2.0 lets one thread at a time use an
+    // instance, so this is the only reference while the call runs.
+    Some(unsafe { &mut *(c as *mut Instance<M>) })
 }
 
 /// Runs `f` on the instance behind `c`, catching panics. A fatal instance refuses all.
@@ -136,19 +179,18 @@ unsafe fn with_instance<M: Model>(
     function: &str,
     f: impl FnOnce(&mut Instance<M>) -> Status,
 ) -> fmi2Status {
-    // SAFETY: forwarded contract of `slave`.
-    let Some(slave) = (unsafe { slave::<M>(c) }) else {
+    // SAFETY: forwarded contract of `instance`.
+    let Some(instance) = (unsafe { instance::<M>(c) }) else {
         return fmi2Status_fmi2Error;
     };
-    if slave.instance.state == crate::state_machine::FmiState::Fatal {
+    if instance.state == crate::state_machine::FmiState::Fatal {
         return fmi2Status_fmi2Fatal;
     }
-    let instance = &mut slave.instance;
-    match catch_unwind(AssertUnwindSafe(|| f(instance))) {
+    match catch_unwind(AssertUnwindSafe(|| f(&mut *instance))) {
         Ok(status) => to_fmi(status),
         Err(payload) => {
             let message = format!("{function}: internal error: {}", panic_message(&*payload));
-            to_fmi(slave.instance.fatal(&message))
+            to_fmi(instance.fatal(&message))
         }
     }
 }
@@ -244,21 +286,17 @@ pub unsafe fn instantiate<M: Model>(
             ));
         }
         let instance = Instance::<M>::new(description, Box::new(sink), logging_on != 0);
-        let slave = Box::new(Slave {
-            tag: library_tag(),
-            instance,
-        });
-        Box::into_raw(slave) as fmi2Component
+        register(&LIVE_INSTANCES, instance) as fmi2Component
     }));
     result.unwrap_or(std::ptr::null_mut())
 }
 
+/// Frees a live instance; a null, foreign, freed or double-freed pointer is ignored
+/// (fmi2FreeInstance returns nothing) without being read.
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
-    // SAFETY: forwarded contract of `slave`.
-    if let Some(slave) = unsafe { slave::<M>(c) } {
-        slave.tag = 0;
-        // SAFETY: the pointer came from Box::into_raw in `instantiate` and its tag was live.
-        let boxed = unsafe { Box::from_raw(slave as *mut Slave<M>) };
+    if let Some(boxed) = unregister::<Instance<M>>(&LIVE_INSTANCES, c) {
+        // Every thread's cache of live components is stale from here on.
+        FREED_INSTANCES.fetch_add(1, Ordering::Release);
         let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
     }
 }
@@ -522,7 +560,7 @@ pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
 pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, "fmi2GetDirectionalDerivative", |i| {
-            i.fail("fmi2GetDirectionalDerivative is not supported (providesDirectionalDerivative=false)")
+            i.get_directional_derivative()
         })
     }
 }
@@ -538,6 +576,9 @@ pub unsafe fn get_status<M: Model, T>(
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, function, |inst| {
+            if let Err(s) = inst.enter_status_call(function) {
+                return s;
+            }
             if value.is_null() {
                 return null_argument(inst, function, "value");
             }
@@ -567,22 +608,18 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
             let existing = *state;
             if !existing.is_null() {
                 // Reuse the state the master passed in, if it is one of ours.
-                if !live_states().contains(&(existing as usize)) {
+                if !is_live::<Snapshot<M>>(&LIVE_STATES, existing) {
                     return inst.fail(&format!(
                         "{F}: *FMUstate is not a state of this FMU (pass NULL for a new one)"
                     ));
                 }
-                let saved = &mut *(existing as *mut SavedState<M>);
-                return inst.update_fmu_state(&mut saved.snapshot);
+                // SAFETY: a live box made by `register` below.
+                let saved = &mut *(existing as *mut Snapshot<M>);
+                return inst.update_fmu_state(saved);
             }
             match inst.get_fmu_state() {
                 Ok(snapshot) => {
-                    let ptr = Box::into_raw(Box::new(SavedState {
-                        tag: state_tag(),
-                        snapshot,
-                    }));
-                    live_states().insert(ptr as usize);
-                    *state = ptr as fmi2FMUstate;
+                    *state = register(&LIVE_STATES, snapshot) as fmi2FMUstate;
                     Status::Ok
                 }
                 Err(s) => s,
@@ -591,21 +628,20 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     }
 }
 
-/// Resolves an in-memory state handed out by this library, or None.
-unsafe fn saved_state<'a, M>(state: fmi2FMUstate) -> Option<&'a SavedState<M>> {
-    if state.is_null() || !live_states().contains(&(state as usize)) {
+/// Resolves a live in-memory state handed out by this library, or None.
+unsafe fn saved_state<'a, M: Model>(state: fmi2FMUstate) -> Option<&'a Snapshot<M>> {
+    if !is_live::<Snapshot<M>>(&LIVE_STATES, state) {
         return None;
     }
-    // SAFETY: the registry holds exactly the live boxes allocated by `get_fmu_state`.
-    let saved = unsafe { &*(state as *const SavedState<M>) };
-    (saved.tag == state_tag()).then_some(saved)
+    // SAFETY: the registry holds exactly the live boxes made by `register`.
+    Some(unsafe { &*(state as *const Snapshot<M>) })
 }
 
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2SetFMUstate";
     unsafe {
         with_instance::<M>(c, F, |inst| match saved_state::<M>(state) {
-            Some(saved) => inst.set_fmu_state(&saved.snapshot),
+            Some(saved) => inst.set_fmu_state(saved),
             None => inst.fail(&format!(
                 "{F}: the state is null, already freed, or not from this FMU"
             )),
@@ -623,13 +659,12 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
             if state.is_null() || (*state).is_null() {
                 return Status::Ok; // freeing nothing is a no-op
             }
-            let ptr = *state;
-            if !live_states().remove(&(ptr as usize)) {
+            let Some(saved) = unregister::<Snapshot<M>>(&LIVE_STATES, *state) else {
                 return inst.fail(&format!(
                     "{F}: the state is already freed or not from this FMU"
                 ));
-            }
-            drop(Box::from_raw(ptr as *mut SavedState<M>));
+            };
+            drop(saved);
             *state = std::ptr::null_mut();
             Status::Ok
         })
@@ -652,7 +687,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
             }
             match saved_state::<M>(state) {
                 Some(saved) => {
-                    *size = inst.serialize(&saved.snapshot).len();
+                    *size = inst.serialize(saved).len();
                     Status::Ok
                 }
                 None => inst.fail(&format!(
@@ -680,7 +715,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
                     "{F}: the state is null, already freed, or not from this FMU"
                 ));
             };
-            let data = inst.serialize(&saved.snapshot);
+            let data = inst.serialize(saved);
             if data.len() != size {
                 return inst.fail(&format!(
                     "{F}: size {size} does not match fmi2SerializedFMUstateSize ({})",
@@ -713,12 +748,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             };
             match inst.deserialize(data) {
                 Ok(snapshot) => {
-                    let ptr = Box::into_raw(Box::new(SavedState {
-                        tag: state_tag(),
-                        snapshot,
-                    }));
-                    live_states().insert(ptr as usize);
-                    *state = ptr as fmi2FMUstate;
+                    *state = register(&LIVE_STATES, snapshot) as fmi2FMUstate;
                     Status::Ok
                 }
                 Err(s) => s,

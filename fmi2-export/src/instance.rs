@@ -3,7 +3,7 @@
 
 use crate::codec::{Reader, Writer};
 use crate::logger::{Categories, Log, Severity, Sink};
-use crate::model::Model;
+use crate::model::{Model, StepFailure};
 use crate::state_machine::{Call, FmiState};
 use crate::variables::{Access, Causality, ModelDescription, Variable};
 
@@ -33,12 +33,17 @@ pub struct Snapshot<M> {
     pub(crate) time: f64,
     pub(crate) start_time: f64,
     pub(crate) stop_time: Option<f64>,
+    pub(crate) input_derivatives: Vec<f64>,
     pub(crate) model: M,
 }
 
 /// Serialized FMU state format: magic, version, GUID, payload length, payload, CRC-32.
 const STATE_MAGIC: &[u8; 8] = b"FMI2STAT";
-const STATE_FORMAT_VERSION: u32 = 1;
+/// Version 2: the layer holds the input derivatives.
+const STATE_FORMAT_VERSION: u32 = 2;
+
+/// Marks a value reference that is not a Real input in [`Instance::input_position`].
+const NOT_AN_INPUT: u32 = u32::MAX;
 
 pub struct Instance<M: Model> {
     pub(crate) description: &'static ModelDescription<M::Slot>,
@@ -49,6 +54,15 @@ pub struct Instance<M: Model> {
     start_time: f64,
     stop_time: Option<f64>,
     model: M,
+    /// The copy a step or a change of tunables works on; committed by a swap on success.
+    scratch: M,
+    /// Per value reference: the position among the Real inputs, or [`NOT_AN_INPUT`].
+    input_position: Vec<u32>,
+    /// First derivative of each Real input (`fmi2SetRealInputDerivatives`); setting the
+    /// input clears its own derivative and no other.
+    input_derivatives: Vec<f64>,
+    /// Something was set since the model last calculated its initial values.
+    initial_values_stale: bool,
 }
 
 impl<M: Model> Instance<M> {
@@ -62,6 +76,20 @@ impl<M: Model> Instance<M> {
             warnings: true,
             errors: true,
         };
+        let mut inputs = 0;
+        let input_position = description
+            .variables
+            .iter()
+            .map(|v| {
+                if v.causality == Causality::Input && v.ty.access() == Access::Real {
+                    inputs += 1;
+                    inputs - 1
+                } else {
+                    NOT_AN_INPUT
+                }
+            })
+            .collect();
+        let model = M::new(description.dimension);
         Self {
             description,
             state: FmiState::Instantiated,
@@ -70,7 +98,11 @@ impl<M: Model> Instance<M> {
             time: 0.0,
             start_time: 0.0,
             stop_time: None,
-            model: M::new(description.dimension),
+            scratch: model.clone(),
+            model,
+            input_position,
+            input_derivatives: vec![0.0; inputs as usize],
+            initial_values_stale: true,
         }
     }
 
@@ -107,7 +139,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks the call against the state machine table.
-    fn enter(&mut self, call: Call, function: &str) -> Result<(), Status> {
+    pub(crate) fn enter(&mut self, call: Call, function: &str) -> Result<(), Status> {
         if call.is_allowed_in(self.state) {
             Ok(())
         } else {
@@ -157,6 +189,7 @@ impl<M: Model> Instance<M> {
         self.start_time = start_time;
         self.time = start_time;
         self.stop_time = stop_time;
+        self.initial_values_stale = true;
         Status::Ok
     }
 
@@ -202,6 +235,8 @@ impl<M: Model> Instance<M> {
         self.time = 0.0;
         self.start_time = 0.0;
         self.stop_time = None;
+        self.input_derivatives.fill(0.0);
+        self.initial_values_stale = true;
         Status::Ok
     }
 
@@ -278,12 +313,40 @@ impl<M: Model> Instance<M> {
             return s;
         }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            match self.variable(function, *vr, access) {
-                Ok(v) => *value = O::from(read(&self.model, v.slot)),
+            let v = match self.variable(function, *vr, access) {
+                Ok(v) => v,
                 Err(s) => return s,
+            };
+            if self.initial_values_stale
+                && self.state == FmiState::InitializationMode
+                && v.is_calculated()
+                && let Err(s) = self.calculate_initial_values(function, v)
+            {
+                return s;
             }
+            *value = O::from(read(&self.model, v.slot));
         }
         Status::Ok
+    }
+
+    /// Brings the outputs and calculated parameters up to date in initialization mode
+    /// (the values are stale after every set there), as the model would at exit.
+    #[cold]
+    fn calculate_initial_values(
+        &mut self,
+        function: &str,
+        v: &Variable<M::Slot>,
+    ) -> Result<(), Status> {
+        match self.model.calculate_initial_values(self.start_time) {
+            Ok(()) => {
+                self.initial_values_stale = false;
+                Ok(())
+            }
+            Err(message) => Err(self.fail(&format!(
+                "{function}: \"{}\" cannot be calculated from the parameters and inputs set so far: {message}",
+                v.name
+            ))),
+        }
     }
 
     fn set_values<T: Copy>(
@@ -297,6 +360,15 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(Call::SetVariable, function) {
             return s;
         }
+        let initializing = matches!(
+            self.state,
+            FmiState::Instantiated | FmiState::InitializationMode
+        );
+        if initializing {
+            self.initial_values_stale = true;
+        } else if self.sets_parameter(vrs) {
+            return self.set_tunables(function, access, vrs, values, write);
+        }
         for (vr, value) in vrs.iter().zip(values.iter()) {
             let v = match self.variable(function, *vr, access) {
                 Ok(v) => v,
@@ -308,8 +380,64 @@ impl<M: Model> Instance<M> {
             if let Err(message) = write(&mut self.model, v.slot, *value) {
                 return self.fail(&format!("{function}: \"{}\": {message}", v.name));
             }
+            self.clear_input_derivative(*vr);
         }
         Status::Ok
+    }
+
+    /// Whether a set call names any parameter (after initialization: a tunable change).
+    fn sets_parameter(&self, vrs: &[u32]) -> bool {
+        vrs.iter().any(|&vr| {
+            self.description
+                .variables
+                .get(vr as usize)
+                .is_some_and(|v| v.causality == Causality::Parameter)
+        })
+    }
+
+    /// A set call with tunable parameters after initialization: all of its values are
+    /// written to a copy of the model, which validates them together and recomputes what
+    /// depends on them; the copy replaces the model only if everything was accepted, so a
+    /// refused value changes nothing. Interface-agnostic: any state after initialization.
+    #[cold]
+    fn set_tunables<T: Copy>(
+        &mut self,
+        function: &str,
+        access: Access,
+        vrs: &[u32],
+        values: &[T],
+        write: impl Fn(&mut M, M::Slot, T) -> Result<(), String>,
+    ) -> Status {
+        self.scratch.clone_from(&self.model);
+        for (vr, value) in vrs.iter().zip(values.iter()) {
+            let v = match self.variable(function, *vr, access) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.settable(function, v) {
+                return s;
+            }
+            if let Err(message) = write(&mut self.scratch, v.slot, *value) {
+                return self.fail(&format!("{function}: \"{}\": {message}", v.name));
+            }
+        }
+        if let Err(message) = self.scratch.update_tunables() {
+            return self.fail(&format!("{function}: refused, nothing changed: {message}"));
+        }
+        std::mem::swap(&mut self.model, &mut self.scratch);
+        for vr in vrs {
+            self.clear_input_derivative(*vr);
+        }
+        Status::Ok
+    }
+
+    /// A new value of an input: its own derivative no longer applies.
+    #[inline]
+    fn clear_input_derivative(&mut self, vr: u32) {
+        let k = self.input_position[vr as usize];
+        if k != NOT_AN_INPUT {
+            self.input_derivatives[k as usize] = 0.0;
+        }
     }
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
@@ -396,9 +524,7 @@ impl<M: Model> Instance<M> {
                     v.name
                 ));
             }
-            if let Err(message) = self.model.set_input_derivative(v.slot, *order, *value) {
-                return self.fail(&format!("{F}: \"{}\": {message}", v.name));
-            }
+            self.input_derivatives[self.input_position[*vr as usize] as usize] = *value;
         }
         Status::Ok
     }
@@ -461,14 +587,42 @@ impl<M: Model> Instance<M> {
                 "{F}: the step to {end} passes the stop time {stop}"
             ));
         }
+        // The step works on a copy, committed only on success: a failed step leaves the
+        // model as it was, whatever the model's own code does.
+        self.scratch.clone_from(&self.model);
         let log = Log::new(&*self.sink, self.categories);
-        match self.model.do_step(t, h, &log) {
+        match self.scratch.do_step(t, h, &self.input_derivatives, &log) {
             Ok(()) => {
+                std::mem::swap(&mut self.model, &mut self.scratch);
                 self.time = end;
                 Status::Ok
             }
-            Err(message) => self.fail(&format!("{F} at t = {t}: {message}")),
+            Err(StepFailure::Discard(message)) => {
+                log.discard(&format!(
+                    "{F} from t = {t} with h = {h} discarded, the instance stays at t = {t}: {message}; \
+                     restore a saved FMU state and retry with a smaller step"
+                ));
+                self.state = FmiState::StepFailed;
+                Status::Discard
+            }
+            Err(StepFailure::Error(message)) => self.fail(&format!("{F} at t = {t}: {message}")),
         }
+    }
+
+    /// Checks a status query (`fmi2GetStatus`, `fmi2Get*Status`) against the table.
+    pub fn enter_status_call(&mut self, function: &str) -> Result<(), Status> {
+        self.enter(Call::GetStatus, function)
+    }
+
+    /// `fmi2GetDirectionalDerivative`: in the table, and unsupported where allowed.
+    pub fn get_directional_derivative(&mut self) -> Status {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        if let Err(s) = self.enter(Call::GetDirectionalDerivative, F) {
+            return s;
+        }
+        self.fail(&format!(
+            "{F} is not supported (providesDirectionalDerivative=false)"
+        ))
     }
 
     pub fn get_fmu_state(&mut self) -> Result<Snapshot<M>, Status> {
@@ -478,6 +632,7 @@ impl<M: Model> Instance<M> {
             time: self.time,
             start_time: self.start_time,
             stop_time: self.stop_time,
+            input_derivatives: self.input_derivatives.clone(),
             model: self.model.clone(),
         })
     }
@@ -501,7 +656,10 @@ impl<M: Model> Instance<M> {
         self.time = snapshot.time;
         self.start_time = snapshot.start_time;
         self.stop_time = snapshot.stop_time;
+        self.input_derivatives
+            .copy_from_slice(&snapshot.input_derivatives);
         self.model = snapshot.model.clone();
+        self.initial_values_stale = true;
         Status::Ok
     }
 
@@ -518,6 +676,7 @@ impl<M: Model> Instance<M> {
         w.f64(snapshot.start_time);
         w.bool(snapshot.stop_time.is_some());
         w.f64(snapshot.stop_time.unwrap_or(0.0));
+        w.f64s(&snapshot.input_derivatives);
         snapshot.model.encode(&mut w);
 
         let guid = self.description.guid.as_bytes();
@@ -595,6 +754,13 @@ impl<M: Model> Instance<M> {
                 "serialized state is corrupted: time {time}, start time {start_time} or stop time {stop} is not a valid time"
             ));
         }
+        let mut input_derivatives = vec![0.0; self.input_derivatives.len()];
+        r.f64s_into(&mut input_derivatives).map_err(|e| e.0)?;
+        if let Some(d) = input_derivatives.iter().find(|d| !d.is_finite()) {
+            return Err(format!(
+                "serialized state is corrupted: input derivative {d} is not finite"
+            ));
+        }
         let mut model = M::new(self.description.dimension);
         model.decode(&mut r).map_err(|e| e.0)?;
         if r.remaining() != 0 {
@@ -608,6 +774,7 @@ impl<M: Model> Instance<M> {
             time,
             start_time,
             stop_time: stop_defined.then_some(stop),
+            input_derivatives,
             model,
         })
     }

@@ -20,7 +20,7 @@ pub mod variables;
 pub use fmi_sys;
 pub use instance::{Instance, Status};
 pub use logger::Log;
-pub use model::{Model, ModelResult};
+pub use model::{Model, ModelResult, StepFailure};
 pub use variables::*;
 
 /// Emits every FMI 2.0 Co-Simulation entry point for `$model` with state dimension `$n`.

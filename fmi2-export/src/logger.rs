@@ -5,7 +5,10 @@ use std::ffi::CString;
 /// Log categories declared in modelDescription.xml, in declaration order.
 pub const LOG_CATEGORIES: [(&str, &str); 4] = [
     ("logEvents", "Controller events and other discrete changes"),
-    ("logStatusWarning", "Calls that return fmi2Warning"),
+    (
+        "logStatusWarning",
+        "Calls that return fmi2Warning or fmi2Discard",
+    ),
     ("logStatusError", "Calls that return fmi2Error or fmi2Fatal"),
     ("logAll", "Everything"),
 ];
@@ -50,6 +53,7 @@ impl Categories {
 pub enum Severity {
     Ok,
     Warning,
+    Discard,
     Error,
     Fatal,
 }
@@ -74,6 +78,14 @@ impl<'a> Log<'a> {
     pub fn event(&self, message: impl FnOnce() -> String) {
         if self.categories.events {
             self.sink.emit(Severity::Ok, "logEvents", &message());
+        }
+    }
+
+    /// Logs why a call returns fmi2Discard, in category logStatusWarning.
+    pub fn discard(&self, message: &str) {
+        if self.categories.warnings {
+            self.sink
+                .emit(Severity::Discard, "logStatusWarning", message);
         }
     }
 

@@ -1,5 +1,6 @@
-//! The trait a model implements. It knows its variables, start values, initialization
-//! and step; the layer owns the FMI state machine, value references and the C ABI.
+//! The trait a model implements. It knows its variables, start values, calculations and
+//! step; the layer owns the FMI state machine, value references, input derivatives, the
+//! copy-and-commit of steps and tunable changes, and the C ABI.
 
 use crate::codec::{DecodeError, Reader, Writer};
 use crate::logger::Log;
@@ -8,10 +9,27 @@ use crate::variables::ModelDescription;
 /// A model's answer to a rejected request: the sentence that names the cause.
 pub type ModelResult<T> = Result<T, String>;
 
-/// A co-simulation model behind the FMI 2.0 layer.
+/// Why a step failed. Either way the model is left as it was: the layer steps a copy and
+/// commits it only on success.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum StepFailure {
+    /// A smaller communication step would succeed (the work budget of one step ran out):
+    /// fmi2Discard, the instance goes to the step-failed state and stays at the step's start.
+    Discard(String),
+    /// No step can succeed from here (an equation is not finite, an input is malformed):
+    /// fmi2Error.
+    Error(String),
+}
+
+/// A model behind the FMI 2.0 layer.
 ///
 /// The layer has already checked the call's state, the value reference, the variable's
 /// type and whether it may be set now, so the model only sees valid slots.
+///
+/// `Clone` is on the hot path: the layer copies the model (`clone_from` into a scratch
+/// instance it keeps) before every step and every change of tunable parameters, and keeps
+/// the copy only on success. Implement `clone_from` so that it reuses allocations (share
+/// what never changes during a step, e.g. behind `Arc`), so that a step allocates nothing.
 pub trait Model: Clone + Send + 'static {
     /// The model's handle for one variable (an enum of its fields, say).
     type Slot: Copy + Send + Sync + 'static;
@@ -23,6 +41,9 @@ pub trait Model: Clone + Send + 'static {
     fn new(n: usize) -> Self;
 
     fn get_real(&self, slot: Self::Slot) -> f64;
+    /// Writes a parameter or an input. After initialization the layer only passes inputs and
+    /// tunable parameters, and follows a call that set any tunable parameter with
+    /// [`Model::update_tunables`].
     fn set_real(&mut self, slot: Self::Slot, value: f64) -> ModelResult<()>;
 
     fn get_integer(&self, _slot: Self::Slot) -> i32 {
@@ -38,22 +59,44 @@ pub trait Model: Clone + Send + 'static {
         Err("the model has no settable Boolean variables".into())
     }
 
-    /// Leaves initialization mode at `start_time`: validate parameters, compute the
-    /// calculated parameters and the initial outputs.
-    fn exit_initialization(&mut self, start_time: f64, log: &Log) -> ModelResult<()>;
+    /// Computes every calculated value (outputs, calculated parameters) at `start_time` from
+    /// the parameters and inputs set so far, as [`Model::exit_initialization`] would. The
+    /// layer calls it in initialization mode before a get of such a variable whenever
+    /// something was set since the last calculation (values are stale until then). An error
+    /// names the parameter that makes the calculation impossible.
+    fn calculate_initial_values(&mut self, start_time: f64) -> ModelResult<()>;
+
+    /// Leaves initialization mode at `start_time`: validate the parameters and calculate the
+    /// initial values (the default), plus whatever the model reports once (e.g. an event log).
+    fn exit_initialization(&mut self, start_time: f64, _log: &Log) -> ModelResult<()> {
+        self.calculate_initial_values(start_time)
+    }
+
+    /// Tunable parameters were just written (after initialization, into the layer's copy of
+    /// the model): validate them together and recompute what depends on them, effective
+    /// from the next step. On an error the layer drops the copy, so nothing changes.
+    fn update_tunables(&mut self) -> ModelResult<()> {
+        Ok(())
+    }
 
     /// Advances from `t` to `t + h` (the layer has checked `h` and `t`).
-    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> ModelResult<()>;
-
-    /// `fmi2SetRealInputDerivatives` for one input (`order` >= 1, checked by the layer
-    /// to be at most 1 when the model declares canInterpolateInputs).
-    fn set_input_derivative(&mut self, slot: Self::Slot, order: i32, value: f64)
-    -> ModelResult<()>;
+    /// `input_derivatives[k]` is the first time derivative of the k-th Real input (in
+    /// value-reference order) as set by `fmi2SetRealInputDerivatives`, 0 when none was set
+    /// or the input was set again since (a derivative belongs to its input). Called on the
+    /// layer's copy of the model, which is kept only on success.
+    fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        input_derivatives: &[f64],
+        log: &Log,
+    ) -> Result<(), StepFailure>;
 
     /// `fmi2GetRealOutputDerivatives` for one output.
     fn output_derivative(&self, slot: Self::Slot, order: i32) -> ModelResult<f64>;
 
-    /// Writes everything that determines the model's future (parameters, inputs, state).
+    /// Writes everything that determines the model's future (parameters, inputs, state;
+    /// the layer writes the input derivatives itself).
     fn encode(&self, w: &mut Writer);
 
     /// Reads what [`Model::encode`] wrote into a fresh instance (`self` is `new(n)`).

@@ -95,6 +95,7 @@ pub enum Call {
     DoStep,
     CancelStep,
     GetStatus,
+    GetDirectionalDerivative,
     FmuState,
 }
 
@@ -125,6 +126,14 @@ impl Call {
             Call::DoStep => mask(&[StepComplete]),
             // fmi2DoStep is synchronous: a step is never in progress when the master can call.
             Call::CancelStep => mask(&[StepInProgress]),
+            Call::GetDirectionalDerivative => mask(&[
+                InitializationMode,
+                StepComplete,
+                StepFailed,
+                StepCanceled,
+                Terminated,
+                Error,
+            ]),
             Call::GetStatus => mask(&[
                 StepComplete,
                 StepInProgress,
@@ -158,6 +167,10 @@ mod tests {
         assert!(Call::FmuState.is_allowed_in(Instantiated));
         assert!(!Call::CancelStep.is_allowed_in(StepComplete));
         assert!(!Call::SetDebugLogging.is_allowed_in(Fatal));
+        assert!(!Call::GetStatus.is_allowed_in(Instantiated));
+        assert!(!Call::GetStatus.is_allowed_in(InitializationMode));
+        assert!(Call::GetStatus.is_allowed_in(StepFailed));
+        assert!(!Call::GetDirectionalDerivative.is_allowed_in(Instantiated));
         for s in ALL_STATES {
             assert_eq!(FmiState::from_code(s.code()), Some(s));
         }

@@ -106,6 +106,12 @@ impl<S> Variable<S> {
             && self.variability != Variability::Constant
     }
 
+    /// Whether the model calculates the value (outputs, calculated parameters): the
+    /// initial unknowns, stale in initialization mode until calculated.
+    pub fn is_calculated(&self) -> bool {
+        self.initial == Some(Initial::Calculated)
+    }
+
     /// Whether `fmi2Set*` may write this variable once stepping has started.
     pub fn settable_while_stepping(&self) -> bool {
         self.causality == Causality::Input
@@ -289,6 +295,14 @@ impl<S> Variable<S> {
     /// Sets the variability (e.g. a discrete Real output).
     pub fn with_variability(mut self, variability: Variability) -> Self {
         self.variability = variability;
+        self
+    }
+
+    /// Makes a parameter tunable: settable after initialization too (step complete in
+    /// Co-Simulation), validated by the model and effective from the next step.
+    pub fn tunable(mut self) -> Self {
+        debug_assert_eq!(self.causality, Causality::Parameter);
+        self.variability = Variability::Tunable;
         self
     }
 

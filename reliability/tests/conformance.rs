@@ -121,8 +121,9 @@ fn plant_initial_unknowns_in_initialization_mode() {
     assert!((d - 0.5 * 3.0f64.sin()).abs() < 1e-15, "d = {d}");
 }
 
-/// The status functions of the standard, called through the raw binding.
-fn status_calls(inst: &Inst) -> [(&'static str, fmi2Status); 6] {
+/// The status functions of the standard (and fmi2GetDirectionalDerivative, also in the
+/// table), called through the raw binding: call number `k` of six.
+fn status_call(inst: &Inst, k: usize) -> (&'static str, fmi2Status) {
     let b = &inst.lib.b;
     let c = inst.c;
     let mut s = fmi2Status_fmi2OK;
@@ -131,28 +132,28 @@ fn status_calls(inst: &Inst) -> [(&'static str, fmi2Status); 6] {
     let mut bo = 0;
     let mut st: fmi2String = std::ptr::null();
     unsafe {
-        [
-            (
+        match k {
+            0 => (
                 "fmi2GetStatus",
                 b.fmi2GetStatus(c, fmi2StatusKind_fmi2DoStepStatus, &mut s),
             ),
-            (
+            1 => (
                 "fmi2GetRealStatus",
                 b.fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut r),
             ),
-            (
+            2 => (
                 "fmi2GetIntegerStatus",
                 b.fmi2GetIntegerStatus(c, fmi2StatusKind_fmi2DoStepStatus, &mut i),
             ),
-            (
+            3 => (
                 "fmi2GetBooleanStatus",
                 b.fmi2GetBooleanStatus(c, fmi2StatusKind_fmi2Terminated, &mut bo),
             ),
-            (
+            4 => (
                 "fmi2GetStringStatus",
                 b.fmi2GetStringStatus(c, fmi2StatusKind_fmi2PendingStatus, &mut st),
             ),
-            (
+            _ => (
                 "fmi2GetDirectionalDerivative",
                 b.fmi2GetDirectionalDerivative(
                     c,
@@ -164,7 +165,7 @@ fn status_calls(inst: &Inst) -> [(&'static str, fmi2Status); 6] {
                     std::ptr::null_mut(),
                 ),
             ),
-        ]
+        }
     }
 }
 
@@ -177,7 +178,7 @@ fn status_calls_are_refused_outside_their_states() {
                 if state == "initialization mode" {
                     assert_eq!(inst.enter_init(), OK);
                 }
-                let (name, s) = status_calls(&inst)[k];
+                let (name, s) = status_call(&inst, k);
                 if name == "fmi2GetDirectionalDerivative" && state == "initialization mode" {
                     continue; // allowed there (and refused as unsupported)
                 }
@@ -192,9 +193,8 @@ fn status_calls_are_refused_outside_their_states() {
         // In step complete: LastSuccessfulTime and Terminated answer.
         let inst = Inst::new(which, "status");
         init_ok(&inst, None, None);
-        let calls = status_calls(&inst);
-        assert_eq!(calls[1].1, OK);
-        assert_eq!(calls[3].1, OK);
+        assert_eq!(status_call(&inst, 1).1, OK);
+        assert_eq!(status_call(&inst, 3).1, OK);
     }
 }
 
@@ -226,27 +226,48 @@ fn freed_and_double_freed_components_are_refused() {
     }
 }
 
-/// A step whose work exceeds the budget of one fmi2DoStep is discarded with the instance
-/// intact; the master restores its saved state and succeeds with smaller steps.
+/// A step whose work exceeds the budget of one fmi2DoStep (a case of the adversarial
+/// search, `worst_step`: a boundary layer of 1e-9 that e keeps crossing) is discarded within
+/// a fraction of a second, with the instance intact; the master restores its saved state.
 #[test]
 fn a_step_over_budget_is_discarded_and_recoverable() {
     let c = Inst::new(Which::Etsmc, "budget");
     assert_eq!(c.setup(0.0, None), OK);
     assert_eq!(c.enter_init(), OK);
-    assert_eq!(c.set_real_by("epsilon", 1e-6), OK);
-    assert_eq!(c.set_real_by("estimatorTolerance", 1e-12), OK);
+    for (name, v) in [
+        ("epsilon", 1e-9),
+        ("rho", 1e3),
+        ("estimatorTolerance", 1e-6),
+        ("B[2]", 1.0),
+    ] {
+        assert_eq!(c.set_real_by(name, v), OK);
+    }
+    assert_eq!(c.set_integer(&[c.vr("trigger")], &[2]), OK);
     let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
-    assert_eq!(c.set_real(&vrs, &[1.0, 0.0, 0.8]), OK);
+    let x = [0.34211509281380525, -0.03006669364019348];
+    let y0 = 0.8 * x[0] + 1.5 * x[1];
+    assert_eq!(c.set_real(&vrs, &[x[0], x[1], y0]), OK);
     assert_eq!(c.exit_init(), OK);
-    // y oscillates through yhat: e crosses zero all along a long step.
-    assert_eq!(c.set_input_derivatives(&[c.vr("y")], &[1e6]), OK);
+    assert_eq!(c.set_real(&[vrs[2]], &[y0 + 7.739741704426706e-6]), OK);
+    assert_eq!(
+        c.set_input_derivatives(
+            &vrs,
+            &[5.006193671132478, 0.002186996253537033, 1.09454478413082e-3]
+        ),
+        OK
+    );
     let saved = c.get_state_ok();
     let (_, before) = c.serialize(saved);
     let start = std::time::Instant::now();
-    let s = c.do_step(0.0, 1e3);
+    let s = c.do_step(0.0, 4.496598806216698e-4);
     let took = start.elapsed();
     assert_eq!(s, DISCARD, "{}", c.take_text());
     assert!(took.as_secs_f64() < 1.0, "a discarded step took {took:?}");
+    let text = c.take_text();
+    assert!(
+        text.contains("Discard") && text.contains("smaller step"),
+        "{text}"
+    );
     let mut t = f64::NAN;
     let st = unsafe {
         c.lib
@@ -255,37 +276,62 @@ fn a_step_over_budget_is_discarded_and_recoverable() {
     };
     assert_eq!(st, OK);
     assert_eq!(t, 0.0);
-    // The model is as it was: its saved state after the failure equals the one before.
-    let mut after_state = std::ptr::null_mut();
-    let st = unsafe { c.lib.b.fmi2GetFMUstate(c.c, &mut after_state) };
+    // Step failed: outputs answer, another step does not.
+    let (st, _) = c.get_real(&[c.vr("u")]);
     assert_eq!(st, OK);
-    let (_, after) = c.serialize(after_state);
-    // The serialized FMI state differs only in the FMI state code (step failed).
+    assert_eq!(c.do_step(0.0, 1e-4), ERROR);
+    c.take_text();
+    // The model is as it was: its serialized state after the failure equals the one before
+    // but for the FMI state code (step failed) and the checksum.
+    let failed = c.get_state_ok();
+    let (_, after) = c.serialize(failed);
+    let guid_len = u32::from_le_bytes(before[12..16].try_into().unwrap()) as usize;
+    let code = 16 + guid_len + 8; // magic, version, GUID length, GUID, payload length
     assert_eq!(before.len(), after.len());
+    assert_ne!(before[code..code + 4], after[code..code + 4]);
+    assert_eq!(
+        before[code + 4..before.len() - 4],
+        after[code + 4..after.len() - 4]
+    );
     assert_eq!(c.set_state(saved), OK);
-    let (_, restored) = c.serialize({
-        let mut s = std::ptr::null_mut();
-        unsafe { c.lib.b.fmi2GetFMUstate(c.c, &mut s) };
-        s
-    });
-    assert_eq!(restored, before);
-    assert_eq!(c.do_step(0.0, 1e-3), OK, "{}", c.take_text());
+    // The master retries with smaller steps.
+    let mut t = 0.0;
+    for _ in 0..10 {
+        assert_eq!(c.do_step(t, 4.5e-5), OK, "{}", c.take_text());
+        t += 4.5e-5;
+    }
 }
 
-/// Where no step can succeed (a tolerance below what rounding allows), the step is an error.
+/// Where no step can succeed, the step is an error (a case of the adversarial search:
+/// the estimator's sub-step underflows).
 #[test]
-fn an_unreachable_tolerance_is_an_error() {
+fn a_step_that_cannot_succeed_is_an_error() {
     let c = Inst::new(Which::Etsmc, "tolerance");
     assert_eq!(c.setup(0.0, None), OK);
     assert_eq!(c.enter_init(), OK);
-    assert_eq!(c.set_real_by("estimatorTolerance", 1e-300), OK);
-    assert_eq!(c.set_real_by("epsilon", 1e-9), OK);
+    for (name, v) in [
+        ("epsilon", 1e-12),
+        ("rho", 1e6),
+        ("estimatorTolerance", 1e-15),
+        ("B[2]", 1.0),
+    ] {
+        assert_eq!(c.set_real_by(name, v), OK);
+    }
     let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
-    assert_eq!(c.set_real(&vrs, &[1.0, 0.0, 0.8]), OK);
+    let x = [553.6646427284702, 0.002630425651535152];
+    let y0 = 0.8 * x[0] + 1.5 * x[1];
+    assert_eq!(c.set_real(&vrs, &[x[0], x[1], y0]), OK);
     assert_eq!(c.exit_init(), OK);
-    assert_eq!(c.set_real(&[c.vr("y")], &[1e12]), OK);
-    let s = c.do_step(0.0, 1.0);
-    assert!(s == ERROR || s == OK, "{s}: {}", c.take_text());
+    assert_eq!(c.set_real(&[vrs[2]], &[y0 - 3.808509063674137e-12]), OK);
+    assert_eq!(
+        c.set_input_derivatives(
+            &vrs,
+            &[-13.398175589796233, 4721.624399965216, 27.154724661754255]
+        ),
+        OK
+    );
+    let s = c.do_step(0.0, 11.24903314615116);
+    assert_eq!(s, ERROR, "{}", c.take_text());
 }
 
 /// One rule: a derivative belongs to the input it was set for; setting another input
@@ -307,7 +353,11 @@ fn input_derivatives_belong_to_their_input() {
         assert_eq!(c.do_step(0.0, 1e-2), OK);
         bits(&outputs(&c))
     };
-    assert_eq!(run(true), run(false), "etsmc: der(y) was cleared by a set of x[1]");
+    assert_eq!(
+        run(true),
+        run(false),
+        "etsmc: der(y) was cleared by a set of x[1]"
+    );
     // ... and setting y clears it.
     let cleared = {
         let c = Inst::new(Which::Etsmc, "der");
@@ -355,6 +405,9 @@ fn input_derivatives_belong_to_their_input() {
     let both = plant(3.0, 2.0, false);
     let u_sum = plant(5.0, 0.0, false);
     for (a, b) in both.iter().zip(&u_sum) {
-        assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{both:?} vs {u_sum:?}");
+        assert!(
+            (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+            "{both:?} vs {u_sum:?}"
+        );
     }
 }

@@ -143,7 +143,7 @@ fn fixed_parameter_after_initialization_is_an_error() {
     for w in Which::BOTH {
         for name in ["A[1,2]", "B[2]", "C[1]"].iter().copied().chain(match w {
             Which::Etsmc => ["lambda", "epsilon", "rho"],
-            Which::Plant => ["x0[1]", "dAmplitude", "dFrequency"],
+            Which::Plant => ["x0[1]", "x0[2]", "A[2,2]"],
         }) {
             let inst = Inst::new(w, "fixed");
             init_ok(&inst, None, None);

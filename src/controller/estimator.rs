@@ -22,20 +22,37 @@
 
 use std::fmt;
 
-/// The estimator could not finish a step (the only failure of [`super::Controller::step`]).
+/// The controller could not finish a step (the only failure of [`super::Controller::step`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct StepError(pub String);
+pub enum StepError {
+    /// The work budget of one step ([`MAX_SUBSTEPS`]) ran out: a shorter step would succeed.
+    OverBudget(String),
+    /// No step can succeed: the equation is not finite, or an input is malformed.
+    Failed(String),
+}
+
+impl StepError {
+    /// The sentence that names the cause.
+    pub fn message(&self) -> &str {
+        match self {
+            StepError::OverBudget(m) | StepError::Failed(m) => m,
+        }
+    }
+}
 
 impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        f.write_str(self.message())
     }
 }
 
 impl std::error::Error for StepError {}
 
-/// Upper bound on the sub-steps (accepted and rejected) of one call of [`integrate`].
-pub const MAX_SUBSTEPS: u32 = 1_000_000;
+/// The work budget of one communication step: at most this many sub-steps (accepted and
+/// rejected) per call of [`integrate`]. Chosen from measurements (README, "Bounded steps"):
+/// a sub-step costs at most about 0.5 us, so a step gives up within about 50 ms, while the
+/// most demanding successful steps of the adversarial search need far fewer.
+pub const MAX_SUBSTEPS: u32 = 100_000;
 
 /// e' = p + q tau - CB rho e / (|e| + epsilon) - beta e over tau in [0, h].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -302,7 +319,7 @@ pub fn integrate(
     let mut next_dt = dt;
     while tau < h {
         if accepted + rejected >= max_substeps {
-            return Err(StepError(format!(
+            return Err(StepError::OverBudget(format!(
                 "the estimator could not reach its tolerance {tol:e} within {max_substeps} \
                  sub-steps (reached {tau:e} of a step of {h:e}, e = {e:e})"
             )));
@@ -357,7 +374,7 @@ pub fn integrate(
                 dt = this_dt * fac;
                 last_rejected = true;
                 if dt.is_nan() || dt <= dt_min {
-                    return Err(StepError(format!(
+                    return Err(StepError::Failed(format!(
                         "the estimator's sub-step fell below {dt_min:e} at {tau:e} of a step of \
                          {h:e} (e = {e:e}): its equation is not finite or the tolerance {tol:e} \
                          is out of reach"

@@ -1,6 +1,8 @@
 //! The controller as a co-simulation slave (SPEC section 4): trigger evaluation at each
 //! communication point, sample and hold, and exact/error-controlled integration over the step.
 
+use std::sync::Arc;
+
 use super::constants::Constants;
 use super::estimator::{self, ErrorOde, MAX_SUBSTEPS, StepError};
 use super::law;
@@ -75,10 +77,13 @@ pub(crate) struct State {
 }
 
 /// The event-triggered sliding mode controller of Kong & Wang (SPEC sections 1-4).
+///
+/// Parameters and constants are shared (`Arc`): they do not change during a step, so a
+/// copy of the controller (as the FMI layer takes before each step) allocates nothing.
 #[derive(Clone, Debug)]
 pub struct Controller {
-    params: Parameters,
-    consts: Constants,
+    params: Arc<Parameters>,
+    consts: Arc<Constants>,
     pub(crate) state: State,
     pub(crate) outputs: Outputs,
 }
@@ -87,7 +92,7 @@ fn check_len(what: &'static str, len: usize, n: usize) -> Result<(), StepError> 
     if len == n {
         Ok(())
     } else {
-        Err(StepError(format!(
+        Err(StepError::Failed(format!(
             "{what} has {len} entries, the controller's n is {n}"
         )))
     }
@@ -159,11 +164,41 @@ impl Controller {
             zeno_bound: state.zeno_bound,
         };
         Ok(Self {
-            params,
-            consts,
+            params: Arc::new(params),
+            consts: Arc::new(consts),
             state,
             outputs,
         })
+    }
+
+    /// Changes the tunable parameters (K, gamma, theta, tauMin, samplePeriod, trigger and
+    /// estimatorTolerance) between steps, effective from the next step: the held samples
+    /// (omega_k, t_k, y_k, yhat_k, a scheduled t_{k+1}) stay until the next event, the
+    /// constants that depend on them (beta1, the band gamma / ||A||) are recomputed, and the
+    /// outputs that describe the rule (nextEventTime) follow. The plant model, lambda, beta,
+    /// rho, epsilon and the start values must stay as they are. Nothing changes on error.
+    pub fn retune(&mut self, params: Parameters) -> Result<(), ParameterError> {
+        let fixed = |p: &Parameters| {
+            (
+                p.a.clone(),
+                p.b.clone(),
+                p.c.clone(),
+                [p.lambda, p.beta, p.rho, p.epsilon, p.u_start],
+                p.start_on_surface,
+            )
+        };
+        if fixed(&params) != fixed(&self.params) {
+            return Err(ParameterError::new(
+                "parameters",
+                "only K, gamma, theta, tauMin, samplePeriod, trigger and estimatorTolerance can change after initialization".to_string(),
+            ));
+        }
+        let consts = Constants::new(&params)?;
+        self.outputs.next_event_time =
+            trigger::next_event_time(&params, self.state.t_k, self.state.t_next);
+        self.params = Arc::new(params);
+        self.consts = Arc::new(consts);
+        Ok(())
     }
 
     /// One communication step [t, t+h] (SPEC 4): evaluate the trigger rule at t with the

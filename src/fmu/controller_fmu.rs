@@ -1,16 +1,18 @@
 //! `etsmc`: the controller of SPEC sections 2-5 as an FMI 2.0 Co-Simulation slave.
 
+use std::sync::Arc;
+
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, Log, Model, ModelDescription, ModelResult, Start, VarType, Variability,
-    Variable, VariableTable,
+    DefaultExperiment, Log, Model, ModelDescription, ModelResult, Start, StepFailure, VarType,
+    Variability, Variable, VariableTable,
 };
 
 use super::matrix_variables::{
     MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model, finite_input,
     get_element, set_element,
 };
-use crate::controller::{Constants, Controller, Inputs, Parameters, TriggerMode};
+use crate::controller::{Constants, Controller, Inputs, Parameters, StepError, TriggerMode};
 
 /// The variables of `etsmc`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -47,19 +49,48 @@ pub enum ControllerSlot {
     SBand,
 }
 
-/// The controller FMU: parameters and inputs as set by the master, the core once initialized.
-#[derive(Clone, Debug)]
+/// The controller FMU: parameters and inputs as set by the master, the core once its
+/// initial values are calculated. (The layer holds the input derivatives.)
+#[derive(Debug)]
 pub struct ControllerFmu {
-    params: Parameters,
+    /// Shared until a set changes them, so that the layer's copy before a step is cheap.
+    params: Arc<Parameters>,
     x: Vec<f64>,
     y: f64,
-    /// First-order input derivatives (cleared whenever the input itself is set).
-    x_dot: Vec<f64>,
-    y_dot: f64,
-    has_derivatives: bool,
     /// Whether x or y was set since the last step: then e, dhat and shat follow them.
     inputs_fresh: bool,
     controller: Option<Controller>,
+}
+
+/// `clone_from` reuses the input vector and shares the rest: the copy the layer takes
+/// before every step allocates nothing.
+impl Clone for ControllerFmu {
+    fn clone(&self) -> Self {
+        let mut copy = Self {
+            params: self.params.clone(),
+            x: Vec::new(),
+            y: 0.0,
+            inputs_fresh: false,
+            controller: None,
+        };
+        copy.clone_from(self);
+        copy
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        let Self {
+            params,
+            x,
+            y,
+            inputs_fresh,
+            controller,
+        } = source;
+        self.params.clone_from(params);
+        self.x.clone_from(x);
+        self.y = *y;
+        self.inputs_fresh = *inputs_fresh;
+        self.controller.clone_from(controller);
+    }
 }
 
 const NO_FEEDTHROUGH: Vec<u32> = Vec::new();
@@ -115,7 +146,7 @@ impl Model for ControllerFmu {
             p.lambda,
             "sliding variable s = y' + lambda y, eq. (9)",
         ));
-        t.add(real("K", S::K, p.k, "switching gain of the law (13)"));
+        t.add(real("K", S::K, p.k, "switching gain of the law (13)").tunable());
         t.add(real("beta", S::Beta, p.beta, "estimator gain of (7)"));
         t.add(real("rho", S::Rho, p.rho, "estimator gain of nu (7)"));
         t.add(real(
@@ -124,14 +155,9 @@ impl Model for ControllerFmu {
             p.epsilon,
             "boundary layer of nu (7), > 0",
         ));
-        t.add(real(
-            "gamma",
-            S::Gamma,
-            p.gamma,
-            "triggering threshold of (14)",
-        ));
-        t.add(real("theta", S::Theta, p.theta, "intermittent rule (19)"));
-        t.add(trigger_variable(p.trigger));
+        t.add(real("gamma", S::Gamma, p.gamma, "triggering threshold of (14)").tunable());
+        t.add(real("theta", S::Theta, p.theta, "intermittent rule (19)").tunable());
+        t.add(trigger_variable(p.trigger).tunable());
         t.add(
             real(
                 "samplePeriod",
@@ -139,7 +165,8 @@ impl Model for ControllerFmu {
                 p.sample_period,
                 "periodic mode: period (0: every communication point)",
             )
-            .with_unit("s"),
+            .with_unit("s")
+            .tunable(),
         );
         t.add(
             real(
@@ -148,7 +175,8 @@ impl Model for ControllerFmu {
                 p.tau_min,
                 "minimum inter-event time, every mode",
             )
-            .with_unit("s"),
+            .with_unit("s")
+            .tunable(),
         );
         t.add(real(
             "uStart",
@@ -162,12 +190,15 @@ impl Model for ControllerFmu {
             Start::Boolean(p.start_on_surface),
             "start with u(t0) = -sx x(t0) / CB, so that shat(t0) = 0",
         ));
-        t.add(real(
-            "estimatorTolerance",
-            S::EstimatorTolerance,
-            p.estimator_tolerance,
-            "local error bound of the estimator's integration, in units of y",
-        ));
+        t.add(
+            real(
+                "estimatorTolerance",
+                S::EstimatorTolerance,
+                p.estimator_tolerance,
+                "local error bound of the estimator's integration, in units of y",
+            )
+            .tunable(),
+        );
         let mut x_and_y = Vec::with_capacity(n + 1);
         for i in 0..n {
             x_and_y.push(t.add(Variable::input(
@@ -283,12 +314,9 @@ impl Model for ControllerFmu {
 
     fn new(n: usize) -> Self {
         Self {
-            params: Parameters::section_va(n),
+            params: Arc::new(Parameters::section_va(n)),
             x: vec![0.0; n],
             y: 0.0,
-            x_dot: vec![0.0; n],
-            y_dot: 0.0,
-            has_derivatives: false,
             inputs_fresh: false,
             controller: None,
         }
@@ -329,7 +357,16 @@ impl Model for ControllerFmu {
 
     fn set_real(&mut self, slot: ControllerSlot, value: f64) -> ModelResult<()> {
         use ControllerSlot as S;
-        let p = &mut self.params;
+        if let S::X(_) | S::Y = slot {
+            let value = finite_input(value)?;
+            match slot {
+                S::X(i) => self.x[i] = value,
+                _ => self.y = value,
+            }
+            self.inputs_fresh = true;
+            return Ok(());
+        }
+        let p = Arc::make_mut(&mut self.params);
         match slot {
             S::Model(e) => set_element(&mut p.a, &mut p.b, &mut p.c, e, value),
             S::Lambda => p.lambda = value,
@@ -343,14 +380,6 @@ impl Model for ControllerFmu {
             S::TauMin => p.tau_min = value,
             S::UStart => p.u_start = value,
             S::EstimatorTolerance => p.estimator_tolerance = value,
-            S::X(i) => {
-                self.x[i] = finite_input(value)?;
-                self.input_changed();
-            }
-            S::Y => {
-                self.y = finite_input(value)?;
-                self.input_changed();
-            }
             _ => unreachable!("the layer only sets parameters and inputs"),
         }
         Ok(())
@@ -369,12 +398,13 @@ impl Model for ControllerFmu {
 
     fn set_integer(&mut self, slot: ControllerSlot, value: i32) -> ModelResult<()> {
         debug_assert_eq!(slot, ControllerSlot::Trigger);
-        self.params.trigger = TriggerMode::from_i32(value).ok_or_else(|| {
-            format!(
-                "trigger = {value} is not a triggering rule ({})",
-                trigger_codes()
-            )
-        })?;
+        Arc::make_mut(&mut self.params).trigger =
+            TriggerMode::from_i32(value).ok_or_else(|| {
+                format!(
+                    "trigger = {value} is not a triggering rule ({})",
+                    trigger_codes()
+                )
+            })?;
         Ok(())
     }
 
@@ -391,53 +421,65 @@ impl Model for ControllerFmu {
 
     fn set_boolean(&mut self, slot: ControllerSlot, value: bool) -> ModelResult<()> {
         debug_assert_eq!(slot, ControllerSlot::StartOnSurface);
-        self.params.start_on_surface = value;
+        Arc::make_mut(&mut self.params).start_on_surface = value;
         Ok(())
     }
 
-    fn exit_initialization(&mut self, start_time: f64, log: &Log) -> ModelResult<()> {
-        let controller = Controller::new(self.params.clone(), start_time, &self.x, self.y)
+    fn calculate_initial_values(&mut self, start_time: f64) -> ModelResult<()> {
+        let controller = Controller::new((*self.params).clone(), start_time, &self.x, self.y)
             .map_err(|e| e.to_string())?;
-        let mode = self.params.trigger;
-        log.event(|| format!("triggering rule {} = {}", mode as i32, mode.name()));
-        log_event(log, &controller, start_time);
         self.controller = Some(controller);
         Ok(())
     }
 
-    fn do_step(&mut self, t: f64, h: f64, log: &Log) -> ModelResult<()> {
+    fn exit_initialization(&mut self, start_time: f64, log: &Log) -> ModelResult<()> {
+        self.calculate_initial_values(start_time)?;
+        if let Some(controller) = &self.controller {
+            let mode = self.params.trigger;
+            log.event(|| format!("triggering rule {} = {}", mode as i32, mode.name()));
+            log_event(log, controller, start_time);
+        }
+        Ok(())
+    }
+
+    fn update_tunables(&mut self) -> ModelResult<()> {
+        match &mut self.controller {
+            Some(controller) => controller
+                .retune((*self.params).clone())
+                .map_err(|e| e.to_string()),
+            None => Ok(()),
+        }
+    }
+
+    fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        input_derivatives: &[f64],
+        log: &Log,
+    ) -> Result<(), StepFailure> {
         let controller = self
             .controller
             .as_mut()
-            .ok_or("the controller is not initialized")?;
+            .ok_or_else(|| StepFailure::Error("the controller is not initialized".into()))?;
+        // Inputs in value-reference order: x[1..n], then y.
+        let (x_dot, y_dot) = input_derivatives.split_at(self.x.len());
         let inputs = Inputs {
             x: &self.x,
             y: self.y,
-            x_dot: self.has_derivatives.then_some(self.x_dot.as_slice()),
-            y_dot: self.has_derivatives.then_some(self.y_dot),
+            x_dot: Some(x_dot),
+            y_dot: Some(y_dot[0]),
         };
         let events_before = controller.outputs().event_count;
-        controller.step(t, h, &inputs).map_err(|e| e.0)?;
+        controller.step(t, h, &inputs).map_err(|e| match e {
+            StepError::OverBudget(m) => StepFailure::Discard(m),
+            StepError::Failed(m) => StepFailure::Error(m),
+        })?;
         self.inputs_fresh = false;
         // The t0 sample also reads as "triggered" after the first step; it was logged at exit.
         if controller.outputs().event_count != events_before {
             log_event(log, controller, t);
         }
-        Ok(())
-    }
-
-    fn set_input_derivative(
-        &mut self,
-        slot: ControllerSlot,
-        _order: i32,
-        value: f64,
-    ) -> ModelResult<()> {
-        match slot {
-            ControllerSlot::X(i) => self.x_dot[i] = value,
-            ControllerSlot::Y => self.y_dot = value,
-            _ => return Err("not an input".into()),
-        }
-        self.has_derivatives = true;
         Ok(())
     }
 
@@ -477,9 +519,6 @@ impl Model for ControllerFmu {
         w.bool(p.start_on_surface);
         w.f64s(&self.x);
         w.f64(self.y);
-        w.f64s(&self.x_dot);
-        w.f64(self.y_dot);
-        w.bool(self.has_derivatives);
         w.bool(self.inputs_fresh);
         w.bool(self.controller.is_some());
         if let Some(c) = &self.controller {
@@ -489,7 +528,7 @@ impl Model for ControllerFmu {
     }
 
     fn decode(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
-        let p = &mut self.params;
+        let p = Arc::make_mut(&mut self.params);
         decode_plant_model(r, &mut p.a, &mut p.b, &mut p.c)?;
         for v in [
             &mut p.lambda,
@@ -515,14 +554,11 @@ impl Model for ControllerFmu {
         p.start_on_surface = r.bool()?;
         r.f64s_into(&mut self.x)?;
         self.y = r.f64()?;
-        r.f64s_into(&mut self.x_dot)?;
-        self.y_dot = r.f64()?;
-        self.has_derivatives = r.bool()?;
         self.inputs_fresh = r.bool()?;
         self.controller = None;
         if r.bool()? {
             let mut c =
-                Controller::new(self.params.clone(), 0.0, &self.x, self.y).map_err(|e| {
+                Controller::new((*self.params).clone(), 0.0, &self.x, self.y).map_err(|e| {
                     DecodeError(format!("serialized state holds invalid parameters: {e}"))
                 })?;
             c.decode_state(r)?;
@@ -533,16 +569,6 @@ impl Model for ControllerFmu {
 }
 
 impl ControllerFmu {
-    /// A new input value: its derivatives no longer apply, and the estimates follow it.
-    fn input_changed(&mut self) {
-        self.inputs_fresh = true;
-        if self.has_derivatives {
-            self.x_dot.iter_mut().for_each(|d| *d = 0.0);
-            self.y_dot = 0.0;
-            self.has_derivatives = false;
-        }
-    }
-
     /// e, dhat or shat: with the inputs as last set when they were set after the last step
     /// (direct feedthrough), else the step's own values at its end (inputs extrapolated or held).
     fn estimate(&self, slot: ControllerSlot) -> f64 {

@@ -1,8 +1,10 @@
 //! `lti_plant`: the plant of SPEC section 6 as an FMI 2.0 Co-Simulation slave.
 
+use std::sync::Arc;
+
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, Log, Model, ModelDescription, ModelResult, Start, VarType, Variable,
+    DefaultExperiment, Model, ModelDescription, ModelResult, Start, StepFailure, VarType, Variable,
     VariableTable,
 };
 
@@ -28,19 +30,48 @@ pub enum PlantSlot {
     D,
 }
 
-/// The plant FMU: parameters and inputs as set by the master, and the core once initialized.
-#[derive(Clone, Debug)]
+/// The plant FMU: parameters and inputs as set by the master, and the core once its
+/// initial values are calculated. (The layer holds the input derivatives.)
+#[derive(Debug)]
 pub struct PlantFmu {
-    params: PlantParameters,
-    /// Input u as last set, and its derivative (cleared whenever u is set).
+    /// Shared until a set changes them, so that the layer's copy before a step is cheap.
+    params: Arc<PlantParameters>,
+    /// Inputs u and dIn as last set.
     u: f64,
-    u_dot: f64,
     d_in: f64,
     /// Time of the outputs: start time, then the end of the last step.
     time: f64,
-    /// u extrapolated to `time` along the last step's ramp (for the output derivatives).
+    /// u and dIn at `time`: as set, or extrapolated along the last step's ramps.
     u_now: f64,
+    d_in_now: f64,
     plant: Option<Plant>,
+}
+
+/// `clone_from` reuses the core's buffers: the layer's copy before a step allocates nothing.
+impl Clone for PlantFmu {
+    fn clone(&self) -> Self {
+        Self {
+            params: self.params.clone(),
+            plant: self.plant.clone(),
+            ..*self
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        let Self {
+            params,
+            u,
+            d_in,
+            time,
+            u_now,
+            d_in_now,
+            plant,
+        } = source;
+        self.params.clone_from(params);
+        (self.u, self.d_in, self.time) = (*u, *d_in, *time);
+        (self.u_now, self.d_in_now) = (*u_now, *d_in_now);
+        self.plant.clone_from(plant);
+    }
 }
 
 const VR_NONE: Vec<u32> = Vec::new();
@@ -61,12 +92,15 @@ impl Model for PlantFmu {
             ));
         }
         let disturbance = "d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn";
-        t.add(Variable::parameter(
-            "dAmplitude",
-            PlantSlot::DAmplitude,
-            Start::Real(p.d_amplitude),
-            disturbance,
-        ));
+        t.add(
+            Variable::parameter(
+                "dAmplitude",
+                PlantSlot::DAmplitude,
+                Start::Real(p.d_amplitude),
+                disturbance,
+            )
+            .tunable(),
+        );
         t.add(
             Variable::parameter(
                 "dFrequency",
@@ -74,20 +108,27 @@ impl Model for PlantFmu {
                 Start::Real(p.d_frequency),
                 disturbance,
             )
-            .with_unit("1/s"),
+            .with_unit("1/s")
+            .tunable(),
         );
-        t.add(Variable::parameter(
-            "dPhase",
-            PlantSlot::DPhase,
-            Start::Real(p.d_phase),
-            disturbance,
-        ));
-        t.add(Variable::parameter(
-            "dOffset",
-            PlantSlot::DOffset,
-            Start::Real(p.d_offset),
-            disturbance,
-        ));
+        t.add(
+            Variable::parameter(
+                "dPhase",
+                PlantSlot::DPhase,
+                Start::Real(p.d_phase),
+                disturbance,
+            )
+            .tunable(),
+        );
+        t.add(
+            Variable::parameter(
+                "dOffset",
+                PlantSlot::DOffset,
+                Start::Real(p.d_offset),
+                disturbance,
+            )
+            .tunable(),
+        );
         t.add(Variable::input(
             "u",
             PlantSlot::U,
@@ -98,7 +139,7 @@ impl Model for PlantFmu {
             "dIn",
             PlantSlot::DIn,
             Start::Real(0.0),
-            "extra external disturbance",
+            "extra external disturbance (held, or a ramp given its derivative)",
         ));
         for i in 0..n {
             t.add(Variable::output(
@@ -144,14 +185,13 @@ impl Model for PlantFmu {
     }
 
     fn new(n: usize) -> Self {
-        let params = PlantParameters::section_va(n);
         Self {
-            params,
+            params: Arc::new(PlantParameters::section_va(n)),
             u: 0.0,
-            u_dot: 0.0,
             d_in: 0.0,
             time: 0.0,
             u_now: 0.0,
+            d_in_now: 0.0,
             plant: None,
         }
     }
@@ -174,7 +214,20 @@ impl Model for PlantFmu {
     }
 
     fn set_real(&mut self, slot: PlantSlot, value: f64) -> ModelResult<()> {
-        let p = &mut self.params;
+        match slot {
+            PlantSlot::U => {
+                self.u = finite_input(value)?;
+                self.u_now = self.u;
+                return Ok(());
+            }
+            PlantSlot::DIn => {
+                self.d_in = finite_input(value)?;
+                self.d_in_now = self.d_in;
+                return Ok(());
+            }
+            _ => {}
+        }
+        let p = Arc::make_mut(&mut self.params);
         match slot {
             PlantSlot::Model(e) => set_element(&mut p.a, &mut p.b, &mut p.c, e, value),
             PlantSlot::X0(i) => p.x0[i] = value,
@@ -182,54 +235,62 @@ impl Model for PlantFmu {
             PlantSlot::DFrequency => p.d_frequency = value,
             PlantSlot::DPhase => p.d_phase = value,
             PlantSlot::DOffset => p.d_offset = value,
-            PlantSlot::U => {
-                self.u = finite_input(value)?;
-                self.u_dot = 0.0;
-                self.u_now = self.u;
-            }
-            PlantSlot::DIn => self.d_in = finite_input(value)?,
-            PlantSlot::X(_) | PlantSlot::Y | PlantSlot::D => {
-                unreachable!("outputs are not settable")
+            PlantSlot::U | PlantSlot::DIn | PlantSlot::X(_) | PlantSlot::Y | PlantSlot::D => {
+                unreachable!("inputs are set above, outputs are not settable")
             }
         }
         Ok(())
     }
 
-    fn exit_initialization(&mut self, start_time: f64, _log: &Log) -> ModelResult<()> {
-        let plant = Plant::new(self.params.clone(), start_time).map_err(|e| e.to_string())?;
+    fn calculate_initial_values(&mut self, start_time: f64) -> ModelResult<()> {
+        let plant = Plant::new((*self.params).clone(), start_time).map_err(|e| e.to_string())?;
         self.plant = Some(plant);
         self.time = start_time;
         Ok(())
     }
 
-    fn do_step(&mut self, t: f64, h: f64, _log: &Log) -> ModelResult<()> {
-        let plant = self.plant.as_mut().ok_or("the plant is not initialized")?;
-        plant.step(t, h, self.u, self.u_dot, self.d_in);
-        self.time = t + h;
-        self.u_now = self.u + h * self.u_dot;
-        Ok(())
+    fn update_tunables(&mut self) -> ModelResult<()> {
+        let p = &self.params;
+        match &mut self.plant {
+            Some(plant) => plant
+                .set_disturbance(p.d_amplitude, p.d_frequency, p.d_phase, p.d_offset)
+                .map_err(|e| e.to_string()),
+            None => Ok(()),
+        }
     }
 
-    fn set_input_derivative(
+    /// Exact over the step for ramps of u and dIn: both enter as B (u + dIn), so dIn's ramp
+    /// joins u's and its value at t is held in the disturbance.
+    fn do_step(
         &mut self,
-        slot: PlantSlot,
-        _order: i32,
-        value: f64,
-    ) -> ModelResult<()> {
-        match slot {
-            PlantSlot::U => {
-                self.u_dot = value;
-                Ok(())
-            }
-            _ => Err("only u can be interpolated (dIn is held over each step)".into()),
-        }
+        t: f64,
+        h: f64,
+        input_derivatives: &[f64],
+        _log: &fmi2_export::Log,
+    ) -> Result<(), StepFailure> {
+        // Inputs in value-reference order: u, dIn.
+        let [u_dot, d_in_dot] = input_derivatives else {
+            return Err(StepFailure::Error(format!(
+                "{} input derivatives for the 2 inputs u and dIn",
+                input_derivatives.len()
+            )));
+        };
+        let plant = self
+            .plant
+            .as_mut()
+            .ok_or_else(|| StepFailure::Error("the plant is not initialized".into()))?;
+        plant.step(t, h, self.u, u_dot + d_in_dot, self.d_in);
+        self.time = t + h;
+        self.u_now = self.u + h * u_dot;
+        self.d_in_now = self.d_in + h * d_in_dot;
+        Ok(())
     }
 
     fn output_derivative(&self, slot: PlantSlot, _order: i32) -> ModelResult<f64> {
         let plant = self.plant.as_ref().ok_or("the plant is not initialized")?;
         match slot {
-            PlantSlot::X(i) => Ok(plant.x_dot_component(self.time, self.u_now, self.d_in, i)),
-            PlantSlot::Y => Ok(plant.y_dot(self.time, self.u_now, self.d_in)),
+            PlantSlot::X(i) => Ok(plant.x_dot_component(self.time, self.u_now, self.d_in_now, i)),
+            PlantSlot::Y => Ok(plant.y_dot(self.time, self.u_now, self.d_in_now)),
             _ => Err("only x and y have output derivatives".into()),
         }
     }
@@ -241,7 +302,7 @@ impl Model for PlantFmu {
         for v in [p.d_amplitude, p.d_frequency, p.d_phase, p.d_offset] {
             w.f64(v);
         }
-        for v in [self.u, self.u_dot, self.d_in, self.time, self.u_now] {
+        for v in [self.u, self.d_in, self.time, self.u_now, self.d_in_now] {
             w.f64(v);
         }
         w.bool(self.plant.is_some());
@@ -252,7 +313,7 @@ impl Model for PlantFmu {
     }
 
     fn decode(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
-        let p = &mut self.params;
+        let p = Arc::make_mut(&mut self.params);
         decode_plant_model(r, &mut p.a, &mut p.b, &mut p.c)?;
         r.f64s_into(p.x0.as_mut_slice())?;
         for v in [
@@ -265,17 +326,17 @@ impl Model for PlantFmu {
         }
         for v in [
             &mut self.u,
-            &mut self.u_dot,
             &mut self.d_in,
             &mut self.time,
             &mut self.u_now,
+            &mut self.d_in_now,
         ] {
             *v = r.f64()?;
         }
         self.plant = None;
         if r.bool()? {
             let t = r.f64()?;
-            let mut plant = Plant::new(self.params.clone(), t).map_err(|e| {
+            let mut plant = Plant::new((*self.params).clone(), t).map_err(|e| {
                 DecodeError(format!("serialized state holds invalid parameters: {e}"))
             })?;
             plant.decode_state(r)?;
@@ -286,10 +347,10 @@ impl Model for PlantFmu {
 }
 
 impl PlantFmu {
-    /// d at the output time, with dIn as currently set.
+    /// d at the output time, with dIn as set (or extrapolated along its ramp).
     fn disturbance(&self) -> f64 {
         match &self.plant {
-            Some(plant) => plant.disturbance(self.time, self.d_in),
+            Some(plant) => plant.disturbance(self.time, self.d_in_now),
             None => {
                 let p = &self.params;
                 p.d_amplitude * (p.d_frequency * self.time + p.d_phase).sin()

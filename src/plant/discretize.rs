@@ -16,6 +16,8 @@
 //! and `w`. Only the top n rows of the exponential are kept: `Phi` (n x n, acting on x)
 //! and `G` (n x 5, acting on `[u0, u_dot, s(t), c(t), k]`).
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector};
 
 /// Number of exogenous augmented states: u, u_dot, s, c, k.
@@ -41,7 +43,7 @@ pub(crate) fn augmented_generator(a: &DMatrix<f64>, b: &DVector<f64>, w: f64) ->
 }
 
 /// `Phi` and `G` for one step size, row-major.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 struct Entry {
     h_bits: u64,
     phi: Vec<f64>,
@@ -49,23 +51,40 @@ struct Entry {
 }
 
 impl Entry {
-    fn fill(&mut self, generator: &DMatrix<f64>, h: f64) {
+    fn new(generator: &DMatrix<f64>, h: f64) -> Self {
         let n = generator.nrows() - EXO;
         let e = (generator * h).exp();
-        self.h_bits = h.to_bits();
-        self.phi.clear();
-        self.g.clear();
+        let mut phi = Vec::with_capacity(n * n);
+        let mut g = Vec::with_capacity(n * EXO);
         for i in 0..n {
-            self.phi.extend((0..n).map(|j| e[(i, j)]));
-            self.g.extend((n..n + EXO).map(|j| e[(i, j)]));
+            phi.extend((0..n).map(|j| e[(i, j)]));
+            g.extend((n..n + EXO).map(|j| e[(i, j)]));
+        }
+        Self {
+            h_bits: h.to_bits(),
+            phi,
+            g,
         }
     }
 }
 
-/// The last few distinct discretizations, most recently used first.
-#[derive(Clone, Debug, Default)]
+/// The last few distinct discretizations, most recently used first. Entries are shared, so
+/// a copy of the cache (`clone_from`) copies pointers into its own buffer.
+#[derive(Debug, Default)]
 pub(crate) struct DiscretizationCache {
-    entries: Vec<Entry>,
+    entries: Vec<Arc<Entry>>,
+}
+
+impl Clone for DiscretizationCache {
+    fn clone(&self) -> Self {
+        let mut copy = Self::new();
+        copy.clone_from(self);
+        copy
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.entries.clone_from(&source.entries);
+    }
 }
 
 impl DiscretizationCache {
@@ -86,16 +105,14 @@ impl DiscretizationCache {
         match self.entries.iter().position(|e| e.h_bits == bits) {
             Some(i) => self.entries[..=i].rotate_right(1),
             None => {
+                let entry = Arc::new(Entry::new(generator, h));
                 if self.entries.len() < CAPACITY {
-                    self.entries.push(Entry {
-                        h_bits: bits,
-                        phi: Vec::new(),
-                        g: Vec::new(),
-                    });
+                    self.entries.push(entry);
+                } else {
+                    // Replace the least recently used slot (the last one).
+                    let last = self.entries.len() - 1;
+                    self.entries[last] = entry;
                 }
-                // Reuse the least recently used slot (the last one).
-                let last = self.entries.len() - 1;
-                self.entries[last].fill(generator, h);
                 self.entries.rotate_right(1);
             }
         }

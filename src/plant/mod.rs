@@ -12,13 +12,18 @@ mod state;
 
 pub use params::{PlantParameterError, PlantParameters};
 
+use std::sync::Arc;
+
 use discretize::{DiscretizationCache, EXO, augmented_generator};
 use nalgebra::DMatrix;
 
 /// The plant: parameters, state x at the current time, and the discretization cache.
-#[derive(Clone, Debug)]
+///
+/// What a step does not change is shared (`Arc`), and `clone_from` reuses the state
+/// vectors, so the copy the FMI layer takes before each step allocates nothing.
+#[derive(Debug)]
 pub struct Plant {
-    params: PlantParameters,
+    params: Arc<PlantParameters>,
     /// Current state (at `t`).
     x: Vec<f64>,
     /// Scratch for the next state, so a step allocates nothing.
@@ -30,8 +35,44 @@ pub struct Plant {
     /// `C B`.
     cb: f64,
     /// Generator of the augmented system (depends on A, B and dFrequency).
-    generator: DMatrix<f64>,
+    generator: Arc<DMatrix<f64>>,
     cache: DiscretizationCache,
+}
+
+impl Clone for Plant {
+    fn clone(&self) -> Self {
+        Self {
+            params: self.params.clone(),
+            x: self.x.clone(),
+            x_next: self.x_next.clone(),
+            t: self.t,
+            ca: self.ca.clone(),
+            cb: self.cb,
+            generator: self.generator.clone(),
+            cache: self.cache.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        let Self {
+            params,
+            x,
+            x_next,
+            t,
+            ca,
+            cb,
+            generator,
+            cache,
+        } = source;
+        self.params.clone_from(params);
+        self.x.clone_from(x);
+        self.x_next.clone_from(x_next);
+        self.t = *t;
+        self.ca.clone_from(ca);
+        self.cb = *cb;
+        self.generator.clone_from(generator);
+        self.cache.clone_from(cache);
+    }
 }
 
 impl Plant {
@@ -48,9 +89,9 @@ impl Plant {
             t: t0,
             ca,
             cb,
-            generator,
+            generator: Arc::new(generator),
             cache: DiscretizationCache::new(),
-            params,
+            params: Arc::new(params),
         })
     }
 
@@ -170,7 +211,7 @@ impl Plant {
         phase: f64,
         offset: f64,
     ) -> Result<(), PlantParameterError> {
-        let mut p = self.params.clone();
+        let mut p = (*self.params).clone();
         p.d_amplitude = amplitude;
         p.d_frequency = frequency;
         p.d_phase = phase;
@@ -183,13 +224,18 @@ impl Plant {
     /// Sets already-validated disturbance parameters.
     fn apply_disturbance(&mut self, amplitude: f64, frequency: f64, phase: f64, offset: f64) {
         if frequency.to_bits() != self.params.d_frequency.to_bits() {
-            self.generator = augmented_generator(&self.params.a, &self.params.b, frequency);
+            self.generator = Arc::new(augmented_generator(
+                &self.params.a,
+                &self.params.b,
+                frequency,
+            ));
             self.cache.clear();
         }
-        self.params.d_amplitude = amplitude;
-        self.params.d_frequency = frequency;
-        self.params.d_phase = phase;
-        self.params.d_offset = offset;
+        let p = Arc::make_mut(&mut self.params);
+        p.d_amplitude = amplitude;
+        p.d_frequency = frequency;
+        p.d_phase = phase;
+        p.d_offset = offset;
     }
 
     /// Number of step sizes currently cached (at most 4).

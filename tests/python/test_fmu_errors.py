@@ -214,7 +214,7 @@ def test_step_past_stop_time(fmu):
         s.free()
 
 
-@pytest.mark.parametrize("name, value", [("K", 3.0), ("A[2,1]", -1.0), ("trigger", 1), ("startOnSurface", True)])
+@pytest.mark.parametrize("name, value", [("lambda", 3.0), ("A[2,1]", -1.0), ("epsilon", 0.1), ("startOnSurface", True)])
 def test_fixed_parameter_after_initialization(etsmc_fmu, name, value):
     s = _ctrl(etsmc_fmu)
     try:

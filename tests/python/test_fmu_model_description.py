@@ -11,6 +11,11 @@ from fmpy.validation import validate_fmu
 from etsmc_tools.examples import CONTROLLER_DEFAULTS, PLANT_DEFAULTS, TRIGGER_MODES
 
 
+# Settable at step complete, effective from the next step (docs/semantics.md section 5).
+CONTROLLER_TUNABLE = {"K", "gamma", "theta", "trigger", "samplePeriod", "tauMin", "estimatorTolerance"}
+PLANT_TUNABLE = {"dAmplitude", "dFrequency", "dPhase", "dOffset"}
+
+
 def test_validate_etsmc(etsmc_fmu):
     assert validate_fmu(str(etsmc_fmu)) == []
 
@@ -50,7 +55,8 @@ def test_controller_interface(etsmc_fmu):
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
     for name, default in _expanded_defaults(CONTROLLER_DEFAULTS).items():
         assert name in v, name
-        assert v[name].causality == "parameter" and v[name].variability == "fixed", name
+        want = "tunable" if name in CONTROLLER_TUNABLE else "fixed"
+        assert v[name].causality == "parameter" and v[name].variability == want, name
         if name == "trigger":
             # an Integer (libcosim drops Enumerations) whose description names every code
             assert v[name].type == "Integer" and v[name].declaredType is None
@@ -82,7 +88,8 @@ def test_plant_interface(plant_fmu):
     cs = md.coSimulation
     assert cs.canInterpolateInputs and cs.maxOutputDerivativeOrder >= 1
     for name, default in _expanded_defaults(PLANT_DEFAULTS).items():
-        assert v[name].causality == "parameter" and v[name].variability == "fixed", name
+        want = "tunable" if name in PLANT_TUNABLE else "fixed"
+        assert v[name].causality == "parameter" and v[name].variability == want, name
         assert float(v[name].start) == pytest.approx(default, rel=1e-15), name
     for name in ["u", "dIn"]:
         assert v[name].causality == "input"
