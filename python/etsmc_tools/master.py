@@ -130,9 +130,8 @@ class InstantiateError(RuntimeError):
 
 
 # ------------------------------------------------------------------------------------------
-def expand_params(params: dict, md) -> dict:
+def scalar_params(params: dict) -> dict:
     """SPEC names -> FMU scalar variable names: A -> A[i,j], B/C/x0 -> B[i] ..., enums to int."""
-    names = {v.name for v in md.modelVariables}
     out = {}
     for key, val in params.items():
         if isinstance(val, (list, tuple, np.ndarray)):
@@ -148,6 +147,13 @@ def expand_params(params: dict, md) -> dict:
             out[key] = TRIGGER_MODES[val]
         else:
             out[key] = val
+    return out
+
+
+def expand_params(params: dict, md) -> dict:
+    """:func:`scalar_params`, checked against the FMU's variables."""
+    names = {v.name for v in md.modelVariables}
+    out = scalar_params(params)
     unknown = [k for k in out if k not in names]
     if unknown:
         raise KeyError(f"{md.modelName}: no variables {unknown}")
@@ -375,6 +381,19 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
         ctrl_log, plant_log = list(ctrl.log), list(plant.log)
         ctrl.free()
         plant.free()
+    return assemble_run(tgrid, X, Y, U, D, SH, DH, YH, E, OM, IET, NET, ZB, TRIG, EC, consts,
+                        ctrl_params, plant_params,
+                        {"source": "fmu", "engine": "fmpy", "coupling": coupling, "T": T, "h": h,
+                         "N": N, "ctrl_derivatives": ctrl_derivatives,
+                         "mode": ctrl_params.get("trigger"), "wall": _time.perf_counter() - wall0,
+                         "ctrl_log": ctrl_log, "plant_log": plant_log})
+
+
+def assemble_run(tgrid, X, Y, U, D, SH, DH, YH, E, OM, IET, NET, ZB, TRIG, EC, consts,
+                 ctrl_params, plant_params, meta) -> dict:
+    """The recorded arrays of a coupled run as the dict :func:`run_coupled_params` returns:
+    the event indices and times, and e, dhat, shat as the trigger check sees them."""
+    N = len(tgrid) - 1
     # events: index 0 (the initial sample at t0) + every step whose check raised eventCount
     ev_idx = np.concatenate([[0], 1 + np.flatnonzero(np.diff(EC[:N]) > 0)]).astype(np.int64) if N > 0 \
         else np.array([0], np.int64)
@@ -395,11 +414,8 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
         "e_out": E, "dhat_out": DH, "shat_out": SH, "omega": OM, "triggered": TRIG,
         "eventCount": EC, "interEventTime": IET, "nextEventTime": NET, "zenoBound": ZB,
         "event_times": tgrid[ev_idx], "event_zeno": zeno_ev, "event_index": ev_idx,
-        "meta": {"source": "fmu", "coupling": coupling, "T": T, "h": h, "N": N,
-                 "ctrl_derivatives": ctrl_derivatives,
-                 "mode": ctrl_params.get("trigger"), "wall": _time.perf_counter() - wall0,
-                 "ctrl_params": dict(ctrl_params), "plant_params": dict(plant_params),
-                 "constants": consts, "ctrl_log": ctrl_log, "plant_log": plant_log},
+        "meta": dict(meta, ctrl_params=dict(ctrl_params), plant_params=dict(plant_params),
+                     constants=consts),
     }
 
 

@@ -1,0 +1,293 @@
+//! A run's configuration checked against the two FMUs' modelDescriptions and resolved to
+//! value references: every name exists, every connection joins an output to an input of the
+//! same type, start values and changes go to variables that accept them. Anything else is
+//! refused here, with a message, before an instance is touched.
+
+use fmi::fmi2::schema::{Causality, Variability};
+use serde_json::Value;
+
+use crate::config::{Coupling, Experiment};
+use crate::fmu::{Fmu, Var, VarType};
+
+/// Which FMU of the pair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    Controller,
+    Plant,
+}
+
+/// A value for one variable, already of its type.
+#[derive(Clone, Debug)]
+pub enum Setting {
+    Real(u32, f64),
+    Integer(u32, i32),
+    Boolean(u32, bool),
+    String(u32, String),
+}
+
+/// Value references of connections of one direction, split by type (`src[k]` -> `dst[k]`).
+#[derive(Default, Debug)]
+pub struct Links {
+    pub real_src: Vec<u32>,
+    pub real_dst: Vec<u32>,
+    pub int_src: Vec<u32>,
+    pub int_dst: Vec<u32>,
+    pub bool_src: Vec<u32>,
+    pub bool_dst: Vec<u32>,
+}
+
+/// Variables of one FMU to record, by type, with their column in the recording.
+#[derive(Default, Debug)]
+pub struct Probe {
+    pub real: Vec<u32>,
+    pub real_col: Vec<usize>,
+    pub int: Vec<u32>,
+    pub int_col: Vec<usize>,
+    pub bool: Vec<u32>,
+    pub bool_col: Vec<usize>,
+}
+
+impl Probe {
+    pub fn is_empty(&self) -> bool {
+        self.real.is_empty() && self.int.is_empty() && self.bool.is_empty()
+    }
+}
+
+/// A change of a value during the run.
+#[derive(Debug)]
+pub struct Change {
+    pub t: f64,
+    pub role: Role,
+    pub setting: Setting,
+}
+
+/// A checked run.
+#[derive(Debug)]
+pub struct Plan {
+    pub to_ctrl: Links,
+    pub to_plant: Links,
+    pub ctrl_start: Vec<Setting>,
+    pub plant_start: Vec<Setting>,
+    pub changes: Vec<Change>,
+    pub columns: Vec<String>,
+    pub ctrl_probe: Probe,
+    pub plant_probe: Probe,
+}
+
+fn role_of(name: &str) -> Result<(Role, &str), String> {
+    match name.split_once('.') {
+        Some(("controller", v)) => Ok((Role::Controller, v)),
+        Some(("plant", v)) => Ok((Role::Plant, v)),
+        _ => Err(format!(
+            "{name:?}: write controller.NAME or plant.NAME (NAME as in the FMU's modelDescription)"
+        )),
+    }
+}
+
+fn type_name(t: VarType) -> &'static str {
+    match t {
+        VarType::Real => "Real",
+        VarType::Integer => "Integer",
+        VarType::Boolean => "Boolean",
+        VarType::String => "String",
+    }
+}
+
+fn setting(full: &str, var: &Var, value: &Value) -> Result<Setting, String> {
+    let bad = || format!("{full} is {}: cannot take {value}", type_name(var.ty));
+    Ok(match var.ty {
+        VarType::Real => Setting::Real(var.vr, value.as_f64().ok_or_else(bad)?),
+        VarType::Integer => {
+            let f = value.as_f64().ok_or_else(bad)?;
+            if f.fract() != 0.0 || f < i32::MIN as f64 || f > i32::MAX as f64 {
+                return Err(bad());
+            }
+            Setting::Integer(var.vr, f as i32)
+        }
+        VarType::Boolean => match value {
+            Value::Bool(b) => Setting::Boolean(var.vr, *b),
+            Value::Number(n) if n.as_f64() == Some(0.0) || n.as_f64() == Some(1.0) => {
+                Setting::Boolean(var.vr, n.as_f64() == Some(1.0))
+            }
+            _ => return Err(bad()),
+        },
+        VarType::String => Setting::String(var.vr, value.as_str().ok_or_else(bad)?.to_owned()),
+    })
+}
+
+impl Plan {
+    /// Checks `exp` against the controller and plant FMUs.
+    pub fn new(ctrl: &Fmu, plant: &Fmu, exp: &Experiment) -> Result<Self, String> {
+        if !(exp.h.is_finite() && exp.h > 0.0) {
+            return Err(format!(
+                "the communication step h must be finite and > 0, not {}",
+                exp.h
+            ));
+        }
+        if !exp.t0.is_finite() {
+            return Err(format!("the start time must be finite, not {}", exp.t0));
+        }
+        if exp.steps == 0 {
+            return Err("the run needs at least one communication step".into());
+        }
+        let lookup = |full: &str| -> Result<(Role, &Var), String> {
+            let (role, name) = role_of(full)?;
+            let fmu = if role == Role::Controller {
+                ctrl
+            } else {
+                plant
+            };
+            Ok((role, fmu.var(name)?))
+        };
+        let mut to_ctrl = Links::default();
+        let mut to_plant = Links::default();
+        for (from, to) in &exp.connections {
+            let (rf, vf) = lookup(from)?;
+            let (rt, vt) = lookup(to)?;
+            if rf == rt {
+                return Err(format!(
+                    "connection {from} -> {to}: both ends are in the same FMU"
+                ));
+            }
+            if vf.causality != Causality::Output {
+                return Err(format!(
+                    "connection {from} -> {to}: {from} is not an output (causality {:?})",
+                    vf.causality
+                ));
+            }
+            if vt.causality != Causality::Input {
+                return Err(format!(
+                    "connection {from} -> {to}: {to} is not an input (causality {:?})",
+                    vt.causality
+                ));
+            }
+            if vf.ty != vt.ty {
+                return Err(format!(
+                    "connection {from} -> {to}: types differ ({} -> {})",
+                    type_name(vf.ty),
+                    type_name(vt.ty)
+                ));
+            }
+            let links = if rt == Role::Controller {
+                &mut to_ctrl
+            } else {
+                &mut to_plant
+            };
+            let (src, dst) = match vf.ty {
+                VarType::Real => (&mut links.real_src, &mut links.real_dst),
+                VarType::Integer => (&mut links.int_src, &mut links.int_dst),
+                VarType::Boolean => (&mut links.bool_src, &mut links.bool_dst),
+                VarType::String => {
+                    return Err(format!(
+                        "connection {from} -> {to}: String connections are not supported"
+                    ));
+                }
+            };
+            if dst.contains(&vt.vr) {
+                return Err(format!(
+                    "connection {from} -> {to}: {to} is already connected"
+                ));
+            }
+            src.push(vf.vr);
+            dst.push(vt.vr);
+        }
+        if exp.coupling == Coupling::Derivative
+            && !to_plant.real_src.is_empty()
+            && !plant.can_interpolate_inputs
+        {
+            return Err(format!(
+                "coupling 'derivative' hands the plant input derivatives, but {} does not \
+                 declare canInterpolateInputs: use coupling 'hold'",
+                plant.model_name
+            ));
+        }
+        if exp.ctrl_derivatives {
+            if plant.max_output_derivative_order < 1 {
+                return Err(format!(
+                    "ctrl_derivatives needs the plant's output derivatives, but {} declares \
+                     maxOutputDerivativeOrder = 0",
+                    plant.model_name
+                ));
+            }
+            if !ctrl.can_interpolate_inputs {
+                return Err(format!(
+                    "ctrl_derivatives hands the controller input derivatives, but {} does not \
+                     declare canInterpolateInputs",
+                    ctrl.model_name
+                ));
+            }
+        }
+        let mut ctrl_start = Vec::new();
+        let mut plant_start = Vec::new();
+        for (full, value) in &exp.start {
+            let (role, var) = lookup(full)?;
+            if !matches!(var.causality, Causality::Parameter | Causality::Input)
+                || var.variability == Some(Variability::Constant)
+            {
+                return Err(format!(
+                    "{full} takes no start value: only parameters and inputs do (it is {:?}, {:?})",
+                    var.causality, var.variability
+                ));
+            }
+            let s = setting(full, var, value)?;
+            if role == Role::Controller {
+                &mut ctrl_start
+            } else {
+                &mut plant_start
+            }
+            .push(s);
+        }
+        let mut changes = Vec::new();
+        for (t, full, value) in &exp.changes {
+            let (role, var) = lookup(full)?;
+            let tunable = var.causality == Causality::Parameter
+                && var.variability == Some(Variability::Tunable);
+            if !(var.causality == Causality::Input || tunable) {
+                return Err(format!(
+                    "{full} cannot change during a run: only inputs and tunable parameters can \
+                     (it is {:?}, {:?})",
+                    var.causality, var.variability
+                ));
+            }
+            if !t.is_finite() {
+                return Err(format!("change of {full}: time {t} is not finite"));
+            }
+            changes.push(Change {
+                t: *t,
+                role,
+                setting: setting(full, var, value)?,
+            });
+        }
+        changes.sort_by(|a, b| a.t.total_cmp(&b.t));
+        let mut ctrl_probe = Probe::default();
+        let mut plant_probe = Probe::default();
+        for (col, full) in exp.record.iter().enumerate() {
+            let (role, var) = lookup(full)?;
+            let probe = if role == Role::Controller {
+                &mut ctrl_probe
+            } else {
+                &mut plant_probe
+            };
+            let (vrs, cols) = match var.ty {
+                VarType::Real => (&mut probe.real, &mut probe.real_col),
+                VarType::Integer => (&mut probe.int, &mut probe.int_col),
+                VarType::Boolean => (&mut probe.bool, &mut probe.bool_col),
+                VarType::String => {
+                    return Err(format!("{full}: String variables are not recorded"));
+                }
+            };
+            vrs.push(var.vr);
+            cols.push(col);
+        }
+        Ok(Self {
+            to_ctrl,
+            to_plant,
+            ctrl_start,
+            plant_start,
+            changes,
+            columns: exp.record.clone(),
+            ctrl_probe,
+            plant_probe,
+        })
+    }
+}

@@ -1,0 +1,334 @@
+//! The coupling loop (Gauss-Seidel, controller first) over a controller and a plant FMU,
+//! with instances kept across runs and returned to the instantiated state by fmi2Reset.
+//!
+//! One step t_i -> t_i + h, as the reference master of semantics section 4 and the Python
+//! masters of `python/etsmc_tools/master.py` make it:
+//!
+//! ```text
+//! ctrl.set(plant outputs at t_i); u0 = ctrl.get(outputs to the plant); [record controller]
+//! [ctrl_derivatives: plant.set(u0); ctrl.setRealInputDerivatives(plant.getRealOutputDerivatives)]
+//! ctrl.doStep(t_i, h); u1 = ctrl.get(outputs to the plant)
+//! plant.set(u0); [derivative: plant.setRealInputDerivatives((u1 - u0) / h)]; [record plant]
+//! plant.doStep(t_i, h); plant outputs at t_i + h = plant.get(...)
+//! ```
+//!
+//! At the last point t_N the controller gets its inputs and the plant gets u(t_N) (no step),
+//! so that both are recorded there too. Any call that returns neither fmi2OK nor
+//! fmi2Warning ends the run with a result whose status is an error and whose message names
+//! the call, its status and what the FMU logged; the signals recorded so far are kept.
+
+use std::path::Path;
+
+use crate::config::{Coupling, Experiment};
+use crate::fmu::{Fmu, Slave, is_fatal};
+use crate::log_capture;
+use crate::plan::{Links, Plan, Probe, Role, Setting};
+
+/// The outcome of one run.
+#[derive(Debug)]
+pub struct RunOutput {
+    /// None when every call succeeded, else the first failure.
+    pub error: Option<String>,
+    /// Communication steps completed.
+    pub steps: usize,
+    /// The recorded signals, in the order asked for, one value per communication point
+    /// reached (all of the same length; Integer and Boolean values as f64).
+    pub signals: Vec<(String, Vec<f64>)>,
+}
+
+/// Instance counts, for tests and reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    pub instantiations: u64,
+    pub resets: u64,
+    pub runs: u64,
+}
+
+struct Model {
+    fmu: Fmu,
+    instance_name: &'static str,
+    slave: Option<Slave>,
+    /// Instantiated and not used since: the next run needs no reset.
+    fresh: bool,
+}
+
+impl Model {
+    /// An instance in the instantiated state: the kept one after fmi2Reset, or a new one
+    /// when there is none or its reset fails (e.g. after fmi2Fatal).
+    fn ready(&mut self, stats: &mut Stats) -> Result<&mut Slave, String> {
+        if let Some(s) = self.slave.as_mut()
+            && !self.fresh
+        {
+            match s.reset() {
+                Ok(()) => stats.resets += 1,
+                Err(_) => self.slave = None,
+            }
+        }
+        if self.slave.is_none() {
+            self.slave = Some(self.fmu.instantiate(self.instance_name)?);
+            stats.instantiations += 1;
+        }
+        self.fresh = false;
+        Ok(self.slave.as_mut().expect("instantiated above"))
+    }
+}
+
+/// A controller and a plant FMU, loaded once, run as often as asked.
+pub struct Runner {
+    ctrl: Model,
+    plant: Model,
+    pub stats: Stats,
+}
+
+impl Runner {
+    /// Imports (unzips and parses) both FMUs. Instances are made on the first run.
+    pub fn new(ctrl_fmu: impl AsRef<Path>, plant_fmu: impl AsRef<Path>) -> Result<Self, String> {
+        Ok(Self {
+            ctrl: Model {
+                fmu: Fmu::load(ctrl_fmu, "controller")?,
+                instance_name: "controller",
+                slave: None,
+                fresh: false,
+            },
+            plant: Model {
+                fmu: Fmu::load(plant_fmu, "plant")?,
+                instance_name: "plant",
+                slave: None,
+                fresh: false,
+            },
+            stats: Stats::default(),
+        })
+    }
+
+    /// The controller and plant FMUs.
+    pub fn fmus(&self) -> (&Fmu, &Fmu) {
+        (&self.ctrl.fmu, &self.plant.fmu)
+    }
+
+    /// Checks a run against both modelDescriptions without running it.
+    pub fn check(&self, exp: &Experiment) -> Result<Plan, String> {
+        Plan::new(&self.ctrl.fmu, &self.plant.fmu, exp)
+    }
+
+    /// Runs `exp`. `Err` is a refused configuration (nothing was run); an FMU error during
+    /// the run is `Ok` with `error` set.
+    pub fn run(&mut self, exp: &Experiment) -> Result<RunOutput, String> {
+        let plan = self.check(exp)?;
+        log_capture::clear();
+        self.stats.runs += 1;
+        let mut rec = Recording::new(&plan, exp.steps + 1);
+        let mut steps = 0;
+        let error = self.simulate(&plan, exp, &mut rec, &mut steps).err();
+        if let Some(msg) = &error
+            && is_fatal(msg)
+        {
+            // only fmi2FreeInstance is allowed after fmi2Fatal
+            self.ctrl.slave = None;
+            self.plant.slave = None;
+        }
+        Ok(RunOutput {
+            error,
+            steps,
+            signals: rec.finish(&plan.columns),
+        })
+    }
+
+    fn simulate(
+        &mut self,
+        plan: &Plan,
+        exp: &Experiment,
+        rec: &mut Recording,
+        steps: &mut usize,
+    ) -> Result<(), String> {
+        let c = self.ctrl.ready(&mut self.stats)?;
+        let p = self.plant.ready(&mut self.stats)?;
+        let (t0, h, n) = (exp.t0, exp.h, exp.steps);
+        let stop = exp.set_stop_time.then(|| t0 + h * n as f64);
+        let (to_c, to_p) = (&plan.to_ctrl, &plan.to_plant);
+
+        p.setup_experiment(t0, stop)?;
+        apply(p, &plan.plant_start)?;
+        p.enter_initialization_mode()?;
+        p.exit_initialization_mode()?;
+        c.setup_experiment(t0, stop)?;
+        apply(c, &plan.ctrl_start)?;
+        c.enter_initialization_mode()?;
+
+        let mut y = Values::new(to_c); // plant -> controller
+        let mut u0 = Values::new(to_p); // controller -> plant at t_i
+        let mut u1 = vec![0.0; to_p.real_src.len()];
+        let mut du = vec![0.0; to_p.real_src.len()];
+        let ones_p = vec![1; to_p.real_src.len()];
+        let ones_c = vec![1; to_c.real_src.len()];
+        let mut dy = vec![0.0; to_c.real_src.len()];
+        let derivative = exp.coupling == Coupling::Derivative && !u1.is_empty();
+
+        y.get(p, to_c)?;
+        y.set(c, to_c)?;
+        c.exit_initialization_mode()?;
+
+        let mut change = plan.changes.iter().peekable();
+        for i in 0..=n {
+            let t = t0 + h * i as f64;
+            while let Some(ch) = change.next_if(|ch| ch.t <= t + 1e-9 * h) {
+                let s = if ch.role == Role::Controller {
+                    &mut *c
+                } else {
+                    &mut *p
+                };
+                apply(s, std::slice::from_ref(&ch.setting))?;
+            }
+            y.set(c, to_c)?;
+            u0.get(c, to_p)?;
+            rec.sample(c, &plan.ctrl_probe)?;
+            if i == n {
+                u0.set(p, to_p)?;
+                rec.sample(p, &plan.plant_probe)?;
+                break;
+            }
+            if exp.ctrl_derivatives {
+                u0.set(p, to_p)?;
+                p.get_output_derivatives(&to_c.real_src, &ones_c, &mut dy)?;
+                c.set_input_derivatives(&to_c.real_dst, &ones_c, &dy)?;
+            }
+            c.do_step(t, h)?;
+            u0.set(p, to_p)?;
+            if derivative {
+                c.get_real(&to_p.real_src, &mut u1)?;
+                for ((d, a), b) in du.iter_mut().zip(&u0.real).zip(&u1) {
+                    *d = (b - a) / h;
+                }
+                p.set_input_derivatives(&to_p.real_dst, &ones_p, &du)?;
+            }
+            rec.sample(p, &plan.plant_probe)?;
+            p.do_step(t, h)?;
+            y.get(p, to_c)?;
+            *steps = i + 1;
+        }
+        Ok(())
+    }
+}
+
+fn apply(s: &mut Slave, settings: &[Setting]) -> Result<(), String> {
+    for set in settings {
+        match set {
+            Setting::Real(vr, v) => s.set_real(&[*vr], &[*v])?,
+            Setting::Integer(vr, v) => s.set_integer(&[*vr], &[*v])?,
+            Setting::Boolean(vr, v) => s.set_boolean(&[*vr], &[*v as i32])?,
+            Setting::String(vr, v) => s.set_string(*vr, v)?,
+        }
+    }
+    Ok(())
+}
+
+/// The values carried by the connections of one direction.
+struct Values {
+    real: Vec<f64>,
+    int: Vec<i32>,
+    boolean: Vec<i32>,
+}
+
+impl Values {
+    fn new(l: &Links) -> Self {
+        Self {
+            real: vec![0.0; l.real_src.len()],
+            int: vec![0; l.int_src.len()],
+            boolean: vec![0; l.bool_src.len()],
+        }
+    }
+
+    #[inline]
+    fn get(&mut self, from: &mut Slave, l: &Links) -> Result<(), String> {
+        if !self.real.is_empty() {
+            from.get_real(&l.real_src, &mut self.real)?;
+        }
+        if !self.int.is_empty() {
+            from.get_integer(&l.int_src, &mut self.int)?;
+        }
+        if !self.boolean.is_empty() {
+            from.get_boolean(&l.bool_src, &mut self.boolean)?;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn set(&self, to: &mut Slave, l: &Links) -> Result<(), String> {
+        if !self.real.is_empty() {
+            to.set_real(&l.real_dst, &self.real)?;
+        }
+        if !self.int.is_empty() {
+            to.set_integer(&l.int_dst, &self.int)?;
+        }
+        if !self.boolean.is_empty() {
+            to.set_boolean(&l.bool_dst, &self.boolean)?;
+        }
+        Ok(())
+    }
+}
+
+/// The recorded columns and the read buffers of both probes.
+struct Recording {
+    columns: Vec<Vec<f64>>,
+    real: Vec<f64>,
+    int: Vec<i32>,
+}
+
+impl Recording {
+    fn new(plan: &Plan, points: usize) -> Self {
+        let most = |f: fn(&Probe) -> usize| f(&plan.ctrl_probe).max(f(&plan.plant_probe));
+        Self {
+            columns: (0..plan.columns.len())
+                .map(|_| Vec::with_capacity(points))
+                .collect(),
+            real: vec![0.0; most(|p| p.real.len())],
+            int: vec![0; most(|p| p.int.len().max(p.bool.len()))],
+        }
+    }
+
+    #[inline]
+    fn sample(&mut self, s: &mut Slave, probe: &Probe) -> Result<(), String> {
+        if probe.is_empty() {
+            return Ok(());
+        }
+        if !probe.real.is_empty() {
+            let buf = &mut self.real[..probe.real.len()];
+            s.get_real(&probe.real, buf)?;
+            for (v, &col) in buf.iter().zip(&probe.real_col) {
+                self.columns[col].push(*v);
+            }
+        }
+        for (vrs, cols, boolean) in [
+            (&probe.int, &probe.int_col, false),
+            (&probe.bool, &probe.bool_col, true),
+        ] {
+            if vrs.is_empty() {
+                continue;
+            }
+            let buf = &mut self.int[..vrs.len()];
+            if boolean {
+                s.get_boolean(vrs, buf)?;
+            } else {
+                s.get_integer(vrs, buf)?;
+            }
+            for (v, &col) in buf.iter().zip(cols) {
+                self.columns[col].push(*v as f64);
+            }
+        }
+        Ok(())
+    }
+
+    /// The columns, cut to the points every column reached (a run that failed between the
+    /// controller's and the plant's sample of a point loses that point).
+    fn finish(self, names: &[String]) -> Vec<(String, Vec<f64>)> {
+        let len = self.columns.iter().map(Vec::len).min().unwrap_or(0);
+        names
+            .iter()
+            .cloned()
+            .zip(self.columns)
+            .map(|(n, mut v)| {
+                v.truncate(len);
+                (n, v)
+            })
+            .collect()
+    }
+}
