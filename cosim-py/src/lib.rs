@@ -10,15 +10,26 @@
 //! A refused configuration raises ValueError; an FMU error during the run is a result with
 //! status "error". Signals are float64 arrays in native byte order (`numpy.frombuffer`).
 
+use std::sync::Mutex;
+
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 /// A controller FMU and a plant FMU, imported once; instances are made on the first run and
-/// reused through fmi2Reset.
-#[pyclass(unsendable)]
+/// reused through fmi2Reset. Usable from any thread (a Dask worker loads in one thread and
+/// runs tasks in another); concurrent runs on one Runner wait for each other.
+#[pyclass]
 struct Runner {
-    inner: cosim::Runner,
+    inner: Mutex<cosim::Runner>,
+}
+
+impl Runner {
+    fn lock(&self) -> std::sync::MutexGuard<'_, cosim::Runner> {
+        // a panic in a run cannot leave the runner half-updated in a way a later run trusts:
+        // every run resets or re-instantiates first
+        self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    }
 }
 
 #[pymethods]
@@ -26,14 +37,17 @@ impl Runner {
     #[new]
     fn new(controller_fmu: &str, plant_fmu: &str) -> PyResult<Self> {
         cosim::Runner::new(controller_fmu, plant_fmu)
-            .map(|inner| Self { inner })
+            .map(|r| Self { inner: Mutex::new(r) })
             .map_err(PyValueError::new_err)
     }
 
-    /// Runs one configuration (a JSON string); see the module documentation.
-    fn run<'py>(&mut self, py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
+    /// Runs one configuration (a JSON string); see the module documentation. The GIL is
+    /// released while the loop runs.
+    fn run<'py>(&self, py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
         let exp = cosim::Experiment::from_json(config).map_err(PyValueError::new_err)?;
-        let out = self.inner.run(&exp).map_err(PyValueError::new_err)?;
+        let out = py
+            .detach(|| self.lock().run(&exp))
+            .map_err(PyValueError::new_err)?;
         let d = PyDict::new(py);
         d.set_item("status", if out.error.is_none() { "ok" } else { "error" })?;
         d.set_item("error", out.error.unwrap_or_default())?;
@@ -50,7 +64,7 @@ impl Runner {
     /// Instances made, resets done and runs so far: {"instantiations", "resets", "runs"}.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let s = self.inner.stats;
+        let s = self.lock().stats;
         d.set_item("instantiations", s.instantiations)?;
         d.set_item("resets", s.resets)?;
         d.set_item("runs", s.runs)?;

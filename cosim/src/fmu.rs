@@ -161,6 +161,11 @@ pub struct Slave {
     _callbacks: Box<fmi::fmi2::CallbackFunctions>,
 }
 
+// SAFETY: FMI 2.0 requires only that calls on one instance are not concurrent; a Slave is
+// called through `&mut self` alone, so moving it to another thread between calls is sound
+// (importers such as fmpy do the same). Its callbacks struct has no thread affinity.
+unsafe impl Send for Slave {}
+
 const STATUS: [&str; 6] = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"];
 
 /// Whether an instance that returned this status is beyond fmi2Reset (only

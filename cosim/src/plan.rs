@@ -96,7 +96,15 @@ fn type_name(t: VarType) -> &'static str {
 fn setting(full: &str, var: &Var, value: &Value) -> Result<Setting, String> {
     let bad = || format!("{full} is {}: cannot take {value}", type_name(var.ty));
     Ok(match var.ty {
-        VarType::Real => Setting::Real(var.vr, value.as_f64().ok_or_else(bad)?),
+        // JSON has no NaN or infinity: they come as the strings "nan", "inf", "-inf", so that
+        // the FMU, not the master, decides whether it takes them
+        VarType::Real => match value {
+            Value::String(s) => match s.parse::<f64>() {
+                Ok(v) if !v.is_finite() => Setting::Real(var.vr, v),
+                _ => return Err(bad()),
+            },
+            _ => Setting::Real(var.vr, value.as_f64().ok_or_else(bad)?),
+        },
         VarType::Integer => {
             let f = value.as_f64().ok_or_else(bad)?;
             if f.fract() != 0.0 || f < i32::MIN as f64 || f > i32::MAX as f64 {

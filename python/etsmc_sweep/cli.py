@@ -22,8 +22,7 @@ import time
 
 from etsmc_tools import master
 
-from . import report
-from . import shipping
+from . import report, runner, shipping
 from .store import TAIL_COLUMNS, ResultStore, StoreError, read_table
 from .study import Study, StudyError
 
@@ -44,6 +43,9 @@ def parse_args(argv=None):
                     help="directory of etsmc.fmu and lti_plant.fmu (default $ETSMC_DIST or dist/)")
     ap.add_argument("--reuse", choices=("reset", "instantiate"), default="reset",
                     help="between points: fmi2Reset the cached instances (default) or make new ones")
+    ap.add_argument("--engine", choices=runner.ENGINES, default=None,
+                    help="what runs a point: the native runner (default where it is built: "
+                         "scripts/build-cosim) or the fmpy master (the reference)")
     ap.add_argument("--png", action="append", default=[],
                     help="also copy the Pareto PNG here (repeatable)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -100,12 +102,15 @@ def main(argv=None) -> int:
     todo = [p for p in points if p["id"] not in store.done]
     default_mode = "estimateSampling" if "controller.trigger" not in study.fixed \
         else study.fixed["controller.trigger"]
+    engine = args.engine or runner.default_engine()
+    if engine == "fmpy" and args.engine is None and runner.ENGINE_NOTE:
+        print(f"sweep: {runner.ENGINE_NOTE}", file=sys.stderr)
     print(f"sweep {study.name}: {len(points)} points ({len(points) - len(todo)} already in "
           f"{store.path}), example {study.example}, T = {study.T:g} s, h = {study.h:g} s, "
-          f"coupling {study.coupling}", flush=True)
+          f"coupling {study.coupling}, engine {engine}", flush=True)
 
     code_plugin, fmu_plugin, fmu_settings = shipping.plugins_for(ctrl_path, plant_path)
-    settings = dict(study.settings, **fmu_settings, reuse=args.reuse)
+    settings = dict(study.settings, **fmu_settings, reuse=args.reuse, engine=engine)
     old_term = signal.signal(signal.SIGTERM, _sigterm)
     cluster = client = None
     futures = []

@@ -1,6 +1,17 @@
 """Worker side of a sweep: one coupled run of the two FMUs per point, FMUs cached per process.
 
-The master loop is the SPEC section 4 reference master (Gauss-Seidel, controller first; with
+Two engines run a point, with the same results (``tests/python/test_native.py``):
+
+* ``"native"`` (the default where it imports): the compiled runner of ``cosim/`` through
+  :mod:`etsmc_tools.native` (module ``etsmc_cosim``), about 15x faster per point;
+* ``"fmpy"``: the loop below, over fmpy, the reference.
+
+``settings["engine"]`` picks one; :func:`default_engine` is "native" when ``etsmc_cosim``
+imports, else "fmpy" (and :data:`ENGINE_NOTE` says why).  A point asked to run natively
+where the module does not import (a worker it was not shipped to) runs on fmpy, counted in
+``STATS["fallbacks"]`` and logged once per process.
+
+The fmpy master loop is the SPEC section 4 reference master (Gauss-Seidel, controller first; with
 ``coupling='derivative'`` the plant gets the controller's u ramp through
 ``fmi2SetRealInputDerivatives``, with ``'hold'`` u is held), written here again only so that
 the FMU instances can be kept across points: :func:`etsmc_tools.master.run_coupled_params`
@@ -18,6 +29,7 @@ an fmi2Error); an instance whose reset fails is freed and made anew.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import pathlib
@@ -27,14 +39,21 @@ import time
 import numpy as np
 from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference  # noqa: F401
 
-from etsmc_tools import master
+from etsmc_tools import master, native
 from etsmc_tools.examples import example_params
 
 METRICS = ("events", "iet_mean", "iet_min", "iy2", "ymax_tail", "shat_max")
 
 # (ctrl path, plant path, file versions) -> {"ctrl": Slave, "plant": Slave}
 _CACHE: dict[tuple, dict] = {}
-STATS = {"instantiations": 0, "resets": 0, "points": 0}
+STATS = {"instantiations": 0, "resets": 0, "points": 0, "fallbacks": 0}
+
+ENGINES = ("native", "fmpy")
+ENGINE_NOTE = "" if native.available() else f"native runner unavailable, using fmpy: {native.IMPORT_ERROR}"
+
+
+def default_engine() -> str:
+    return "native" if native.available() else "fmpy"
 
 
 def _key(path: pathlib.Path) -> tuple:
@@ -76,8 +95,13 @@ def get_slaves(ctrl_path, plant_path, reuse: str = "reset"):
     return entry["ctrl"], entry["plant"]
 
 
-def warm(ctrl_path, plant_path):
-    """Extract and instantiate the FMUs of this process now (a worker's start-up)."""
+def warm(ctrl_path, plant_path, engine: str | None = None):
+    """Load the FMUs of this process now (a worker's start-up): the native runner imports
+    them (its instances come with the first point), the fmpy engine extracts and
+    instantiates them."""
+    if (engine or default_engine()) == "native":
+        native.runner(ctrl_path, plant_path)
+        return
     get_slaves(ctrl_path, plant_path)
     for entry in _CACHE.values():
         entry["fresh"] = True   # instantiated and untouched: the next point needs no reset
@@ -98,6 +122,7 @@ def free_entry(entry):
 def free_all():
     while _CACHE:
         free_entry(_CACHE.popitem()[1])
+    native.forget_runners()
 
 
 def _err_text(exc, slaves) -> str:
@@ -116,14 +141,28 @@ def _err_text(exc, slaves) -> str:
 
 
 def simulate(ctrl_params: dict, plant_params: dict, T: float, h: float, coupling: str,
-             ctrl_path, plant_path, t0: float = 0.0, reuse: str = "reset") -> dict:
+             ctrl_path, plant_path, t0: float = 0.0, reuse: str = "reset",
+             engine: str | None = None) -> dict:
     """Run one point; returns the metrics (raises on an FMU error)."""
     if coupling not in ("derivative", "hold"):
         raise ValueError("coupling must be 'derivative' or 'hold'")
     if not (h > 0 and T > 0 and math.isfinite(T) and math.isfinite(h)):
         raise ValueError(f"need T > 0 and h > 0 (T={T}, h={h})")
+    engine = engine or default_engine()
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
+    if engine == "native" and not native.available():
+        # e.g. a worker the compiled module was not shipped to: the fmpy loop gives the same
+        # results, only slower; say so once per process
+        if not STATS["fallbacks"]:
+            logging.getLogger("etsmc_sweep").warning("%s", ENGINE_NOTE)
+        STATS["fallbacks"] += 1
+        engine = "fmpy"
     N = int(round(T / h))
     tgrid = t0 + h * np.arange(N + 1)
+    if engine == "native":
+        return _native_point(ctrl_params, plant_params, tgrid, h, N, coupling, ctrl_path,
+                             plant_path, reuse)
     ctrl, plant = get_slaves(ctrl_path, plant_path, reuse)
     try:
         return _loop(ctrl, plant, ctrl_params, plant_params, tgrid, h, N, coupling)
@@ -203,6 +242,38 @@ def _loop(ctrl, plant, ctrl_params, plant_params, tgrid, h, N, coupling):
                        ctrl_params, CB)
 
 
+def _native_point(ctrl_params, plant_params, tgrid, h, N, coupling, ctrl_path, plant_path,
+                  reuse):
+    """The point through the native runner: it records x, y, u, yhat and eventCount at every
+    communication point (what the fmpy loop above keeps), and the same :func:`metrics`
+    reduce them."""
+    if reuse == "instantiate":
+        native.forget_runners()
+    r = native.runner(ctrl_path, plant_path)
+    before = r.stats()
+    n = len(np.asarray(plant_params["x0"]).reshape(-1))
+    record = [f"plant.x[{i + 1}]" for i in range(n)] + ["plant.y", "controller.u",
+                                                        "controller.yhat", "controller.eventCount",
+                                                        "controller.CB"]
+    try:
+        sig = native.run(ctrl_params, plant_params, N * h, h, record, coupling, float(tgrid[0]),
+                         ctrl_path, plant_path)
+    except native.NativeRunError as exc:
+        exc.sweep_message = " ".join(str(exc).split())
+        raise
+    finally:
+        after = r.stats()
+        STATS["instantiations"] += after["instantiations"] - before["instantiations"]
+        STATS["resets"] += after["resets"] - before["resets"]
+    ec = sig["controller.eventCount"]
+    # eventCount recorded at t_{i+1} is the count after the step from t_i
+    ev_steps = np.flatnonzero(ec[1:] != ec[:-1])
+    x = np.column_stack([sig[k] for k in record[:n]])
+    with np.errstate(over="ignore", invalid="ignore"):
+        return metrics(tgrid, x, sig["plant.y"], sig["controller.u"], sig["controller.yhat"],
+                       ev_steps, int(ec[-1]), ctrl_params, float(sig["controller.CB"][-1]))
+
+
 def metrics(t, x, y, u, yhat, ev_steps, count, ctrl_params, CB) -> dict:
     """The per-point figures of merit.
 
@@ -253,7 +324,8 @@ def run_point(point: dict, settings: dict) -> dict:
     try:
         ctrl, plant, T, h = example_params(settings["example"], None, point["overrides"])
         res = simulate(ctrl, plant, T, h, settings["coupling"], settings["ctrl_path"],
-                       settings["plant_path"], reuse=settings.get("reuse", "reset"))
+                       settings["plant_path"], reuse=settings.get("reuse", "reset"),
+                       engine=settings.get("engine"))
         row.update(res)
         bad = [k for k in METRICS if isinstance(res[k], float) and not math.isfinite(res[k])
                and k not in ("iet_mean", "iet_min")]

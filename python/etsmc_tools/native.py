@@ -15,6 +15,7 @@ it to other machines).  :func:`available` says whether it imports here.
 from __future__ import annotations
 
 import json
+import math
 import pathlib
 import time as _time
 
@@ -88,6 +89,8 @@ def _starts(role: str, params: dict) -> list:
             val = int(val)
         else:
             val = float(val)
+            if not math.isfinite(val):
+                val = repr(val)   # 'nan', 'inf', '-inf': JSON has no such numbers
         out.append([f"{role}.{name}", val])
     return out
 

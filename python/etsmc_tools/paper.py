@@ -10,8 +10,11 @@ baseline: an event at every 1 ms communication point) with
   derivatives ('derivative+ctrl-der.', beyond SPEC 4; shows what the held inputs cost the
   estimator),
 
-over the FMUs (``--engine fmu``, default) and, for the first two, with the independent
-reference.py (``--no-reference`` skips it; those runs use ``--jobs`` processes).
+over the FMUs (``--engine native``, the compiled runner of cosim/, default when it is built;
+``--engine fmu``, the fmpy masters of etsmc_tools.master) and, for the first two, with the
+independent reference.py (``--no-reference`` skips it; those runs use ``--jobs`` processes).
+With the native engine every run is also made with the fmpy master and compared bit for bit
+(native_vs_fmpy.md).
 
 Writes to OUTDIR: fig01-04 (V-A: states, shat, u, inter-event times) + fig05 (V-A d against
 dhat), fig06-13 (V-B as the paper's captions) + fig14 (V-B d against dhat), table_I.md,
@@ -53,7 +56,13 @@ COLORS = {"periodic": "0.55", "outputSampling": "tab:blue", "estimateSampling": 
 
 
 # ------------------------------------------------------------------------------------------
+FMU_ENGINES = ("native", "fmu")
+
+
 def _run(engine, example, mode, coupling, ctrl_der):
+    if engine == "native":
+        from . import native
+        return native.run_coupled(example, mode, coupling, ctrl_derivatives=ctrl_der)
     if engine == "fmu":
         from . import master
         return master.run_coupled(example, mode, coupling, ctrl_derivatives=ctrl_der)
@@ -245,6 +254,41 @@ def _d_dhat(plt, runs, ex, path, windows, src):
 
 
 # ------------------------------------------------------------------------------------------
+def native_vs_fmpy(runs, out: pathlib.Path) -> dict:
+    """Re-runs every native run with the fmpy master and compares: event times, and x, y, u
+    bit for bit (largest difference in units in the last place).  Writes native_vs_fmpy.md."""
+    from . import master
+
+    def ulps(a, b):
+        a, b = np.asarray(a, float).ravel(), np.asarray(b, float).ravel()
+        ia, ib = a.view(np.int64), b.view(np.int64)
+        # ordered integer images of the doubles: their difference counts ulps
+        ia = np.where(ia < 0, np.int64(-(2 ** 63)) - ia, ia)
+        ib = np.where(ib < 0, np.int64(-(2 ** 63)) - ib, ib)
+        return int(np.abs(ia - ib).max()) if a.size else 0
+
+    res = {}
+    lines = ["# Native runner against the fmpy master", "",
+             "Every run of the main job, made by both masters over the same FMUs.", "",
+             "| run | events native | events fmpy | same event times | max ulps x, y, u | native s | fmpy s |",
+             "|---|---|---|---|---|---|---|"]
+    for key, r in runs.items():
+        ex, mode, cpl, cd = key
+        t0 = time.perf_counter()
+        f = master.run_coupled(ex, mode, cpl, ctrl_derivatives=cd)
+        dt = time.perf_counter() - t0
+        same_ev = bool(np.array_equal(r["event_times"], f["event_times"]))
+        u = max(ulps(r[k], f[k]) for k in ("x", "y", "u"))
+        name = f"{ex}/{mode}/{VARIANT_LABEL[(cpl, cd)]}"
+        res[name] = {"events_native": int(r["eventCount"][-1]), "events_fmpy": int(f["eventCount"][-1]),
+                     "same_event_times": same_ev, "max_ulps_xyu": u, "identical": same_ev and u == 0,
+                     "wall_native": r["meta"]["wall"], "wall_fmpy": dt}
+        lines.append(f"| {name} | {res[name]['events_native']} | {res[name]['events_fmpy']} | "
+                     f"{'yes' if same_ev else 'NO'} | {u} | {r['meta']['wall']:.3f} | {dt:.3f} |")
+    (out / "native_vs_fmpy.md").write_text("\n".join(lines) + "\n")
+    return res
+
+
 def table_I(runs, refs, out: pathlib.Path, extra_cols=(), extra_note=()):
     """``extra_cols``: [(column name, {mode: count})] appended (the Model Exchange columns)."""
     cols = ["Table I row", "paper (V-B)"]
@@ -441,8 +485,9 @@ def theorems(runs, out: pathlib.Path, src: str, extra_lines=()):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=pathlib.Path, required=True)
-    ap.add_argument("--engine", choices=["fmu", "reference"], default=None,
-                    help="what produces the figures (default: fmu if dist/*.fmu exist)")
+    ap.add_argument("--engine", choices=["native", "fmu", "reference"], default=None,
+                    help="what produces the figures (default: native if dist/*.fmu exist and the "
+                         "native runner is built, else fmu, the fmpy master)")
     ap.add_argument("--no-reference", action="store_true", help="skip the reference.py columns")
     ap.add_argument("--jobs", type=int, default=max(1, os.cpu_count() or 1))
     ap.add_argument("--no-model-exchange", action="store_true",
@@ -453,13 +498,18 @@ def main(argv=None):
     engine = a.engine
     if engine is None:
         from . import master
+        from . import native
         engine = "fmu" if master.fmu_path("etsmc").is_file() and master.fmu_path("lti_plant").is_file() else "reference"
+        if engine == "fmu" and native.available():
+            engine = "native"
+        elif engine == "fmu":
+            print(f"native runner not available ({native.IMPORT_ERROR}): fmpy master", flush=True)
         if engine == "reference":
             print("FMUs not found: figures from reference.py", flush=True)
     wall0 = time.perf_counter()
     jobs = [(ex, m) + v for ex in ("va", "vb") for v in VARIANTS for m in ALL_MODES]
     ref_jobs = [] if a.no_reference else [(ex, m) + v for ex in ("va", "vb") for v in VARIANTS[:2] for m in ALL_MODES]
-    total = len(jobs) + (len(ref_jobs) if engine == "fmu" else 0)
+    total = len(jobs) + (len(ref_jobs) if engine in FMU_ENGINES else 0)
     done = 0
     runs, refs = {}, {}
 
@@ -472,7 +522,7 @@ def main(argv=None):
 
     pool = None
     futs = []
-    if engine == "fmu" and ref_jobs:
+    if engine in FMU_ENGINES and ref_jobs:
         pool = cf.ProcessPoolExecutor(max_workers=a.jobs)
         # longest first
         ref_jobs.sort(key=lambda k: (k[0] != "vb",))
@@ -491,13 +541,14 @@ def main(argv=None):
     if pool:
         pool.shutdown()
 
-    src = "FMU" if engine == "fmu" else "reference.py"
+    native_check = native_vs_fmpy(runs, out) if engine == "native" else None
+    src = "FMU" if engine in FMU_ENGINES else "reference.py"
     files = make_figures(runs, out, src)
     me_cols, me_lines, me_note = (), (), ()
     from . import paper_continuous as pc
-    if engine == "fmu" and not a.no_model_exchange and not pc.available():
+    if engine in FMU_ENGINES and not a.no_model_exchange and not pc.available():
         print("the FMUs have no Model Exchange interface: no continuous-monitoring part", flush=True)
-    elif engine == "fmu" and not a.no_model_exchange:
+    elif engine in FMU_ENGINES and not a.no_model_exchange:
         me = pc.run(out, a.jobs)
         me_cols, me_lines, me_note = pc.table_columns(me), pc.theorem_section(me), pc.TABLE_NOTE
         files.append(pc.figure(me, runs[("vb", "outputSampling", "derivative", False)], out))
@@ -506,7 +557,7 @@ def main(argv=None):
     summary = theorems(runs, out, src, me_lines)
     # FMU vs reference agreement (event counts and largest state deviation)
     agree = {}
-    if engine == "fmu":
+    if engine in FMU_ENGINES:
         for key, r in refs.items():
             f = runs[key]
             agree["/".join(map(str, key))] = {
@@ -519,12 +570,17 @@ def main(argv=None):
     with open(out / "summary.json", "w") as fh:
         json.dump({"engine": engine, "figures": files, "table_I": {"columns": cols, "rows": rows},
                    "theorems": summary, "fmu_vs_reference": agree,
+                   "native_vs_fmpy": native_check,
                    "wall_s": time.perf_counter() - wall0}, fh, indent=1, default=float)
     print()
     print((out / "table_I.md").read_text())
     if agree:
         same = sum(v["same_event_times"] for v in agree.values())
         print(f"FMU vs reference.py: identical event times in {same} of {len(agree)} runs")
+    if native_check:
+        same = sum(v["identical"] for v in native_check.values())
+        print(f"native runner vs fmpy master: the same event times and bit-identical x, y, u in "
+              f"{same} of {len(native_check)} runs (native_vs_fmpy.md)")
     print(f"figures: {', '.join(files)}")
     print(f"output folder: {out.resolve()}  ({time.perf_counter() - wall0:.0f} s)")
     return 0
