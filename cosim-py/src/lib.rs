@@ -37,7 +37,9 @@ impl Runner {
     #[new]
     fn new(controller_fmu: &str, plant_fmu: &str) -> PyResult<Self> {
         cosim::Runner::new(controller_fmu, plant_fmu)
-            .map(|r| Self { inner: Mutex::new(r) })
+            .map(|r| Self {
+                inner: Mutex::new(r),
+            })
             .map_err(PyValueError::new_err)
     }
 

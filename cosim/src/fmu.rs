@@ -72,7 +72,7 @@ impl Fmu {
                     vr: v.value_reference,
                     ty,
                     causality: v.causality.clone(),
-                    variability: v.variability.clone(),
+                    variability: v.variability,
                 };
                 (v.name.clone(), var)
             })

@@ -143,7 +143,7 @@ impl Runner {
         let c = self.ctrl.ready(&mut self.stats)?;
         let p = self.plant.ready(&mut self.stats)?;
         let (t0, h, n) = (exp.t0, exp.h, exp.steps);
-        let stop = exp.set_stop_time.then(|| t0 + h * n as f64);
+        let stop = exp.set_stop_time.then_some(t0 + h * n as f64);
         let (to_c, to_p) = (&plan.to_ctrl, &plan.to_plant);
 
         p.setup_experiment(t0, stop)?;
