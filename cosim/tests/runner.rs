@@ -148,9 +148,12 @@ fn refuses_connections_that_do_not_fit() {
     );
     let m = refused(VA.replace(
         r#""record""#,
-        r#""changes": [[1.0, "controller.K", 10.0]], "record""#,
+        r#""changes": [[1.0, "controller.lambda", 10.0]], "record""#,
     ));
-    assert!(m.contains("controller.K cannot change during a run"), "{m}");
+    assert!(
+        m.contains("controller.lambda cannot change during a run"),
+        "{m}"
+    );
     let m = refused(VA.replace(
         r#""record""#,
         r#""start": [["controller.u", 1.0]], "record""#,
@@ -270,4 +273,23 @@ fn failure_mid_run_is_a_result() {
         signal(&clean, "controller.u")
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A tunable parameter changed during the run acts from its communication point on: the
+/// run equals the unchanged one up to that point and differs after it.
+#[test]
+fn tunable_change_applies_at_its_point() {
+    let d = dist(2);
+    let mut r = Runner::new(d.join("etsmc.fmu"), d.join("lti_plant.fmu")).unwrap();
+    let base = r.run(&exp(VA)).unwrap();
+    let changed = VA.replace(
+        r#""record""#,
+        r#""changes": [[1.0, "controller.K", 5.0]], "record""#,
+    );
+    let ch = r.run(&exp(&changed)).unwrap();
+    assert!(base.error.is_none() && ch.error.is_none(), "{:?}", ch.error);
+    let (a, b) = (signal(&base, "controller.u"), signal(&ch, "controller.u"));
+    // u(t_i) is recorded before the step from t_i, where the new K first acts
+    assert_eq!(a[..=1001], b[..=1001]);
+    assert_ne!(a[1001..], b[1001..]);
 }
