@@ -5,6 +5,7 @@
 
 use std::ffi::CString;
 use std::path::Path;
+use std::time::Instant;
 
 use fmi::fmi2::binding::{self, Fmi2Binding};
 use fmi::fmi2::import::Fmi2Import;
@@ -250,6 +251,103 @@ impl Drop for RawSlave {
             self.lib.fmi2Terminate(self.c);
             self.lib.fmi2FreeInstance(self.c);
         }
+    }
+}
+
+/// The closed loop of SPEC section 4 over a controller and a plant FMU through their C APIs
+/// (Gauss-Seidel, controller first, u as a ramp through fmi2SetRealInputDerivatives, or held):
+/// the controller's inputs x[1..n], y are the plant's outputs of the same names.
+pub struct ClosedLoop {
+    pub ctrl: RawSlave,
+    pub plant: RawSlave,
+    pub c_in: Vec<u32>,
+    pub c_u: [u32; 1],
+    pub p_u: [u32; 1],
+    pub p_out: Vec<u32>,
+    pub c_ec: [u32; 1],
+    pub buf: Vec<f64>,
+}
+
+impl ClosedLoop {
+    /// Both instances initialized at t = 0 with their default start values.
+    pub fn new(ci: &Fmi2Import, pi: &Fmi2Import, n: usize) -> Result<Self, Error> {
+        let xs: Vec<String> = (1..=n).map(|i| format!("x[{i}]")).collect();
+        let mut c_in_names = xs.clone();
+        c_in_names.push("y".into());
+        let c_in = vrs_by_name(ci, &c_in_names)?;
+        let c_u = [vrs_by_name(ci, &["u".into()])?[0]];
+        let c_ec = [vrs_by_name(ci, &["eventCount".into()])?[0]];
+        let p_u = [vrs_by_name(pi, &["u".into()])?[0]];
+        let p_out = vrs_by_name(pi, &c_in_names)?;
+        let mut plant = RawSlave::instantiate(pi, "plant")?;
+        let mut ctrl = RawSlave::instantiate(ci, "controller")?;
+        plant.setup_and_enter(0.0, None)?;
+        plant.exit_init()?;
+        let mut buf = vec![0.0; n + 1];
+        plant.get_real(&p_out, &mut buf)?;
+        ctrl.setup_and_enter(0.0, None)?;
+        ctrl.set_real(&c_in, &buf)?;
+        ctrl.exit_init()?;
+        Ok(Self {
+            ctrl,
+            plant,
+            c_in,
+            c_u,
+            p_u,
+            p_out,
+            c_ec,
+            buf,
+        })
+    }
+
+    #[inline]
+    pub fn step(&mut self, t: f64, h: f64, derivative: bool) -> Result<(), Error> {
+        let mut u0 = [0.0];
+        let mut u1 = [0.0];
+        self.ctrl.set_real(&self.c_in, &self.buf)?;
+        self.ctrl.get_real(&self.c_u, &mut u0)?;
+        self.ctrl.do_step(t, h)?;
+        self.ctrl.get_real(&self.c_u, &mut u1)?;
+        self.plant.set_real(&self.p_u, &u0)?;
+        if derivative {
+            self.plant
+                .set_input_derivatives(&self.p_u, &[1], &[(u1[0] - u0[0]) / h])?;
+        }
+        self.plant.do_step(t, h)?;
+        self.plant.get_real(&self.p_out, &mut self.buf)?;
+        Ok(())
+    }
+
+    /// The same step with the controller's and the plant's calls timed apart.
+    pub fn step_split(&mut self, t: f64, h: f64, derivative: bool) -> Result<(u64, u64), Error> {
+        let mut u0 = [0.0];
+        let mut u1 = [0.0];
+        let a = Instant::now();
+        self.ctrl.set_real(&self.c_in, &self.buf)?;
+        self.ctrl.get_real(&self.c_u, &mut u0)?;
+        self.ctrl.do_step(t, h)?;
+        self.ctrl.get_real(&self.c_u, &mut u1)?;
+        let b = Instant::now();
+        self.plant.set_real(&self.p_u, &u0)?;
+        if derivative {
+            self.plant
+                .set_input_derivatives(&self.p_u, &[1], &[(u1[0] - u0[0]) / h])?;
+        }
+        self.plant.do_step(t, h)?;
+        self.plant.get_real(&self.p_out, &mut self.buf)?;
+        let c = Instant::now();
+        Ok(((b - a).as_nanos() as u64, (c - b).as_nanos() as u64))
+    }
+
+    pub fn event_count(&mut self) -> i32 {
+        let mut v = [0i32];
+        // SAFETY: valid component, one value reference.
+        unsafe {
+            self.ctrl
+                .lib
+                .fmi2GetInteger(self.ctrl.c, self.c_ec.as_ptr(), 1, v.as_mut_ptr());
+        }
+        v[0]
     }
 }
 

@@ -1,4 +1,5 @@
-//! `fmu-bench PATH.fmu [--steps N] [--repeats R] [--h H] [--warmup W] [--breakdown]`
+//! `fmu-bench PATH.fmu [--workload held|sine|steps|paper] [--plant PLANT.fmu] [--steps N]
+//! [--repeats R] [--h H] [--warmup W] [--breakdown] [--quiet]`
 //!
 //! A native benchmark master for any FMI 2.0 Co-Simulation FMU. Reads the
 //! modelDescription and instantiates through the `fmi` crate, writes every settable Real
@@ -6,12 +7,25 @@
 //! experiment's start time, then times exchange cycles
 //!
 //! ```text
-//! fmi2SetReal(every Real input, start value or 0); fmi2DoStep(t, h); fmi2GetReal(every Real output)
+//! fmi2SetReal(every Real input, the workload's row k); fmi2DoStep(t_k, h); fmi2GetReal(every Real output)
 //! ```
 //!
-//! after W warm-up cycles, R times N cycles, and prints min/median/max ns per cycle.
-//! `--breakdown` also times the set+get part alone (no step) and fmi2DoStep alone.
-//! When the LD_PRELOAD malloc counter (bench/shim/malloc_count.c) is loaded, it also
+//! after W warm-up cycles, R times N cycles, and prints min/median/max ns per cycle. The
+//! workload is what the master feeds the Real inputs at t_k = t0 + k h (row 0 also before
+//! fmi2ExitInitializationMode), computed before the timing so that only the FMU is timed:
+//!
+//! - `held`: the start values (0 where none), every cycle (the default);
+//! - `sine`: input i of m gets sin(2 pi t / 1 s + 2 pi i / m): amplitude 1, period 1 s,
+//!   a different phase per input;
+//! - `steps`: the sign of the same sines, a +-1 square wave per input (a jump every 0.5 s
+//!   per input, staggered);
+//! - `paper`: the plant's signals of the closed loop of SPEC section 4 with the default start
+//!   values (the Section V-A example for our FMUs): each input gets the output of the same
+//!   name of `--plant` (default: lti_plant.fmu beside PATH), recorded before the timing.
+//!   Replayed into a fresh instance, the controller repeats the closed loop's calculations.
+//!
+//! `--breakdown` also times the set+get part alone (no step) and fmi2DoStep alone (held
+//! inputs). When the LD_PRELOAD malloc counter (bench/shim/malloc_count.c) is loaded, it also
 //! prints the heap allocations per cycle over all timed cycles (after initialization and
 //! warm-up); the timed loop itself allocates nothing on the host side.
 
@@ -19,15 +33,151 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use bench::{
-    Error, cs_identifier, default_step, import, min_med_max, preloaded_malloc_counter, real_vars,
-    settable_real_starts,
+    ClosedLoop, Error, RealVar, cs_identifier, default_step, import, min_med_max,
+    preloaded_malloc_counter, real_vars, settable_real_starts,
 };
+use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common};
 use fmi::fmi2::schema::Causality;
 use fmi::traits::FmiInstance;
 
+#[derive(Clone, Copy, PartialEq)]
+enum Workload {
+    Held,
+    Sine,
+    Steps,
+    Paper,
+}
+
+impl Workload {
+    fn parse(s: &str) -> Result<Self, Error> {
+        Ok(match s {
+            "held" => Self::Held,
+            "sine" => Self::Sine,
+            "steps" => Self::Steps,
+            "paper" => Self::Paper,
+            _ => return Err(format!("--workload {s}: one of held, sine, steps, paper").into()),
+        })
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Held => "held",
+            Self::Sine => "sine",
+            Self::Steps => "steps",
+            Self::Paper => "paper",
+        }
+    }
+}
+
+/// The Real inputs of every cycle: row k (of `m` values, modelDescription order) at t0 + k h.
+struct InputTable {
+    m: usize,
+    rows: Vec<f64>,
+}
+
+impl InputTable {
+    #[inline]
+    fn row(&self, k: usize) -> &[f64] {
+        let i = k % (self.rows.len() / self.m.max(1)).max(1);
+        &self.rows[i * self.m..(i + 1) * self.m]
+    }
+}
+
+/// Period of the sine and step workloads [s].
+const PERIOD: f64 = 1.0;
+
+fn input_table(
+    w: Workload,
+    inputs: &[RealVar],
+    imp: &Fmi2Import,
+    plant: &str,
+    t0: f64,
+    h: f64,
+    cycles: usize,
+) -> Result<InputTable, Error> {
+    let m = inputs.len();
+    let phase = |i: usize| 2.0 * std::f64::consts::PI * i as f64 / m as f64;
+    let wave = |k: usize, i: usize| {
+        (2.0 * std::f64::consts::PI * (t0 + k as f64 * h) / PERIOD + phase(i)).sin()
+    };
+    let rows = match w {
+        Workload::Held => inputs.iter().map(|v| v.start.unwrap_or(0.0)).collect(),
+        Workload::Sine => (0..cycles)
+            .flat_map(|k| (0..m).map(move |i| (k, i)))
+            .map(|(k, i)| wave(k, i))
+            .collect(),
+        Workload::Steps => (0..cycles)
+            .flat_map(|k| (0..m).map(move |i| (k, i)))
+            .map(|(k, i)| if wave(k, i) >= 0.0 { 1.0 } else { -1.0 })
+            .collect(),
+        Workload::Paper => {
+            let n = m.saturating_sub(1);
+            let mut names: Vec<String> = (1..=n).map(|i| format!("x[{i}]")).collect();
+            names.push("y".into());
+            if inputs.iter().map(|v| &v.name).ne(names.iter()) || t0 != 0.0 {
+                return Err("--workload paper needs Real inputs x[1..n], y and t0 = 0".into());
+            }
+            let pi = import(plant)?;
+            let mut lp = ClosedLoop::new(imp, &pi, n)?;
+            let mut rows = Vec::with_capacity(cycles * m);
+            let mut t = t0;
+            for _ in 0..cycles {
+                rows.extend_from_slice(&lp.buf);
+                lp.step(t, h, true)?;
+                t += h;
+            }
+            rows
+        }
+    };
+    Ok(InputTable { m, rows })
+}
+
+/// The state of the exchange cycles: value references, the workload, the outputs, the time.
+struct Cycles {
+    in_vr: Vec<u32>,
+    table: InputTable,
+    out_vr: Vec<u32>,
+    out_val: Vec<f64>,
+    t: f64,
+    h: f64,
+    k: usize,
+}
+
+/// `count` exchange cycles from cycle `cy.k` on. `t` advances as t += h, exactly as the FMU
+/// accumulates its time. Never inlined, so that a profiler can count exactly these
+/// instructions: `valgrind --tool=callgrind --collect-atstart=no
+/// --toggle-collect='*exchange_cycles*' fmu-bench ...` (instructions per cycle = the total
+/// over warm-up + repeats x steps).
+#[inline(never)]
+fn exchange_cycles<I: CoSimulation>(
+    inst: &mut I,
+    cy: &mut Cycles,
+    count: usize,
+) -> Result<(), Error> {
+    let t = &mut cy.t;
+    for _ in 0..count {
+        if !cy.in_vr.is_empty() {
+            Common::set_real(inst, &cy.in_vr, black_box(cy.table.row(cy.k)))
+                .map_err(|e| format!("fmi2SetReal at t = {t}: {e:?}"))?;
+        }
+        CoSimulation::do_step(inst, *t, cy.h, true)
+            .map_err(|e| format!("fmi2DoStep at t = {t}: {e:?}"))?;
+        if !cy.out_vr.is_empty() {
+            Common::get_real(inst, &cy.out_vr, &mut cy.out_val)
+                .map_err(|e| format!("fmi2GetReal at t = {t}: {e:?}"))?;
+        }
+        black_box(&cy.out_val);
+        *t += cy.h;
+        cy.k += 1;
+    }
+    Ok(())
+}
+
 struct Options {
     path: String,
+    workload: Workload,
+    plant: Option<String>,
     steps: usize,
     repeats: usize,
     h: Option<f64>,
@@ -39,6 +189,8 @@ struct Options {
 fn parse() -> Result<Options, Error> {
     let mut o = Options {
         path: String::new(),
+        workload: Workload::Held,
+        plant: None,
         steps: 200_000,
         repeats: 7,
         h: None,
@@ -50,6 +202,8 @@ fn parse() -> Result<Options, Error> {
     while let Some(a) = args.next() {
         let mut val = || args.next().ok_or_else(|| format!("{a} needs a value"));
         match a.as_str() {
+            "--workload" => o.workload = Workload::parse(&val()?)?,
+            "--plant" => o.plant = Some(val()?),
             "--steps" => o.steps = val()?.parse()?,
             "--repeats" => o.repeats = val()?.parse()?,
             "--h" => o.h = Some(val()?.parse()?),
@@ -58,7 +212,7 @@ fn parse() -> Result<Options, Error> {
             "--quiet" => o.quiet = true,
             "-h" | "--help" => {
                 println!(
-                    "usage: fmu-bench PATH.fmu [--steps N] [--repeats R] [--h H] [--warmup W] [--breakdown] [--quiet]"
+                    "usage: fmu-bench PATH.fmu [--workload held|sine|steps|paper] [--plant PLANT.fmu] [--steps N] [--repeats R] [--h H] [--warmup W] [--breakdown] [--quiet]"
                 );
                 std::process::exit(0);
             }
@@ -73,6 +227,18 @@ fn parse() -> Result<Options, Error> {
         return Err("--steps and --repeats must be positive".into());
     }
     Ok(o)
+}
+
+/// CPU time of this thread [ns]: on a shared machine, the time it actually ran (a loaded
+/// machine still slows it down through shared caches, but not by descheduling it).
+fn thread_cpu_ns() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid timespec to write into.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64
 }
 
 fn fmt_ns(x: f64) -> String {
@@ -102,8 +268,22 @@ fn run() -> Result<(), Error> {
     let in_vr: Vec<u32> = inputs.iter().map(|v| v.vr).collect();
     let in_val: Vec<f64> = inputs.iter().map(|v| v.start.unwrap_or(0.0)).collect();
     let out_vr: Vec<u32> = outputs.iter().map(|v| v.vr).collect();
-    let mut out_val = vec![0.0; out_vr.len()];
+    let out_val = vec![0.0; out_vr.len()];
     let warmup = o.warmup.unwrap_or((o.steps / 10).max(1));
+    let plant = o.plant.clone().unwrap_or_else(|| {
+        let dir = std::path::Path::new(&o.path).parent();
+        let p = dir.map_or("lti_plant.fmu".into(), |d| d.join("lti_plant.fmu"));
+        p.to_string_lossy().into_owned()
+    });
+    let table = input_table(
+        o.workload,
+        &inputs,
+        &imp,
+        &plant,
+        t0,
+        h,
+        warmup + o.repeats * o.steps,
+    )?;
 
     let mut inst = imp.instantiate_cs("fmu-bench", false, false)?;
     let (svr, sval) = settable_real_starts(&imp);
@@ -114,36 +294,22 @@ fn run() -> Result<(), Error> {
     FmiInstance::enter_initialization_mode(&mut inst, None, t0, None)
         .map_err(|e| format!("enter initialization mode: {e:?}"))?;
     if !in_vr.is_empty() {
-        Common::set_real(&mut inst, &in_vr, &in_val)
+        Common::set_real(&mut inst, &in_vr, table.row(0))
             .map_err(|e| format!("setting inputs: {e:?}"))?;
     }
     FmiInstance::exit_initialization_mode(&mut inst)
         .map_err(|e| format!("exit initialization mode: {e:?}"))?;
 
-    let mut t = t0;
-    let mut k: u64 = 0;
-    // One exchange cycle. `t` advances as t += h, exactly as the FMU accumulates its time.
-    macro_rules! cycle {
-        () => {{
-            if !in_vr.is_empty() {
-                Common::set_real(&mut inst, &in_vr, black_box(&in_val))
-                    .map_err(|e| format!("fmi2SetReal at t = {t}: {e:?}"))?;
-            }
-            CoSimulation::do_step(&inst, t, h, true)
-                .map_err(|e| format!("fmi2DoStep at t = {t}: {e:?}"))?;
-            if !out_vr.is_empty() {
-                Common::get_real(&mut inst, &out_vr, &mut out_val)
-                    .map_err(|e| format!("fmi2GetReal at t = {t}: {e:?}"))?;
-            }
-            black_box(&out_val);
-            t += h;
-            k += 1;
-        }};
-    }
-
-    for _ in 0..warmup {
-        cycle!();
-    }
+    let mut cy = Cycles {
+        in_vr,
+        table,
+        out_vr,
+        out_val,
+        t: t0,
+        h,
+        k: 0,
+    };
+    exchange_cycles(&mut inst, &mut cy, warmup)?;
     let counter = preloaded_malloc_counter();
     // Touch the clock and the counter once first, so that lazy symbol binding on the host
     // side happens before the baseline.
@@ -152,41 +318,52 @@ fn run() -> Result<(), Error> {
         black_box(c());
     }
     let mut per_cycle = Vec::with_capacity(o.repeats);
+    let mut per_cycle_cpu = Vec::with_capacity(o.repeats);
     let allocs_before = counter.map(|c| c());
     for _ in 0..o.repeats {
         let start = Instant::now();
-        for _ in 0..o.steps {
-            cycle!();
-        }
+        let cpu_start = thread_cpu_ns();
+        exchange_cycles(&mut inst, &mut cy, o.steps)?;
         per_cycle.push(start.elapsed().as_nanos() as f64 / o.steps as f64);
+        per_cycle_cpu.push((thread_cpu_ns() - cpu_start) / o.steps as f64);
     }
     let allocs = counter.map(|c| c() - allocs_before.unwrap_or(0));
     let timed_cycles = (o.steps * o.repeats) as f64;
 
     let (mn, med, mx) = min_med_max(&per_cycle);
+    let (cpu_mn, cpu_med, _) = min_med_max(&per_cycle_cpu);
     if o.quiet {
         println!(
-            "{id} cycle_ns min {} median {} max {}",
+            "{id} cycle_ns min {} median {} max {} workload {} cpu_ns min {} median {}",
             fmt_ns(mn),
             fmt_ns(med),
-            fmt_ns(mx)
+            fmt_ns(mx),
+            o.workload.name(),
+            fmt_ns(cpu_mn),
+            fmt_ns(cpu_med)
         );
     } else {
         println!("FMU            {} ({id}, {})", o.path, md.model_name);
         println!(
-            "exchange cycle set {} Real inputs, fmi2DoStep(h = {h:e}), get {} Real outputs",
-            in_vr.len(),
-            out_vr.len()
+            "exchange cycle set {} Real inputs ({} workload), fmi2DoStep(h = {h:e}), get {} Real outputs",
+            cy.in_vr.len(),
+            o.workload.name(),
+            cy.out_vr.len()
         );
         println!(
             "runs           {} x {} cycles after {} warm-up cycles (t from {t0} to {:.3})",
-            o.repeats, o.steps, warmup, t
+            o.repeats, o.steps, warmup, cy.t
         );
         println!(
             "ns per cycle   min {}  median {}  max {}",
             fmt_ns(mn),
             fmt_ns(med),
             fmt_ns(mx)
+        );
+        println!(
+            "CPU ns/cycle   min {}  median {}  (this thread's CPU time: not inflated by descheduling)",
+            fmt_ns(cpu_mn),
+            fmt_ns(cpu_med)
         );
     }
     match allocs {
@@ -207,23 +384,23 @@ fn run() -> Result<(), Error> {
         for _ in 0..o.repeats {
             let start = Instant::now();
             for _ in 0..o.steps {
-                if !in_vr.is_empty() {
-                    Common::set_real(&mut inst, &in_vr, black_box(&in_val))
+                if !cy.in_vr.is_empty() {
+                    Common::set_real(&mut inst, &cy.in_vr, black_box(&in_val))
                         .map_err(|e| format!("fmi2SetReal: {e:?}"))?;
                 }
-                if !out_vr.is_empty() {
-                    Common::get_real(&mut inst, &out_vr, &mut out_val)
+                if !cy.out_vr.is_empty() {
+                    Common::get_real(&mut inst, &cy.out_vr, &mut cy.out_val)
                         .map_err(|e| format!("fmi2GetReal: {e:?}"))?;
                 }
-                black_box(&out_val);
+                black_box(&cy.out_val);
             }
             setget.push(start.elapsed().as_nanos() as f64 / o.steps as f64);
             let start = Instant::now();
             for _ in 0..o.steps {
-                CoSimulation::do_step(&inst, t, h, true)
-                    .map_err(|e| format!("fmi2DoStep at t = {t}: {e:?}"))?;
-                t += h;
-                k += 1;
+                CoSimulation::do_step(&inst, cy.t, h, true)
+                    .map_err(|e| format!("fmi2DoStep at t = {}: {e:?}", cy.t))?;
+                cy.t += h;
+                cy.k += 1;
             }
             step.push(start.elapsed().as_nanos() as f64 / o.steps as f64);
         }
@@ -242,6 +419,5 @@ fn run() -> Result<(), Error> {
             fmt_ns(f)
         );
     }
-    black_box(k);
     Ok(())
 }

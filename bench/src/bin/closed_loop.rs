@@ -17,102 +17,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use bench::{Error, RawSlave, import, min_med_max, preloaded_malloc_counter, vrs_by_name};
-use fmi::fmi2::import::Fmi2Import;
+use bench::{ClosedLoop, Error, import, min_med_max, preloaded_malloc_counter};
 use fmi::fmi2::schema::Causality;
-
-struct Loop {
-    ctrl: RawSlave,
-    plant: RawSlave,
-    c_in: Vec<u32>,
-    c_u: [u32; 1],
-    p_u: [u32; 1],
-    p_out: Vec<u32>,
-    c_ec: [u32; 1],
-    buf: Vec<f64>,
-}
-
-fn setup(ci: &Fmi2Import, pi: &Fmi2Import, n: usize) -> Result<Loop, Error> {
-    let xs: Vec<String> = (1..=n).map(|i| format!("x[{i}]")).collect();
-    let mut c_in_names = xs.clone();
-    c_in_names.push("y".into());
-    let c_in = vrs_by_name(ci, &c_in_names)?;
-    let c_u = [vrs_by_name(ci, &["u".into()])?[0]];
-    let c_ec = [vrs_by_name(ci, &["eventCount".into()])?[0]];
-    let p_u = [vrs_by_name(pi, &["u".into()])?[0]];
-    let p_out = vrs_by_name(pi, &c_in_names)?;
-    let mut plant = RawSlave::instantiate(pi, "plant")?;
-    let mut ctrl = RawSlave::instantiate(ci, "controller")?;
-    plant.setup_and_enter(0.0, None)?;
-    plant.exit_init()?;
-    let mut buf = vec![0.0; n + 1];
-    plant.get_real(&p_out, &mut buf)?;
-    ctrl.setup_and_enter(0.0, None)?;
-    ctrl.set_real(&c_in, &buf)?;
-    ctrl.exit_init()?;
-    Ok(Loop {
-        ctrl,
-        plant,
-        c_in,
-        c_u,
-        p_u,
-        p_out,
-        c_ec,
-        buf,
-    })
-}
-
-impl Loop {
-    #[inline]
-    fn step(&mut self, t: f64, h: f64, derivative: bool) -> Result<(), Error> {
-        let mut u0 = [0.0];
-        let mut u1 = [0.0];
-        self.ctrl.set_real(&self.c_in, &self.buf)?;
-        self.ctrl.get_real(&self.c_u, &mut u0)?;
-        self.ctrl.do_step(t, h)?;
-        self.ctrl.get_real(&self.c_u, &mut u1)?;
-        self.plant.set_real(&self.p_u, &u0)?;
-        if derivative {
-            self.plant
-                .set_input_derivatives(&self.p_u, &[1], &[(u1[0] - u0[0]) / h])?;
-        }
-        self.plant.do_step(t, h)?;
-        self.plant.get_real(&self.p_out, &mut self.buf)?;
-        Ok(())
-    }
-
-    /// The same step with the controller's and the plant's calls timed apart.
-    fn step_split(&mut self, t: f64, h: f64, derivative: bool) -> Result<(u64, u64), Error> {
-        let mut u0 = [0.0];
-        let mut u1 = [0.0];
-        let a = Instant::now();
-        self.ctrl.set_real(&self.c_in, &self.buf)?;
-        self.ctrl.get_real(&self.c_u, &mut u0)?;
-        self.ctrl.do_step(t, h)?;
-        self.ctrl.get_real(&self.c_u, &mut u1)?;
-        let b = Instant::now();
-        self.plant.set_real(&self.p_u, &u0)?;
-        if derivative {
-            self.plant
-                .set_input_derivatives(&self.p_u, &[1], &[(u1[0] - u0[0]) / h])?;
-        }
-        self.plant.do_step(t, h)?;
-        self.plant.get_real(&self.p_out, &mut self.buf)?;
-        let c = Instant::now();
-        Ok(((b - a).as_nanos() as u64, (c - b).as_nanos() as u64))
-    }
-
-    fn event_count(&mut self) -> i32 {
-        let mut v = [0i32];
-        // SAFETY: valid component, one value reference.
-        unsafe {
-            self.ctrl
-                .lib
-                .fmi2GetInteger(self.ctrl.c, self.c_ec.as_ptr(), 1, v.as_mut_ptr());
-        }
-        v[0]
-    }
-}
 
 fn main() {
     if let Err(e) = run() {
@@ -149,7 +55,7 @@ fn run() -> Result<(), Error> {
     let mut allocs = None;
     let counter = preloaded_malloc_counter();
     for r in 0..repeats {
-        let mut lp = setup(&ci, &pi, n)?;
+        let mut lp = ClosedLoop::new(&ci, &pi, n)?;
         // A short warm-up outside the timing is not possible without changing the run;
         // the whole 30 s run is timed (caches are warm after the first repeat).
         // Allocations of the first step (the plant computes its discretization for this h)
@@ -174,7 +80,7 @@ fn run() -> Result<(), Error> {
         events = lp.event_count();
     }
     // Instrumented pass: controller calls vs plant calls.
-    let mut lp = setup(&ci, &pi, n)?;
+    let mut lp = ClosedLoop::new(&ci, &pi, n)?;
     let (mut tc, mut tp) = (0u64, 0u64);
     let mut t = 0.0;
     for _ in 0..steps {
