@@ -159,8 +159,7 @@ fn solve_stage(
         let s = 1.0 + dtg * ode.beta;
         let m = big_r.abs();
         let b = s * ode.epsilon + dtg * ode.cb_rho - m;
-        // sqrt(b^2 + 4 s m eps), without overflowing for huge b.
-        let root_disc = b.hypot(2.0 * (s * m * ode.epsilon).sqrt());
+        let root_disc = root_of_sum_of_squares(b, 4.0 * s * m * ode.epsilon);
         let magnitude = if b < 0.0 {
             (root_disc - b) / (2.0 * s)
         } else {
@@ -185,6 +184,19 @@ fn solve_stage(
         }
     }
     None
+}
+
+/// sqrt(b^2 + c) for c >= 0 (within about an ulp): one square root wherever b^2 + c neither
+/// overflows nor loses precision to underflow, else `hypot`, which scales. (`hypot(b, sqrt(c))`
+/// everywhere would put two square roots and a division on the critical path of every stage.)
+#[inline]
+fn root_of_sum_of_squares(b: f64, c: f64) -> f64 {
+    let sum = b * b + c;
+    if sum > 1e-290 && sum < 1e300 {
+        sum.sqrt()
+    } else {
+        b.hypot(c.sqrt())
+    }
 }
 
 /// One SDIRK4 step from (tau, e) with step dt. Each stage's implicit equation is solved by
