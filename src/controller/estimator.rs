@@ -116,6 +116,8 @@ pub struct SdirkStep {
 /// SDIRK4 (Hairer & Wanner, Solving ODEs II, Table IV.6.5): 5 stages, gamma = 1/4, order 4,
 /// L-stable and stiffly accurate, with an embedded order-3 solution.
 const GAMMA: f64 = 0.25;
+/// 1 / gamma (a power of two: multiplying by it is exact).
+const INV_GAMMA: f64 = 4.0;
 const C: [f64; 5] = [0.25, 0.75, 11.0 / 20.0, 0.5, 1.0];
 const A: [[f64; 4]; 5] = [
     [0.0, 0.0, 0.0, 0.0],
@@ -159,7 +161,7 @@ fn solve_stage(
         let s = 1.0 + dtg * ode.beta;
         let m = big_r.abs();
         let b = s * ode.epsilon + dtg * ode.cb_rho - m;
-        let root_disc = root_of_sum_of_squares(b, 4.0 * s * m * ode.epsilon);
+        let root_disc = root_of_sum_of_squares(b, m * (4.0 * s * ode.epsilon));
         let magnitude = if b < 0.0 {
             (root_disc - b) / (2.0 * s)
         } else {
@@ -200,33 +202,36 @@ fn root_of_sum_of_squares(b: f64, c: f64) -> f64 {
 }
 
 /// One SDIRK4 step from (tau, e) with step dt. Each stage's implicit equation is solved by
-/// [`solve_stage`]; the stage derivatives are recovered from the stage equations, which stays
-/// accurate when dt phi' is huge. Returns `None` if a stage equation could not be solved.
+/// [`solve_stage`]. The stages are combined through their increments d_i = E_i - known_i =
+/// dt gamma f_i, taken from the stage equations, which stays accurate when dt phi' is huge:
+/// known_i = e + sum_j (A_ij / gamma) d_j and the error estimate sum_i ((b - bhat)_i / gamma) d_i,
+/// with 1 / gamma = 4 exact, so no division by dt gamma is on the critical path.
+/// Returns `None` if a stage equation could not be solved.
 pub fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) -> Option<SdirkStep> {
     let dtg = dt * GAMMA;
-    let mut f = [0.0f64; 5];
+    let mut d = [0.0f64; 5];
     let mut stage = e;
     let mut magnitude = e.abs();
     let (mut lowest, mut highest) = (e, e);
     for i in 0..5 {
         let mut known = e;
         for j in 0..i {
-            known += dt * A[i][j] * f[j];
+            known += INV_GAMMA * A[i][j] * d[j];
         }
         let r = ode.p + ode.q * (tau + C[i] * dt);
-        // Predictor: the previous stage's derivative carried over (one Newton step fewer).
-        let guess = if i == 0 { e } else { known + dtg * f[i - 1] };
+        // Predictor: the previous stage's increment carried over (one Newton step fewer).
+        let guess = if i == 0 { e } else { known + d[i - 1] };
         stage = solve_stage(ode, known, dtg, r, guess, stage_tol)?;
-        f[i] = (stage - known) / dtg;
+        d[i] = stage - known;
         magnitude = magnitude.max(known.abs()).max(stage.abs());
         lowest = lowest.min(stage);
         highest = highest.max(stage);
     }
-    let raw: f64 = dt
-        * f.iter()
-            .zip(B_MINUS_BHAT)
-            .map(|(fi, d)| fi * d)
-            .sum::<f64>();
+    let raw: f64 = d
+        .iter()
+        .zip(B_MINUS_BHAT)
+        .map(|(di, w)| INV_GAMMA * w * di)
+        .sum::<f64>();
     let err = raw.abs();
     Some(SdirkStep {
         e: stage,
