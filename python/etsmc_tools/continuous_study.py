@@ -38,7 +38,7 @@ ME_TOLS = (1e-6, 1e-8, 1e-10)
 TAUS = (1e-3, 1e-4)
 CS_H = (1e-3, 1e-4, 1e-5)
 ZENO_TAUS = (1e-3, 1e-4, 1e-5)
-REF_RTOL_ME, REF_RTOL = 1e-13, 1e-12
+REF_RTOL_ME, REF_RTOL = 1e-14, 1e-12
 EX = {"va": "V-A", "vb": "V-B"}
 
 
@@ -173,6 +173,9 @@ def run_all(parts: dict, cache: pathlib.Path, jobs: int = 1, log=print) -> dict:
                 skipped += 1                # hours through the fmpy master: needs the native runner
             elif k not in [t[0] for t in todo]:
                 todo.append((k, s))
+    # the tauMin = 1e-3 runs first (the tables' main rows), cheap co-simulations before fine ones
+    todo.sort(key=lambda ks: (ks[1].get("over", {}).get("tauMin") != 1e-3, ks[1]["kind"] == "cs",
+                              -ks[1].get("h", 1.0)))
     log(f"continuous study: {len(results)} cached runs, {len(todo)} to do"
         + (f", {skipped} fine-h co-simulations left out (build the native runner)" if skipped else ""))
 
@@ -332,13 +335,16 @@ def main(argv=None) -> int:
     ap.add_argument("--cache", default="out/continuous_cache", help="cache of finished runs")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--parts", default="tolerance,cs,reference,zeno")
+    ap.add_argument("--kinds", default="me,ref,cs", help="which runs: me (Model Exchange), ref, cs")
     ap.add_argument("--quick", action="store_true", help="2 s horizons (a smoke test of the study)")
     a = ap.parse_args(argv)
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     allp = specs(a.quick)
     wanted = a.parts.split(",")
-    results = run_all({p: (allp[p] if p in wanted else []) for p in allp}, pathlib.Path(a.cache), a.jobs)
+    kinds = a.kinds.split(",")
+    results = run_all({p: ([s for s in allp[p] if s["kind"] in kinds] if p in wanted else []) for p in allp},
+                      pathlib.Path(a.cache), a.jobs)
     # the report shows every part; runs not done (yet) are '-'
     report(allp, {**_cached(pathlib.Path(a.cache)), **results}, out)
     print(f"wrote {out / 'continuous_monitoring.md'}")
