@@ -91,6 +91,8 @@ def job(spec: dict) -> dict:
     else:
         r = _cs_events(ex, mode, T, spec["h"], over)
     s = _summary(r, kind, **{k: v for k, v in spec.items() if k != "kind"})
+    if kind == "cs":
+        s["engine"] = r["meta"]["engine"]
     return {"summary": s, "event_times": np.asarray(r["event_times"]).tolist()}
 
 
@@ -214,6 +216,20 @@ def _pct(a, b):
     return 100.0 * (a - b) / b if b else math.nan
 
 
+def _provenance(results: dict) -> str:
+    from fmpy import read_model_description
+    from .master import fmu_path
+    guids = []
+    for name in ("etsmc", "lti_plant"):
+        try:
+            guids.append(f"{name} {read_model_description(str(fmu_path(name))).guid}")
+        except Exception:
+            guids.append(f"{name} (not found)")
+    engines = sorted({r["summary"].get("engine", "fmpy") for r in results.values() if r["summary"]["kind"] == "cs"})
+    return (f"FMUs: {', '.join(guids)}. Co-Simulation runs through: {', '.join(engines) or '-'}. "
+            f"Runs done: {len(results)}.")
+
+
 def _cached(cache: pathlib.Path) -> dict:
     return {f.stem: json.loads(f.read_text()) for f in cache.glob("*.json")} if cache.is_dir() else {}
 
@@ -223,7 +239,7 @@ def report(parts: dict, results: dict, out: pathlib.Path) -> dict:
              "Output of `scripts/study-continuous` (`python -m etsmc_tools.continuous_study`). Both FMUs in",
              "Model Exchange, integrated together by CVODE (BDF) with root finding through",
              "`etsmc_tools.me_master`; events counted with the one at t0. V-A: 30 s, V-B: 50 s",
-             "(semantics section 8).", ""]
+             "(semantics section 8).", "", _provenance(results), ""]
     js: dict = {"tolerance": [], "cs": [], "reference": [], "zeno": []}
 
     # 1. tolerance

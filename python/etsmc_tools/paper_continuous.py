@@ -1,8 +1,8 @@
 """The main job's continuous-monitoring part (called by :mod:`etsmc_tools.paper`).
 
 * Table I's Model Exchange columns: both FMUs in Model Exchange through
-  :mod:`etsmc_tools.me_master` (CVODE, rtol 1e-10), tauMin = 1e-3, V-A and V-B; the periodic row
-  with samplePeriod = 1 ms (the Co-Simulation baseline's rate; Model Exchange needs a period > 0).
+  :mod:`etsmc_tools.me_master` (CVODE, rtol 1e-10), tauMin = 1e-3, V-A and V-B, the three
+  event-triggered rows (periodic sampling gives T / samplePeriod by construction).
 * fig15: event instants of Model Exchange and Co-Simulation (h = 1 ms) for V-B output sampling.
 * The theorem report's section on Theorem 3 under continuous monitoring: estimate sampling and
   the intermittent schedule in Model Exchange against tauMin = 1e-3, 1e-4, 1e-5, and the
@@ -18,15 +18,15 @@ import pathlib
 import numpy as np
 
 from . import continuous_study as cs
-from .examples import ALL_MODES, EXAMPLES
+from .examples import EVENT_MODES, EXAMPLES
 
 TABLE_RTOL = 1e-10
 ZENO_RTOL = 1e-8
 
 
 def parts() -> dict:
-    table = [{"kind": "me", "example": ex, "mode": m, "T": EXAMPLES[ex]["T"], "over": cs.me_over(m, 1e-3, period=1e-3),
-              "rtol": TABLE_RTOL} for ex in ("vb", "va") for m in ALL_MODES]
+    table = [{"kind": "me", "example": ex, "mode": m, "T": EXAMPLES[ex]["T"], "over": {"tauMin": 1e-3},
+              "rtol": TABLE_RTOL} for ex in ("vb", "va") for m in EVENT_MODES]
     zeno = []
     for ex in ("va", "vb"):
         T = EXAMPLES[ex]["T"]
@@ -65,9 +65,11 @@ def table_columns(results: dict) -> list[tuple[str, dict]]:
     return cols
 
 
-TABLE_NOTE = ["'Model Exchange' = both FMUs in Model Exchange, integrated together by CVODE with root",
+TABLE_NOTE = ["", "'Model Exchange' = both FMUs in Model Exchange, integrated together by CVODE with root",
               "finding (etsmc_tools.me_master, rtol 1e-10): the paper's continuous monitoring, events at",
-              "the instant the rule holds; tauMin = 1 ms; periodic with samplePeriod = 1 ms."]
+              "the instant the rule holds; tauMin = 1 ms.  Periodic sampling in Model Exchange fires every",
+              "samplePeriod (> 0 required), T / samplePeriod events by construction, so it is not run here",
+              "(docs/results/continuous_monitoring.md checks it at 10 ms)."]
 
 
 def figure(results: dict, cs_run: dict, out: pathlib.Path) -> str:
@@ -77,7 +79,7 @@ def figure(results: dict, cs_run: dict, out: pathlib.Path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     me = cs._get(results, kind="me", example="vb", mode="outputSampling", T=EXAMPLES["vb"]["T"],
-                 over=cs.me_over("outputSampling", 1e-3, period=1e-3), rtol=TABLE_RTOL)
+                 over={"tauMin": 1e-3}, rtol=TABLE_RTOL)
     a = np.asarray(me["event_times"])
     b = np.asarray(cs_run["event_times"])
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), dpi=120)
