@@ -244,8 +244,11 @@ def report(parts: dict, results: dict, out: pathlib.Path) -> dict:
 
     # 1. tolerance
     lines += ["## 1. Event counts against the solver tolerance", "",
-              "| example | mode | tauMin | " + " | ".join(f"rtol {t:g}" for t in ME_TOLS) + " | spread |",
-              "|---|---|---|" + "---|" * len(ME_TOLS) + "---|"]
+              f"atol = rtol x the FMUs' state nominals (the master's default); the last column is the run of "
+              f"section 3 (rtol {REF_RTOL_ME:g}, atol 1e-16), where there is one. 'spread' = (max - min) / last "
+              "over the three tolerances.", "",
+              "| example | mode | tauMin | " + " | ".join(f"rtol {t:g}" for t in ME_TOLS) + f" | rtol {REF_RTOL_ME:g} | spread |",
+              "|---|---|---|" + "---|" * len(ME_TOLS) + "---|---|"]
     seen = set()
     for s in parts["tolerance"]:
         key = (s["example"], s["mode"], s["over"]["tauMin"])
@@ -256,8 +259,10 @@ def report(parts: dict, results: dict, out: pathlib.Path) -> dict:
         have = [c for c in cnt if c is not None]
         spread = f"{100.0 * (max(have) - min(have)) / have[-1]:.2f} %" if len(have) > 1 else "-"
         lbl = s["mode"] + (" (samplePeriod 10 ms)" if s["mode"] == "periodic" else "")
+        tight = _events(results, kind="me", example=s["example"], mode=s["mode"], T=s["T"], over=s["over"],
+                        rtol=REF_RTOL_ME, atol=1e-16)
         lines.append(f"| {EX[s['example']]} | {lbl} | {s['over']['tauMin']:g} | "
-                     + " | ".join(_c(c) for c in cnt) + f" | {spread} |")
+                     + " | ".join(_c(c) for c in cnt) + f" | {_c(tight)} | {spread} |")
         js["tolerance"].append({"example": s["example"], "mode": s["mode"], "tauMin": s["over"]["tauMin"],
                                 "counts": dict(zip([f"{t:g}" for t in ME_TOLS], cnt))})
 
