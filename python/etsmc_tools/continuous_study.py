@@ -39,6 +39,7 @@ TAUS = (1e-3, 1e-4)
 CS_H = (1e-3, 1e-4, 1e-5)
 ZENO_TAUS = (1e-3, 1e-4, 1e-5)
 REF_RTOL_ME, REF_RTOL = 1e-14, 1e-12
+ZENO_RTOL = 1e-10          # V-B needs rtol <= 1e-10 (section 1)
 EX = {"va": "V-A", "vb": "V-B"}
 
 
@@ -147,7 +148,7 @@ def specs(quick: bool = False) -> dict[str, list[dict]]:
         for mode in ("estimateSampling", "intermittent"):
             for tau in ZENO_TAUS:
                 out["zeno"].append({"kind": "me", "example": ex, "mode": mode, "T": T,
-                                    "over": {"tauMin": tau}, "rtol": 1e-8})
+                                    "over": {"tauMin": tau}, "rtol": ZENO_RTOL})
             for h in CS_H:
                 out["zeno"].append({"kind": "cs", "example": ex, "mode": mode, "T": T,
                                     "over": {"tauMin": 0.0}, "h": h})
@@ -317,7 +318,7 @@ def report(parts: dict, results: dict, out: pathlib.Path) -> dict:
 
     # 4. zeno
     lines += ["", "## 4. Theorem 3 under continuous monitoring: counts against tauMin and h", "",
-              "Model Exchange (rtol 1e-8) against tauMin, and Co-Simulation with tauMin = 0 (the old default; "
+              f"Model Exchange (rtol {ZENO_RTOL:g}) against tauMin, and Co-Simulation with tauMin = 0 (the old default; "
               "the SPEC 4 master with x', y' to the controller) against h. 'dwell end' = events that fired the "
               "moment the dwell ended (T_k = tauMin), 'g|e_k| > gamma' = events after which the estimate-sampling "
               "rule holds at once.", "",

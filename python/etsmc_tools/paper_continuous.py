@@ -21,7 +21,7 @@ from . import continuous_study as cs
 from .examples import EVENT_MODES, EXAMPLES
 
 TABLE_RTOL = 1e-10
-ZENO_RTOL = 1e-8
+ZENO_RTOL = cs.ZENO_RTOL
 
 
 def parts() -> dict:
