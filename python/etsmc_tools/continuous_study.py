@@ -235,12 +235,12 @@ def _cached(cache: pathlib.Path) -> dict:
     return {f.stem: json.loads(f.read_text()) for f in cache.glob("*.json")} if cache.is_dir() else {}
 
 
-def report(parts: dict, results: dict, out: pathlib.Path) -> dict:
+def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dict:
     lines = ["# Continuous monitoring: the closed loop in Model Exchange", "",
              "Output of `scripts/study-continuous` (`python -m etsmc_tools.continuous_study`). Both FMUs in",
              "Model Exchange, integrated together by CVODE (BDF) with root finding through",
              "`etsmc_tools.me_master`; events counted with the one at t0. V-A: 30 s, V-B: 50 s",
-             "(semantics section 8).", "", _provenance(results), ""]
+             "(semantics section 8).", "", _provenance(results) + (" " + note if note else ""), ""]
     js: dict = {"tolerance": [], "cs": [], "reference": [], "zeno": []}
 
     # 1. tolerance
@@ -359,16 +359,18 @@ def main(argv=None) -> int:
     ap.add_argument("--parts", default="tolerance,cs,reference,zeno")
     ap.add_argument("--kinds", default="me,ref,cs", help="which runs: me (Model Exchange), ref, cs")
     ap.add_argument("--quick", action="store_true", help="2 s horizons (a smoke test of the study)")
+    ap.add_argument("--note", default="", help="a sentence for the report's header (provenance)")
+    ap.add_argument("--report-only", action="store_true", help="rebuild the report from the cache, run nothing")
     a = ap.parse_args(argv)
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     allp = specs(a.quick)
     wanted = a.parts.split(",")
-    kinds = a.kinds.split(",")
+    kinds = [] if a.report_only else a.kinds.split(",")
     results = run_all({p: ([s for s in allp[p] if s["kind"] in kinds] if p in wanted else []) for p in allp},
                       pathlib.Path(a.cache), a.jobs)
     # the report shows every part; runs not done (yet) are '-'
-    report(allp, {**_cached(pathlib.Path(a.cache)), **results}, out)
+    report(allp, {**_cached(pathlib.Path(a.cache)), **results}, out, a.note)
     print(f"wrote {out / 'continuous_monitoring.md'}")
     return 0
 
