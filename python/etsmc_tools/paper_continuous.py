@@ -147,7 +147,9 @@ def theorem_section(results: dict) -> list[str]:
               "  tauMin shrinks, and in Co-Simulation with tauMin = 0 as h shrinks (bursts one step apart).",
               "  The proof of Theorem 3 assumes e(t_k) = 0 after an event, which the estimator does not give.",
               "* intermittent: the interval theta |yhat_k| / c_k goes to 0 as yhat_k crosses 0, so the",
-              "  schedule accumulates there and only tauMin (or h) stops it.",
+              "  schedule accumulates there and only tauMin (or h) stops it (V-B). In V-A yhat_k stays away",
+              "  from 0 at the events (T_k >= 4.7 ms, the same count at every tauMin); its Co-Simulation",
+              "  counts converge slowly only because every event waits for the next grid point.",
               "* output sampling: f(t_k+) = -gamma, so no dwell is needed (its counts converge, section 1",
               "  of docs/results/continuous_monitoring.md)."]
     return lines
