@@ -136,6 +136,10 @@ def main(argv=None) -> int:
             except Exception as exc:   # e.g. an FMU that does not load on a worker's platform
                 raise WorkerSetupError(client.scheduler.address, exc) from exc
             nworkers = len(client.scheduler_info(n_workers=-1)["workers"])
+            if engine == "native":   # a worker where etsmc_cosim does not import uses fmpy
+                for address, note in sorted(client.run(shipping.engine_note).items()):
+                    if note:
+                        print(f"sweep: worker {address}: {note}", file=sys.stderr)
             t_cluster = time.perf_counter() - t_start
             print(f"cluster: {client.scheduler.address}, {nworkers} workers "
                   f"(ready in {t_cluster:.1f} s)", flush=True)

@@ -8,10 +8,13 @@ FMU files at the client's paths.  The scheduler has neither, and it unpickles ev
 * :class:`ShipCodePlugin` on the scheduler: the two packages as one zip of their ``.py``
   files, put first on the scheduler's ``sys.path`` (zipimport);
 * :class:`ShipPlugin` on every worker, also one that joins later or is restarted by its
-  nanny: the same zip, and the FMUs as they are.  It writes them into the worker's local
-  directory, content-addressed, puts the zip first on ``sys.path``, tells
-  :mod:`etsmc_sweep.shipped` where the FMUs are (tasks name them by SHA-256, never by a path
-  of the client's machine) and has :mod:`etsmc_sweep.runner` load and instantiate them once.
+  nanny: the same zip, the FMUs as they are, and the native runner's one-file module
+  ``etsmc_cosim`` when the client has it.  It writes them into the worker's local
+  directory, content-addressed, puts the zip and the module's directory first on
+  ``sys.path``, tells :mod:`etsmc_sweep.shipped` where the FMUs are (tasks name them by
+  SHA-256, never by a path of the client's machine) and has :mod:`etsmc_sweep.runner` load
+  them once.  Where the module does not import (another platform or CPython), the worker
+  runs its points on the fmpy master, with the same results; :func:`engine_note` says so.
 
 A worker drops any ``etsmc_*`` modules of another version it imported for an earlier sweep
 (freeing their FMU instances), so that a long-lived cluster runs the code of the sweep that
@@ -132,14 +135,25 @@ class ShipPlugin(WorkerPlugin):
 
     name = PLUGIN_NAME
 
-    def __init__(self, code: bytes, fmus: dict[str, tuple[str, bytes]]):
+    def __init__(self, code: bytes, fmus: dict[str, tuple[str, bytes]],
+                 native: tuple[str, bytes] | None = None):
         self.code = code
         self.code_sha = sha256(code)[:16]
         # role ('ctrl', 'plant') -> (file name, bytes, sha256)
         self.fmus = {role: (name, data, sha256(data)) for role, (name, data) in fmus.items()}
+        # the native runner's module file (name, bytes, sha256), if the client has one
+        self.native = None if native is None else (native[0], native[1], sha256(native[1]))
 
     def setup(self, worker=None):
         root = _install_code(_local_directory(worker), self.code, self.code_sha)
+        if self.native is not None:
+            # before etsmc_tools.native is imported: it imports etsmc_cosim once
+            name, data, digest = self.native
+            module = root / "native" / digest[:16] / name
+            _write_once(module, data)
+            if str(module.parent) not in sys.path:
+                sys.path.insert(0, str(module.parent))
+                importlib.invalidate_caches()
         files = {}
         for role, (name, data, digest) in self.fmus.items():
             path = root / digest[:16] / name
@@ -162,8 +176,12 @@ def plugins_for(ctrl_path, plant_path) -> tuple[ShipCodePlugin, ShipPlugin, dict
     cloudpickle.register_pickle_by_value(sys.modules[__name__])
     code = code_zip()
     ctrl_path, plant_path = pathlib.Path(ctrl_path), pathlib.Path(plant_path)
+    from etsmc_tools import native
+
+    module = pathlib.Path(native.MODULE_PATH) if native.MODULE_PATH else None
     worker = ShipPlugin(code, {"ctrl": (ctrl_path.name, ctrl_path.read_bytes()),
-                               "plant": (plant_path.name, plant_path.read_bytes())})
+                               "plant": (plant_path.name, plant_path.read_bytes())},
+                        native=(module.name, module.read_bytes()) if module else None)
     settings = {"ctrl_sha": worker.fmus["ctrl"][2], "plant_sha": worker.fmus["plant"][2]}
     return ShipCodePlugin(code), worker, settings
 
@@ -172,3 +190,10 @@ def run_task(point: dict, settings: dict) -> dict:
     from etsmc_sweep import shipped
 
     return shipped.run_point(point, settings)
+
+
+def engine_note() -> str:
+    """On a worker: why it runs points on the fmpy master ('' when the native runner imports)."""
+    from etsmc_sweep import runner
+
+    return runner.ENGINE_NOTE

@@ -1,8 +1,8 @@
 """``scripts/sweep --scheduler`` against a real cluster, started the way a new user would.
 
 A ``dask scheduler`` and two ``dask worker`` processes of the project's venv, started from
-another directory without PYTHONPATH (so nothing of this repository is importable there),
-on loopback only.  The scheduler takes a free port (``--port 0``, its address from the
+another directory without PYTHONPATH (so nothing of this repository is importable there,
+neither the code nor the native runner's module), on loopback only.  The scheduler takes a free port (``--port 0``, its address from the
 scheduler file) so that parallel runs of the test command do not meet on 8786.  Every
 process the test starts is stopped at the end, also on failure: each runs in its own
 session, and the whole process group (nanny, worker, their helpers) gets SIGTERM, then
@@ -24,6 +24,9 @@ import time
 import distributed
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "python"))
+from etsmc_tools import native  # noqa: E402
+
 DASK = pathlib.Path(sys.executable).parent / "dask"
 STUDY = ROOT / "studies" / "small_random.toml"
 RUN_COLUMNS_THAT_DIFFER = {"wall", "cpu", "worker"}   # timings and who ran the point
@@ -65,6 +68,7 @@ def _results(out):
 
 
 def test_sweep_on_a_scheduler_and_two_workers_without_the_package(tmp_path, etsmc_fmu, plant_fmu):
+    assert native.available(), f"the native runner is not built: {native.IMPORT_ERROR}"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
@@ -88,12 +92,17 @@ def test_sweep_on_a_scheduler_and_two_workers_without_the_package(tmp_path, etsm
             with distributed.Client(address, timeout=30) as client:
                 client.wait_for_workers(2, timeout=30)
                 # the premise: nothing of this repository is importable on the workers
-                assert set(client.run(importlib.util.find_spec, "etsmc_sweep").values()) == {None}
+                for module in ("etsmc_sweep", "etsmc_cosim"):
+                    assert set(client.run(importlib.util.find_spec, module).values()) == {None}
 
-            remote = _sweep(["--scheduler", address, "--out", str(tmp_path / "remote"),
-                             "--dist", str(etsmc_fmu.parent)], env)
-            assert remote.returncode == 0, remote.stderr
-            assert "2 workers" in remote.stdout
+                remote = _sweep(["--scheduler", address, "--out", str(tmp_path / "remote"),
+                                 "--dist", str(etsmc_fmu.parent)], env)
+                assert remote.returncode == 0, remote.stderr
+                assert "2 workers" in remote.stdout and "engine native" in remote.stdout
+                # the shipped native runner ran every point: no worker fell back to fmpy
+                assert "native runner unavailable" not in remote.stderr, remote.stderr
+                fallbacks = client.run(eval, "__import__('etsmc_sweep.runner').runner.STATS")
+                assert [s["fallbacks"] for s in fallbacks.values()] == [0, 0], fallbacks
         finally:
             _stop(procs[1:] + procs[:1])
     local = _sweep(["--workers", "2", "--out", str(tmp_path / "local"),
