@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="etsmc" guid="{e2dc2742-863c-496a-3ff4-235608ee0c05}" description="Event-triggered sliding mode controller (Kong &amp; Wang) with an output estimator and four triggering rules" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="etsmc" guid="{76c0062f-ce4d-d581-ac87-ef1e49372df6}" description="Event-triggered sliding mode controller (Kong &amp; Wang) with an output estimator and four triggering rules" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="1">
+  <ModelExchange modelIdentifier="etsmc" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="etsmc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -66,7 +67,7 @@
       <Real unit="s" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="tauMin" valueReference="17" description="minimum inter-event time, every mode" causality="parameter" variability="tunable" initial="exact">
-      <Real unit="s" start="0"/>
+      <Real unit="s" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="uStart" valueReference="18" description="u(t0) unless startOnSurface" causality="parameter" variability="fixed" initial="exact">
       <Real start="0"/>
@@ -128,6 +129,12 @@
     <ScalarVariable name="sBand" valueReference="37" description="Theorem 2 band gamma / ||A||" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
+    <ScalarVariable name="der(yhat)" valueReference="38" description="yhat&apos; = CA x + CB (u + nu) + beta e, eq. (7)" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="29"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(u)" valueReference="39" description="u&apos; = omega / CB, eq. (13)" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="25"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -143,6 +150,10 @@
       <Unknown index="34" dependencies=""/>
       <Unknown index="35" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="25"/>
       <Unknown index="26"/>
@@ -158,6 +169,8 @@
       <Unknown index="36"/>
       <Unknown index="37"/>
       <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

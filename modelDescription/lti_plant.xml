@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="lti_plant" guid="{afb269a7-14fa-91c7-313f-32571a5abb96}" description="LTI plant x&apos; = A x + B (u + d), y = C x with a sinusoidal matched disturbance, integrated exactly for held or ramp inputs" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="lti_plant" guid="{e38806bb-b1ea-6512-8d75-d354cd96ab99}" description="LTI plant x&apos; = A x + B (u + d), y = C x with a sinusoidal matched disturbance, integrated exactly for held or ramp inputs" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="lti_plant" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="lti_plant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/s">
@@ -74,6 +75,12 @@
     <ScalarVariable name="d" valueReference="19" description="disturbance actually applied" causality="output" variability="continuous" initial="calculated">
       <Real/>
     </ScalarVariable>
+    <ScalarVariable name="der(x[1])" valueReference="20" description="x&apos; = A x + B (u + d)" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="17"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(x[2])" valueReference="21" description="x&apos; = A x + B (u + d)" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="18"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -82,11 +89,17 @@
       <Unknown index="19" dependencies=""/>
       <Unknown index="20" dependencies="16"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="17"/>
       <Unknown index="18"/>
       <Unknown index="19"/>
       <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

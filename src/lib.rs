@@ -4,5 +4,6 @@
 #![forbid(unsafe_code)]
 
 pub mod controller;
+#[cfg(feature = "fmi")]
 pub mod fmu;
 pub mod plant;

@@ -60,7 +60,7 @@ fn defaults_match_the_spec() {
         (20.0, 50.0, 0.1, 50.0, 0.5, 1.0, 0.5)
     );
     assert_eq!(p.trigger, TriggerMode::EstimateSampling);
-    assert_eq!((p.sample_period, p.tau_min, p.u_start), (0.0, 0.0, 0.0));
+    assert_eq!((p.sample_period, p.tau_min, p.u_start), (0.0, 1e-3, 0.0));
     assert!(!p.start_on_surface);
     assert_eq!(p.estimator_tolerance, 1e-10);
     assert_eq!(p, Parameters::default());

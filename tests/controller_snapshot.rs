@@ -4,7 +4,7 @@ mod controller_common;
 
 use controller_common::ExactPlant;
 use etsmc::controller::{Controller, Inputs, Outputs, Parameters, TriggerMode};
-use fmi2_export::codec::{Reader, Writer};
+use state_codec::{Reader, Writer};
 
 fn bits(o: &Outputs) -> Vec<u64> {
     vec![

@@ -16,9 +16,11 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + b.abs())
 }
 
+/// The rule of `trigger` alone, without the default dwell tauMin = 1e-3 s (tested apart).
 fn mode(trigger: TriggerMode) -> Parameters {
     Parameters {
         trigger,
+        tau_min: 0.0,
         ..Parameters::section_va(2)
     }
 }

@@ -2,8 +2,8 @@
 //! the serialized state.
 
 use etsmc::plant::{Plant, PlantParameters};
-use fmi2_export::codec::{Reader, Writer};
 use nalgebra::{DMatrix, DVector};
+use state_codec::{Reader, Writer};
 
 fn bits(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| v.to_bits()).collect()

@@ -1,5 +1,10 @@
 //! `fmu-bench PATH.fmu [--workload held|sine|steps|paper] [--plant PLANT.fmu] [--steps N]
-//! [--repeats R] [--h H] [--warmup W] [--breakdown] [--quiet]`
+//! [--repeats R] [--h H] [--warmup W] [--breakdown] [--quiet] [--model-exchange]`
+//!
+//! `--model-exchange` times the Model Exchange evaluation cycle instead (what a solver
+//! calls per right-hand side): `fmi2SetTime(t); fmi2SetReal(every Real input);
+//! fmi2SetContinuousStates(x); fmi2GetDerivatives; fmi2GetEventIndicators`, in
+//! continuous-time mode after the initial event iteration.
 //!
 //! A native benchmark master for any FMI 2.0 Co-Simulation FMU. Reads the
 //! modelDescription and instantiates through the `fmi` crate, writes every settable Real
@@ -184,6 +189,7 @@ struct Options {
     warmup: Option<usize>,
     breakdown: bool,
     quiet: bool,
+    model_exchange: bool,
 }
 
 fn parse() -> Result<Options, Error> {
@@ -197,6 +203,7 @@ fn parse() -> Result<Options, Error> {
         warmup: None,
         breakdown: false,
         quiet: false,
+        model_exchange: false,
     };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -210,9 +217,10 @@ fn parse() -> Result<Options, Error> {
             "--warmup" => o.warmup = Some(val()?.parse()?),
             "--breakdown" => o.breakdown = true,
             "--quiet" => o.quiet = true,
+            "--model-exchange" => o.model_exchange = true,
             "-h" | "--help" => {
                 println!(
-                    "usage: fmu-bench PATH.fmu [--workload held|sine|steps|paper] [--plant PLANT.fmu] [--steps N] [--repeats R] [--h H] [--warmup W] [--breakdown] [--quiet]"
+                    "usage: fmu-bench PATH.fmu [--workload held|sine|steps|paper] [--plant PLANT.fmu] [--steps N] [--repeats R] [--h H] [--warmup W] [--breakdown] [--quiet] [--model-exchange]"
                 );
                 std::process::exit(0);
             }
@@ -254,6 +262,9 @@ fn main() {
 
 fn run() -> Result<(), Error> {
     let o = parse()?;
+    if o.model_exchange {
+        return run_model_exchange(&o);
+    }
     let imp = import(&o.path)?;
     let md = fmi::traits::FmiImport::model_description(&imp);
     let id = cs_identifier(&imp)?;
@@ -418,6 +429,125 @@ fn run() -> Result<(), Error> {
             fmt_ns(e),
             fmt_ns(f)
         );
+    }
+    Ok(())
+}
+
+/// The Model Exchange evaluation cycle (see the module documentation).
+fn run_model_exchange(o: &Options) -> Result<(), Error> {
+    use fmi::fmi2::instance::ModelExchange;
+    let imp = import(&o.path)?;
+    let md = fmi::traits::FmiImport::model_description(&imp);
+    let id = md
+        .model_exchange
+        .as_ref()
+        .map(|m| m.model_identifier.clone())
+        .ok_or("the FMU has no <ModelExchange>")?;
+    let nx = md.model_structure.derivatives.unknowns.len();
+    let nz = md.number_of_event_indicators.unwrap_or(0) as usize;
+    let h = o.h.or_else(|| default_step(&imp)).unwrap_or(1e-3);
+    let inputs = real_vars(&imp, Causality::Input);
+    let in_vr: Vec<u32> = inputs.iter().map(|v| v.vr).collect();
+    let in_val: Vec<f64> = inputs.iter().map(|v| v.start.unwrap_or(0.0)).collect();
+    let warmup = o.warmup.unwrap_or((o.steps / 10).max(1));
+
+    let mut inst = imp.instantiate_me("fmu-bench", false, false)?;
+    FmiInstance::enter_initialization_mode(&mut inst, None, 0.0, None)
+        .map_err(|e| format!("enter initialization mode: {e:?}"))?;
+    if !in_vr.is_empty() {
+        Common::set_real(&mut inst, &in_vr, &in_val)
+            .map_err(|e| format!("setting inputs: {e:?}"))?;
+    }
+    FmiInstance::exit_initialization_mode(&mut inst)
+        .map_err(|e| format!("exit initialization mode: {e:?}"))?;
+    let mut flags = fmi::EventFlags::default();
+    ModelExchange::new_discrete_states(&mut inst, &mut flags)
+        .map_err(|e| format!("fmi2NewDiscreteStates: {e:?}"))?;
+    ModelExchange::enter_continuous_time_mode(&mut inst)
+        .map_err(|e| format!("fmi2EnterContinuousTimeMode: {e:?}"))?;
+    let mut x = vec![0.0; nx];
+    ModelExchange::get_continuous_states(&mut inst, &mut x)
+        .map_err(|e| format!("fmi2GetContinuousStates: {e:?}"))?;
+    let mut dx = vec![0.0; nx];
+    let mut z = vec![0.0; nz];
+
+    // Time moves by 1e-7 h per cycle: a few 1e-4 s in all, inside the default dwell of the
+    // first event, so that no event is due.
+    let dt = h * 1e-7;
+    let mut t = 0.0;
+    macro_rules! cycle {
+        () => {{
+            ModelExchange::set_time(&mut inst, t).map_err(|e| format!("fmi2SetTime: {e:?}"))?;
+            if !in_vr.is_empty() {
+                Common::set_real(&mut inst, &in_vr, black_box(&in_val))
+                    .map_err(|e| format!("fmi2SetReal at t = {t}: {e:?}"))?;
+            }
+            ModelExchange::set_continuous_states(&mut inst, black_box(&x))
+                .map_err(|e| format!("fmi2SetContinuousStates: {e:?}"))?;
+            ModelExchange::get_derivatives(&mut inst, &mut dx)
+                .map_err(|e| format!("fmi2GetDerivatives: {e:?}"))?;
+            ModelExchange::get_event_indicators(&mut inst, &mut z)
+                .map_err(|e| format!("fmi2GetEventIndicators: {e:?}"))?;
+            black_box((&dx, &z));
+            t += dt;
+        }};
+    }
+    for _ in 0..warmup {
+        cycle!();
+    }
+    let counter = preloaded_malloc_counter();
+    black_box(Instant::now());
+    if let Some(c) = counter {
+        black_box(c());
+    }
+    let mut per_cycle = Vec::with_capacity(o.repeats);
+    let allocs_before = counter.map(|c| c());
+    for _ in 0..o.repeats {
+        let start = Instant::now();
+        for _ in 0..o.steps {
+            cycle!();
+        }
+        per_cycle.push(start.elapsed().as_nanos() as f64 / o.steps as f64);
+    }
+    let allocs = counter.map(|c| c() - allocs_before.unwrap_or(0));
+    let timed_cycles = (o.steps * o.repeats) as f64;
+    let (mn, med, mx) = min_med_max(&per_cycle);
+    if o.quiet {
+        println!(
+            "{id} me_cycle_ns min {} median {} max {}",
+            fmt_ns(mn),
+            fmt_ns(med),
+            fmt_ns(mx)
+        );
+    } else {
+        println!(
+            "FMU            {} ({id}, {}), Model Exchange",
+            o.path, md.model_name
+        );
+        println!(
+            "eval cycle     fmi2SetTime, set {} Real inputs, set {nx} states, get {nx} derivatives, get {nz} event indicators",
+            in_vr.len()
+        );
+        println!(
+            "runs           {} x {} cycles after {warmup} warm-up cycles",
+            o.repeats, o.steps
+        );
+        println!(
+            "ns per cycle   min {}  median {}  max {}",
+            fmt_ns(mn),
+            fmt_ns(med),
+            fmt_ns(mx)
+        );
+    }
+    match allocs {
+        Some(a) => println!(
+            "allocations    {a} in {timed_cycles} timed cycles = {:.4} per cycle (LD_PRELOAD malloc counter)",
+            a as f64 / timed_cycles
+        ),
+        None if !o.quiet => {
+            println!("allocations    not counted (run with LD_PRELOAD=.../libmalloc_count.so)")
+        }
+        None => {}
     }
     Ok(())
 }

@@ -28,6 +28,9 @@ use fmi_sys::fmi2::*;
 use crate::instance::{Instance, Snapshot, Status};
 use crate::logger::{Severity, Sink, to_c_string};
 use crate::model::Model;
+use crate::model_exchange::{EventInfo, ModelExchange};
+use crate::state_machine::Call;
+use crate::state_machine_me::Interface;
 use crate::variables::ModelDescription;
 
 /// Live addresses this library handed out, each with the model type behind it (so that a
@@ -270,12 +273,20 @@ pub unsafe fn instantiate<M: Model>(
         let Some(name) = name.filter(|n| !n.is_empty()) else {
             return refuse("fmi2Instantiate: instanceName is null or empty".into());
         };
-        if fmu_type != fmi2Type_fmi2CoSimulation {
-            return refuse(format!(
-                "fmi2Instantiate: {name}: fmuType {fmu_type} is not fmi2CoSimulation: {} is a Co-Simulation FMU only",
-                description.model_identifier
-            ));
-        }
+        let interface = match fmu_type {
+            t if t == fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+            t if t == fmi2Type_fmi2ModelExchange && description.model_exchange => {
+                Interface::ModelExchange
+            }
+            _ => {
+                return refuse(format!(
+                    "fmi2Instantiate: {name}: fmuType {fmu_type} is neither fmi2ModelExchange ({}) nor fmi2CoSimulation ({}) as {} offers them",
+                    fmi2Type_fmi2ModelExchange,
+                    fmi2Type_fmi2CoSimulation,
+                    description.model_identifier
+                ));
+            }
+        };
         // SAFETY: NUL-terminated string or null.
         let guid = unsafe { c_str(guid) };
         if guid != Some(description.guid.as_str()) {
@@ -285,7 +296,8 @@ pub unsafe fn instantiate<M: Model>(
                 description.guid
             ));
         }
-        let instance = Instance::<M>::new(description, Box::new(sink), logging_on != 0);
+        let instance =
+            Instance::<M>::with_interface(description, interface, Box::new(sink), logging_on != 0);
         register(&LIVE_INSTANCES, instance) as fmi2Component
     }));
     result.unwrap_or(std::ptr::null_mut())
@@ -348,12 +360,8 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Statu
     }
 }
 
-pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, "fmi2ExitInitializationMode", |i| {
-            i.exit_initialization_mode()
-        })
-    }
+pub unsafe fn exit_initialization_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
+    unsafe { with_instance::<M>(c, "fmi2ExitInitializationMode", |i| i.exit_initialization()) }
 }
 
 pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
@@ -754,5 +762,199 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                 Err(s) => s,
             }
         })
+    }
+}
+
+// ---- Model Exchange (semantics section 10) ----
+
+pub unsafe fn enter_event_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
+    unsafe { with_instance::<M>(c, "fmi2EnterEventMode", |i| i.enter_event_mode()) }
+}
+
+pub unsafe fn new_discrete_states<M: ModelExchange>(
+    c: fmi2Component,
+    event_info: *mut fmi2EventInfo,
+) -> fmi2Status {
+    const F: &str = "fmi2NewDiscreteStates";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            if let Err(s) = inst.enter(Call::NewDiscreteStates, F) {
+                return s;
+            }
+            if event_info.is_null() {
+                return null_argument(inst, F, "fmi2EventInfo");
+            }
+            match inst.new_discrete_states() {
+                Ok(info) => {
+                    *event_info = to_fmi_event_info(&info);
+                    Status::Ok
+                }
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+fn to_fmi_bool(b: bool) -> fmi2Boolean {
+    fmi2Boolean::from(b)
+}
+
+fn to_fmi_event_info(info: &EventInfo) -> fmi2EventInfo {
+    fmi2EventInfo {
+        newDiscreteStatesNeeded: to_fmi_bool(info.new_discrete_states_needed),
+        terminateSimulation: to_fmi_bool(info.terminate_simulation),
+        nominalsOfContinuousStatesChanged: to_fmi_bool(info.nominals_of_continuous_states_changed),
+        valuesOfContinuousStatesChanged: to_fmi_bool(info.values_of_continuous_states_changed),
+        nextEventTimeDefined: to_fmi_bool(info.next_event_time.is_some()),
+        nextEventTime: info.next_event_time.unwrap_or(0.0),
+    }
+}
+
+pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, "fmi2EnterContinuousTimeMode", |i| {
+            i.enter_continuous_time_mode()
+        })
+    }
+}
+
+pub unsafe fn completed_integrator_step<M: ModelExchange>(
+    c: fmi2Component,
+    _no_set_fmu_state_prior: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate_simulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2CompletedIntegratorStep";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            if let Err(s) = inst.enter(Call::CompletedIntegratorStep, F) {
+                return s;
+            }
+            if enter_event_mode.is_null() || terminate_simulation.is_null() {
+                return null_argument(inst, F, "enterEventMode or terminateSimulation");
+            }
+            match inst.completed_integrator_step() {
+                Ok((event, terminate)) => {
+                    *enter_event_mode = to_fmi_bool(event);
+                    *terminate_simulation = to_fmi_bool(terminate);
+                    Status::Ok
+                }
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+pub unsafe fn set_time<M: ModelExchange>(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    unsafe { with_instance::<M>(c, "fmi2SetTime", |i| i.set_time(time)) }
+}
+
+pub unsafe fn set_continuous_states<M: ModelExchange>(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    const F: &str = "fmi2SetContinuousStates";
+    unsafe {
+        with_instance::<M>(c, F, |inst| {
+            if let Err(s) = inst.enter(Call::SetContinuousStates, F) {
+                return s;
+            }
+            match slice(x, nx) {
+                Some(states) => inst.set_continuous_states(states),
+                None => null_argument(inst, F, "x"),
+            }
+        })
+    }
+}
+
+/// Shared shape of the getters of state- or indicator-sized arrays: the instance writes
+/// straight into the C array.
+unsafe fn get_array<M: ModelExchange>(
+    c: fmi2Component,
+    function: &'static str,
+    call: Call,
+    out: *mut fmi2Real,
+    n: usize,
+    read: impl FnOnce(&mut Instance<M>, &mut [f64]) -> Status,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, function, |inst| {
+            if let Err(s) = inst.enter(call, function) {
+                return s;
+            }
+            match slice_mut(out, n) {
+                Some(values) => read(inst, values),
+                None => null_argument(inst, function, "the array"),
+            }
+        })
+    }
+}
+
+pub unsafe fn get_continuous_states<M: ModelExchange>(
+    c: fmi2Component,
+    x: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    unsafe {
+        get_array::<M>(
+            c,
+            "fmi2GetContinuousStates",
+            Call::GetContinuousStates,
+            x,
+            nx,
+            |i, v| i.get_continuous_states(v),
+        )
+    }
+}
+
+pub unsafe fn get_derivatives<M: ModelExchange>(
+    c: fmi2Component,
+    derivatives: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    unsafe {
+        get_array::<M>(
+            c,
+            "fmi2GetDerivatives",
+            Call::GetContinuousStates,
+            derivatives,
+            nx,
+            |i, v| i.get_derivatives(v),
+        )
+    }
+}
+
+pub unsafe fn get_event_indicators<M: ModelExchange>(
+    c: fmi2Component,
+    indicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2Status {
+    unsafe {
+        get_array::<M>(
+            c,
+            "fmi2GetEventIndicators",
+            Call::GetContinuousStates,
+            indicators,
+            ni,
+            |i, v| i.get_event_indicators(v),
+        )
+    }
+}
+
+pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
+    c: fmi2Component,
+    nominals: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    unsafe {
+        get_array::<M>(
+            c,
+            "fmi2GetNominalsOfContinuousStates",
+            Call::GetNominalsOfContinuousStates,
+            nominals,
+            nx,
+            |i, v| i.get_nominals_of_continuous_states(v),
+        )
     }
 }

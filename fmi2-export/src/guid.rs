@@ -16,13 +16,15 @@ fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
 /// The canonical text the fingerprint is taken over.
 fn canonical<S>(d: &ModelDescription<S>) -> String {
     let mut text = format!(
-        "{}|{}|{}|{}|{}|{}\n",
+        "{}|{}|{}|{}|{}|{}|{}|{}\n",
         d.model_identifier,
         d.version,
         d.dimension,
         d.can_interpolate_inputs,
         d.max_output_derivative_order,
-        d.enumerations.len()
+        d.enumerations.len(),
+        d.model_exchange,
+        d.event_indicators
     );
     for e in &d.enumerations {
         for (name, value, _) in &e.items {
@@ -37,8 +39,8 @@ fn canonical<S>(d: &ModelDescription<S>) -> String {
             None => String::new(),
         };
         text.push_str(&format!(
-            "{vr}|{}|{:?}|{:?}|{:?}|{:?}|{start}\n",
-            v.name, v.ty, v.causality, v.variability, v.initial
+            "{vr}|{}|{:?}|{:?}|{:?}|{:?}|{start}|{:?}\n",
+            v.name, v.ty, v.causality, v.variability, v.initial, v.derivative_of
         ));
         if let Some((min, max)) = v.range {
             text.push_str(&format!("{vr}|range {min}..={max}\n"));

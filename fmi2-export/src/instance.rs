@@ -5,7 +5,8 @@ use crate::codec::{Reader, Writer};
 use crate::logger::{Categories, Log, Severity, Sink};
 use crate::model::{Model, StepFailure};
 use crate::state_machine::{Call, FmiState};
-use crate::variables::{Access, Causality, ModelDescription, Variable};
+use crate::state_machine_me::Interface;
+use crate::variables::{Access, Causality, ModelDescription, Variability, Variable};
 
 /// The outcome of a call, mapped to fmi2Status by the C layer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,6 +30,7 @@ fn within_ulps(a: f64, b: f64) -> bool {
 /// Everything a saved FMU state holds.
 #[derive(Clone)]
 pub struct Snapshot<M> {
+    pub(crate) interface: Interface,
     pub(crate) state: FmiState,
     pub(crate) time: f64,
     pub(crate) start_time: f64,
@@ -39,21 +41,24 @@ pub struct Snapshot<M> {
 
 /// Serialized FMU state format: magic, version, GUID, payload length, payload, CRC-32.
 const STATE_MAGIC: &[u8; 8] = b"FMI2STAT";
-/// Version 2: the layer holds the input derivatives.
-const STATE_FORMAT_VERSION: u32 = 2;
+/// Version 2: the layer holds the input derivatives; version 3: the interface (Model
+/// Exchange or Co-Simulation).
+const STATE_FORMAT_VERSION: u32 = 3;
 
 /// Marks a value reference that is not a Real input in [`Instance::input_position`].
 const NOT_AN_INPUT: u32 = u32::MAX;
 
 pub struct Instance<M: Model> {
     pub(crate) description: &'static ModelDescription<M::Slot>,
+    /// Chosen by fmi2Instantiate's fmuType; decides which state machine table applies.
+    pub(crate) interface: Interface,
     pub(crate) state: FmiState,
     categories: Categories,
     sink: Box<dyn Sink + Send>,
-    time: f64,
-    start_time: f64,
+    pub(crate) time: f64,
+    pub(crate) start_time: f64,
     stop_time: Option<f64>,
-    model: M,
+    pub(crate) model: M,
     /// The copy a step or a change of tunables works on; committed by a swap on success.
     scratch: M,
     /// Per value reference: the position among the Real inputs, or [`NOT_AN_INPUT`].
@@ -62,12 +67,23 @@ pub struct Instance<M: Model> {
     /// input clears its own derivative and no other.
     input_derivatives: Vec<f64>,
     /// Something was set since the model last calculated its initial values.
-    initial_values_stale: bool,
+    pub(crate) initial_values_stale: bool,
 }
 
 impl<M: Model> Instance<M> {
+    /// A Co-Simulation instance.
     pub fn new(
         description: &'static ModelDescription<M::Slot>,
+        sink: Box<dyn Sink + Send>,
+        logging_on: bool,
+    ) -> Self {
+        Self::with_interface(description, Interface::CoSimulation, sink, logging_on)
+    }
+
+    /// An instance of the given interface (fmi2Instantiate's fmuType).
+    pub fn with_interface(
+        description: &'static ModelDescription<M::Slot>,
+        interface: Interface,
         sink: Box<dyn Sink + Send>,
         logging_on: bool,
     ) -> Self {
@@ -92,6 +108,7 @@ impl<M: Model> Instance<M> {
         let model = M::new(description.dimension);
         Self {
             description,
+            interface,
             state: FmiState::Instantiated,
             categories,
             sink,
@@ -138,9 +155,14 @@ impl<M: Model> Instance<M> {
         Status::Fatal
     }
 
-    /// Checks the call against the state machine table.
+    /// The interface the instance was instantiated for.
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
+    /// Checks the call against the state machine table of the instance's interface.
     pub(crate) fn enter(&mut self, call: Call, function: &str) -> Result<(), Status> {
-        if call.is_allowed_in(self.state) {
+        if self.interface.allows(call, self.state) {
             Ok(())
         } else {
             let state = self.state.name();
@@ -148,7 +170,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    fn log(&self) -> Log<'_> {
+    pub(crate) fn log(&self) -> Log<'_> {
         Log::new(&*self.sink, self.categories)
     }
 
@@ -279,6 +301,10 @@ impl<M: Model> Instance<M> {
             FmiState::Instantiated | FmiState::InitializationMode => {
                 v.settable_before_initialization()
             }
+            // Model Exchange: only continuous inputs change between events.
+            FmiState::ContinuousTimeMode => {
+                v.causality == Causality::Input && v.variability == Variability::Continuous
+            }
             _ => v.settable_while_stepping(),
         };
         if allowed {
@@ -293,6 +319,7 @@ impl<M: Model> Instance<M> {
         };
         let when = match self.state {
             FmiState::Instantiated | FmiState::InitializationMode => "at any time",
+            FmiState::ContinuousTimeMode => "in continuous-time mode (only in event mode)",
             _ => "after initialization",
         };
         Err(self.fail(&format!(
@@ -628,6 +655,7 @@ impl<M: Model> Instance<M> {
     pub fn get_fmu_state(&mut self) -> Result<Snapshot<M>, Status> {
         self.enter(Call::FmuState, "fmi2GetFMUstate")?;
         Ok(Snapshot {
+            interface: self.interface,
             state: self.state,
             time: self.time,
             start_time: self.start_time,
@@ -652,6 +680,13 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(Call::FmuState, "fmi2SetFMUstate") {
             return s;
         }
+        if snapshot.interface != self.interface {
+            return self.fail(&format!(
+                "fmi2SetFMUstate: the state was taken from a {} instance, this one is {}",
+                snapshot.interface.name(),
+                self.interface.name()
+            ));
+        }
         self.state = snapshot.state;
         self.time = snapshot.time;
         self.start_time = snapshot.start_time;
@@ -671,6 +706,7 @@ impl<M: Model> Instance<M> {
     pub fn serialize(&self, snapshot: &Snapshot<M>) -> Vec<u8> {
         let mut payload = Vec::with_capacity(256);
         let mut w = Writer::new(&mut payload);
+        w.u32(snapshot.interface.code());
         w.u32(u32::from(snapshot.state.code()));
         w.f64(snapshot.time);
         w.f64(snapshot.start_time);
@@ -737,11 +773,16 @@ impl<M: Model> Instance<M> {
         }
         let payload = r.take(payload_len as usize).map_err(|e| e.0)?;
         let mut r = Reader::new(payload);
+        let interface_code = r.u32().map_err(|e| e.0)?;
+        let interface = Interface::from_code(interface_code).ok_or_else(|| {
+            format!("serialized state is corrupted: {interface_code} is not an FMI interface")
+        })?;
         let code = r.u32().map_err(|e| e.0)?;
         let state = u16::try_from(code)
             .ok()
             .and_then(FmiState::from_code)
             .filter(|s| !matches!(s, FmiState::Fatal | FmiState::StepInProgress))
+            .filter(|s| interface.allows(Call::FmuState, *s))
             .ok_or_else(|| {
                 format!("serialized state is corrupted: {code} is not a restorable FMI state")
             })?;
@@ -770,6 +811,7 @@ impl<M: Model> Instance<M> {
             ));
         }
         Ok(Snapshot {
+            interface,
             state,
             time,
             start_time,

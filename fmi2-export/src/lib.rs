@@ -1,29 +1,38 @@
-//! A small FMI 2.0 Co-Simulation export layer.
+//! A small FMI 2.0 export layer for Co-Simulation and Model Exchange, served from one
+//! binary as the Reference FMUs do.
 //!
 //! A model implements [`Model`] (its variable table, start values, initialization and
-//! step) and knows nothing of C; this crate owns the FMI state machine
-//! ([`state_machine`]), value-reference dispatch and type checks ([`instance`]), the
+//! step) and [`ModelExchange`] (states, derivatives, event indicators, event update) and
+//! knows nothing of C; this crate owns the FMI state machines ([`state_machine`],
+//! [`state_machine_me`]), value-reference dispatch and type checks ([`instance`]), the
 //! logger ([`logger`]), FMU states and their serialized form, modelDescription.xml
 //! ([`model_description`]) and the C ABI ([`ffi`], the only `unsafe` code).
 //! [`export_fmu!`] emits the `fmi2*` symbols for one model, once per shared library.
 
-pub mod codec;
 pub mod ffi;
 pub mod guid;
 pub mod instance;
 pub mod logger;
 pub mod model;
 pub mod model_description;
+pub mod model_exchange;
 pub mod state_machine;
+pub mod state_machine_me;
 pub mod variables;
 
 pub use fmi_sys;
 pub use instance::{Instance, Status};
 pub use logger::Log;
 pub use model::{Model, ModelResult, StepFailure};
+pub use model_exchange::{EventInfo, ModelExchange};
+/// The byte codec of serialized FMU states (its own crate, so that model cores use it
+/// without the FMI layer).
+pub use state_codec as codec;
+pub use state_machine_me::Interface;
 pub use variables::*;
 
-/// Emits every FMI 2.0 Co-Simulation entry point for `$model` with state dimension `$n`.
+/// Emits every FMI 2.0 entry point (Co-Simulation and Model Exchange) for `$model` with
+/// state dimension `$n`.
 /// Use it once, in the crate that builds the shared library.
 #[macro_export]
 macro_rules! export_fmu {
@@ -346,6 +355,81 @@ macro_rules! export_fmu {
                         None
                     })
                 }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+                unsafe { ffi::enter_event_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: fmi2Component,
+                event_info: *mut fmi2EventInfo,
+            ) -> fmi2Status {
+                unsafe { ffi::new_discrete_states::<M>(c, event_info) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+                unsafe { ffi::enter_continuous_time_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: fmi2Component,
+                no_set_prior: fmi2Boolean,
+                enter_event_mode: *mut fmi2Boolean,
+                terminate_simulation: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe {
+                    ffi::completed_integrator_step::<M>(
+                        c,
+                        no_set_prior,
+                        enter_event_mode,
+                        terminate_simulation,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+                unsafe { ffi::set_time::<M>(c, time) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: fmi2Component,
+                x: *const fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { ffi::set_continuous_states::<M>(c, x, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: fmi2Component,
+                derivatives: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { ffi::get_derivatives::<M>(c, derivatives, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: fmi2Component,
+                indicators: *mut fmi2Real,
+                ni: usize,
+            ) -> fmi2Status {
+                unsafe { ffi::get_event_indicators::<M>(c, indicators, ni) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: fmi2Component,
+                x: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { ffi::get_continuous_states::<M>(c, x, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: fmi2Component,
+                nominals: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { ffi::get_nominals_of_continuous_states::<M>(c, nominals, nx) }
             }
         }
     };

@@ -102,9 +102,24 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
                 concat!("fmi2-export ", env!("CARGO_PKG_VERSION")),
             ),
             ("variableNamingConvention", "structured"),
-            ("numberOfEventIndicators", "0"),
+            ("numberOfEventIndicators", &d.event_indicators.to_string()),
         ],
     );
+    if d.model_exchange {
+        x.empty(
+            "ModelExchange",
+            &[
+                ("modelIdentifier", d.model_identifier),
+                ("needsExecutionTool", "false"),
+                ("completedIntegratorStepNotNeeded", "true"),
+                ("canBeInstantiatedOnlyOncePerProcess", "false"),
+                ("canNotUseMemoryManagementFunctions", "true"),
+                ("canGetAndSetFMUstate", "true"),
+                ("canSerializeFMUstate", "true"),
+                ("providesDirectionalDerivative", "false"),
+            ],
+        );
+    }
     let order = d.max_output_derivative_order.to_string();
     x.empty(
         "CoSimulation",
@@ -224,6 +239,10 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
             type_attrs.push(("min", min));
             type_attrs.push(("max", max));
         }
+        let state_index = v.derivative_of.map(|state| (state + 1).to_string());
+        if let Some(i) = &state_index {
+            type_attrs.push(("derivative", i));
+        }
         if let Some(s) = &start {
             type_attrs.push(("start", s));
         }
@@ -254,12 +273,28 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
         }
         x.end("Outputs");
     }
+    let states: Vec<(u32, u32)> = d.continuous_states().collect();
+    if !states.is_empty() {
+        x.start("Derivatives", &[]);
+        for &(_, derivative) in &states {
+            x.empty("Unknown", &[("index", &(derivative + 1).to_string())]);
+        }
+        x.end("Derivatives");
+    }
+    let calculated = |v: &crate::variables::Variable<S>| {
+        matches!(v.initial, Some(Initial::Approx | Initial::Calculated))
+    };
+    let state_or_derivative = |i: usize| {
+        states
+            .iter()
+            .any(|&(s, der)| s as usize == i || der as usize == i)
+    };
     let initial_unknowns: Vec<usize> = (0..d.variables.len())
         .filter(|&i| {
             let v = &d.variables[i];
-            (v.causality == Causality::Output
-                && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
+            (v.causality == Causality::Output && calculated(v))
                 || v.causality == Causality::CalculatedParameter
+                || (state_or_derivative(i) && calculated(v))
         })
         .collect();
     if !initial_unknowns.is_empty() {

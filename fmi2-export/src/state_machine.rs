@@ -1,7 +1,9 @@
 //! The FMI 2.0 Co-Simulation state machine as one declarative table: for each entry
-//! point, the mask of states it may be called in (SPEC section 9).
+//! point, the mask of states it may be called in (SPEC section 9). The Model Exchange
+//! table beside it is in [`crate::state_machine_me`].
 
-/// The states of a Co-Simulation slave, as bits so that a set of states is a mask.
+/// The states of a Co-Simulation slave or a Model Exchange instance, as bits so that a set
+/// of states is a mask.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u16)]
 pub enum FmiState {
@@ -14,6 +16,10 @@ pub enum FmiState {
     Terminated = 1 << 6,
     Error = 1 << 7,
     Fatal = 1 << 8,
+    /// Model Exchange only.
+    EventMode = 1 << 9,
+    /// Model Exchange only.
+    ContinuousTimeMode = 1 << 10,
 }
 
 impl FmiState {
@@ -28,6 +34,8 @@ impl FmiState {
             FmiState::Terminated => "terminated",
             FmiState::Error => "error",
             FmiState::Fatal => "fatal",
+            FmiState::EventMode => "event mode",
+            FmiState::ContinuousTimeMode => "continuous-time mode",
         }
     }
 
@@ -41,7 +49,7 @@ impl FmiState {
     }
 }
 
-const ALL_STATES: [FmiState; 9] = [
+pub(crate) const ALL_STATES: [FmiState; 11] = [
     FmiState::Instantiated,
     FmiState::InitializationMode,
     FmiState::StepComplete,
@@ -51,11 +59,13 @@ const ALL_STATES: [FmiState; 9] = [
     FmiState::Terminated,
     FmiState::Error,
     FmiState::Fatal,
+    FmiState::EventMode,
+    FmiState::ContinuousTimeMode,
 ];
 
 use FmiState::*;
 
-const fn mask(states: &[FmiState]) -> u16 {
+pub(crate) const fn mask(states: &[FmiState]) -> u16 {
     let mut m = 0;
     let mut i = 0;
     while i < states.len() {
@@ -97,10 +107,19 @@ pub enum Call {
     GetStatus,
     GetDirectionalDerivative,
     FmuState,
+    // Model Exchange only (table in `state_machine_me`).
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetContinuousStates,
+    GetNominalsOfContinuousStates,
 }
 
 impl Call {
-    /// The states in which the call is allowed: the whole table.
+    /// The states in which the call is allowed in Co-Simulation: the whole table.
     pub const fn allowed(self) -> u16 {
         match self {
             Call::SetDebugLogging => ALIVE,
@@ -141,6 +160,14 @@ impl Call {
                 StepCanceled,
                 Terminated,
             ]),
+            Call::EnterEventMode
+            | Call::NewDiscreteStates
+            | Call::EnterContinuousTimeMode
+            | Call::CompletedIntegratorStep
+            | Call::SetTime
+            | Call::SetContinuousStates
+            | Call::GetContinuousStates
+            | Call::GetNominalsOfContinuousStates => 0,
         }
     }
 

@@ -96,6 +96,9 @@ pub struct Variable<S> {
     /// For outputs: value references of the inputs it depends on directly
     /// (`Some(vec![])`: no direct feedthrough). `None` leaves the dependencies undeclared.
     pub output_dependencies: Option<Vec<u32>>,
+    /// For the derivative of a continuous state (Model Exchange): the state's value
+    /// reference. The order of these variables is the order of the state vector.
+    pub derivative_of: Option<u32>,
 }
 
 impl<S> Variable<S> {
@@ -150,11 +153,29 @@ pub struct ModelDescription<S> {
     pub default_experiment: DefaultExperiment,
     pub can_interpolate_inputs: bool,
     pub max_output_derivative_order: u32,
+    /// Whether the model also offers Model Exchange (`<ModelExchange>`, semantics
+    /// section 10); its continuous states are the variables the derivatives point to.
+    pub model_exchange: bool,
+    /// `numberOfEventIndicators` (Model Exchange).
+    pub event_indicators: usize,
     /// Computed from the rest with [`crate::guid::fingerprint`].
     pub guid: String,
 }
 
 impl<S> ModelDescription<S> {
+    /// (state, derivative) value references of the continuous states, in state-vector order.
+    pub fn continuous_states(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.variables
+            .iter()
+            .enumerate()
+            .filter_map(|(vr, v)| v.derivative_of.map(|state| (state, vr as u32)))
+    }
+
+    /// The number of continuous states.
+    pub fn state_count(&self) -> usize {
+        self.continuous_states().count()
+    }
+
     /// Sets the GUID to the fingerprint of everything else.
     pub fn with_fingerprint(mut self) -> Self {
         self.guid = crate::guid::fingerprint(&self);
@@ -208,6 +229,7 @@ impl<S> Variable<S> {
             unit: None,
             range: None,
             output_dependencies: None,
+            derivative_of: None,
         }
     }
 
@@ -289,6 +311,27 @@ impl<S> Variable<S> {
         v.initial = Some(Initial::Calculated);
         v.description = description.into();
         v.output_dependencies = Some(depends_on);
+        v
+    }
+
+    /// The derivative of the continuous state with value reference `state` (a local
+    /// continuous Real, calculated; Model Exchange's `der(...)`).
+    pub fn derivative(
+        name: impl Into<String>,
+        slot: S,
+        state: u32,
+        description: impl Into<String>,
+    ) -> Self {
+        let mut v = Self::base(
+            name.into(),
+            slot,
+            VarType::Real,
+            Causality::Local,
+            Variability::Continuous,
+        );
+        v.initial = Some(Initial::Calculated);
+        v.description = description.into();
+        v.derivative_of = Some(state);
         v
     }
 

@@ -28,7 +28,7 @@ CONTROLLER_DEFAULTS = {
     "theta": 0.5,
     "trigger": "estimateSampling",
     "samplePeriod": 0.0,
-    "tauMin": 0.0,
+    "tauMin": 1e-3,   # since Model Exchange (continuous monitoring needs a dwell); was 0
     "uStart": 0.0,
     "startOnSurface": False,
     "estimatorTolerance": 1e-10,

@@ -283,11 +283,8 @@ impl Harness {
             }
             2 => {
                 guid = l.md.guid.clone();
-                fmu_type = if self.rng.gen_bool(0.5) {
-                    fmi2Type_fmi2ModelExchange
-                } else {
-                    7
-                };
+                // Neither fmi2ModelExchange nor fmi2CoSimulation.
+                fmu_type = if self.rng.gen_bool(0.5) { 2 } else { 7 };
                 bad = true;
             }
             _ => guid = l.md.guid.clone(),

@@ -15,6 +15,7 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 pub mod abuse;
+pub mod abuse_me;
 pub mod md;
 pub mod sim;
 

@@ -50,15 +50,16 @@ fn wrong_guid_and_fmu_type_return_null_with_a_message() {
         let msgs = Inst::instantiate_with(
             w,
             InstOpts {
-                fmu_type: fmi2Type_fmi2ModelExchange,
+                fmu_type: 7,
                 ..Default::default()
             },
         )
         .err()
         .expect("NULL");
         assert!(
-            msgs.iter()
-                .any(|m| m.message.contains("fmuType") && m.message.contains("Co-Simulation")),
+            msgs.iter().any(|m| m.message.contains("fmuType 7")
+                && m.message.contains("fmi2ModelExchange")
+                && m.message.contains("fmi2CoSimulation")),
             "{w:?}: {msgs:?}"
         );
     }

@@ -22,6 +22,8 @@
 
 use std::fmt;
 
+use super::law;
+
 /// The controller could not finish a step (the only failure of [`super::Controller::step`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum StepError {
@@ -75,9 +77,10 @@ impl ErrorOde {
         self.p + self.q * tau - self.phi(e)
     }
 
-    /// phi(e) = CB rho e / (|e| + epsilon) + beta e = CB nu(e) + beta e, eq. (7).
+    /// phi(e) = CB rho e / (|e| + epsilon) + beta e = CB nu(e) + beta e, eq. (7): the
+    /// injection of yhat' ([`law::yhat_dot`]), so that e' = y' - yhat'.
     pub fn phi(&self, e: f64) -> f64 {
-        self.cb_rho * e / (e.abs() + self.epsilon) + self.beta * e
+        law::estimator_injection(e, self.cb_rho, self.epsilon, self.beta)
     }
 
     /// phi'(e) = CB rho epsilon / (|e| + epsilon)^2 + beta (= -d rhs / d e).

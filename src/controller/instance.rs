@@ -82,8 +82,8 @@ pub(crate) struct State {
 /// copy of the controller (as the FMI layer takes before each step) allocates nothing.
 #[derive(Clone, Debug)]
 pub struct Controller {
-    params: Arc<Parameters>,
-    consts: Arc<Constants>,
+    pub(super) params: Arc<Parameters>,
+    pub(super) consts: Arc<Constants>,
     pub(crate) state: State,
     pub(crate) outputs: Outputs,
 }
@@ -329,7 +329,14 @@ impl Controller {
 /// Samples and holds at the event t (SPEC 2, [I-3]): omega_k from eqs. (13)/(26) with
 /// shat(t_k) of eq. (9), y_k, yhat_k (11), T_k, Tzeno_k (16) and, in intermittent mode,
 /// t_{k+1} ([I-4]). Returns shat(t_k).
-fn sample(p: &Parameters, c: &Constants, s: &mut State, t: f64, x: &[f64], y: f64) -> f64 {
+pub(super) fn sample(
+    p: &Parameters,
+    c: &Constants,
+    s: &mut State,
+    t: f64,
+    x: &[f64],
+    y: f64,
+) -> f64 {
     let e = law::output_error(y, s.yhat);
     let nu = law::nu(e, p.rho, p.epsilon);
     let dhat = law::dhat(e, p.beta, c.cb, nu);

@@ -34,6 +34,19 @@ pub fn nu(e: f64, rho: f64, epsilon: f64) -> f64 {
     rho * e / (e.abs() + epsilon)
 }
 
+/// CB nu(e) + beta e = CB rho e / (|e| + epsilon) + beta e: the estimator's injection in
+/// (7), with `cb_rho` = CB rho.
+pub fn estimator_injection(e: f64, cb_rho: f64, epsilon: f64, beta: f64) -> f64 {
+    cb_rho * e / (e.abs() + epsilon) + beta * e
+}
+
+/// yhat' = CA x + CB (u + nu(e)) + beta e, eq. (7); `ca_x` is CA x. The one expression of
+/// the estimator: Model Exchange's derivative calls it, and the Co-Simulation integrator
+/// solves e' = y' - yhat' with its injection ([`estimator_injection`]).
+pub fn yhat_dot(ca_x: f64, cb: f64, u: f64, e: f64, rho: f64, epsilon: f64, beta: f64) -> f64 {
+    ca_x + cb * u + estimator_injection(e, cb * rho, epsilon, beta)
+}
+
 /// dhat = beta e / CB + nu, eq. (8) read as algebraic (SPEC [I-2]).
 pub fn dhat(e: f64, beta: f64, cb: f64, nu: f64) -> f64 {
     beta * e / cb + nu

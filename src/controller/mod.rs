@@ -6,9 +6,12 @@
 //! - [`law`]: the pointwise equations (6)-(9), (13);
 //! - [`trigger`]: the triggering rules (12), (14), (16)-(19);
 //! - [`estimator`]: the error-controlled integration of the estimator (7) over a step;
-//! - [`Controller`]: the co-simulation slave (SPEC 4), with its state serialization.
+//! - [`Controller`]: the co-simulation slave (SPEC 4), with its state serialization, and
+//!   the core of continuous monitoring in Model Exchange (semantics section 10, module
+//!   `continuous`).
 
 pub mod constants;
+mod continuous;
 pub mod estimator;
 mod instance;
 pub mod law;

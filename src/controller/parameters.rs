@@ -74,7 +74,8 @@ pub struct Parameters {
     pub trigger: TriggerMode,
     /// `samplePeriod`: period of [`TriggerMode::Periodic`]; 0 samples at every communication point.
     pub sample_period: f64,
-    /// `tauMin`: minimum inter-event time, honoured in every mode.
+    /// `tauMin`: minimum inter-event time, honoured in every mode (default 1e-3 s:
+    /// continuous monitoring needs it, semantics section 10).
     pub tau_min: f64,
     /// `uStart`: u(t0) unless `start_on_surface`.
     pub u_start: f64,
@@ -156,7 +157,7 @@ impl Parameters {
             theta: 0.5,
             trigger: TriggerMode::EstimateSampling,
             sample_period: 0.0,
-            tau_min: 0.0,
+            tau_min: 1e-3,
             u_start: 0.0,
             start_on_surface: false,
             estimator_tolerance: 1e-10,

@@ -1,8 +1,8 @@
 //! Serialization of the controller's dynamic state (SPEC section 7: FMU state round trips
-//! are exact). Layout (little-endian, via `fmi2_export::codec`): magic, version, n, the
+//! are exact). Layout (little-endian, via the `state-codec` crate): magic, version, n, the
 //! state's scalars, then the outputs.
 
-use fmi2_export::codec::{DecodeError, Reader, Writer};
+use state_codec::{DecodeError, Reader, Writer};
 
 use super::instance::{Controller, Outputs, State};
 

@@ -1,11 +1,12 @@
-//! `etsmc`: the controller of SPEC sections 2-5 as an FMI 2.0 Co-Simulation slave.
+//! `etsmc`: the controller of SPEC sections 2-5 as an FMI 2.0 Co-Simulation slave and,
+//! with continuous monitoring, a Model Exchange model (semantics section 10).
 
 use std::sync::Arc;
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, Log, Model, ModelDescription, ModelResult, Start, StepFailure, VarType,
-    Variability, Variable, VariableTable,
+    DefaultExperiment, Log, Model, ModelDescription, ModelExchange, ModelResult, Start,
+    StepFailure, VarType, Variability, Variable, VariableTable,
 };
 
 use super::matrix_variables::{
@@ -47,6 +48,8 @@ pub enum ControllerSlot {
     Cb,
     G,
     SBand,
+    DerYhat,
+    DerU,
 }
 
 /// The controller FMU: parameters and inputs as set by the master, the core once its
@@ -59,6 +62,10 @@ pub struct ControllerFmu {
     y: f64,
     /// Whether x or y was set since the last step: then e, dhat and shat follow them.
     inputs_fresh: bool,
+    /// Initialized for Model Exchange: outputs follow the states and inputs at `time`.
+    model_exchange: bool,
+    /// The time of the evaluations (Model Exchange).
+    time: f64,
     controller: Option<Controller>,
 }
 
@@ -71,6 +78,8 @@ impl Clone for ControllerFmu {
             x: Vec::new(),
             y: 0.0,
             inputs_fresh: false,
+            model_exchange: false,
+            time: 0.0,
             controller: None,
         };
         copy.clone_from(self);
@@ -83,12 +92,16 @@ impl Clone for ControllerFmu {
             x,
             y,
             inputs_fresh,
+            model_exchange,
+            time,
             controller,
         } = source;
         self.params.clone_from(params);
         self.x.clone_from(x);
         self.y = *y;
         self.inputs_fresh = *inputs_fresh;
+        self.model_exchange = *model_exchange;
+        self.time = *time;
         self.controller.clone_from(controller);
     }
 }
@@ -222,7 +235,7 @@ impl Model for ControllerFmu {
         let out = |name: &str, slot, d: &str| {
             Variable::output(name, slot, VarType::Real, NO_FEEDTHROUGH, d)
         };
-        t.add(out(
+        let u = t.add(out(
             "u",
             S::U,
             "control to the plant (integral of omega / CB, (13))",
@@ -238,7 +251,7 @@ impl Model for ControllerFmu {
             "estimated sliding variable (9)",
         ));
         t.add(fed("dhat", S::Dhat, &[y], "disturbance estimate (8) [I-2]"));
-        t.add(out("yhat", S::Yhat, "output estimate (7)"));
+        let yhat = t.add(out("yhat", S::Yhat, "output estimate (7)"));
         t.add(fed("e", S::E, &[y], "estimation error y - yhat (6)"));
         t.add(Variable::output(
             "triggered",
@@ -292,6 +305,19 @@ impl Model for ControllerFmu {
             S::SBand,
             "Theorem 2 band gamma / ||A||",
         ));
+        // The continuous states of Model Exchange (semantics section 10): yhat and u.
+        t.add(Variable::derivative(
+            "der(yhat)",
+            S::DerYhat,
+            yhat,
+            "yhat' = CA x + CB (u + nu) + beta e, eq. (7)",
+        ));
+        t.add(Variable::derivative(
+            "der(u)",
+            S::DerU,
+            u,
+            "u' = omega / CB, eq. (13)",
+        ));
         ModelDescription {
             model_name: "etsmc",
             model_identifier: "etsmc",
@@ -307,6 +333,8 @@ impl Model for ControllerFmu {
             },
             can_interpolate_inputs: true,
             max_output_derivative_order: 1,
+            model_exchange: true,
+            event_indicators: 1,
             guid: String::new(),
         }
         .with_fingerprint()
@@ -318,6 +346,8 @@ impl Model for ControllerFmu {
             x: vec![0.0; n],
             y: 0.0,
             inputs_fresh: false,
+            model_exchange: false,
+            time: 0.0,
             controller: None,
         }
     }
@@ -341,10 +371,13 @@ impl Model for ControllerFmu {
             S::EstimatorTolerance => p.estimator_tolerance,
             S::X(i) => self.x[i],
             S::Y => self.y,
-            S::U => out.map_or(p.u_start, |o| o.u),
+            S::U => self.states().map_or(p.u_start, |s| s[1]),
             S::Omega => out.map_or(0.0, |o| o.omega),
             S::E | S::Dhat | S::Shat => self.estimate(slot),
-            S::Yhat => out.map_or(self.y, |o| o.yhat),
+            S::Yhat => self.states().map_or(self.y, |s| s[0]),
+            S::DerYhat | S::DerU => self.controller.as_ref().map_or(0.0, |c| {
+                c.derivatives(&self.x, self.y)[usize::from(slot == S::DerU)]
+            }),
             S::InterEventTime => out.map_or(0.0, |o| o.inter_event_time),
             S::NextEventTime => out.map_or(0.0, |o| o.next_event_time),
             S::ZenoBound => out.map_or(0.0, |o| o.zeno_bound),
@@ -443,6 +476,11 @@ impl Model for ControllerFmu {
     }
 
     fn update_tunables(&mut self) -> ModelResult<()> {
+        if self.model_exchange {
+            self.params
+                .validate_for_continuous_monitoring()
+                .map_err(|e| e.to_string())?;
+        }
         match &mut self.controller {
             Some(controller) => controller
                 .retune((*self.params).clone())
@@ -520,6 +558,8 @@ impl Model for ControllerFmu {
         w.f64s(&self.x);
         w.f64(self.y);
         w.bool(self.inputs_fresh);
+        w.bool(self.model_exchange);
+        w.f64(self.time);
         w.bool(self.controller.is_some());
         if let Some(c) = &self.controller {
             // decode rebuilds the core from the parameters, then overwrites its dynamic state.
@@ -555,6 +595,8 @@ impl Model for ControllerFmu {
         r.f64s_into(&mut self.x)?;
         self.y = r.f64()?;
         self.inputs_fresh = r.bool()?;
+        self.model_exchange = r.bool()?;
+        self.time = r.f64()?;
         self.controller = None;
         if r.bool()? {
             let mut c =
@@ -568,14 +610,91 @@ impl Model for ControllerFmu {
     }
 }
 
+impl ModelExchange for ControllerFmu {
+    fn exit_initialization_model_exchange(
+        &mut self,
+        start_time: f64,
+        log: &Log,
+    ) -> ModelResult<()> {
+        self.params
+            .validate_for_continuous_monitoring()
+            .map_err(|e| e.to_string())?;
+        self.exit_initialization(start_time, log)?;
+        self.model_exchange = true;
+        Ok(())
+    }
+
+    fn set_time(&mut self, time: f64) {
+        self.time = time;
+    }
+
+    fn continuous_states(&self, out: &mut [f64]) {
+        let states = self.states().unwrap_or([self.y, self.params.u_start]);
+        out.copy_from_slice(&states);
+    }
+
+    fn set_continuous_states(&mut self, states: &[f64]) {
+        if let Some(c) = &mut self.controller {
+            c.set_continuous_states(states[0], states[1]);
+        }
+    }
+
+    fn derivatives(&self, out: &mut [f64]) {
+        let d = self
+            .controller
+            .as_ref()
+            .map_or([0.0; 2], |c| c.derivatives(&self.x, self.y));
+        out.copy_from_slice(&d);
+    }
+
+    fn event_indicators(&self, out: &mut [f64]) {
+        out[0] = match &self.controller {
+            Some(c) => c.event_indicator(self.time, self.y),
+            None => self.params.gamma,
+        };
+    }
+
+    /// yhat on the scale the estimator and the trigger resolve y (the boundary layer
+    /// epsilon, the trigger's gamma / g, at most 1); u on 1.
+    fn nominals(&self, out: &mut [f64]) {
+        let p = &self.params;
+        let g = self.calculated_parameter(ControllerSlot::G);
+        let resolution = (p.gamma / g).min(p.epsilon).min(1.0);
+        out[0] = if resolution.is_finite() && resolution > 0.0 {
+            resolution
+        } else {
+            1.0
+        };
+        out[1] = 1.0;
+    }
+
+    fn update_discrete_states(&mut self, log: &Log) -> ModelResult<Option<f64>> {
+        let t = self.time;
+        let controller = self
+            .controller
+            .as_mut()
+            .ok_or("the controller is not initialized")?;
+        if controller.event_update(t, &self.x, self.y) {
+            log_event(log, controller, t);
+        }
+        Ok(controller.next_time_event(t))
+    }
+}
+
 impl ControllerFmu {
+    /// The continuous states (yhat, u) once initialized: the estimator's and the law's
+    /// state after the last step (Co-Simulation) or as the importer set them (Model Exchange).
+    fn states(&self) -> Option<[f64; 2]> {
+        self.controller.as_ref().map(Controller::continuous_states)
+    }
+
     /// e, dhat or shat: with the inputs as last set when they were set after the last step
     /// (direct feedthrough), else the step's own values at its end (inputs extrapolated or held).
     fn estimate(&self, slot: ControllerSlot) -> f64 {
         let Some(controller) = &self.controller else {
             return 0.0;
         };
-        let (e, dhat, shat) = if self.inputs_fresh {
+        let (e, dhat, shat) = if self.inputs_fresh || self.model_exchange {
             controller.estimates_for(&self.x, self.y)
         } else {
             let o = controller.outputs();

@@ -1,11 +1,12 @@
-//! `lti_plant`: the plant of SPEC section 6 as an FMI 2.0 Co-Simulation slave.
+//! `lti_plant`: the plant of SPEC section 6 as an FMI 2.0 Co-Simulation slave and a
+//! Model Exchange model (states x, no events; semantics section 10).
 
 use std::sync::Arc;
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, Model, ModelDescription, ModelResult, Start, StepFailure, VarType, Variable,
-    VariableTable,
+    DefaultExperiment, Log, Model, ModelDescription, ModelExchange, ModelResult, Start,
+    StepFailure, VarType, Variable, VariableTable,
 };
 
 use super::matrix_variables::{
@@ -28,6 +29,7 @@ pub enum PlantSlot {
     X(usize),
     Y,
     D,
+    DerX(usize),
 }
 
 /// The plant FMU: parameters and inputs as set by the master, and the core once its
@@ -39,7 +41,8 @@ pub struct PlantFmu {
     /// Inputs u and dIn as last set.
     u: f64,
     d_in: f64,
-    /// Time of the outputs: start time, then the end of the last step.
+    /// Time of the outputs: start time, then the end of the last step (Co-Simulation) or
+    /// the time the importer set (Model Exchange).
     time: f64,
     /// u and dIn at `time`: as set, or extrapolated along the last step's ramps.
     u_now: f64,
@@ -141,14 +144,15 @@ impl Model for PlantFmu {
             Start::Real(0.0),
             "extra external disturbance (held, or a ramp given its derivative)",
         ));
+        let mut states = Vec::with_capacity(n);
         for i in 0..n {
-            t.add(Variable::output(
+            states.push(t.add(Variable::output(
                 format!("x[{}]", i + 1),
                 PlantSlot::X(i),
                 VarType::Real,
                 VR_NONE,
                 "state",
-            ));
+            )));
         }
         t.add(Variable::output(
             "y",
@@ -164,6 +168,15 @@ impl Model for PlantFmu {
             vec![d_in],
             "disturbance actually applied",
         ));
+        // The continuous states of Model Exchange: x.
+        for (i, state) in states.into_iter().enumerate() {
+            t.add(Variable::derivative(
+                format!("der(x[{}])", i + 1),
+                PlantSlot::DerX(i),
+                state,
+                "x' = A x + B (u + d)",
+            ));
+        }
         ModelDescription {
             model_name: "lti_plant",
             model_identifier: "lti_plant",
@@ -179,6 +192,8 @@ impl Model for PlantFmu {
             },
             can_interpolate_inputs: true,
             max_output_derivative_order: 1,
+            model_exchange: true,
+            event_indicators: 0,
             guid: String::new(),
         }
         .with_fingerprint()
@@ -210,6 +225,9 @@ impl Model for PlantFmu {
             PlantSlot::X(i) => self.plant.as_ref().map_or(p.x0[i], |pl| pl.x()[i]),
             PlantSlot::Y => self.plant.as_ref().map_or_else(|| p.c.dot(&p.x0), Plant::y),
             PlantSlot::D => self.disturbance(),
+            PlantSlot::DerX(i) => self.plant.as_ref().map_or(0.0, |pl| {
+                pl.x_dot_component(self.time, self.u_now, self.d_in_now, i)
+            }),
         }
     }
 
@@ -235,7 +253,12 @@ impl Model for PlantFmu {
             PlantSlot::DFrequency => p.d_frequency = value,
             PlantSlot::DPhase => p.d_phase = value,
             PlantSlot::DOffset => p.d_offset = value,
-            PlantSlot::U | PlantSlot::DIn | PlantSlot::X(_) | PlantSlot::Y | PlantSlot::D => {
+            PlantSlot::U
+            | PlantSlot::DIn
+            | PlantSlot::X(_)
+            | PlantSlot::Y
+            | PlantSlot::D
+            | PlantSlot::DerX(_) => {
                 unreachable!("inputs are set above, outputs are not settable")
             }
         }
@@ -266,7 +289,7 @@ impl Model for PlantFmu {
         t: f64,
         h: f64,
         input_derivatives: &[f64],
-        _log: &fmi2_export::Log,
+        _log: &Log,
     ) -> Result<(), StepFailure> {
         // Inputs in value-reference order: u, dIn.
         let [u_dot, d_in_dot] = input_derivatives else {
@@ -343,6 +366,51 @@ impl Model for PlantFmu {
             self.plant = Some(plant);
         }
         Ok(())
+    }
+}
+
+impl ModelExchange for PlantFmu {
+    fn exit_initialization_model_exchange(
+        &mut self,
+        start_time: f64,
+        log: &Log,
+    ) -> ModelResult<()> {
+        self.exit_initialization(start_time, log)
+    }
+
+    fn set_time(&mut self, time: f64) {
+        self.time = time;
+    }
+
+    fn continuous_states(&self, out: &mut [f64]) {
+        match &self.plant {
+            Some(plant) => out.copy_from_slice(plant.x()),
+            None => out.copy_from_slice(self.params.x0.as_slice()),
+        }
+    }
+
+    fn set_continuous_states(&mut self, states: &[f64]) {
+        if let Some(plant) = &mut self.plant {
+            plant.set_state(states);
+        }
+    }
+
+    /// x' = A x + B (u + d(t)) with u and dIn as set (Model Exchange inputs are values).
+    fn derivatives(&self, out: &mut [f64]) {
+        match &self.plant {
+            Some(plant) => plant.x_dot_into(self.time, self.u_now, self.d_in_now, out),
+            None => out.fill(0.0),
+        }
+    }
+
+    fn event_indicators(&self, _out: &mut [f64]) {}
+
+    fn nominals(&self, out: &mut [f64]) {
+        out.fill(1.0);
+    }
+
+    fn update_discrete_states(&mut self, _log: &Log) -> ModelResult<Option<f64>> {
+        Ok(None)
     }
 }
 

@@ -1,13 +1,13 @@
 //! Serialized plant state (for FMU state get/set/serialize).
 //!
-//! Layout, little-endian (see `fmi2_export::codec`):
+//! Layout, little-endian (see the `state-codec` crate):
 //! `u32 tag "LTIP"`, `u32 version`, `f64 t`, `f64s x` (length-prefixed, must equal n),
 //! `f64 dAmplitude`, `f64 dFrequency`, `f64 dPhase`, `f64 dOffset`.
 //! The fixed parameters (A, B, C, x0) are not stored: a state only fits the plant it
 //! came from. The discretization cache is not state: results do not depend on it.
 
 use super::Plant;
-use fmi2_export::codec::{DecodeError, Reader, Writer};
+use state_codec::{DecodeError, Reader, Writer};
 
 const TAG: u32 = u32::from_le_bytes(*b"LTIP");
 const VERSION: u32 = 1;

@@ -9,7 +9,7 @@ from fmpy.validation import validate_fmu
 
 DIST = pathlib.Path(__file__).resolve().parents[2] / "dist"
 
-# The FMI 2.0 functions of a Co-Simulation FMU: the common ones and the Co-Simulation ones.
+# The FMI 2.0 functions: the common ones and the Co-Simulation ones ...
 FMI2_CS_FUNCTIONS = {
     "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
     "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
@@ -21,8 +21,14 @@ FMI2_CS_FUNCTIONS = {
     "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
     "fmi2GetBooleanStatus", "fmi2GetStringStatus",
 }
+# ... and the Model Exchange ones (semantics section 10): both interfaces in one binary.
+FMI2_ME_FUNCTIONS = {
+    "fmi2EnterEventMode", "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep", "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives",
+    "fmi2GetEventIndicators", "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates",
+}
 
-CASES = [("lti_plant", n) for n in (1, 2, 4)] + [("etsmc", n) for n in (1, 2, 3, 6)]
+CASES = [("lti_plant", n) for n in (1, 2, 3, 4, 6)] + [("etsmc", n) for n in (1, 2, 3, 6)]
 
 
 def fmu_file(name, n):
@@ -50,4 +56,4 @@ def test_only_fmi2_symbols_are_exported(name, tmp_path):
         so = z.extract(f"binaries/linux64/{name}.so", tmp_path)
     out = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True, text=True).stdout
     symbols = [line.split()[-1] for line in out.splitlines() if line.strip()]
-    assert set(symbols) == FMI2_CS_FUNCTIONS
+    assert set(symbols) == FMI2_CS_FUNCTIONS | FMI2_ME_FUNCTIONS

@@ -71,7 +71,8 @@ def test_wrong_guid(fmu):
 
 
 def test_wrong_fmu_type(fmu):
-    """fmuType ModelExchange: instantiate returns NULL (and logs why)."""
+    """An fmuType that is neither ModelExchange nor CoSimulation: instantiate returns NULL
+    (and logs why); both interfaces instantiate (semantics section 10)."""
     md, unzipdir = M.load(fmu)
     log = []
     key = 987654
@@ -81,13 +82,13 @@ def test_wrong_fmu_type(fmu):
         f = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
                       instanceName="asME")
         resource = pathlib.Path(unzipdir, "resources").as_uri().encode()
-        comp = f.fmi2Instantiate(b"asME", fmi2ModelExchange, md.guid.encode(), resource, ctypes.byref(cb), 0, 0)
+        comp = f.fmi2Instantiate(b"asType7", 7, md.guid.encode(), resource, ctypes.byref(cb), 0, 0)
         assert not comp
-        assert log and log[0].status >= ERROR and ("fmuType" in log[0].message or "Model Exchange" in log[0].message
-                                                   or "ModelExchange" in log[0].message), log
-        comp = f.fmi2Instantiate(b"asCS", fmi2CoSimulation, md.guid.encode(), resource, ctypes.byref(cb), 0, 0)
-        assert comp
-        f.fmi2FreeInstance(comp)
+        assert log and log[0].status >= ERROR and "fmuType 7" in log[0].message, log
+        for name, kind in [(b"asCS", fmi2CoSimulation), (b"asME", fmi2ModelExchange)]:
+            comp = f.fmi2Instantiate(name, kind, md.guid.encode(), resource, ctypes.byref(cb), 0, 0)
+            assert comp
+            f.fmi2FreeInstance(comp)
     finally:
         M._LOGS.pop(key, None)
 

@@ -49,7 +49,11 @@ def test_controller_interface(etsmc_fmu):
     assert md.fmiVersion == "2.0"
     assert md.variableNamingConvention == "structured"
     cs = md.coSimulation
-    assert cs is not None and md.modelExchange is None
+    assert cs is not None and md.modelExchange is not None   # both interfaces, one binary
+    assert md.modelExchange.modelIdentifier == cs.modelIdentifier
+    assert md.numberOfEventIndicators == 1
+    assert [(d.variable.name, d.variable.derivative.name) for d in md.derivatives] == [
+        ("der(yhat)", "yhat"), ("der(u)", "u")]
     assert cs.canInterpolateInputs and cs.maxOutputDerivativeOrder >= 1
     assert cs.canHandleVariableCommunicationStepSize
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
@@ -95,3 +99,7 @@ def test_plant_interface(plant_fmu):
         assert v[name].causality == "input"
     for name in ["x[1]", "x[2]", "y", "d"]:
         assert v[name].causality == "output"
+    assert md.modelExchange.modelIdentifier == cs.modelIdentifier
+    assert md.numberOfEventIndicators == 0
+    assert [(d.variable.name, d.variable.derivative.name) for d in md.derivatives] == [
+        ("der(x[1])", "x[1]"), ("der(x[2])", "x[2]")]

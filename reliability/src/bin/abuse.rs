@@ -41,7 +41,13 @@ fn main() {
     let report = reliability::abuse::run_with(seed, sequences, exclude_tiny_h);
     report.print();
     println!("elapsed: {:.1} s", t0.elapsed().as_secs_f64());
-    if report.violation_count > 0 || report.fatal > 0 {
+    // Model Exchange instances (semantics section 10): their own state machine and calls.
+    let t1 = std::time::Instant::now();
+    println!("\nModel Exchange: seed {seed}, {} sequences", sequences / 2);
+    let me = reliability::abuse_me::run(seed, sequences / 2);
+    me.print();
+    println!("elapsed: {:.1} s", t1.elapsed().as_secs_f64());
+    if report.violation_count > 0 || report.fatal > 0 || me.violation_count > 0 || me.fatal > 0 {
         std::process::exit(1);
     }
 }

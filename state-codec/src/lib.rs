@@ -1,4 +1,6 @@
-//! A minimal little-endian byte codec for serialized FMU states.
+//! A minimal little-endian byte codec for serialized FMU states: the FMI layer writes its
+//! envelope with it, the model cores their dynamic state (they depend on this crate only,
+//! not on the FMI layer).
 //!
 //! Models write their dynamic state with [`Writer`] and read it back with [`Reader`];
 //! every read is bounds-checked, so a truncated or corrupted blob yields an error,

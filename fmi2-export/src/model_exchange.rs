@@ -1,0 +1,276 @@
+//! Model Exchange (semantics section 10): what a model adds to [`Model`] to serve it, and
+//! the Model Exchange calls as safe methods of [`Instance`]. The C entry points in `ffi`
+//! only convert pointers and call these; the state machine is [`crate::state_machine_me`].
+//!
+//! The layer owns the modes (initialization, event, continuous-time), the time, the
+//! array sizes and the checks of what the importer passes; the model only computes its
+//! states, derivatives, event indicators and its event update.
+
+use crate::instance::{Instance, Status};
+use crate::logger::Log;
+use crate::model::{Model, ModelResult};
+use crate::state_machine::{Call, FmiState};
+use crate::state_machine_me::Interface;
+
+/// A model that also serves Model Exchange. Its continuous states are the variables the
+/// derivative variables of its table point to ([`crate::Variable::derivative`]), in that
+/// order; it has `event_indicators` event indicators (see [`crate::ModelDescription`]).
+///
+/// Every getter is a pure function of the time, the states, the inputs and what the last
+/// event held: calling them in any order, or repeatedly, changes nothing.
+pub trait ModelExchange: Model {
+    /// Leaves initialization mode at `start_time` in Model Exchange: as
+    /// [`Model::exit_initialization`], plus the rules continuous monitoring adds.
+    fn exit_initialization_model_exchange(&mut self, start_time: f64, log: &Log)
+    -> ModelResult<()>;
+
+    /// The time of the next evaluations (`fmi2SetTime`, finite: checked by the layer).
+    fn set_time(&mut self, time: f64);
+
+    /// Writes the continuous states (`out.len()` is the state count).
+    fn continuous_states(&self, out: &mut [f64]);
+
+    /// Sets the continuous states (finite, of the right count: checked by the layer).
+    fn set_continuous_states(&mut self, states: &[f64]);
+
+    /// Writes the derivatives of the continuous states.
+    fn derivatives(&self, out: &mut [f64]);
+
+    /// Writes the event indicators (`out.len()` is their number).
+    fn event_indicators(&self, out: &mut [f64]);
+
+    /// Writes the nominal values of the continuous states (positive).
+    fn nominals(&self, out: &mut [f64]);
+
+    /// `fmi2NewDiscreteStates` at the current time: handles whatever event is due now, in
+    /// one call (the model has no event iteration loops: its states never jump). Returns the
+    /// next time event, if there is one.
+    fn update_discrete_states(&mut self, log: &Log) -> ModelResult<Option<f64>>;
+}
+
+/// What `fmi2NewDiscreteStates` reports (fmi2EventInfo).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: bool,
+    pub terminate_simulation: bool,
+    pub nominals_of_continuous_states_changed: bool,
+    pub values_of_continuous_states_changed: bool,
+    pub next_event_time: Option<f64>,
+}
+
+impl<M: ModelExchange> Instance<M> {
+    /// fmi2ExitInitializationMode for either interface.
+    pub fn exit_initialization(&mut self) -> Status {
+        match self.interface {
+            Interface::CoSimulation => self.exit_initialization_mode(),
+            Interface::ModelExchange => self.exit_initialization_model_exchange(),
+        }
+    }
+
+    fn exit_initialization_model_exchange(&mut self) -> Status {
+        const F: &str = "fmi2ExitInitializationMode";
+        if let Err(s) = self.enter(Call::ExitInitializationMode, F) {
+            return s;
+        }
+        let start_time = self.start_time;
+        let mut model = self.model.clone();
+        match model.exit_initialization_model_exchange(start_time, &self.log()) {
+            Ok(()) => {
+                model.set_time(start_time);
+                self.model = model;
+                self.time = start_time;
+                self.state = FmiState::EventMode;
+                Status::Ok
+            }
+            Err(message) => self.fail(&format!("{F}: {message}")),
+        }
+    }
+
+    pub fn enter_event_mode(&mut self) -> Status {
+        if let Err(s) = self.enter(Call::EnterEventMode, "fmi2EnterEventMode") {
+            return s;
+        }
+        self.state = FmiState::EventMode;
+        Status::Ok
+    }
+
+    pub fn new_discrete_states(&mut self) -> Result<EventInfo, Status> {
+        const F: &str = "fmi2NewDiscreteStates";
+        self.enter(Call::NewDiscreteStates, F)?;
+        let mut model = self.model.clone();
+        match model.update_discrete_states(&self.log()) {
+            Ok(next_event_time) => {
+                self.model = model;
+                Ok(EventInfo {
+                    new_discrete_states_needed: false,
+                    terminate_simulation: false,
+                    nominals_of_continuous_states_changed: false,
+                    values_of_continuous_states_changed: false,
+                    next_event_time,
+                })
+            }
+            Err(message) => {
+                let t = self.time;
+                Err(self.fail(&format!("{F} at t = {t}: {message}")))
+            }
+        }
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> Status {
+        const F: &str = "fmi2EnterContinuousTimeMode";
+        if let Err(s) = self.enter(Call::EnterContinuousTimeMode, F) {
+            return s;
+        }
+        self.state = FmiState::ContinuousTimeMode;
+        Status::Ok
+    }
+
+    /// fmi2CompletedIntegratorStep: (enterEventMode, terminateSimulation). The models have
+    /// no step events, so both are false.
+    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Status> {
+        self.enter(Call::CompletedIntegratorStep, "fmi2CompletedIntegratorStep")?;
+        Ok((false, false))
+    }
+
+    pub fn set_time(&mut self, time: f64) -> Status {
+        const F: &str = "fmi2SetTime";
+        if let Err(s) = self.enter(Call::SetTime, F) {
+            return s;
+        }
+        if !time.is_finite() {
+            return self.fail(&format!("{F}: time = {time} is not finite"));
+        }
+        self.time = time;
+        self.model.set_time(time);
+        Status::Ok
+    }
+
+    /// Checks that the importer's array has one entry per continuous state (or event
+    /// indicator, as `what` says).
+    fn check_count(
+        &mut self,
+        function: &str,
+        what: &str,
+        given: usize,
+        expected: usize,
+    ) -> Result<(), Status> {
+        if given == expected {
+            Ok(())
+        } else {
+            Err(self.fail(&format!(
+                "{function}: {given} {what} passed, this FMU has {expected}"
+            )))
+        }
+    }
+
+    pub fn set_continuous_states(&mut self, states: &[f64]) -> Status {
+        const F: &str = "fmi2SetContinuousStates";
+        if let Err(s) = self.enter(Call::SetContinuousStates, F) {
+            return s;
+        }
+        let expected = self.description.state_count();
+        if let Err(s) = self.check_count(F, "states", states.len(), expected) {
+            return s;
+        }
+        if let Some(i) = states.iter().position(|x| !x.is_finite()) {
+            let name = self.state_name(i);
+            return self.fail(&format!(
+                "{F}: state {} (\"{name}\") = {} is not finite",
+                i + 1,
+                states[i]
+            ));
+        }
+        self.model.set_continuous_states(states);
+        Status::Ok
+    }
+
+    /// The name of continuous state `i` (0-based), for messages.
+    fn state_name(&self, i: usize) -> &'static str {
+        let description = self.description;
+        description
+            .continuous_states()
+            .nth(i)
+            .map_or("?", |(state, _)| {
+                description.variables[state as usize].name.as_str()
+            })
+    }
+
+    /// Shared shape of the four getters of state-sized or indicator-sized arrays.
+    fn get_array(
+        &mut self,
+        function: &str,
+        call: Call,
+        what: &str,
+        expected: usize,
+        out: &mut [f64],
+        read: impl FnOnce(&M, &mut [f64]),
+    ) -> Status {
+        if let Err(s) = self.enter(call, function) {
+            return s;
+        }
+        if let Err(s) = self.check_count(function, what, out.len(), expected) {
+            return s;
+        }
+        if self.state == FmiState::InitializationMode && self.initial_values_stale {
+            // As for the calculated variables: bring the initial values up to date first.
+            match self.model.calculate_initial_values(self.start_time) {
+                Ok(()) => self.initial_values_stale = false,
+                Err(message) => {
+                    return self.fail(&format!(
+                        "{function}: cannot be calculated from the parameters and inputs set so far: {message}"
+                    ));
+                }
+            }
+        }
+        read(&self.model, out);
+        Status::Ok
+    }
+
+    pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Status {
+        let n = self.description.state_count();
+        self.get_array(
+            "fmi2GetContinuousStates",
+            Call::GetContinuousStates,
+            "states",
+            n,
+            out,
+            M::continuous_states,
+        )
+    }
+
+    pub fn get_derivatives(&mut self, out: &mut [f64]) -> Status {
+        let n = self.description.state_count();
+        self.get_array(
+            "fmi2GetDerivatives",
+            Call::GetContinuousStates,
+            "derivatives",
+            n,
+            out,
+            M::derivatives,
+        )
+    }
+
+    pub fn get_event_indicators(&mut self, out: &mut [f64]) -> Status {
+        let n = self.description.event_indicators;
+        self.get_array(
+            "fmi2GetEventIndicators",
+            Call::GetContinuousStates,
+            "event indicators",
+            n,
+            out,
+            M::event_indicators,
+        )
+    }
+
+    pub fn get_nominals_of_continuous_states(&mut self, out: &mut [f64]) -> Status {
+        let n = self.description.state_count();
+        self.get_array(
+            "fmi2GetNominalsOfContinuousStates",
+            Call::GetNominalsOfContinuousStates,
+            "nominals",
+            n,
+            out,
+            M::nominals,
+        )
+    }
+}

@@ -1,0 +1,882 @@
+//! The abuse harness for Model Exchange instances (semantics section 10): random call
+//! sequences over both libraries instantiated with fmi2ModelExchange, with random (often
+//! invalid) arguments, checked against a shadow of the FMI 2.0 Model Exchange state
+//! machine written here from the standard (not from fmi2-export/src/state_machine_me.rs).
+//!
+//! Invariants: no call returns fmi2Fatal (a caught panic) or an invalid status; a call
+//! outside its states returns fmi2Error with a message naming the call and the state; an
+//! invalid argument is an error; valid protocol calls succeed; in the error state setters
+//! refuse and getters answer; the getters are pure (repeated, same bits); re-running from a
+//! saved state is bit-identical.
+
+use std::ptr;
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+use crate::abuse::Report;
+use crate::fmi2::*;
+use crate::{ERROR, FATAL, Inst, InstOpts, OK, WARNING, Which, status_name};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Shadow {
+    Instantiated,
+    Init,
+    Event,
+    Continuous,
+    Terminated,
+    Error,
+}
+
+impl Shadow {
+    /// The state's name in the FMU's messages.
+    fn name(self) -> &'static str {
+        match self {
+            Shadow::Instantiated => "instantiated",
+            Shadow::Init => "initialization mode",
+            Shadow::Event => "event mode",
+            Shadow::Continuous => "continuous-time mode",
+            Shadow::Terminated => "terminated",
+            Shadow::Error => "error",
+        }
+    }
+}
+
+/// FMI 2.0.4 section 3.2.3: may `call` be made in state `s`? (None: depends on the
+/// arguments, e.g. which variables are set in continuous-time mode.)
+fn allowed(call: &str, s: Shadow) -> Option<bool> {
+    use Shadow::*;
+    let readable = matches!(s, Init | Event | Continuous | Terminated | Error);
+    Some(match call {
+        "fmi2SetDebugLogging" | "fmi2Reset" | "fmi2GetFMUstate" | "fmi2SetFMUstate" => true,
+        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => s == Instantiated,
+        "fmi2ExitInitializationMode" => s == Init,
+        "fmi2SetReal" => match s {
+            Instantiated | Init | Event => return None,
+            Continuous => return None,
+            _ => false,
+        },
+        "fmi2GetReal"
+        | "fmi2GetDerivatives"
+        | "fmi2GetEventIndicators"
+        | "fmi2GetContinuousStates" => readable,
+        "fmi2GetNominalsOfContinuousStates" => {
+            matches!(s, Instantiated | Event | Continuous | Terminated | Error)
+        }
+        "fmi2Terminate" | "fmi2EnterEventMode" | "fmi2SetTime" => matches!(s, Event | Continuous),
+        "fmi2NewDiscreteStates" | "fmi2EnterContinuousTimeMode" => s == Event,
+        "fmi2CompletedIntegratorStep" | "fmi2SetContinuousStates" => s == Continuous,
+        // Co-Simulation only.
+        "fmi2DoStep" | "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives" => false,
+        _ => return None,
+    })
+}
+
+struct Tracked {
+    inst: Inst,
+    shadow: Shadow,
+    time: f64,
+    /// The next time event announced by fmi2NewDiscreteStates.
+    next_event: Option<f64>,
+    /// A random parameter value was accepted: initialization may then fail legitimately.
+    tainted: bool,
+    nx: usize,
+    nz: usize,
+}
+
+struct Saved {
+    which: Which,
+    ptr: fmi2FMUstate,
+    shadow: Shadow,
+    time: f64,
+}
+
+const MAX_LIVE: usize = 8;
+
+pub struct Harness {
+    rng: StdRng,
+    live: Vec<Tracked>,
+    saved: Vec<Saved>,
+    blobs: Vec<(Which, Vec<u8>)>,
+    pub report: Report,
+    seq: u64,
+}
+
+fn real_value(rng: &mut StdRng) -> f64 {
+    match rng.gen_range(0..12) {
+        0 => f64::NAN,
+        1 => f64::INFINITY,
+        2 => f64::NEG_INFINITY,
+        3 => 1e300,
+        4 => -0.0,
+        5 => 5e-324,
+        _ => rng.gen_range(-2.0..2.0),
+    }
+}
+
+/// (continuous states, event indicators) of an FMU, from its variable table.
+fn dimensions(inst: &Inst) -> (usize, usize) {
+    let nx = inst
+        .lib
+        .md
+        .vars
+        .iter()
+        .filter(|v| v.name.starts_with("der("))
+        .count();
+    let nz = usize::from(inst.lib.which == Which::Etsmc);
+    (nx, nz)
+}
+
+impl Harness {
+    pub fn new(seed: u64) -> Harness {
+        Harness {
+            rng: StdRng::seed_from_u64(seed),
+            live: Vec::new(),
+            saved: Vec::new(),
+            blobs: Vec::new(),
+            report: Report::default(),
+            seq: 0,
+        }
+    }
+
+    fn violation(&mut self, msg: String) {
+        self.report.violation_count += 1;
+        if self.report.violations.len() < 40 {
+            self.report
+                .violations
+                .push(format!("ME seq {}: {msg}", self.seq));
+        }
+    }
+
+    fn rec(&mut self, f: &'static str, s: fmi2Status) {
+        self.report.calls += 1;
+        *self
+            .report
+            .histogram
+            .entry(f)
+            .or_default()
+            .entry(status_name(s))
+            .or_default() += 1;
+        if s == FATAL {
+            self.report.fatal += 1;
+            self.violation(format!("{f} returned fmi2Fatal (a caught panic)"));
+        } else if s > FATAL {
+            self.violation(format!("{f} returned status {s}"));
+        }
+    }
+
+    /// Checks a call's status against the table and the arguments, then moves the shadow:
+    /// to Error on fmi2Error, by `on_ok` on success.
+    fn post(
+        &mut self,
+        i: usize,
+        f: &'static str,
+        s: fmi2Status,
+        bad: bool,
+        on_ok: impl FnOnce(&mut Tracked),
+    ) {
+        self.rec(f, s);
+        let shadow = self.live[i].shadow;
+        let text = self.live[i].inst.take_text();
+        match allowed(f, shadow) {
+            Some(false) => {
+                if s != ERROR {
+                    self.violation(format!(
+                        "{f} in {} returned {} (must be Error)",
+                        shadow.name(),
+                        status_name(s)
+                    ));
+                } else if shadow != Shadow::Error
+                    && !(text.contains(f) && text.contains(&format!("state {}", shadow.name())))
+                {
+                    self.violation(format!(
+                        "{f} refused in {} without naming the call and the state: {text}",
+                        shadow.name()
+                    ));
+                }
+            }
+            Some(true) if bad && s != ERROR => self.violation(format!(
+                "{f} with an invalid argument in {} returned {}",
+                shadow.name(),
+                status_name(s)
+            )),
+            Some(true) if !bad && s != OK && s != WARNING => self.violation(format!(
+                "{f} with valid arguments in {} returned {}: {text}",
+                shadow.name(),
+                status_name(s)
+            )),
+            _ => {}
+        }
+        if s == ERROR {
+            self.live[i].shadow = Shadow::Error;
+        } else if s == OK || s == WARNING {
+            on_ok(&mut self.live[i]);
+        }
+    }
+
+    fn create(&mut self) {
+        if self.live.len() >= MAX_LIVE {
+            return;
+        }
+        let which = if self.rng.gen_bool(0.6) {
+            Which::Etsmc
+        } else {
+            Which::Plant
+        };
+        let name = format!(
+            "me-{}-{}",
+            which.identifier(),
+            self.report.instances_created
+        );
+        let r = Inst::instantiate_with(
+            which,
+            InstOpts {
+                name: &name,
+                fmu_type: fmi2Type_fmi2ModelExchange,
+                logging_on: self.rng.gen_bool(0.2),
+                keep_messages: true,
+                ..Default::default()
+            },
+        );
+        self.report.calls += 1;
+        match r {
+            Ok(inst) => {
+                self.report.instances_created += 1;
+                let (nx, nz) = dimensions(&inst);
+                self.live.push(Tracked {
+                    inst,
+                    shadow: Shadow::Instantiated,
+                    time: 0.0,
+                    next_event: None,
+                    tainted: false,
+                    nx,
+                    nz,
+                });
+                self.report.max_live_instances =
+                    self.report.max_live_instances.max(self.live.len());
+            }
+            Err(m) => self.violation(format!(
+                "fmi2Instantiate(ModelExchange) returned NULL: {m:?}"
+            )),
+        }
+    }
+
+    /// A count for an array argument: mostly right, sometimes wrong.
+    fn count(&mut self, right: usize) -> (usize, bool) {
+        match self.rng.gen_range(0..12) {
+            0 => (right + 1, true),
+            1 if right > 0 => (right - 1, true),
+            _ => (right, false),
+        }
+    }
+
+    /// One random call (any state, random arguments).
+    fn op(&mut self, i: usize) {
+        let l = self.live[i].inst.lib.clone();
+        let b = &l.b;
+        let c = self.live[i].inst.c;
+        let (nx, nz) = (self.live[i].nx, self.live[i].nz);
+        match self.rng.gen_range(0..19) {
+            0 => {
+                let s = unsafe { b.fmi2EnterEventMode(c) };
+                self.post(i, "fmi2EnterEventMode", s, false, |t| {
+                    t.shadow = Shadow::Event
+                });
+            }
+            1 => {
+                let null = self.rng.gen_bool(0.1);
+                let mut info = fmi2EventInfo {
+                    newDiscreteStatesNeeded: 9,
+                    terminateSimulation: 9,
+                    nominalsOfContinuousStatesChanged: 9,
+                    valuesOfContinuousStatesChanged: 9,
+                    nextEventTimeDefined: 9,
+                    nextEventTime: f64::NAN,
+                };
+                let s = unsafe {
+                    b.fmi2NewDiscreteStates(c, if null { ptr::null_mut() } else { &mut info })
+                };
+                self.post(i, "fmi2NewDiscreteStates", s, null, |t| {
+                    t.next_event = (info.nextEventTimeDefined != 0).then_some(info.nextEventTime)
+                });
+                if s == OK && !null {
+                    self.check_event_info(&info);
+                }
+            }
+            2 => {
+                let s = unsafe { b.fmi2EnterContinuousTimeMode(c) };
+                self.post(i, "fmi2EnterContinuousTimeMode", s, false, |t| {
+                    t.shadow = Shadow::Continuous
+                });
+            }
+            3 => {
+                let null = self.rng.gen_bool(0.1);
+                let (mut e, mut term) = (9, 9);
+                let s = unsafe {
+                    b.fmi2CompletedIntegratorStep(
+                        c,
+                        1,
+                        if null { ptr::null_mut() } else { &mut e },
+                        &mut term,
+                    )
+                };
+                self.post(i, "fmi2CompletedIntegratorStep", s, null, |_| {});
+                if s == OK && (e != 0 || term != 0) {
+                    self.violation(format!(
+                        "fmi2CompletedIntegratorStep asked for ({e}, {term})"
+                    ));
+                }
+            }
+            4 => {
+                let t = real_value(&mut self.rng);
+                let s = unsafe { b.fmi2SetTime(c, t) };
+                self.post(i, "fmi2SetTime", s, !t.is_finite(), |tr| tr.time = t);
+            }
+            5 => {
+                let (n, mut bad) = self.count(nx);
+                let vals: Vec<f64> = (0..n).map(|_| real_value(&mut self.rng)).collect();
+                bad |= vals.iter().any(|v| !v.is_finite());
+                let null = n > 0 && self.rng.gen_bool(0.05);
+                let s = unsafe {
+                    b.fmi2SetContinuousStates(c, if null { ptr::null() } else { vals.as_ptr() }, n)
+                };
+                self.post(i, "fmi2SetContinuousStates", s, bad || null, |_| {});
+            }
+            6..=9 => {
+                let (f, right): (&'static str, usize) = match self.rng.gen_range(0..4) {
+                    0 => ("fmi2GetDerivatives", nx),
+                    1 => ("fmi2GetEventIndicators", nz),
+                    2 => ("fmi2GetContinuousStates", nx),
+                    _ => ("fmi2GetNominalsOfContinuousStates", nx),
+                };
+                let (n, bad) = self.count(right);
+                let null = n > 0 && self.rng.gen_bool(0.05);
+                let mut out = vec![0.0; n];
+                let p = if null {
+                    ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                let s = unsafe {
+                    match f {
+                        "fmi2GetDerivatives" => b.fmi2GetDerivatives(c, p, n),
+                        "fmi2GetEventIndicators" => b.fmi2GetEventIndicators(c, p, n),
+                        "fmi2GetContinuousStates" => b.fmi2GetContinuousStates(c, p, n),
+                        _ => b.fmi2GetNominalsOfContinuousStates(c, p, n),
+                    }
+                };
+                self.post(i, f, s, bad || null, |_| {});
+                if f == "fmi2GetNominalsOfContinuousStates" && s == OK && !null {
+                    if let Some(v) = out.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                        self.violation(format!("nominal {v} is not positive and finite"));
+                    }
+                }
+            }
+            10 => {
+                let s = unsafe { b.fmi2DoStep(c, self.live[i].time, 1e-3, 0) };
+                self.post(i, "fmi2DoStep", s, false, |_| {});
+            }
+            11 => {
+                let vr = [l
+                    .md
+                    .vars
+                    .iter()
+                    .find(|v| v.causality == "input")
+                    .unwrap()
+                    .vr];
+                let s = unsafe { b.fmi2SetRealInputDerivatives(c, vr.as_ptr(), 1, &1, &0.5) };
+                self.post(i, "fmi2SetRealInputDerivatives", s, false, |_| {});
+                let mut v = 0.0;
+                let s = unsafe { b.fmi2GetRealOutputDerivatives(c, vr.as_ptr(), 1, &1, &mut v) };
+                self.post(i, "fmi2GetRealOutputDerivatives", s, false, |_| {});
+            }
+            12 => {
+                let s = unsafe { b.fmi2Terminate(c) };
+                self.post(i, "fmi2Terminate", s, false, |t| {
+                    t.shadow = Shadow::Terminated
+                });
+            }
+            13 => {
+                let s = unsafe { b.fmi2Reset(c) };
+                self.post(i, "fmi2Reset", s, false, |t| {
+                    t.shadow = Shadow::Instantiated;
+                    t.time = 0.0;
+                    t.next_event = None;
+                    t.tainted = false;
+                });
+            }
+            14 => self.op_set_real(i),
+            15 => {
+                let vrs: Vec<u32> =
+                    l.md.vars
+                        .iter()
+                        .filter(|v| v.is_real())
+                        .map(|v| v.vr)
+                        .collect();
+                let mut out = vec![0.0; vrs.len()];
+                let s = unsafe { b.fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+                self.post(i, "fmi2GetReal", s, false, |_| {});
+            }
+            16 => {
+                let s = unsafe { b.fmi2ExitInitializationMode(c) };
+                // The refusals make a valid exit fail for some parameters: not checked here.
+                self.rec("fmi2ExitInitializationMode", s);
+                let shadow = self.live[i].shadow;
+                let text = self.live[i].inst.take_text();
+                if shadow != Shadow::Init && s != ERROR {
+                    self.violation(format!(
+                        "fmi2ExitInitializationMode in {} returned {}",
+                        shadow.name(),
+                        status_name(s)
+                    ));
+                }
+                if shadow != Shadow::Init
+                    && shadow != Shadow::Error
+                    && !text.contains("fmi2ExitInitializationMode")
+                {
+                    self.violation(format!(
+                        "fmi2ExitInitializationMode refused without naming it: {text}"
+                    ));
+                }
+                self.live[i].shadow = if s == OK {
+                    Shadow::Event
+                } else {
+                    Shadow::Error
+                };
+            }
+            17 => self.op_state(i),
+            _ => {
+                let s = unsafe { b.fmi2EnterInitializationMode(c) };
+                self.post(i, "fmi2EnterInitializationMode", s, false, |t| {
+                    t.shadow = Shadow::Init
+                });
+            }
+        }
+    }
+
+    fn check_event_info(&mut self, info: &fmi2EventInfo) {
+        let flags = [
+            info.newDiscreteStatesNeeded,
+            info.terminateSimulation,
+            info.nominalsOfContinuousStatesChanged,
+            info.valuesOfContinuousStatesChanged,
+        ];
+        if flags.iter().any(|&f| f != 0) {
+            self.violation(format!(
+                "fmi2NewDiscreteStates did not settle in one call: {flags:?}"
+            ));
+        }
+        if info.nextEventTimeDefined != 0 && !info.nextEventTime.is_finite() {
+            self.violation(format!(
+                "next event time {} is not finite",
+                info.nextEventTime
+            ));
+        }
+    }
+
+    fn op_set_real(&mut self, i: usize) {
+        let l = self.live[i].inst.lib.clone();
+        let c = self.live[i].inst.c;
+        let shadow = self.live[i].shadow;
+        let pool: Vec<&crate::VarInfo> = l.md.vars.iter().filter(|v| v.is_real()).collect();
+        let v = pool[self.rng.gen_range(0..pool.len())];
+        let value = if self.rng.gen_bool(0.7) {
+            self.rng.gen_range(-1.0..1.0)
+        } else {
+            real_value(&mut self.rng)
+        };
+        let settable = match shadow {
+            Shadow::Instantiated | Shadow::Init => {
+                v.causality == "parameter" || v.causality == "input"
+            }
+            Shadow::Event => v.causality == "input" || v.variability == "tunable",
+            Shadow::Continuous => v.causality == "input" && v.variability == "continuous",
+            _ => false,
+        };
+        let bad = !settable || (v.causality == "input" && !value.is_finite());
+        let s = unsafe { l.b.fmi2SetReal(c, &v.vr, 1, &value) };
+        self.rec("fmi2SetReal", s);
+        let text = self.live[i].inst.take_text();
+        if bad && s != ERROR && shadow != Shadow::Error {
+            self.violation(format!(
+                "fmi2SetReal of \"{}\" = {value} in {} returned {}",
+                v.name,
+                shadow.name(),
+                status_name(s)
+            ));
+        }
+        if matches!(shadow, Shadow::Error | Shadow::Terminated) && s != ERROR {
+            self.violation(format!(
+                "fmi2SetReal in {} returned {}",
+                shadow.name(),
+                status_name(s)
+            ));
+        }
+        if !bad && v.causality == "input" && s != OK {
+            self.violation(format!(
+                "fmi2SetReal of input \"{}\" in {} refused: {text}",
+                v.name,
+                shadow.name()
+            ));
+        }
+        if s == ERROR {
+            self.live[i].shadow = Shadow::Error;
+        } else if v.causality == "parameter" {
+            self.live[i].tainted = true;
+        }
+    }
+
+    fn op_state(&mut self, i: usize) {
+        let l = self.live[i].inst.lib.clone();
+        let b = &l.b;
+        let c = self.live[i].inst.c;
+        let which = l.which;
+        match self.rng.gen_range(0..4) {
+            0 => {
+                let mut st: fmi2FMUstate = ptr::null_mut();
+                let s = unsafe { b.fmi2GetFMUstate(c, &mut st) };
+                let (shadow, time) = (self.live[i].shadow, self.live[i].time);
+                self.post(i, "fmi2GetFMUstate", s, false, |_| {});
+                if s == OK {
+                    self.saved.push(Saved {
+                        which,
+                        ptr: st,
+                        shadow,
+                        time,
+                    });
+                }
+            }
+            1 => {
+                let own: Vec<usize> = (0..self.saved.len())
+                    .filter(|&j| self.saved[j].which == which)
+                    .collect();
+                if own.is_empty() {
+                    return;
+                }
+                let j = own[self.rng.gen_range(0..own.len())];
+                let (p, shadow, time) =
+                    (self.saved[j].ptr, self.saved[j].shadow, self.saved[j].time);
+                let s = unsafe { b.fmi2SetFMUstate(c, p) };
+                self.post(i, "fmi2SetFMUstate", s, false, |t| {
+                    t.shadow = shadow;
+                    t.time = time;
+                    t.next_event = None;
+                });
+            }
+            2 => {
+                let own: Vec<usize> = (0..self.saved.len())
+                    .filter(|&j| self.saved[j].which == which)
+                    .collect();
+                if own.is_empty() {
+                    return;
+                }
+                let p = self.saved[own[self.rng.gen_range(0..own.len())]].ptr;
+                let mut size = 0usize;
+                let s = unsafe { b.fmi2SerializedFMUstateSize(c, p, &mut size) };
+                self.rec("fmi2SerializedFMUstateSize", s);
+                if s != OK {
+                    return;
+                }
+                let mut buf = vec![0u8; size];
+                let s = unsafe {
+                    b.fmi2SerializeFMUstate(c, p, buf.as_mut_ptr() as *mut fmi2Byte, size)
+                };
+                self.rec("fmi2SerializeFMUstate", s);
+                if s == OK {
+                    self.blobs.push((which, buf));
+                    if self.blobs.len() > 16 {
+                        self.blobs.remove(0);
+                    }
+                }
+            }
+            _ => {
+                let own: Vec<usize> = (0..self.blobs.len())
+                    .filter(|&j| self.blobs[j].0 == which)
+                    .collect();
+                if own.is_empty() {
+                    return;
+                }
+                let mut bytes = self.blobs[own[self.rng.gen_range(0..own.len())]].1.clone();
+                let corrupt = self.rng.gen_bool(0.5);
+                if corrupt {
+                    let p = self.rng.gen_range(0..bytes.len());
+                    bytes[p] ^= 1 << self.rng.gen_range(0..8);
+                }
+                let mut st: fmi2FMUstate = ptr::null_mut();
+                let s = unsafe {
+                    b.fmi2DeSerializeFMUstate(
+                        c,
+                        bytes.as_ptr() as *const fmi2Byte,
+                        bytes.len(),
+                        &mut st,
+                    )
+                };
+                self.post(i, "fmi2DeSerializeFMUstate", s, corrupt, |_| {});
+                if s == OK {
+                    // Shadow unknown to the harness: free it again.
+                    let s = unsafe { b.fmi2FreeFMUstate(c, &mut st) };
+                    self.rec("fmi2FreeFMUstate", s);
+                }
+            }
+        }
+        if self.saved.len() > 24 {
+            self.free_saved(0);
+        }
+    }
+
+    fn free_saved(&mut self, j: usize) {
+        let sv = self.saved.remove(j);
+        let tmp = Inst::instantiate_with(
+            sv.which,
+            InstOpts {
+                keep_messages: false,
+                fmu_type: fmi2Type_fmi2ModelExchange,
+                ..Default::default()
+            },
+        )
+        .expect("instantiate");
+        let mut p = sv.ptr;
+        let s = unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
+        self.rec("fmi2FreeFMUstate", s);
+    }
+
+    /// The next call of a valid protocol (a small explicit-Euler master with event mode at
+    /// every time event and every sign change of the indicators), so that sequences reach
+    /// deep states; recovery from errors by fmi2Reset or fmi2SetFMUstate.
+    fn guided(&mut self, i: usize) {
+        let l = self.live[i].inst.lib.clone();
+        let b = &l.b;
+        let c = self.live[i].inst.c;
+        let (nx, nz) = (self.live[i].nx, self.live[i].nz);
+        match self.live[i].shadow {
+            Shadow::Instantiated => {
+                let s = unsafe { b.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) };
+                self.post(i, "fmi2SetupExperiment", s, false, |t| t.time = 0.0);
+                let s = unsafe { b.fmi2EnterInitializationMode(c) };
+                self.post(i, "fmi2EnterInitializationMode", s, false, |t| {
+                    t.shadow = Shadow::Init
+                });
+            }
+            Shadow::Init => {
+                let inputs: Vec<u32> =
+                    l.md.vars
+                        .iter()
+                        .filter(|v| v.causality == "input" && v.is_real())
+                        .map(|v| v.vr)
+                        .collect();
+                let vals: Vec<f64> = inputs
+                    .iter()
+                    .map(|_| self.rng.gen_range(-1.0..1.0))
+                    .collect();
+                let s = unsafe { b.fmi2SetReal(c, inputs.as_ptr(), inputs.len(), vals.as_ptr()) };
+                self.post(i, "fmi2SetReal", s, false, |_| {});
+                let mut refused = false;
+                if l.which == Which::Etsmc {
+                    let trigger = self.rng.gen_range(1..=4);
+                    let tau = if self.rng.gen_bool(0.2) { 0.0 } else { 1e-3 };
+                    let period = if self.rng.gen_bool(0.2) { 0.0 } else { 2e-3 };
+                    let s1 = unsafe { b.fmi2SetInteger(c, &l.md.vr("trigger"), 1, &trigger) };
+                    let s2 = unsafe { b.fmi2SetReal(c, &l.md.vr("tauMin"), 1, &tau) };
+                    let s3 = unsafe { b.fmi2SetReal(c, &l.md.vr("samplePeriod"), 1, &period) };
+                    for (f, s) in [
+                        ("fmi2SetInteger", s1),
+                        ("fmi2SetReal", s2),
+                        ("fmi2SetReal", s3),
+                    ] {
+                        self.post(i, f, s, false, |_| {});
+                    }
+                    refused = (tau == 0.0 && (trigger == 3 || trigger == 4))
+                        || (period == 0.0 && trigger == 1);
+                }
+                let s = unsafe { b.fmi2ExitInitializationMode(c) };
+                self.rec("fmi2ExitInitializationMode", s);
+                let text = self.live[i].inst.take_text();
+                if refused && !self.live[i].tainted {
+                    let named = ["tauMin = 0", "samplePeriod = 0"]
+                        .iter()
+                        .any(|p| text.contains(p));
+                    if s != ERROR || !named {
+                        self.violation(format!(
+                            "exit with a refused dwell returned {}: {text}",
+                            status_name(s)
+                        ));
+                    }
+                    self.live[i].shadow = Shadow::Error;
+                } else if s == OK {
+                    self.live[i].shadow = Shadow::Event;
+                } else if self.live[i].tainted {
+                    self.live[i].shadow = Shadow::Error;
+                } else {
+                    self.violation(format!(
+                        "valid fmi2ExitInitializationMode returned {}: {text}",
+                        status_name(s)
+                    ));
+                    self.live[i].shadow = Shadow::Error;
+                }
+            }
+            Shadow::Event => {
+                let mut info = fmi2EventInfo {
+                    newDiscreteStatesNeeded: 0,
+                    terminateSimulation: 0,
+                    nominalsOfContinuousStatesChanged: 0,
+                    valuesOfContinuousStatesChanged: 0,
+                    nextEventTimeDefined: 0,
+                    nextEventTime: 0.0,
+                };
+                let s = unsafe { b.fmi2NewDiscreteStates(c, &mut info) };
+                self.post(i, "fmi2NewDiscreteStates", s, false, |t| {
+                    t.next_event = (info.nextEventTimeDefined != 0).then_some(info.nextEventTime)
+                });
+                if s == OK {
+                    self.check_event_info(&info);
+                }
+                let s = unsafe { b.fmi2EnterContinuousTimeMode(c) };
+                self.post(i, "fmi2EnterContinuousTimeMode", s, false, |t| {
+                    t.shadow = Shadow::Continuous
+                });
+            }
+            Shadow::Continuous => {
+                let h = 1e-4;
+                for _ in 0..self.rng.gen_range(1..40) {
+                    let mut x = vec![0.0; nx];
+                    let mut dx = vec![0.0; nx];
+                    let mut dx2 = vec![0.0; nx];
+                    let mut z = vec![0.0; nz];
+                    let s1 = unsafe { b.fmi2GetContinuousStates(c, x.as_mut_ptr(), nx) };
+                    let s2 = unsafe { b.fmi2GetDerivatives(c, dx.as_mut_ptr(), nx) };
+                    let s3 = unsafe { b.fmi2GetDerivatives(c, dx2.as_mut_ptr(), nx) };
+                    for (f, s) in [
+                        ("fmi2GetContinuousStates", s1),
+                        ("fmi2GetDerivatives", s2),
+                        ("fmi2GetDerivatives", s3),
+                    ] {
+                        self.post(i, f, s, false, |_| {});
+                    }
+                    if crate::bits(&dx) != crate::bits(&dx2) {
+                        self.violation("fmi2GetDerivatives is not pure: two calls differ".into());
+                    }
+                    if self.live[i].shadow != Shadow::Continuous {
+                        return;
+                    }
+                    let t = self.live[i].time + h;
+                    let xn: Vec<f64> = x.iter().zip(&dx).map(|(x, d)| x + h * d).collect();
+                    let s = unsafe { b.fmi2SetTime(c, t) };
+                    self.post(i, "fmi2SetTime", s, false, |tr| tr.time = t);
+                    if xn.iter().all(|v| v.is_finite()) {
+                        let s = unsafe { b.fmi2SetContinuousStates(c, xn.as_ptr(), nx) };
+                        self.post(i, "fmi2SetContinuousStates", s, false, |_| {});
+                    }
+                    let s = unsafe { b.fmi2GetEventIndicators(c, z.as_mut_ptr(), nz) };
+                    self.post(i, "fmi2GetEventIndicators", s, false, |_| {});
+                    let (mut e, mut term) = (0, 0);
+                    let s = unsafe { b.fmi2CompletedIntegratorStep(c, 1, &mut e, &mut term) };
+                    self.post(i, "fmi2CompletedIntegratorStep", s, false, |_| {});
+                    let due = self.live[i].next_event.is_some_and(|te| t >= te);
+                    if z.iter().any(|v| *v <= 0.0) || due {
+                        let s = unsafe { b.fmi2EnterEventMode(c) };
+                        self.post(i, "fmi2EnterEventMode", s, false, |tr| {
+                            tr.shadow = Shadow::Event
+                        });
+                        return;
+                    }
+                }
+            }
+            Shadow::Error | Shadow::Terminated => {
+                let which = l.which;
+                let own: Vec<usize> = (0..self.saved.len())
+                    .filter(|&j| self.saved[j].which == which)
+                    .collect();
+                if !own.is_empty() && self.rng.gen_bool(0.5) {
+                    let j = own[self.rng.gen_range(0..own.len())];
+                    let (p, shadow, time) =
+                        (self.saved[j].ptr, self.saved[j].shadow, self.saved[j].time);
+                    let s = unsafe { b.fmi2SetFMUstate(c, p) };
+                    self.post(i, "fmi2SetFMUstate", s, false, |t| {
+                        t.shadow = shadow;
+                        t.time = time;
+                        t.next_event = None;
+                    });
+                } else {
+                    if self.live[i].shadow == Shadow::Error {
+                        self.check_error_state(i);
+                    }
+                    let s = unsafe { b.fmi2Reset(c) };
+                    self.post(i, "fmi2Reset", s, false, |t| {
+                        t.shadow = Shadow::Instantiated;
+                        t.time = 0.0;
+                        t.next_event = None;
+                    });
+                }
+            }
+        }
+    }
+
+    /// After fmi2Error: setters and mode changes refuse, getters answer.
+    fn check_error_state(&mut self, i: usize) {
+        let l = self.live[i].inst.lib.clone();
+        let c = self.live[i].inst.c;
+        let nx = self.live[i].nx;
+        let mut x = vec![0.0; nx];
+        let s = unsafe { l.b.fmi2GetContinuousStates(c, x.as_mut_ptr(), nx) };
+        self.rec("check: GetContinuousStates in error", s);
+        if s != OK {
+            self.violation(format!(
+                "fmi2GetContinuousStates in the error state returned {}",
+                status_name(s)
+            ));
+        }
+        let s = unsafe { l.b.fmi2SetTime(c, 0.5) };
+        self.rec("check: SetTime in error", s);
+        let s2 = unsafe { l.b.fmi2EnterContinuousTimeMode(c) };
+        self.rec("check: EnterContinuousTimeMode in error", s2);
+        if s != ERROR || s2 != ERROR {
+            self.violation(format!(
+                "in the error state fmi2SetTime returned {}, fmi2EnterContinuousTimeMode {}",
+                status_name(s),
+                status_name(s2)
+            ));
+        }
+        self.live[i].inst.take_text();
+    }
+
+    pub fn sequence(&mut self) {
+        self.seq += 1;
+        for _ in 0..self.rng.gen_range(10..60) {
+            let r = self.rng.gen_range(0..100);
+            if self.live.is_empty() || r < 4 {
+                self.create();
+            } else if r < 7 {
+                let i = self.rng.gen_range(0..self.live.len());
+                let t = self.live.swap_remove(i);
+                self.report.messages_logged +=
+                    t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
+                self.report.calls += 1;
+            } else {
+                let i = self.rng.gen_range(0..self.live.len());
+                if self.rng.gen_bool(0.65) {
+                    self.guided(i);
+                } else {
+                    self.op(i);
+                }
+            }
+        }
+        self.report.sequences += 1;
+    }
+
+    pub fn finish(mut self) -> Report {
+        while !self.saved.is_empty() {
+            self.free_saved(0);
+        }
+        self.live.clear();
+        self.report
+    }
+}
+
+/// Runs `sequences` Model Exchange sequences from `seed`.
+pub fn run(seed: u64, sequences: u64) -> Report {
+    let mut h = Harness::new(seed);
+    for _ in 0..sequences {
+        h.sequence();
+    }
+    h.finish()
+}

@@ -1,0 +1,164 @@
+//! Continuous monitoring (semantics section 10): the controller as the core of a Model
+//! Exchange model. The importer's solver integrates yhat and u with the plant and locates
+//! the events; this module gives it the derivatives (7), (13), the event indicator and
+//! time events of the level rule with the dwell tauMin, and the event update, which
+//! samples and holds exactly as in Co-Simulation ([`super::instance`]'s `sample`).
+//!
+//! The level rule: t_{k+1} = min{ t >= t_k + tauMin : f(t) > 0 } with
+//! f = g |y - y_k| - gamma (outputSampling) or g |y - yhat_k| - gamma (estimateSampling).
+//! During the dwell (t < t_k + tauMin) the event indicator is the positive constant gamma,
+//! and a time event at t_k + tauMin arms the rule; armed, the indicator is -f, whose
+//! downward zero crossing is the state event. The intermittent schedule and the periodic
+//! baseline are time events only (their indicator stays gamma).
+
+use super::instance::{Controller, sample};
+use super::law;
+use super::parameters::{ParameterError, Parameters, TriggerMode};
+use super::trigger;
+
+/// Relative tolerance of time comparisons under continuous monitoring, in units of
+/// max(1, |t|): the importer lands on the time events we announce to within rounding.
+const TIME_ULPS: f64 = 1e-12;
+
+fn time_tolerance(t: f64) -> f64 {
+    TIME_ULPS * t.abs().max(1.0)
+}
+
+impl Parameters {
+    /// The rules continuous monitoring adds (semantics section 10): without a dwell,
+    /// estimate sampling and the intermittent schedule can be Zeno, and a periodic
+    /// sampling with period 0 would sample at every instant.
+    pub fn validate_for_continuous_monitoring(&self) -> Result<(), ParameterError> {
+        self.validate()?;
+        match self.trigger {
+            TriggerMode::EstimateSampling if self.tau_min <= 0.0 => Err(ParameterError::new(
+                "tauMin",
+                "tauMin = 0 is refused for trigger = estimateSampling in Model Exchange: \
+                 right after an event f = g |e(t_k)| - gamma can be positive (nothing keeps \
+                 |e(t_k)| below gamma / g), so the rule would fire again at once (Zeno); \
+                 set tauMin > 0 (default 1e-3 s)"
+                    .into(),
+            )),
+            TriggerMode::Intermittent if self.tau_min <= 0.0 => Err(ParameterError::new(
+                "tauMin",
+                "tauMin = 0 is refused for trigger = intermittent in Model Exchange: the \
+                 interval theta |yhat_k| / c_k goes to 0 as yhat_k crosses 0, so the schedule \
+                 accumulates there (Zeno); set tauMin > 0 (default 1e-3 s)"
+                    .into(),
+            )),
+            TriggerMode::Periodic if self.sample_period <= 0.0 => Err(ParameterError::new(
+                "samplePeriod",
+                "samplePeriod = 0 is refused for trigger = periodic in Model Exchange: it \
+                 means sampling at every monitoring instant, and under continuous \
+                 monitoring every instant is one; set samplePeriod > 0"
+                    .into(),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+impl Controller {
+    /// The continuous states (yhat, u).
+    pub fn continuous_states(&self) -> [f64; 2] {
+        [self.state.yhat, self.state.u]
+    }
+
+    /// Sets the continuous states (yhat, u); nothing else changes.
+    pub fn set_continuous_states(&mut self, yhat: f64, u: f64) {
+        self.state.yhat = yhat;
+        self.state.u = u;
+    }
+
+    /// (yhat', u') with the measurements x, y: yhat' of eq. (7) ([`law::yhat_dot`]) and
+    /// u' = omega_k / CB of eq. (13).
+    pub fn derivatives(&self, x: &[f64], y: f64) -> [f64; 2] {
+        let (p, c, s) = (&self.params, &self.consts, &self.state);
+        let e = law::output_error(y, s.yhat);
+        let yhat_dot = law::yhat_dot(law::dot(&c.ca, x), c.cb, s.u, e, p.rho, p.epsilon, p.beta);
+        [yhat_dot, s.omega / c.cb]
+    }
+
+    /// Whether the dwell tauMin since t_k is over at t.
+    fn armed(&self, t: f64) -> bool {
+        trigger::reached(t, self.state.t_k + self.params.tau_min, time_tolerance(t))
+    }
+
+    /// f(t) of the level rule (outputSampling, estimateSampling), or `None` in the modes
+    /// that only have time events.
+    fn level(&self, y: f64) -> Option<f64> {
+        let (p, c, s) = (&self.params, &self.consts, &self.state);
+        match p.trigger {
+            TriggerMode::OutputSampling => Some(c.g * (y - s.y_k).abs() - p.gamma),
+            TriggerMode::EstimateSampling => Some(c.g * (y - s.yhat_k).abs() - p.gamma),
+            TriggerMode::Periodic | TriggerMode::Intermittent => None,
+        }
+    }
+
+    /// The event indicator at time t with the output y: -f(t) while the rule is armed,
+    /// the positive constant gamma during the dwell and in the time-event modes. It
+    /// reaches zero from above exactly when the level rule fires.
+    pub fn event_indicator(&self, t: f64, y: f64) -> f64 {
+        match self.level(y) {
+            Some(f) if self.armed(t) => -f,
+            _ => self.params.gamma,
+        }
+    }
+
+    /// The next time event after the event state at t: t_k + max(samplePeriod, tauMin)
+    /// (periodic), t_{k+1} (intermittent), or the end of the dwell while it lasts.
+    pub fn next_time_event(&self, t: f64) -> Option<f64> {
+        let (p, s) = (&self.params, &self.state);
+        match p.trigger {
+            TriggerMode::Periodic => Some(s.t_k + p.sample_period.max(p.tau_min)),
+            TriggerMode::Intermittent => Some(s.t_next),
+            TriggerMode::OutputSampling | TriggerMode::EstimateSampling => {
+                (!self.armed(t)).then_some(s.t_k + p.tau_min)
+            }
+        }
+    }
+
+    /// The event update at t with the measurements x, y (event mode): if the rule holds at
+    /// t, sample and hold as in section 2 ((13), (26), [I-3]) and update the event outputs.
+    /// One call settles it: right after a sample the rule cannot hold again at t (the dwell,
+    /// or f = -gamma in output sampling). Never fires twice at the same instant, so the
+    /// initial event iteration at t0 does not repeat event 1. Returns whether it fired.
+    pub fn event_update(&mut self, t: f64, x: &[f64], y: f64) -> bool {
+        let tol = time_tolerance(t);
+        if t <= self.state.t_k + tol {
+            return false;
+        }
+        let fire = match self.params.trigger {
+            TriggerMode::Periodic => {
+                let p = &self.params;
+                trigger::reached(t, self.state.t_k + p.sample_period.max(p.tau_min), tol)
+            }
+            TriggerMode::Intermittent => trigger::reached(t, self.state.t_next, tol),
+            TriggerMode::OutputSampling | TriggerMode::EstimateSampling => {
+                // A state event lands where the indicator -f reached zero: f >= 0 fires.
+                self.armed(t) && self.level(y).is_some_and(|f| f >= 0.0)
+            }
+        };
+        if fire {
+            let shat = sample(&self.params, &self.consts, &mut self.state, t, x, y);
+            let (p, s) = (&self.params, &self.state);
+            let (e, dhat, _) = self.estimates_for(x, y);
+            self.outputs = super::Outputs {
+                u: s.u,
+                omega: s.omega,
+                shat,
+                dhat,
+                yhat: s.yhat,
+                e,
+                triggered: true,
+                event_count: s.event_count,
+                inter_event_time: s.inter_event_time,
+                next_event_time: trigger::next_event_time(p, s.t_k, s.t_next),
+                zeno_bound: s.zeno_bound,
+            };
+        } else {
+            self.outputs.triggered = false;
+        }
+        fire
+    }
+}
