@@ -366,10 +366,12 @@ impl Harness {
                     }
                 };
                 self.post(i, f, s, bad || null, |_| {});
-                if f == "fmi2GetNominalsOfContinuousStates" && s == OK && !null {
-                    if let Some(v) = out.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-                        self.violation(format!("nominal {v} is not positive and finite"));
-                    }
+                if f == "fmi2GetNominalsOfContinuousStates"
+                    && s == OK
+                    && !null
+                    && let Some(v) = out.iter().find(|v| !(v.is_finite() && **v > 0.0))
+                {
+                    self.violation(format!("nominal {v} is not positive and finite"));
                 }
             }
             10 => {
