@@ -706,8 +706,8 @@ impl<M: Model> Instance<M> {
     pub fn serialize(&self, snapshot: &Snapshot<M>) -> Vec<u8> {
         let mut payload = Vec::with_capacity(256);
         let mut w = Writer::new(&mut payload);
-        w.u32(snapshot.interface.code());
         w.u32(u32::from(snapshot.state.code()));
+        w.u32(snapshot.interface.code());
         w.f64(snapshot.time);
         w.f64(snapshot.start_time);
         w.bool(snapshot.stop_time.is_some());
@@ -773,11 +773,11 @@ impl<M: Model> Instance<M> {
         }
         let payload = r.take(payload_len as usize).map_err(|e| e.0)?;
         let mut r = Reader::new(payload);
+        let code = r.u32().map_err(|e| e.0)?;
         let interface_code = r.u32().map_err(|e| e.0)?;
         let interface = Interface::from_code(interface_code).ok_or_else(|| {
             format!("serialized state is corrupted: {interface_code} is not an FMI interface")
         })?;
-        let code = r.u32().map_err(|e| e.0)?;
         let state = u16::try_from(code)
             .ok()
             .and_then(FmiState::from_code)
