@@ -254,7 +254,7 @@ impl Drop for RawSlave {
     }
 }
 
-/// The closed loop of SPEC section 4 over a controller and a plant FMU through their C APIs
+/// The closed loop of semantics section 4 over a controller and a plant FMU through their C APIs
 /// (Gauss-Seidel, controller first, u as a ramp through fmi2SetRealInputDerivatives, or held):
 /// the controller's inputs x[1..n], y are the plant's outputs of the same names.
 pub struct ClosedLoop {

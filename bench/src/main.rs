@@ -24,7 +24,7 @@
 //!   a different phase per input;
 //! - `steps`: the sign of the same sines, a +-1 square wave per input (a jump every 0.5 s
 //!   per input, staggered);
-//! - `paper`: the plant's signals of the closed loop of SPEC section 4 with the default start
+//! - `paper`: the plant's signals of the closed loop of semantics section 4 with the default start
 //!   values (the Section V-A example for our FMUs): each input gets the output of the same
 //!   name of `--plant` (default: lti_plant.fmu beside PATH), recorded before the timing.
 //!   Replayed into a fresh instance, the controller repeats the closed loop's calculations.

@@ -614,13 +614,17 @@ impl<M: Model> Instance<M> {
                 "{F}: the step to {end} passes the stop time {stop}"
             ));
         }
-        // The step works on a copy, committed only on success: a failed step leaves the
-        // model as it was, whatever the model's own code does.
+        // The step keeps a copy of the model and restores it on failure: a failed step leaves
+        // the model as it was, whatever the model's own code does. (Stepping the model in
+        // place spares the successful step, the hot path, a swap of the whole model.)
         self.scratch.clone_from(&self.model);
         let log = Log::new(&*self.sink, self.categories);
-        match self.scratch.do_step(t, h, &self.input_derivatives, &log) {
+        let result = self.model.do_step(t, h, &self.input_derivatives, &log);
+        if result.is_err() {
+            std::mem::swap(&mut self.model, &mut self.scratch);
+        }
+        match result {
             Ok(()) => {
-                std::mem::swap(&mut self.model, &mut self.scratch);
                 self.time = end;
                 Status::Ok
             }
