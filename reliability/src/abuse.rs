@@ -3,7 +3,8 @@
 //!
 //! Null pointers are passed only where fmi2-export/src/ffi.rs documents that they are
 //! handled: a null component, null arrays with a non-zero count, null state pointers. A
-//! component of the *other* library is also passed (ffi.rs: the tag check rejects it).
+//! component of the *other* library, and freed (and double-freed) components, are also
+//! passed (ffi.rs: the registry of live components rejects them without reading them).
 
 use std::collections::BTreeMap;
 use std::ptr;
@@ -12,13 +13,15 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 use crate::fmi2::*;
-use crate::{ERROR, FATAL, Inst, InstOpts, OK, Which, lib, status_name};
+use crate::{DISCARD, ERROR, FATAL, Inst, InstOpts, OK, Which, lib, status_name};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Shadow {
     Instantiated,
     Init,
     StepComplete,
+    /// After fmi2DoStep returned fmi2Discard.
+    StepFailed,
     Terminated,
     Error,
     /// After restoring a state whose content the harness does not know (a blob mutated
@@ -48,17 +51,21 @@ fn rule(call: &str, s: Shadow) -> Rule {
         "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => {
             yes(matches!(s, Instantiated | Init | StepComplete))
         }
-        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => {
-            yes(matches!(s, Init | StepComplete | Terminated | Error))
-        }
+        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => yes(matches!(
+            s,
+            Init | StepComplete | StepFailed | Terminated | Error
+        )),
         "fmi2SetRealInputDerivatives" => yes(matches!(s, Instantiated | Init | StepComplete)),
         "fmi2GetRealOutputDerivatives" => match s {
-            StepComplete | Terminated => Allowed,
+            StepComplete | StepFailed | Terminated => Allowed,
             Error => DontCare,
             _ => Forbidden,
         },
         "fmi2DoStep" => yes(s == StepComplete),
-        "fmi2Terminate" => yes(s == StepComplete),
+        "fmi2Terminate" => yes(matches!(s, StepComplete | StepFailed)),
+        // The standard's table: step complete, step failed, terminated (and a step in
+        // progress or canceled, which never happen here).
+        "fmi2Get*Status" => yes(matches!(s, StepComplete | StepFailed | Terminated)),
         "fmi2Reset"
         | "fmi2GetFMUstate"
         | "fmi2SetFMUstate"
@@ -109,6 +116,10 @@ pub struct Report {
     pub violations: Vec<String>,
     pub violation_count: u64,
     pub fatal: u64,
+    /// fmi2DoStep calls that returned fmi2Discard (step failed, instance intact).
+    pub discarded_steps: u64,
+    /// Calls made with a freed or double-freed component (all must return fmi2Error).
+    pub freed_component_calls: u64,
     pub messages_logged: u64,
 }
 
@@ -131,6 +142,14 @@ impl Report {
             println!("  VIOLATION: {v}");
         }
         println!("fatal (caught panics): {}", self.fatal);
+        println!(
+            "discarded steps (step failed, then recovered or freed): {}",
+            self.discarded_steps
+        );
+        println!(
+            "calls on freed or double-freed components: {}",
+            self.freed_component_calls
+        );
         println!("crashes: 0");
     }
 }
@@ -142,6 +161,8 @@ pub struct Harness {
     live: Vec<Tracked>,
     saved: Vec<Saved>,
     freed: Vec<(Which, usize)>,
+    /// Addresses of freed components, by library.
+    freed_components: Vec<(Which, usize)>,
     blobs: Vec<Blob>,
     pub report: Report,
     seq: u64,
@@ -173,6 +194,7 @@ impl Harness {
             live: Vec::new(),
             saved: Vec::new(),
             freed: Vec::new(),
+            freed_components: Vec::new(),
             blobs: Vec::new(),
             report: Report::default(),
             seq: 0,
@@ -239,7 +261,17 @@ impl Harness {
                 status_name(s)
             ));
         }
-        if s == ERROR {
+        if s == DISCARD {
+            if f == "fmi2DoStep" {
+                if shadow != Shadow::StepComplete && shadow != Shadow::Unknown {
+                    self.violation(format!("fmi2DoStep in state {shadow:?} returned Discard"));
+                }
+                self.live[i].shadow = Shadow::StepFailed;
+                self.report.discarded_steps += 1;
+            } else if f != "fmi2Get*Status" {
+                self.violation(format!("{f} returned Discard"));
+            }
+        } else if s == ERROR {
             self.live[i].shadow = Shadow::Error;
         } else if s == FATAL {
             // Only freeing is left (recorded as a violation by `rec`).
@@ -331,6 +363,10 @@ impl Harness {
 
     fn free(&mut self, i: usize) {
         let t = self.live.swap_remove(i);
+        if self.freed_components.len() < 64 {
+            self.freed_components
+                .push((t.inst.lib.which, t.inst.c as usize));
+        }
         self.report.messages_logged += t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
         self.report.calls += 1;
         *self
@@ -371,9 +407,30 @@ impl Harness {
     }
 
     fn comp(&mut self, i: usize) -> (fmi2Component, bool) {
-        // Occasionally the other library's live component or NULL (both: Error, ffi.rs).
+        // Occasionally the other library's live component, a freed one or NULL (all: Error,
+        // ffi.rs). A freed address that a live instance now reuses is that instance.
         match self.rng.gen_range(0..40) {
             0 => (ptr::null_mut(), true),
+            2 | 3 => {
+                let which = self.live[i].inst.lib.which;
+                let freed: Vec<usize> = self
+                    .freed_components
+                    .iter()
+                    .filter(|(w, p)| {
+                        *w == which && !self.live.iter().any(|t| t.inst.c as usize == *p)
+                    })
+                    .map(|(_, p)| *p)
+                    .collect();
+                if freed.is_empty() {
+                    (self.live[i].inst.c, false)
+                } else {
+                    self.report.freed_component_calls += 1;
+                    (
+                        freed[self.rng.gen_range(0..freed.len())] as fmi2Component,
+                        true,
+                    )
+                }
+            }
             1 => {
                 let which = self.live[i].inst.lib.which;
                 match self.live.iter().find(|t| t.inst.lib.which != which) {
@@ -440,23 +497,35 @@ impl Harness {
         let l = self.live[i].inst.lib.clone();
         let b = &l.b;
         if foreign {
-            // Any entry point on a null/foreign component: fmi2Error, instance untouched.
-            let s = match self.rng.gen_range(0..4) {
+            // Any entry point on a null/foreign/freed component: fmi2Error, nothing read.
+            let s = match self.rng.gen_range(0..8) {
                 0 => unsafe { b.fmi2DoStep(c, 0.0, 1e-3, 1) },
                 1 => unsafe { b.fmi2Reset(c) },
                 2 => {
                     let mut v = [0.0];
                     unsafe { b.fmi2GetReal(c, [0u32].as_ptr(), 1, v.as_mut_ptr()) }
                 }
+                3 => {
+                    let mut v = 0.0;
+                    unsafe { b.fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut v) }
+                }
+                4 => unsafe { b.fmi2SetReal(c, [0u32].as_ptr(), 1, [1.0].as_ptr()) },
+                5 => unsafe { b.fmi2ExitInitializationMode(c) },
+                6 => {
+                    // A double free (or a free of a foreign pointer) is ignored; the next
+                    // call must still be refused.
+                    unsafe { b.fmi2FreeInstance(c) };
+                    unsafe { b.fmi2Terminate(c) }
+                }
                 _ => {
                     let mut st: fmi2FMUstate = ptr::null_mut();
                     unsafe { b.fmi2GetFMUstate(c, &mut st) }
                 }
             };
-            self.rec("(null or foreign component)", s);
+            self.rec("(null, foreign or freed component)", s);
             if s != ERROR {
                 self.violation(format!(
-                    "call on a null/foreign component returned {}",
+                    "call on a null/foreign/freed component returned {}",
                     status_name(s)
                 ));
             }
@@ -805,7 +874,37 @@ impl Harness {
             }
             vals.push(v);
         }
+        // A tunable change is validated as a whole, after all its values are written: a
+        // parameter is refused if the last value the call gives it is not finite.
+        if shadow == Shadow::StepComplete {
+            for (k, vr) in vrs.iter().enumerate() {
+                let last = !vrs[k + 1..].contains(vr);
+                if last
+                    && !vals[k].is_finite()
+                    && md
+                        .vars
+                        .iter()
+                        .any(|v| v.vr == *vr && v.causality == "parameter")
+                {
+                    bad = true;
+                }
+            }
+        }
         let null = self.rng.gen_bool(0.05) && !vrs.is_empty();
+        // After initialization a call that names a parameter is a tunable change: refused as
+        // a whole, it must change nothing (the valid value references read as before).
+        let known: Vec<u32> = vrs
+            .iter()
+            .copied()
+            .filter(|vr| md.vars.iter().any(|v| v.vr == *vr && v.is_real()))
+            .collect();
+        let tuning = shadow == Shadow::StepComplete
+            && vrs.iter().any(|vr| {
+                md.vars
+                    .iter()
+                    .any(|v| v.vr == *vr && v.causality == "parameter")
+            });
+        let before = tuning.then(|| self.live[i].inst.get_real(&known).1);
         let s = unsafe {
             self.live[i].inst.lib.b.fmi2SetReal(
                 c,
@@ -814,6 +913,16 @@ impl Harness {
                 if null { ptr::null() } else { vals.as_ptr() },
             )
         };
+        if let Some(before) = before
+            && s == ERROR
+        {
+            let (_, after) = self.live[i].inst.get_real(&known);
+            if crate::bits(&before) != crate::bits(&after) {
+                self.violation(format!(
+                    "a refused tunable change of {vrs:?} changed values: {before:?} -> {after:?}"
+                ));
+            }
+        }
         self.post(i, "fmi2SetReal", s, bad || null, |_| {});
     }
 
@@ -1181,6 +1290,10 @@ impl Harness {
             }
         };
         match self.live[i].shadow {
+            // Rare: a discarded step costs the whole work budget (tens of ms).
+            Shadow::Instantiated if which == Which::Etsmc && self.rng.gen_bool(0.002) => {
+                self.discard_probe(i);
+            }
             Shadow::Instantiated => {
                 if self.rng.gen_bool(0.5) {
                     let stop = if self.rng.gen_bool(0.3) {
@@ -1251,7 +1364,7 @@ impl Harness {
                     self.op_state(i, c);
                 }
             }
-            Shadow::Error | Shadow::Unknown | Shadow::Terminated => {
+            Shadow::Error | Shadow::Unknown | Shadow::Terminated | Shadow::StepFailed => {
                 let own: Vec<Saved> = self
                     .saved
                     .iter()
@@ -1287,6 +1400,67 @@ impl Harness {
                     }
                 }
             }
+        }
+    }
+
+    /// Drives a controller into a step over the work budget (a case of the adversarial
+    /// search `worst_step`): the step must return fmi2Discard, leave the instance at the
+    /// step's start (fmi2LastSuccessfulTime) and refuse another step; what follows is random.
+    fn discard_probe(&mut self, i: usize) {
+        let inst = &self.live[i].inst;
+        let (b, c) = (&inst.lib.b, inst.c);
+        let md = inst.lib.md.clone();
+        // From the start values: earlier random sets would change the case.
+        let mut ok = unsafe { b.fmi2Reset(c) } == OK
+            && unsafe { b.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) } == OK
+            && unsafe { b.fmi2EnterInitializationMode(c) } == OK;
+        for (name, v) in [
+            ("epsilon", 1e-9),
+            ("rho", 1e3),
+            ("estimatorTolerance", 1e-6),
+            ("B[2]", 1.0),
+        ] {
+            ok &= unsafe { b.fmi2SetReal(c, &md.vr(name), 1, &v) } == OK;
+        }
+        ok &= unsafe { b.fmi2SetInteger(c, &md.vr("trigger"), 1, &2) } == OK;
+        let vrs = [md.vr("x[1]"), md.vr("x[2]"), md.vr("y")];
+        let x = [0.34211509281380525, -0.03006669364019348];
+        let y0 = 0.8 * x[0] + 1.5 * x[1];
+        ok &= unsafe { b.fmi2SetReal(c, vrs.as_ptr(), 3, [x[0], x[1], y0].as_ptr()) } == OK;
+        ok &= unsafe { b.fmi2ExitInitializationMode(c) } == OK;
+        ok &= unsafe { b.fmi2SetReal(c, &vrs[2], 1, &(y0 + 7.739741704426706e-6)) } == OK;
+        let der = [5.006193671132478, 0.002186996253537033, 1.09454478413082e-3];
+        ok &= unsafe {
+            b.fmi2SetRealInputDerivatives(c, vrs.as_ptr(), 3, [1, 1, 1].as_ptr(), der.as_ptr())
+        } == OK;
+        self.report.calls += 13;
+        if !ok {
+            self.violation("discard probe: the setup was refused".into());
+            self.live[i].shadow = Shadow::Unknown;
+            return;
+        }
+        self.live[i].shadow = Shadow::StepComplete;
+        self.live[i].time = 0.0;
+        self.live[i].stop = None;
+        self.step_call(i, c, 0.0, 4.496598806216698e-4, false);
+        if self.live[i].shadow != Shadow::StepFailed {
+            self.violation("discard probe: the step over budget did not return Discard".into());
+            return;
+        }
+        let mut t = f64::NAN;
+        let s = unsafe {
+            self.live[i].inst.lib.b.fmi2GetRealStatus(
+                c,
+                fmi2StatusKind_fmi2LastSuccessfulTime,
+                &mut t,
+            )
+        };
+        self.post(i, "fmi2Get*Status", s, false, |_| {});
+        if s != OK || t != 0.0 {
+            self.violation(format!(
+                "discard probe: fmi2LastSuccessfulTime returned {} with {t}",
+                status_name(s)
+            ));
         }
     }
 
@@ -1326,6 +1500,30 @@ impl Harness {
                             status_name(s)
                         ));
                     }
+                }
+                Shadow::StepFailed => {
+                    // Standing at the failed step's start; no further step until restored.
+                    let mut t = f64::NAN;
+                    let s = unsafe {
+                        l.b.fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
+                    };
+                    self.rec("check: LastSuccessfulTime in step failed", s);
+                    if s != OK || t.to_bits() != self.live[i].time.to_bits() {
+                        self.violation(format!(
+                            "LastSuccessfulTime in step failed: {} {t}, expected {}",
+                            status_name(s),
+                            self.live[i].time
+                        ));
+                    }
+                    let s = unsafe { l.b.fmi2DoStep(c, t, 1e-3, 0) };
+                    self.rec("check: DoStep in step failed", s);
+                    if s != ERROR {
+                        self.violation(format!(
+                            "DoStep in the step-failed state returned {}",
+                            status_name(s)
+                        ));
+                    }
+                    self.live[i].shadow = Shadow::Error;
                 }
                 Shadow::StepComplete => {
                     // Determinism: save, step, restore, step again: bit-identical outputs.
