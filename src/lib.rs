@@ -7,3 +7,13 @@ pub mod controller;
 #[cfg(feature = "fmi")]
 pub mod fmu;
 pub mod plant;
+
+use std::sync::Arc;
+
+/// Makes `dst` share `src`'s value. When both already share it (the steady state of the FMI
+/// layer's copy of a model before each step) nothing is done, not even a reference count.
+pub(crate) fn share<T>(dst: &mut Arc<T>, src: &Arc<T>) {
+    if !Arc::ptr_eq(dst, src) {
+        *dst = Arc::clone(src);
+    }
+}

@@ -80,12 +80,36 @@ pub(crate) struct State {
 ///
 /// Parameters and constants are shared (`Arc`): they do not change during a step, so a
 /// copy of the controller (as the FMI layer takes before each step) allocates nothing.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Controller {
     pub(super) params: Arc<Parameters>,
     pub(super) consts: Arc<Constants>,
     pub(crate) state: State,
     pub(crate) outputs: Outputs,
+}
+
+impl Clone for Controller {
+    fn clone(&self) -> Self {
+        Self {
+            params: Arc::clone(&self.params),
+            consts: Arc::clone(&self.consts),
+            state: self.state,
+            outputs: self.outputs,
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        let Self {
+            params,
+            consts,
+            state,
+            outputs,
+        } = source;
+        crate::share(&mut self.params, params);
+        crate::share(&mut self.consts, consts);
+        self.state = *state;
+        self.outputs = *outputs;
+    }
 }
 
 fn check_len(what: &'static str, len: usize, n: usize) -> Result<(), StepError> {

@@ -96,7 +96,7 @@ impl Clone for ControllerFmu {
             time,
             controller,
         } = source;
-        self.params.clone_from(params);
+        crate::share(&mut self.params, params);
         self.x.clone_from(x);
         self.y = *y;
         self.inputs_fresh = *inputs_fresh;

@@ -70,7 +70,7 @@ impl Clone for PlantFmu {
             d_in_now,
             plant,
         } = source;
-        self.params.clone_from(params);
+        crate::share(&mut self.params, params);
         (self.u, self.d_in, self.time) = (*u, *d_in, *time);
         (self.u_now, self.d_in_now) = (*u_now, *d_in_now);
         self.plant.clone_from(plant);

@@ -83,7 +83,15 @@ impl Clone for DiscretizationCache {
     }
 
     fn clone_from(&mut self, source: &Self) {
-        self.entries.clone_from(&source.entries);
+        let same = self.entries.len() == source.entries.len()
+            && self
+                .entries
+                .iter()
+                .zip(&source.entries)
+                .all(|(a, b)| Arc::ptr_eq(a, b));
+        if !same {
+            self.entries.clone_from(&source.entries);
+        }
     }
 }
 

@@ -64,13 +64,13 @@ impl Clone for Plant {
             generator,
             cache,
         } = source;
-        self.params.clone_from(params);
+        crate::share(&mut self.params, params);
         self.x.clone_from(x);
         self.x_next.clone_from(x_next);
         self.t = *t;
         self.ca.clone_from(ca);
         self.cb = *cb;
-        self.generator.clone_from(generator);
+        crate::share(&mut self.generator, generator);
         self.cache.clone_from(cache);
     }
 }
