@@ -132,7 +132,9 @@ fn a_tuned_plant_equals_a_fresh_plant_started_there() {
 
 #[test]
 fn a_refused_value_changes_nothing() {
-    let cases: [(Which, &[(&str, f64)], &str); 5] = [
+    /// (FMU, the values of one fmi2SetReal call, the parameter the refusal names)
+    type Refused<'a> = (Which, &'a [(&'a str, f64)], &'a str);
+    let cases: [Refused; 5] = [
         (Which::Etsmc, &[("gamma", 0.5), ("K", -1.0)], "K"),
         (Which::Etsmc, &[("tauMin", f64::NAN)], "tauMin"),
         (
