@@ -1022,7 +1022,13 @@ impl Harness {
                         t.stop = sv.stop;
                     }
                 });
-                if known.is_some() && s != OK {
+                // A state of unknown content (a mutated blob the FMU accepted) may hold
+                // another interface's code, which fmi2SetFMUstate refuses.
+                if known
+                    .as_ref()
+                    .is_some_and(|sv| sv.shadow != Shadow::Unknown)
+                    && s != OK
+                {
                     self.violation(format!(
                         "fmi2SetFMUstate with a live state of this FMU returned {}",
                         status_name(s)
