@@ -1,5 +1,5 @@
-//! Closed loop of the paper's Section V-A example (SPEC 8) in every trigger mode, with the
-//! reference master of SPEC 4 and an exactly integrated plant.
+//! Closed loop of the paper's Section V-A example (semantics section 8) in every trigger mode, with the
+//! reference master of semantics section 4 and an exactly integrated plant.
 
 mod controller_common;
 
@@ -95,7 +95,7 @@ fn section_va_event_counts_are_stable_in_the_tolerance() {
     }
 }
 
-/// Section V-B with SPEC 8's completions (x0 = [0.1, 0], d = 0.8 sin t, T = 50 s, h = 1 ms):
+/// Section V-B with semantics section 8's completions (x0 = [0.1, 0], d = 0.8 sin t, T = 50 s, h = 1 ms):
 /// reported beside the paper's Table I (1084 output, 647 estimate, 2390 intermittent).
 #[test]
 fn spring_mass_damper_every_mode() {

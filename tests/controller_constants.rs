@@ -1,4 +1,4 @@
-//! SPEC section 1 constants against hand computation, the SPEC defaults, and parameter
+//! semantics section 1 constants against hand computation, the defaults of semantics section 5, and parameter
 //! validation (every rule names its parameter).
 
 use etsmc::controller::{Constants, Parameters, TriggerMode};

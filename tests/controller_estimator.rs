@@ -1,4 +1,4 @@
-//! The estimator's integration over a step (SPEC section 4): convergence to the exact
+//! The estimator's integration over a step (semantics section 4): convergence to the exact
 //! solution as the tolerance shrinks, stability for stiff boundary layers, bounded work.
 
 mod controller_common;

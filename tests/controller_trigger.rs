@@ -1,4 +1,4 @@
-//! The controller's equations at events and its triggering rules (SPEC sections 2-4),
+//! The controller's equations at events and its triggering rules (semantics sections 2-4),
 //! against hand-computed values.
 
 use etsmc::controller::{Controller, Inputs, Parameters, TriggerMode};
@@ -262,7 +262,7 @@ fn intermittent_fires_at_the_first_point_at_or_after_its_schedule() {
     let x = [0.4, -0.1];
     let mut ctrl = Controller::new(p.clone(), 0.0, &x, 0.8).unwrap();
     let c = ctrl.constants().clone();
-    // c_k and t_{k+1} at t0, SPEC [I-4]: y_0 = yhat_0 = 0.8.
+    // c_k and t_{k+1} at t0, semantics [I-4]: y_0 = yhat_0 = 0.8.
     let c0 = p.gamma * c.norm_c / (c.norm_a + 20.0) + c.rho1_gain * 0.8 + c.beta1;
     let t1 = p.theta * 0.8 / c0;
     assert!(

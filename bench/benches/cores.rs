@@ -1,7 +1,7 @@
 //! Criterion micro-benchmarks of the pure cores and of the export layer (issue 6).
 //!
 //! - `controller_step/n`: `Controller::step` (V-A defaults, h = 1e-3) replaying the inputs
-//!   x(t), y(t) of the Section V-A closed loop (cores, SPEC 4 coupling, 30 s), so triggers and
+//!   x(t), y(t) of the Section V-A closed loop (cores, semantics section 4 coupling, 30 s), so triggers and
 //!   the estimator see a realistic trajectory;
 //! - `controller_step_zero/n`: the same with constant zero inputs (what `fmu-bench` feeds: the
 //!   inputs' start values), to compare with the exchange cycle through the .so;

@@ -2,7 +2,7 @@
 
 Usage: python fmpy_coupled.py DIR [--T 30] [--h 1e-3] [--native-ns NS]
 
-Couples DIR/etsmc.fmu and DIR/lti_plant.fmu with fmpy's FMU2Slave, SPEC section 4 master
+Couples DIR/etsmc.fmu and DIR/lti_plant.fmu with fmpy's FMU2Slave, semantics section 4 master
 (Gauss-Seidel, controller first, u ramp through fmi2SetRealInputDerivatives), defaults =
 Section V-A, 30 s at 1 ms. Runs it twice:
 
@@ -179,7 +179,7 @@ def main():
     wall_i, acc, _, _ = run(a.dir, a.T, a.h, "instrumented")
     booked, added = wrapper_overhead()
     inside = max(acc.t - acc.calls * booked, 0.0)
-    print(f"fmpy-coupled Section V-A, SPEC 4 master, T = {a.T} s, h = {a.h} ({N} steps, {ev} events)")
+    print(f"fmpy-coupled Section V-A, semantics section 4 master, T = {a.T} s, h = {a.h} ({N} steps, {ev} events)")
     print(f"  wall time (plain loop, best of {a.repeats})  {wall:.3f} s  = {wall / N * 1e6:.2f} us/step")
     print(f"  wall time (instrumented loop)   {wall_i:.3f} s; {acc.calls} FMI calls "
           f"({acc.calls / N:.0f}/step); timer cost booked inside {booked * 1e9:.0f} ns/call subtracted")

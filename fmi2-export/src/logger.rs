@@ -1,4 +1,4 @@
-//! The logger callback and the log categories of SPEC/issue 2.
+//! The logger callback and the log categories of the FMU (semantics section 7).
 
 use std::ffi::CString;
 

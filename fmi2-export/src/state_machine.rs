@@ -1,5 +1,5 @@
 //! The FMI 2.0 Co-Simulation state machine as one declarative table: for each entry
-//! point, the mask of states it may be called in (SPEC section 9). The Model Exchange
+//! point, the mask of states it may be called in (semantics section 9). The Model Exchange
 //! table beside it is in [`crate::state_machine_me`].
 
 /// The states of a Co-Simulation slave or a Model Exchange instance, as bits so that a set

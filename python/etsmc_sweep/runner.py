@@ -11,7 +11,7 @@ imports, else "fmpy" (and :data:`ENGINE_NOTE` says why).  A point asked to run n
 where the module does not import (a worker it was not shipped to) runs on fmpy, counted in
 ``STATS["fallbacks"]`` and logged once per process.
 
-The fmpy master loop is the SPEC section 4 reference master (Gauss-Seidel, controller first; with
+The fmpy master loop is the semantics section 4 reference master (Gauss-Seidel, controller first; with
 ``coupling='derivative'`` the plant gets the controller's u ramp through
 ``fmi2SetRealInputDerivatives``, with ``'hold'`` u is held), written here again only so that
 the FMU instances can be kept across points: :func:`etsmc_tools.master.run_coupled_params`
@@ -21,7 +21,7 @@ does not need.  ``tests/python/test_sweep.py`` checks that both give the same me
 Per worker process the FMUs are extracted and loaded once (``etsmc_tools.master.load``
 caches the unzip directory per file version, :data:`_CACHE` keeps the two ``Slave``
 instances).  Between points the instances are returned to the *instantiated* state with
-``fmi2Reset`` (SPEC section 9 allows it in every state but a step in progress, also after
+``fmi2Reset`` (semantics section 9 allows it in every state but a step in progress, also after
 an fmi2Error); an instance whose reset fails is freed and made anew.
 ``reuse='instantiate'`` makes new instances for every point instead (for measurement: see
 ``python -m etsmc_sweep.bench``).
@@ -277,12 +277,12 @@ def _native_point(ctrl_params, plant_params, tgrid, h, N, coupling, ctrl_path, p
 def metrics(t, x, y, u, yhat, ev_steps, count, ctrl_params, CB) -> dict:
     """The per-point figures of merit.
 
-    events     eventCount at the end (the sample at t0 counts, SPEC section 5)
+    events     eventCount at the end (the sample at t0 counts, semantics section 5)
     iet_mean, iet_min   mean and minimum inter-event time (events at t0 and at every
                communication point whose trigger check raised eventCount); NaN with < 2 events
     iy2        integral of y^2 over [t0, t0+T] (trapezoid on the communication grid)
     ymax_tail  max |y| over the last 10 % of the horizon
-    shat_max   max |shat| for t >= t0 + 1 s, shat as the trigger check sees it: SPEC (6)-(9)
+    shat_max   max |shat| for t >= t0 + 1 s, shat as the trigger check sees it: the paper's (6)-(9)
                from the FMU's yhat and u and the inputs x, y at the communication point
     """
     T = t[-1] - t[0]

@@ -6,7 +6,7 @@ name = "va_gamma_theta_mode"     # optional, default: the file's stem
 example = "va"                   # 'va' or 'vb': the defaults every point starts from
 T = 30.0                         # horizon [s]   (default: the example's)
 h = 1e-3                         # communication step [s] (default: the example's)
-coupling = "derivative"          # 'derivative' (SPEC section 4 reference master) or 'hold'
+coupling = "derivative"          # 'derivative' (semantics section 4 reference master) or 'hold'
 metrics = ["events", "iy2"]      # optional: columns to report (default: all, see METRICS)
 
 [fixed]                          # optional: start values set on every point
@@ -27,7 +27,7 @@ seed = 1
 ```
 
 Parameter names: ``controller.NAME`` (or ``ctrl.NAME``) and ``plant.NAME`` address one FMU's
-start value by its SPEC / modelDescription name (a matrix either whole, ``plant.x0 = [1, 0]``,
+start value by its name in docs/semantics.md / modelDescription.xml (a matrix either whole, ``plant.x0 = [1, 0]``,
 or one element, ``"plant.x0[1]" = 0.5``); a bare ``A``, ``B`` or ``C`` sets both FMUs so that
 the controller's model stays the plant.  ``controller.trigger`` takes the mode's
 name or its code (1 periodic, 2 outputSampling, 3 estimateSampling, 4 intermittent).

@@ -2,8 +2,8 @@
 
 Modules
 -------
-examples   parameter sets of the paper's Section V-A and V-B examples (SPEC section 8)
-reference  independent numpy/scipy implementation of the SPEC semantics (no FMU involved)
+examples   parameter sets of the paper's Section V-A and V-B examples (semantics section 8)
+reference  independent numpy/scipy implementation of the the semantics (no FMU involved)
 master     the same co-simulation masters, driving the FMUs through fmpy
 analysis   checks of the paper's Theorems 1-3 (and their hypotheses) on simulated trajectories
 container  the loop as one fmpy container FMU (equals the 'hold' master)

@@ -8,7 +8,7 @@ its parameters, so the report can be rebuilt and the study resumed.
    examples over their full horizons, all four modes, tauMin = 1e-3 and 1e-4 (and 0 for
    outputSampling; periodic with samplePeriod = 10 ms), at
    three CVODE tolerances: the event counts.
-2. **Against Co-Simulation**: the SPEC 4 master (u ramp, the plant's x', y' also handed to the
+2. **Against Co-Simulation**: the semantics section 4 master (u ramp, the plant's x', y' also handed to the
    controller) at h = 1e-3, 1e-4, 1e-5 (and 1e-6 for intermittent) under the same tauMin, over
    the same horizons, against the Model Exchange count at the tightest tolerance.  Uses the
    native runner (:mod:`etsmc_tools.native`) when it is built, else the fmpy master.
@@ -98,7 +98,7 @@ def job(spec: dict) -> dict:
 
 
 def _cs_events(example, mode, T, h, over) -> dict:
-    """Event times of the SPEC 4 master with the plant's x', y' handed to the controller."""
+    """Event times of the semantics section 4 master with the plant's x', y' handed to the controller."""
     t0 = time.perf_counter()
     try:
         from . import native
@@ -269,7 +269,7 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
 
     # 2. against co-simulation
     lines += ["", "## 2. Against Co-Simulation as h shrinks (same tauMin)", "",
-              "SPEC 4 master with the plant's x', y' handed to the controller; Model Exchange at rtol "
+              "semantics section 4 master with the plant's x', y' handed to the controller; Model Exchange at rtol "
               f"{ME_TOLS[-1]:g}. The deviation is (CS - ME) / ME.", "",
               "| example | mode | tauMin | ME | " + " | ".join(f"CS h={h:g}" for h in CS_H + (1e-6,)) + " |",
               "|---|---|---|---|" + "---|" * (len(CS_H) + 1)]
@@ -319,7 +319,7 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
     # 4. zeno
     lines += ["", "## 4. Theorem 3 under continuous monitoring: counts against tauMin and h", "",
               f"Model Exchange (rtol {ZENO_RTOL:g}) against tauMin, and Co-Simulation with tauMin = 0 (the old default; "
-              "the SPEC 4 master with x', y' to the controller) against h. 'dwell end' = events that fired the "
+              "the semantics section 4 master with x', y' to the controller) against h. 'dwell end' = events that fired the "
               "moment the dwell ended (T_k = tauMin), 'g|e_k| > gamma' = events after which the estimate-sampling "
               "rule holds at once.", "",
               "| example | mode | " + " | ".join(f"ME tauMin {t:g}" for t in ZENO_TAUS) + " | "

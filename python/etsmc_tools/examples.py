@@ -1,8 +1,8 @@
 """Parameter sets of the paper's examples (docs/semantics.md section 8) and the trigger codes.
 
-Parameters are keyed by the SPEC symbol names.  Matrices are nested lists; the FMU
+Parameters are keyed by the the paper's symbol names.  Matrices are nested lists; the FMU
 master expands them to the structured scalar names ``A[1,1]``, ``B[1]``, ``C[1]``,
-``x0[1]`` ... (SPEC sections 5 and 6).
+``x0[1]`` ... (semantics sections 5 and 6).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ TRIGGER_MODES = {"periodic": 1, "outputSampling": 2, "estimateSampling": 3, "int
 EVENT_MODES = ["outputSampling", "estimateSampling", "intermittent"]
 ALL_MODES = ["periodic", "outputSampling", "estimateSampling", "intermittent"]
 
-# Controller defaults = the paper's Section V-A example (SPEC section 5)
+# Controller defaults = the paper's Section V-A example (semantics section 5)
 CONTROLLER_DEFAULTS = {
     "A": [[0.0, 0.5], [-15.0, -0.5]],
     "B": [0.0, 0.02],
@@ -34,7 +34,7 @@ CONTROLLER_DEFAULTS = {
     "estimatorTolerance": 1e-10,
 }
 
-# Plant defaults (SPEC section 6)
+# Plant defaults (semantics section 6)
 PLANT_DEFAULTS = {
     "A": [[0.0, 0.5], [-15.0, -0.5]],
     "B": [0.0, 0.02],
@@ -58,7 +58,7 @@ EXAMPLES = {
         "T": 30.0,
         "h": 1e-3,
     },
-    # Section V-B: spring-mass-damper (28)-(29); x0, T, h, theta are ours (SPEC section 8)
+    # Section V-B: spring-mass-damper (28)-(29); x0, T, h, theta are ours (semantics section 8)
     "vb": {
         "title": "Section V-B (spring-mass-damper (28)-(29))",
         "controller": {

@@ -1,6 +1,6 @@
 """Regenerate the golden regression CSVs: ``python -m etsmc_tools.golden [--out DIR]``.
 
-One file per trigger mode, ``va_<mode>.csv``: the Section V-A run over the FMUs (SPEC 4
+One file per trigger mode, ``va_<mode>.csv``: the Section V-A run over the FMUs (semantics section 4
 derivative master, 30 s, h = 1 ms), decimated to every ``--every`` steps (default 100:
 0.1 s), columns t, x[1], x[2], y, u, yhat, shat, omega, eventCount.  Header lines start
 with '#' and record the generator, the FMUs' GUIDs and SHA-256 and the decimation.

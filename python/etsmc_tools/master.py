@@ -1,9 +1,9 @@
 """Co-simulation masters over the ETSMC FMUs, through fmpy.
 
-* :class:`Slave` -- a thin wrapper around ``fmpy.fmi2.FMU2Slave``: parameters by SPEC name
+* :class:`Slave` -- a thin wrapper around ``fmpy.fmi2.FMU2Slave``: parameters by their semantics names
   (matrices expanded to ``A[1,1]`` ...), values by variable name, and a log of every message
   the FMU sends to the logger callback (``Slave.log``: list of (status, category, message)).
-* :func:`run_coupled` -- the SPEC section 4 master (``coupling='derivative'``: Gauss-Seidel,
+* :func:`run_coupled` -- the semantics section 4 master (``coupling='derivative'``: Gauss-Seidel,
   controller first, u ramp from u0 to u1 for the plant through
   ``fmi2SetRealInputDerivatives``) and the master that holds u0 over the step
   (``coupling='hold'``).  Same signature and same recorded arrays as
@@ -131,7 +131,7 @@ class InstantiateError(RuntimeError):
 
 # ------------------------------------------------------------------------------------------
 def scalar_params(params: dict) -> dict:
-    """SPEC names -> FMU scalar variable names: A -> A[i,j], B/C/x0 -> B[i] ..., enums to int."""
+    """Semantics names (docs/semantics.md) -> FMU scalar variable names: A -> A[i,j], B/C/x0 -> B[i] ..., enums to int."""
     out = {}
     for key, val in params.items():
         if isinstance(val, (list, tuple, np.ndarray)):
@@ -276,7 +276,7 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
                        coupling: str = "derivative", t0: float = 0.0, ctrl_path=None,
                        plant_path=None, progress=None, set_stop_time: bool = True,
                        ctrl_derivatives: bool = False, logging_on: bool = False) -> dict:
-    """The SPEC section 4 master over the FMUs; records the same arrays as the reference.
+    """The semantics section 4 master over the FMUs; records the same arrays as the reference.
     ``logging_on``: instantiate with loggingOn (the log is returned in meta['ctrl_log']).
     ``ctrl_derivatives``: also pass the plant's output derivatives x'(t), y'(t) (read after
     u(t) was set on the plant) to the controller with fmi2SetRealInputDerivatives."""
@@ -398,7 +398,7 @@ def assemble_run(tgrid, X, Y, U, D, SH, DH, YH, E, OM, IET, NET, ZB, TRIG, EC, c
     ev_idx = np.concatenate([[0], 1 + np.flatnonzero(np.diff(EC[:N]) > 0)]).astype(np.int64) if N > 0 \
         else np.array([0], np.int64)
     zeno_ev = ZB[ev_idx]
-    # e, dhat, shat as the trigger check sees them: SPEC (6), (8), (9) from the FMU's yhat, u
+    # e, dhat, shat as the trigger check sees them: the paper's (6), (8), (9) from the FMU's yhat, u
     # and the inputs at t_i.  The FMU's own outputs (read after the inputs at t_i were set)
     # are kept as *_out: they have no direct feedthrough (ModelStructure dependencies="").
     sx = np.asarray(_sx(ctrl_params))

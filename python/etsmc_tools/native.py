@@ -1,7 +1,7 @@
 """The native co-simulation runner (Rust crate ``cosim/``, Python module ``etsmc_cosim``)
 behind the interface of :mod:`etsmc_tools.master`.
 
-The same coupling loops as the fmpy masters (the SPEC section 4 reference master, the hold-u
+The same coupling loops as the fmpy masters (the semantics section 4 reference master, the hold-u
 master, optionally the plant's x', y' handed to the controller), compiled: one run of
 Section V-A (30,000 steps) takes about 20 ms instead of about 0.3 s.  The fmpy masters stay
 the reference; ``tests/python/test_native.py`` checks that both give the same event times

@@ -3,11 +3,11 @@
 Runs Section V-A and V-B in the four trigger modes (periodic with samplePeriod 0 is the
 baseline: an event at every 1 ms communication point) with
 
-* the SPEC 4 reference master ('derivative': Gauss-Seidel, controller first, u ramp),
+* the semantics section 4 reference master ('derivative': Gauss-Seidel, controller first, u ramp),
 * the master that holds u over the step ('hold', what a master without input derivatives
   does), and
 * the reference master that also hands the controller the plant's x', y' as input
-  derivatives ('derivative+ctrl-der.', beyond SPEC 4; shows what the held inputs cost the
+  derivatives ('derivative+ctrl-der.', beyond semantics section 4; shows what the held inputs cost the
   estimator),
 
 over the FMUs (``--engine native``, the compiled runner of cosim/, default when it is built;
@@ -122,7 +122,7 @@ def make_figures(runs, out: pathlib.Path, src: str) -> list[str]:
     import matplotlib.pyplot as plt
     files = []
     D = ("derivative", False)
-    tag = f"({src}, SPEC 4 master)"
+    tag = f"({src}, semantics section 4 master)"
 
     # ---------------------------------------------------------------- V-A, Figs. 1-4 (+5)
     va = {m: runs[("va", m) + D] for m in ALL_MODES}
@@ -223,7 +223,7 @@ def make_figures(runs, out: pathlib.Path, src: str) -> list[str]:
 
 
 def _d_dhat(plt, runs, ex, path, windows, src):
-    """d against dhat: SPEC (8) at t_i (what the trigger sees), the FMU's dhat output (held
+    """d against dhat: the paper's (8) at t_i (what the trigger sees), the FMU's dhat output (held
     inputs of the previous step) and, for comparison, with controller input derivatives."""
     m = "estimateSampling"
     r = runs[(ex, m, "derivative", False)]
@@ -236,7 +236,7 @@ def _d_dhat(plt, runs, ex, path, windows, src):
         sel = (r["t"] >= a0) & (r["t"] <= a1)
         a.plot(r["t"][sel], r["d"][sel], "k", lw=1.4, label="d (applied by the plant)")
         a.plot(r["t"][sel], r["dhat"][sel], color="tab:orange", lw=0.8,
-               label="dhat, eq. (8) at t_i (SPEC 4 master)")
+               label="dhat, eq. (8) at t_i (semantics section 4 master)")
         if "dhat_out" in r and r["meta"].get("source") == "fmu":
             a.plot(r["t"][sel], r["dhat_out"][sel], color="tab:red", lw=0.5, ls=":",
                    label="FMU output dhat (inputs of the previous step)")
@@ -324,7 +324,7 @@ def table_I(runs, refs, out: pathlib.Path, extra_cols=(), extra_note=()):
            "h = 1 ms, theta = 0.5, d = 0.8 sin(t).  The paper's counts (V-B) are printed for reference only:",
            "its setup is not fully given, so equal numbers are not expected.",
            "",
-           "Couplings: 'derivative' = SPEC 4 reference master (u ramps from u(t) to u(t+h) in the plant);",
+           "Couplings: 'derivative' = semantics section 4 reference master (u ramps from u(t) to u(t+h) in the plant);",
            "'hold' = u(t) held over the step (a master without input derivatives, e.g. fmpy's container);",
            "'derivative+ctrl-der.' = as 'derivative' and the controller also receives x'(t), y'(t)",
            "(fmi2SetRealInputDerivatives), so its estimator extrapolates the measurements instead of",
@@ -346,7 +346,7 @@ def theorems(runs, out: pathlib.Path, src: str, extra_lines=()):
     lines = ["# The paper's Theorems 1-3 on the simulations", "",
              f"Source: the {src} runs (Section V-A: 30 s, V-B: 50 s, h = 1 ms).  All quantities are",
              "evaluated on the communication grid t_i (the only instants a co-simulation defines).",
-             "e, dhat, shat are SPEC (6), (8), (9) at t_i with the inputs at t_i (what the trigger sees).",
+             "e, dhat, shat are the paper's (6), (8), (9) at t_i with the inputs at t_i (what the trigger sees).",
              ""]
     res = {}
     for key, r in runs.items():
@@ -384,7 +384,7 @@ def theorems(runs, out: pathlib.Path, src: str, extra_lines=()):
         if k in res:
             a = res[k][0]
             s = (f"  * {ex.upper()}: n1 = {a['n1']:.3g}; max|e| over the last half = "
-                 f"{a['max_abs_e_last_half']:.3g} ({a['ratio_last_half']:.2f} n1) with the SPEC 4 master")
+                 f"{a['max_abs_e_last_half']:.3g} ({a['ratio_last_half']:.2f} n1) with the semantics section 4 master")
             if kd in res:
                 b = res[kd][0]
                 s += (f", {b['max_abs_e_last_half']:.3g} ({b['ratio_last_half']:.2f} n1) when the controller "

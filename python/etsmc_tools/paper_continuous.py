@@ -74,7 +74,7 @@ TABLE_NOTE = ["", "'Model Exchange' = both FMUs in Model Exchange, integrated to
 
 def figure(results: dict, cs_run: dict, out: pathlib.Path) -> str:
     """fig15: V-B output sampling, event instants in Model Exchange and in Co-Simulation
-    (``cs_run``: the main job's SPEC 4 master run, h = 1 ms)."""
+    (``cs_run``: the main job's semantics section 4 master run, h = 1 ms)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

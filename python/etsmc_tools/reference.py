@@ -1,17 +1,17 @@
-"""Independent numpy/scipy implementation of the ETSMC SPEC semantics (sections 1-4 and 6).
+"""Independent numpy/scipy implementation of the ETSMC the semantics (sections 1-4 and 6).
 
 Nothing here calls the FMUs: this module is the yardstick the FMUs are measured with.
 
-* :class:`ReferenceController` -- SPEC sections 1-4: constants, the four trigger modes with
+* :class:`ReferenceController` -- semantics sections 1-4: constants, the four trigger modes with
   ``tauMin``/``samplePeriod`` and the intermittent self-trigger [I-4], the held law (13)
   [I-3], the algebraic ``dhat`` [I-2] and the estimator ODE solved per communication step
   with LSODA (``scipy.integrate.odeint``, rtol 1e-12, atol 1e-18 in units of y, analytic
   Jacobian; it is stiff-capable and error-controlled).  ``method='Radau'`` or
   ``'DOP853'`` switch to ``solve_ivp`` for cross-checks (much slower).
-* :class:`ReferencePlant` -- SPEC section 6: exact step of x' = A x + B (u + d) for a
+* :class:`ReferencePlant` -- semantics section 6: exact step of x' = A x + B (u + d) for a
   control that is constant or a ramp over the step, through ``scipy.linalg.expm`` of the
   system augmented with [u, du/dt, sin, cos, 1], cached per step size.
-* :func:`run_coupled` / :func:`run_coupled_params` -- the Gauss-Seidel master of SPEC
+* :func:`run_coupled` / :func:`run_coupled_params` -- the Gauss-Seidel master of semantics
   section 4 (controller first; the plant gets u0 and the ramp slope (u1-u0)/h,
   ``coupling='derivative'``) and the master that holds u0 over the step
   (``coupling='hold'``, what a master without input derivatives does).
@@ -23,7 +23,7 @@ Recorded arrays (index i <-> communication point t_i = t0 + i h, i = 0..N):
 =================  =============================================================
 t, x, y, d         plant time, state, output, applied disturbance at t_i
 u, yhat            controller state at t_i (before the step from t_i)
-e, dhat, shat      SPEC (6), (8), (9) from the inputs at t_i and the state at t_i (what
+e, dhat, shat      the paper's (6), (8), (9) from the inputs at t_i and the state at t_i (what
                    the trigger check at t_i sees)
 e_out, dhat_out,   the same quantities with the inputs of the step that ended at t_i
 shat_out           (y(t_i-1), x(t_i-1) held): what an FMU whose outputs have no direct
@@ -53,7 +53,7 @@ MODE_NAMES = {v: k for k, v in TRIGGER_MODES.items()}
 
 
 def sgn(v: float) -> float:
-    """sign with sgn(0) = 0 (SPEC section 1)."""
+    """sign with sgn(0) = 0 (semantics section 1)."""
     return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
 
 
@@ -66,7 +66,7 @@ def _mode_name(trigger) -> str:
 
 
 class ControllerConstants:
-    """Constants of SPEC section 1, computed once at initialization."""
+    """Constants of semantics section 1, computed once at initialization."""
 
     def __init__(self, p: dict):
         A = np.array(p["A"], dtype=float)
@@ -109,7 +109,7 @@ class ControllerConstants:
         self.normA = float(np.linalg.norm(A, 2))
         self.normC = float(np.linalg.norm(C))
         if self.normA == 0.0:
-            raise ValueError("||A|| = 0: the bounds of SPEC section 1 are undefined")
+            raise ValueError("||A|| = 0: the bounds of semantics section 1 are undefined")
         self.g = self.normA ** 2 + abs(lam) * self.normA
         self.rho1_gain = self.normA + abs(lam) * self.normC   # [I-1]
         self.beta1 = self.gamma / self.normA
@@ -130,7 +130,7 @@ class ControllerConstants:
 class EstimatorSolver:
     """Solves e' = p + q tau - beta e - k e/(|e| + eps), k = CB rho, over [0, h].
 
-    This is the estimator ODE of SPEC section 4 written for e = y - yhat with the step's
+    This is the estimator ODE of semantics section 4 written for e = y - yhat with the step's
     inputs: y(t+tau) = y + ydot tau, x(t+tau) = x + xdot tau, u(t+tau) = u + (omega/CB) tau,
     p = ydot - CA x - CB u, q = -CA xdot - omega.
     """
@@ -170,7 +170,7 @@ class EstimatorSolver:
 
 
 class ReferenceController:
-    """The controller of SPEC sections 2-4, stepped like the FMU (inputs at t, then [t, t+h])."""
+    """The controller of semantics sections 2-4, stepped like the FMU (inputs at t, then [t, t+h])."""
 
     def __init__(self, params: dict, method: str = "LSODA", rtol: float = 1e-12, atol: float = 1e-18):
         self.params = dict(params)
@@ -184,7 +184,7 @@ class ReferenceController:
         return self.c.rho * e / (abs(e) + self.c.eps)
 
     def outputs(self, x, y: float) -> dict:
-        """e, nu, dhat, shat from inputs (x, y) and the current state (SPEC section 2)."""
+        """e, nu, dhat, shat from inputs (x, y) and the current state (semantics section 2)."""
         c = self.c
         e = y - self.yhat
         nu = self.nu(e)
@@ -193,7 +193,7 @@ class ReferenceController:
         return {"e": e, "nu": nu, "dhat": dhat, "shat": shat}
 
     def _sample(self, t: float, x, y: float):
-        """Sample and hold at a triggering instant (SPEC section 2, [I-3])."""
+        """Sample and hold at a triggering instant (semantics section 2, [I-3])."""
         c = self.c
         x = np.asarray(x, float)
         out = self.outputs(x, y)
@@ -228,7 +228,7 @@ class ReferenceController:
 
     # --- FMU-like interface ----------------------------------------------------------------
     def initialize(self, t0: float, x0, y0: float):
-        """Exit of initialization mode (SPEC section 4)."""
+        """Exit of initialization mode (semantics section 4)."""
         c = self.c
         x0 = np.asarray(x0, float)
         if not (np.all(np.isfinite(x0)) and math.isfinite(y0)):
@@ -277,12 +277,12 @@ class ReferenceController:
 
     @property
     def du(self) -> float:
-        """first output derivative of u (SPEC section 4): omega / CB."""
+        """first output derivative of u (semantics section 4): omega / CB."""
         return self.omega / self.c.CB
 
 
 class ReferencePlant:
-    """Exact plant step (SPEC section 6) through the augmented matrix exponential.
+    """Exact plant step (semantics section 6) through the augmented matrix exponential.
 
     Augmented state z = [x, u, du/dt, sin(w t + phi), cos(w t + phi), 1] with
     x' = A x + B u + a B sin + offset B,  u' = du/dt,  (du/dt)' = 0,  sin' = w cos,
@@ -361,9 +361,9 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
                        coupling: str = "derivative", t0: float = 0.0, method: str = "LSODA",
                        progress=None, transition_scale: float = 1.0,
                        ctrl_derivatives: bool = False) -> dict:
-    """Run the SPEC section 4 master over [t0, t0+T] with N = round(T/h) steps of size h.
+    """Run the semantics section 4 master over [t0, t0+T] with N = round(T/h) steps of size h.
     ``transition_scale``: see :class:`ReferencePlant` (1.0: the exact plant).
-    ``ctrl_derivatives``: beyond SPEC 4, the master also hands the controller the plant's
+    ``ctrl_derivatives``: beyond semantics section 4, the master also hands the controller the plant's
     output derivatives x'(t), y'(t) (with u(t) applied) as first-order input derivatives, so
     that the estimator sees x and y extrapolated over the step instead of held."""
     if coupling not in ("derivative", "hold"):

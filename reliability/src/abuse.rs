@@ -1,5 +1,5 @@
 //! The abuse harness: random call sequences with random (often invalid) arguments over
-//! both libraries, checked against a shadow of the FMI 2.0 state machine (SPEC section 9).
+//! both libraries, checked against a shadow of the FMI 2.0 state machine (semantics section 9).
 //!
 //! Null pointers are passed only where fmi2-export/src/ffi.rs documents that they are
 //! handled: a null component, null arrays with a non-zero count, null state pointers. A
@@ -36,7 +36,7 @@ enum Rule {
     DontCare,
 }
 
-/// SPEC section 9, written from the SPEC (not from state_machine.rs).
+/// semantics section 9, written from docs/semantics.md (not from state_machine.rs).
 fn rule(call: &str, s: Shadow) -> Rule {
     use Rule::*;
     use Shadow::*;

@@ -1,4 +1,4 @@
-//! Standard runs: initialization, synthetic inputs, the reference master of SPEC section 4.
+//! Standard runs: initialization, synthetic inputs, the reference master of semantics section 4.
 
 use crate::{Inst, OK, Which, fmi2::fmi2Status};
 
@@ -120,7 +120,7 @@ pub fn record(inst: &Inst, k0: usize, h: f64, steps: usize) -> Vec<Vec<u64>> {
     rec
 }
 
-/// The reference master of SPEC section 4 (Gauss-Seidel, controller first, u's ramp passed
+/// The reference master of semantics section 4 (Gauss-Seidel, controller first, u's ramp passed
 /// to the plant), over two instances.
 pub struct Coupled {
     pub ctrl: Inst,

@@ -1,4 +1,4 @@
-//! SPEC section 7 and 9 from the importer's side, for both FMUs: every error returns
+//! semantics section 7 and 9 from the importer's side, for both FMUs: every error returns
 //! fmi2Error (or NULL) and logs a sentence naming the cause.
 use reliability::fmi2::*;
 use reliability::sim::{drive, init_ok, outputs, record};

@@ -1,10 +1,10 @@
-//! Constants computed once at initialization, never per step (SPEC section 1).
+//! Constants computed once at initialization, never per step (semantics section 1).
 
 use nalgebra::{DMatrix, DVector};
 
 use super::parameters::{ParameterError, Parameters};
 
-/// The gains and bounds derived from the parameters (SPEC section 1). `||.||` is the induced
+/// The gains and bounds derived from the parameters (semantics section 1). `||.||` is the induced
 /// 2-norm (largest singular value) of a matrix and the Euclidean norm of a vector.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Constants {
@@ -24,7 +24,7 @@ pub struct Constants {
     pub norm_a: f64,
     /// ||C||.
     pub norm_c: f64,
-    /// rho1(r) = rho1_gain r with rho1_gain = ||A|| + |lambda| ||C||, SPEC [I-1].
+    /// rho1(r) = rho1_gain r with rho1_gain = ||A|| + |lambda| ||C||, semantics [I-1].
     pub rho1_gain: f64,
     /// beta1 = gamma / ||A||, eqs. (16), (18).
     pub beta1: f64,
@@ -49,7 +49,7 @@ pub(crate) fn relative_degree_gain(p: &Parameters) -> Option<f64> {
 }
 
 impl Constants {
-    /// Validates `p` ([`Parameters::validate`]) and computes the constants of SPEC section 1.
+    /// Validates `p` ([`Parameters::validate`]) and computes the constants of semantics section 1.
     pub fn new(p: &Parameters) -> Result<Self, ParameterError> {
         p.validate()?;
         let cb = p.c.dot(&p.b);
@@ -73,7 +73,7 @@ impl Constants {
             return Err(ParameterError::new(
                 "A",
                 format!(
-                    "the constants of SPEC 1 (C A, C A A + lambda C A, ||A||, g = {g}, ...) overflow: A, B, C or lambda are too large"
+                    "the constants of semantics section 1 (C A, C A A + lambda C A, ||A||, g = {g}, ...) overflow: A, B, C or lambda are too large"
                 ),
             ));
         }

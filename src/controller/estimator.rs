@@ -1,4 +1,4 @@
-//! Integration of the output estimator over one communication step (SPEC section 4).
+//! Integration of the output estimator over one communication step (semantics section 4).
 //!
 //! With e = y - yhat, eqs. (5)-(7) give the scalar error ODE (the paper's (10) with the
 //! measured y' in place of CB d):

@@ -1,4 +1,4 @@
-//! The controller as a co-simulation slave (SPEC section 4): trigger evaluation at each
+//! The controller as a co-simulation slave (semantics section 4): trigger evaluation at each
 //! communication point, sample and hold, and exact/error-controlled integration over the step.
 
 use std::sync::Arc;
@@ -9,7 +9,7 @@ use super::law;
 use super::parameters::{ParameterError, Parameters, TriggerMode};
 use super::trigger::{self, Monitor, TIME_TOLERANCE};
 
-/// Everything the controller exposes (SPEC section 5), at the end of the last step.
+/// Everything the controller exposes (semantics section 5), at the end of the last step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Outputs {
     /// Control u, eq. (13) integrated.
@@ -18,7 +18,7 @@ pub struct Outputs {
     pub omega: f64,
     /// Sliding variable estimate, eq. (9).
     pub shat: f64,
-    /// Disturbance estimate, eq. (8) (SPEC [I-2]).
+    /// Disturbance estimate, eq. (8) (semantics [I-2]).
     pub dhat: f64,
     /// Output estimate, eq. (7).
     pub yhat: f64,
@@ -76,7 +76,7 @@ pub(crate) struct State {
     pub shat_k: f64,
 }
 
-/// The event-triggered sliding mode controller of Kong & Wang (SPEC sections 1-4).
+/// The event-triggered sliding mode controller of Kong & Wang (semantics sections 1-4).
 ///
 /// Parameters and constants are shared (`Arc`): they do not change during a step, so a
 /// copy of the controller (as the FMI layer takes before each step) allocates nothing.
@@ -123,7 +123,7 @@ fn check_len(what: &'static str, len: usize, n: usize) -> Result<(), StepError> 
 }
 
 impl Controller {
-    /// Validates, computes constants, initializes (SPEC 4: yhat(t0) = y0, u(t0) = uStart or
+    /// Validates, computes constants, initializes (semantics section 4: yhat(t0) = y0, u(t0) = uStart or
     /// -sx x0 / CB when start_on_surface, so that shat(t0) = 0 by eq. (9) with e = 0) and
     /// takes the first sample at t0 (event 1).
     pub fn new(params: Parameters, t0: f64, x0: &[f64], y0: f64) -> Result<Self, ParameterError> {
@@ -225,7 +225,7 @@ impl Controller {
         Ok(())
     }
 
-    /// One communication step [t, t+h] (SPEC 4): evaluate the trigger rule at t with the
+    /// One communication step [t, t+h] (semantics section 4): evaluate the trigger rule at t with the
     /// inputs at t (never twice at the same instant; the t0 sample counts as evaluated at t0),
     /// sample and hold on a trigger (13)/(26) [I-3], then integrate u exactly and yhat with the
     /// error-controlled estimator; outputs become the values at t+h. Returns whether an event
@@ -242,7 +242,7 @@ impl Controller {
         let tol_t = TIME_TOLERANCE * h;
         let mut s = self.state;
 
-        // Trigger rule at t (SPEC 3), once per instant.
+        // Trigger rule at t (semantics section 3), once per instant.
         let triggered = if t > s.last_eval + tol_t {
             s.last_eval = t;
             let monitor = Monitor {
@@ -310,7 +310,7 @@ impl Controller {
         &self.outputs
     }
 
-    /// The constants of SPEC section 1.
+    /// The constants of semantics section 1.
     pub fn constants(&self) -> &Constants {
         &self.consts
     }
@@ -350,7 +350,7 @@ impl Controller {
     }
 }
 
-/// Samples and holds at the event t (SPEC 2, [I-3]): omega_k from eqs. (13)/(26) with
+/// Samples and holds at the event t (semantics section 2, [I-3]): omega_k from eqs. (13)/(26) with
 /// shat(t_k) of eq. (9), y_k, yhat_k (11), T_k, Tzeno_k (16) and, in intermittent mode,
 /// t_{k+1} ([I-4]). Returns shat(t_k).
 pub(super) fn sample(

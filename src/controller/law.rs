@@ -1,9 +1,9 @@
-//! The pointwise equations of the controller (SPEC section 2): estimator injection,
+//! The pointwise equations of the controller (semantics section 2): estimator injection,
 //! disturbance and sliding-variable estimates, and the sampled control rate.
 
 use nalgebra::DVector;
 
-/// sgn with sgn(0) = 0 (SPEC section 1); NaN maps to NaN.
+/// sgn with sgn(0) = 0 (semantics section 1); NaN maps to NaN.
 pub fn sgn(v: f64) -> f64 {
     if v > 0.0 {
         1.0
@@ -47,7 +47,7 @@ pub fn yhat_dot(ca_x: f64, cb: f64, u: f64, e: f64, rho: f64, epsilon: f64, beta
     ca_x + cb * u + estimator_injection(e, cb * rho, epsilon, beta)
 }
 
-/// dhat = beta e / CB + nu, eq. (8) read as algebraic (SPEC [I-2]).
+/// dhat = beta e / CB + nu, eq. (8) read as algebraic (semantics [I-2]).
 pub fn dhat(e: f64, beta: f64, cb: f64, nu: f64) -> f64 {
     beta * e / cb + nu
 }
@@ -58,7 +58,7 @@ pub fn shat(sx_x: f64, cb: f64, u: f64, dhat: f64) -> f64 {
 }
 
 /// omega_k = CB u' = -kx x_k - ku u_k - K sgn(shat_k), eqs. (13), (26) with every term
-/// sampled at t_k (SPEC [I-3]); `kx_x` is kx x_k.
+/// sampled at t_k (semantics [I-3]); `kx_x` is kx x_k.
 pub fn omega(kx_x: f64, ku: f64, u: f64, k: f64, shat: f64) -> f64 {
     -kx_x - ku * u - k * sgn(shat)
 }

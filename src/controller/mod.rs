@@ -1,12 +1,12 @@
-//! The controller core (SPEC sections 1-4): event-triggered sliding mode control with a
+//! The controller core (semantics sections 1-4): event-triggered sliding mode control with a
 //! disturbance estimator, after Kong & Wang.
 //!
 //! - [`parameters`]: the parameters, their defaults and validation;
-//! - [`constants`]: the gains computed once (SPEC 1);
+//! - [`constants`]: the gains computed once (semantics section 1);
 //! - [`law`]: the pointwise equations (6)-(9), (13);
 //! - [`trigger`]: the triggering rules (12), (14), (16)-(19);
 //! - [`estimator`]: the error-controlled integration of the estimator (7) over a step;
-//! - [`Controller`]: the co-simulation slave (SPEC 4), with its state serialization, and
+//! - [`Controller`]: the co-simulation slave (semantics section 4), with its state serialization, and
 //!   the core of continuous monitoring in Model Exchange (semantics section 10, module
 //!   `continuous`).
 

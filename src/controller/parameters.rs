@@ -1,4 +1,4 @@
-//! Controller parameters, their SPEC defaults and their validation (SPEC sections 1, 3, 5, 8).
+//! Controller parameters, their defaults and their validation (semantics sections 1, 3, 5, 8).
 
 use std::fmt;
 
@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::constants::{induced_norm, relative_degree_gain};
 
-/// Which triggering rule decides the sampling instants t_k (SPEC section 3, Table I).
+/// Which triggering rule decides the sampling instants t_k (semantics section 3, Table I).
 #[repr(i32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TriggerMode {
@@ -18,7 +18,7 @@ pub enum TriggerMode {
     /// `g |y(t) - yhat_k| > gamma`.
     EstimateSampling = 3,
     /// Output-estimate sampling with intermittent monitoring, eqs. (17)-(19), as the
-    /// self-trigger of SPEC [I-4].
+    /// self-trigger of semantics [I-4].
     Intermittent = 4,
 }
 
@@ -47,7 +47,7 @@ impl TriggerMode {
     }
 }
 
-/// Every parameter of the controller FMU (SPEC section 5), with the SPEC's names in the docs.
+/// Every parameter of the controller FMU (semantics section 5), with the names of docs/semantics.md in the docs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameters {
     /// `A`, n x n: plant model, eq. (1).
@@ -70,7 +70,7 @@ pub struct Parameters {
     pub gamma: f64,
     /// `theta`: intermittent rule, eq. (19).
     pub theta: f64,
-    /// `trigger`: the triggering rule (SPEC section 3).
+    /// `trigger`: the triggering rule (semantics section 3).
     pub trigger: TriggerMode,
     /// `samplePeriod`: period of [`TriggerMode::Periodic`]; 0 samples at every communication point.
     pub sample_period: f64,
@@ -79,16 +79,16 @@ pub struct Parameters {
     pub tau_min: f64,
     /// `uStart`: u(t0) unless `start_on_surface`.
     pub u_start: f64,
-    /// `startOnSurface`: u(t0) = -sx x0 / CB, so that shat(t0) = 0 (SPEC section 4).
+    /// `startOnSurface`: u(t0) = -sx x0 / CB, so that shat(t0) = 0 (semantics section 4).
     pub start_on_surface: bool,
     /// `estimatorTolerance`: absolute local error bound (units of y) of the estimator's integration.
     pub estimator_tolerance: f64,
 }
 
-/// A parameter breaks a rule; `parameter` is its SPEC name, `message` a sentence naming both.
+/// A parameter breaks a rule; `parameter` is its name, `message` a sentence naming both.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ParameterError {
-    /// SPEC name of the offending parameter ("A", "epsilon", "tauMin", ...).
+    /// Name of the offending parameter ("A", "epsilon", "tauMin", ...).
     pub parameter: &'static str,
     /// What is wrong, naming the parameter and the rule it breaks.
     pub message: String,
@@ -115,7 +115,7 @@ impl Default for Parameters {
 }
 
 impl Parameters {
-    /// SPEC defaults (section 5, the paper's Section V-A example, eq. (24)) for state
+    /// Defaults (semantics section 5, the paper's Section V-A example, eq. (24)) for state
     /// dimension n. For n == 2 exactly the paper's. For n > 2: the paper's 2x2 block top-left,
     /// -1 on the remaining diagonal, B = [0, 0.02, 0, ...], C = [0.8, 1.5, 0, ...].
     /// For n == 1: A = [[-0.5]], B = [0.02], C = [1.5]. (n == 0 gives empty matrices, which
@@ -164,7 +164,7 @@ impl Parameters {
         }
     }
 
-    /// The spring-mass-damper example of Section V-B, eqs. (28)-(29), with SPEC section 8's
+    /// The spring-mass-damper example of Section V-B, eqs. (28)-(29), with semantics section 8's
     /// completions: startOnSurface true, theta = 0.5 (x0 = [0.1, 0] is the caller's).
     pub fn spring_mass_damper() -> Self {
         Self {
@@ -188,7 +188,7 @@ impl Parameters {
         self.a.nrows()
     }
 
-    /// Checks every rule of SPEC sections 1, 3 and 5: dimensions consistent (n >= 1), all
+    /// Checks every rule of semantics sections 1, 3 and 5: dimensions consistent (n >= 1), all
     /// values finite, CB != 0, ||A|| > 0, epsilon, rho, gamma, theta, estimatorTolerance > 0,
     /// beta, K, samplePeriod, tauMin >= 0. The first broken rule is reported.
     pub fn validate(&self) -> Result<(), ParameterError> {
@@ -276,14 +276,14 @@ impl Parameters {
             return Err(ParameterError::new(
                 "C",
                 format!(
-                    "CB = C B = {cb}: the output must have relative degree one, CB != 0 (SPEC 1)"
+                    "CB = C B = {cb}: the output must have relative degree one, CB != 0 (semantics section 1)"
                 ),
             ));
         }
         if induced_norm(&self.a) <= 0.0 {
             return Err(ParameterError::new(
                 "A",
-                "||A|| = 0: A must be non-zero, beta1 = gamma / ||A|| (SPEC 1)".into(),
+                "||A|| = 0: A must be non-zero, beta1 = gamma / ||A|| (semantics section 1)".into(),
             ));
         }
         let positive: [(&'static str, f64); 5] = [

@@ -1,4 +1,4 @@
-//! Serialization of the controller's dynamic state (SPEC section 7: FMU state round trips
+//! Serialization of the controller's dynamic state (semantics section 7: FMU state round trips
 //! are exact). Layout (little-endian, via the `state-codec` crate): magic, version, n, the
 //! state's scalars, then the outputs.
 

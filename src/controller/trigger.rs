@@ -1,5 +1,5 @@
-//! Triggering rules (SPEC section 3): when a monitoring instant becomes an event, the
-//! intermittent self-trigger's schedule (eqs. (17)-(19), SPEC [I-4]) and the Zeno bound (16).
+//! Triggering rules (semantics section 3): when a monitoring instant becomes an event, the
+//! intermittent self-trigger's schedule (eqs. (17)-(19), semantics [I-4]) and the Zeno bound (16).
 
 use super::constants::Constants;
 use super::parameters::{Parameters, TriggerMode};
@@ -32,7 +32,7 @@ pub struct Monitor {
     pub tol: f64,
 }
 
-/// Does the monitoring instant `m.t` trigger? (SPEC section 3; tauMin honoured in every mode.)
+/// Does the monitoring instant `m.t` trigger? (semantics section 3; tauMin honoured in every mode.)
 pub fn fires(p: &Parameters, c: &Constants, m: &Monitor) -> bool {
     let since = m.t - m.t_k;
     if !reached(since, p.tau_min, m.tol) {
@@ -44,19 +44,19 @@ pub fn fires(p: &Parameters, c: &Constants, m: &Monitor) -> bool {
         TriggerMode::OutputSampling => c.g * (m.y - m.y_k).abs() > p.gamma,
         // f(t) = g |e(t)| - gamma > 0 with the sampled error e(t) = y(t) - yhat_k, eqs. (12), (14)
         TriggerMode::EstimateSampling => c.g * (m.y - m.yhat_k).abs() > p.gamma,
-        // F(t) = ebar - Y(t_k) >= 0, eq. (17), i.e. t >= t_{k+1} (SPEC [I-4])
+        // F(t) = ebar - Y(t_k) >= 0, eq. (17), i.e. t >= t_{k+1} (semantics [I-4])
         TriggerMode::Intermittent => reached(m.t, m.t_next, m.tol),
     }
 }
 
 /// c_k = gamma ||C|| / (||A|| + |lambda|) + rho1(|y_k|) + beta1, the integrand of eq. (18)
-/// (SPEC [I-1], [I-4]).
+/// (semantics [I-1], [I-4]).
 pub fn intermittent_rate(p: &Parameters, c: &Constants, y_k: f64) -> f64 {
     p.gamma * c.norm_c / (c.norm_a + p.lambda.abs()) + c.rho1_gain * y_k.abs() + c.beta1
 }
 
 /// t_{k+1} = t_k + max(theta |yhat_k| / c_k, tauMin): the zero of F in eq. (17) with
-/// ebar = (t - t_k) c_k (18) and Y = theta |yhat_k| (19), SPEC [I-4].
+/// ebar = (t - t_k) c_k (18) and Y = theta |yhat_k| (19), semantics [I-4].
 pub fn next_scheduled(p: &Parameters, c: &Constants, t_k: f64, y_k: f64, yhat_k: f64) -> f64 {
     let c_k = intermittent_rate(p, c, y_k);
     t_k + (p.theta * yhat_k.abs() / c_k).max(p.tau_min)

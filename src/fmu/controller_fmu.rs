@@ -1,4 +1,4 @@
-//! `etsmc`: the controller of SPEC sections 2-5 as an FMI 2.0 Co-Simulation slave and,
+//! `etsmc`: the controller of semantics sections 2-5 as an FMI 2.0 Co-Simulation slave and,
 //! with continuous monitoring, a Model Exchange model (semantics section 10).
 
 use std::sync::Arc;

@@ -75,7 +75,7 @@ pub fn set_element(
     }
 }
 
-/// Rejects a non-finite input value (SPEC section 7).
+/// Rejects a non-finite input value (semantics section 7).
 pub fn finite_input(value: f64) -> Result<f64, String> {
     if value.is_finite() {
         Ok(value)

@@ -1,4 +1,4 @@
-//! The two models as FMI 2.0 Co-Simulation slaves: variable tables (SPEC sections 5
+//! The two models as FMI 2.0 Co-Simulation slaves: variable tables (semantics sections 5
 //! and 6) and the glue between value slots and the pure cores. No FFI here: the
 //! `fmi2-export` layer owns the C boundary and the state machine.
 

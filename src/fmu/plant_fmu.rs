@@ -1,4 +1,4 @@
-//! `lti_plant`: the plant of SPEC section 6 as an FMI 2.0 Co-Simulation slave and a
+//! `lti_plant`: the plant of semantics section 6 as an FMI 2.0 Co-Simulation slave and a
 //! Model Exchange model (states x, no events; semantics section 10).
 
 use std::sync::Arc;

@@ -1,4 +1,4 @@
-//! The LTI plant core (SPEC section 6).
+//! The LTI plant core (semantics section 6).
 //!
 //! `x' = A x + B (u + d)`, `y = C x`, `d(t) = a sin(w t + phi) + offset + dIn`. Each
 //! communication step `[t, t + h]` is integrated exactly for a control ramp

@@ -1,4 +1,4 @@
-//! Plant parameters (SPEC section 6), their Section V-A defaults and validation.
+//! Plant parameters (semantics section 6), their Section V-A defaults and validation.
 
 use nalgebra::{DMatrix, DVector};
 use std::fmt;

@@ -1,5 +1,5 @@
 //! Shared by the controller tests: an exactly integrated LTI plant and the reference master
-//! of SPEC section 4 (Gauss-Seidel, controller first, u passed to the plant as a ramp).
+//! of semantics section 4 (Gauss-Seidel, controller first, u passed to the plant as a ramp).
 #![allow(dead_code)]
 
 use etsmc::controller::{Controller, Inputs, Parameters};
@@ -78,7 +78,7 @@ pub struct Run {
     pub tail_max_abs_e: f64,
 }
 
-/// Runs the reference master of SPEC 4 for t_end / h steps of size h.
+/// Runs the reference master of semantics section 4 for t_end / h steps of size h.
 pub fn closed_loop(p: &Parameters, x0: &[f64], amp: f64, w: f64, h: f64, t_end: f64) -> Run {
     let steps = (t_end / h).round() as usize;
     let mut plant = ExactPlant::new(p, x0, amp, w, h);

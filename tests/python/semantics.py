@@ -1,4 +1,4 @@
-"""SPEC-semantics checks that apply to any recorded run (reference.py or the FMUs).
+"""semantics checks that apply to any recorded run (reference.py or the FMUs).
 
 A run is the dict of arrays returned by ``reference.run_coupled`` / ``master.run_coupled``:
 index i is the communication point t_i; x, y, u, yhat, e, dhat, shat are the values at t_i
@@ -24,7 +24,7 @@ def event_indices(run):
 
 
 def check_initialization(run):
-    """SPEC section 4: yhat(t0) = y(t0) (e = 0), u(t0) = uStart or on the surface, event 1."""
+    """semantics section 4: yhat(t0) = y(t0) (e = 0), u(t0) = uStart or on the surface, event 1."""
     cp = run["meta"]["ctrl_params"]
     c = ControllerConstants(cp)
     assert run["e"][0] == 0.0, f"e(t0) = {run['e'][0]!r}, expected 0 (yhat(t0) = y(t0))"
@@ -71,7 +71,7 @@ def check_held_law(run, rtol=1e-12):
 
 
 def check_trigger_rule(run, margin=1e-9):
-    """The rule of SPEC section 3 decides every check t_1..t_N-1 (samples within `margin`
+    """The rule of semantics section 3 decides every check t_1..t_N-1 (samples within `margin`
     (relative) of the threshold are skipped: their outcome is a rounding decision)."""
     cp = run["meta"]["ctrl_params"]
     c = ControllerConstants(cp)

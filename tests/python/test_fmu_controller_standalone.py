@@ -53,7 +53,7 @@ def test_controller_simulate_fmu(etsmc_fmu, mode):
 
 
 def test_output_derivative_of_u(etsmc_fmu):
-    """fmi2GetRealOutputDerivatives(u, order 1) = omega / CB (SPEC 4); order 2 is refused."""
+    """fmi2GetRealOutputDerivatives(u, order 1) = omega / CB (semantics section 4); order 2 is refused."""
     ctrl, _, _, _ = example_params("va", "estimateSampling")
     tg, X, Y = _inputs(0.2, 1e-3, ctrl["C"])
     with M.Slave(etsmc_fmu) as s:

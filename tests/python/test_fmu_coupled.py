@@ -1,4 +1,4 @@
-"""The coupled loop over the FMUs (master.py) against reference.py, and the SPEC semantics
+"""The coupled loop over the FMUs (master.py) against reference.py, and the the semantics
 checked directly on the FMUs' recorded outputs.
 
 Event counts: required EQUAL (same event times to 1e-6 h).  Both sides apply the same rules
@@ -68,7 +68,7 @@ def test_coupled_vb_short_fmu_vs_reference(etsmc_fmu, plant_fmu, mode):
 
 @pytest.mark.parametrize("mode", ALL_MODES)
 def test_fmu_semantics_va(fmu_run, mode):
-    """SPEC 2-4 read off the FMU's own outputs: initialization, one check per communication
+    """semantics section 2-4 read off the FMU's own outputs: initialization, one check per communication
     point, the held law (13), the trigger rules, Tzeno_k, nextEventTime, interEventTime."""
     semantics.check_all(fmu_run("va", mode, "derivative"))
 
@@ -106,7 +106,7 @@ def test_fmu_output_convention(fmu_run, ref_run):
 
 
 def test_hold_coupling_raises_counts(fmu_run):
-    """SPEC 4: holding u raises the event counts of the event-triggered modes in V-A;
+    """semantics section 4: holding u raises the event counts of the event-triggered modes in V-A;
     intermittent roughly doubles."""
     for mode in ("outputSampling", "estimateSampling", "intermittent"):
         d = fmu_run("va", mode, "derivative")["eventCount"][-1]
@@ -199,7 +199,7 @@ def test_variable_step_master_hits_schedule(etsmc_fmu, plant_fmu):
 
 @pytest.mark.parametrize("coupling", ["derivative", "hold"])
 def test_coupled_with_controller_input_derivatives(etsmc_fmu, plant_fmu, coupling):
-    """Beyond SPEC 4: the master also passes x'(t), y'(t) to the controller
+    """Beyond semantics section 4: the master also passes x'(t), y'(t) to the controller
     (canInterpolateInputs); FMU and reference still agree."""
     ref = R.run_coupled("va", "estimateSampling", coupling, T=5.0, ctrl_derivatives=True)
     fmu = M.run_coupled("va", "estimateSampling", coupling, T=5.0, ctrl_derivatives=True,

@@ -1,4 +1,4 @@
-"""Errors and bad input through fmpy (SPEC 7, 9): every error returns a status (fmpy raises
+"""Errors and bad input through fmpy (semantics section 7, 9): every error returns a status (fmpy raises
 FMICallException for fmi2Error), never crashes, and is logged through the logger callback
 with the instance name and a sentence that names the cause."""
 

@@ -1,4 +1,4 @@
-"""The controller's estimator integration (SPEC 4): error-controlled to estimatorTolerance,
+"""The controller's estimator integration (semantics section 4): error-controlled to estimatorTolerance,
 stable for any epsilon > 0 and any h, converging to the exact ODE solution as the tolerance
 shrinks.  Yardstick: reference.py (LSODA at rtol 1e-12, cross-checked against Radau: they
 agree to ~1e-12 in every case below)."""

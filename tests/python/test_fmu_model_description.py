@@ -1,4 +1,4 @@
-"""Both FMUs validate with fmpy and expose the interface of SPEC sections 5 and 6."""
+"""Both FMUs validate with fmpy and expose the interface of semantics sections 5 and 6."""
 
 from __future__ import annotations
 
@@ -80,7 +80,7 @@ def test_controller_interface(etsmc_fmu):
     assert v["eventCount"].type == "Integer" and v["eventCount"].causality == "output"
     for name in ["CB", "g", "sBand"]:
         assert v[name].causality == "calculatedParameter", name
-    # u: no direct feedthrough from the inputs (SPEC 4)
+    # u: no direct feedthrough from the inputs (semantics section 4)
     u_unknown = [o for o in md.outputs if o.variable.name == "u"][0]
     assert u_unknown.dependencies == []
     assert "x[3]" not in v and "A[3,3]" not in v   # default n = 2

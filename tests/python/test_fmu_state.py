@@ -1,4 +1,4 @@
-"""FMU state get/set/serialize round trips through fmpy continue bit-identically (SPEC 7)."""
+"""FMU state get/set/serialize round trips through fmpy continue bit-identically (semantics section 7)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ OUT_P = ["x[1]", "x[2]", "y", "d"]
 
 
 class Loop:
-    """The SPEC 4 derivative master over two Slaves, recording every output bit."""
+    """The semantics section 4 derivative master over two Slaves, recording every output bit."""
 
     def __init__(self, ctrl_fmu, plant_fmu, mode, h=1e-3, ctrl=None, plant=None):
         ctrl_p, plant_p, _, _ = example_params("va", mode)
@@ -102,7 +102,7 @@ def test_serialized_state_into_fresh_instances(etsmc_fmu, plant_fmu, mode):
 
 
 def test_state_restores_after_error(etsmc_fmu, plant_fmu):
-    """SPEC 7/9: after fmi2Error (a step that does not start where the last ended) the
+    """semantics section 7/9: after fmi2Error (a step that does not start where the last ended) the
     instance refuses further steps, fmi2SetFMUstate recovers it and the run continues
     bit-identically; fmi2Reset also recovers (back to instantiated, re-initializable)."""
     L = Loop(etsmc_fmu, plant_fmu, "estimateSampling")

@@ -15,7 +15,7 @@ import semantics
 
 
 # ---------------------------------------------------------------------------------------------
-# constants (SPEC section 1) for Section V-A, computed by hand
+# constants (semantics section 1) for Section V-A, computed by hand
 def test_constants_va():
     ctrl, _, _, _ = example_params("va")
     c = R.ControllerConstants(ctrl)
@@ -155,7 +155,7 @@ def test_variable_step_master_consistent():
 
 
 def test_hold_coupling_raises_intermittent_count(ref_run):
-    """SPEC section 4: holding u raises the event counts in V-A (intermittent roughly doubles)."""
+    """semantics section 4: holding u raises the event counts in V-A (intermittent roughly doubles)."""
     d = ref_run("va", "intermittent", "derivative")["eventCount"][-1]
     hld = ref_run("va", "intermittent", "hold")["eventCount"][-1]
     assert 1.6 < hld / d < 2.8, (d, hld)

@@ -3,7 +3,7 @@
 //! Heap allocations per step of both models, linked directly (the very code of the
 //! shared libraries below the C shims: `fmi2_export::Instance<ControllerFmu>` and
 //! `Instance<PlantFmu>`) and counted by a counting `#[global_allocator]` around `System`.
-//! Drives the SPEC section 4 closed loop (Section V-A defaults), with logging off and, in a
+//! Drives the semantics section 4 closed loop (Section V-A defaults), with logging off and, in a
 //! second run, with logEvents on (one formatted message per event is expected then).
 //! The C shims add only pointer checks and `catch_unwind` (no allocation); the LD_PRELOAD
 //! counter of `fmu-bench`/`closed-loop` checks the real .so files.

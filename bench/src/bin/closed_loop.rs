@@ -1,6 +1,6 @@
 //! `closed-loop --dir DIR [--T 30] [--h 1e-3] [--repeats 5] [--hold]`
 //!
-//! The native closed loop of SPEC section 4 over DIR/etsmc.fmu and DIR/lti_plant.fmu,
+//! The native closed loop of semantics section 4 over DIR/etsmc.fmu and DIR/lti_plant.fmu,
 //! through their C APIs (Gauss-Seidel, controller first, u as a ramp through
 //! fmi2SetRealInputDerivatives; `--hold` holds u instead):
 //!
@@ -93,7 +93,7 @@ fn run() -> Result<(), Error> {
     println!(
         "closed loop n = {n}, {} coupling, T = {t_end} s, h = {h:e} ({steps} steps), {repeats} runs",
         if derivative {
-            "derivative (SPEC 4)"
+            "derivative (semantics section 4)"
         } else {
             "hold"
         }
