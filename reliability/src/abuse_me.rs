@@ -7,7 +7,10 @@
 //! outside its states returns fmi2Error with a message naming the call and the state; an
 //! invalid argument is an error; valid protocol calls succeed; in the error state setters
 //! refuse and getters answer; the getters are pure (repeated, same bits); re-running from a
-//! saved state is bit-identical.
+//! saved state is bit-identical. The harness tracks the parameter values each instance holds
+//! and predicts with its own copy of the parameter rules (`param_rules`) exactly when the
+//! initial unknowns read in initialization mode and `fmi2ExitInitializationMode` must be
+//! refused (README, "Initial unknowns in initialization mode").
 
 use std::ptr;
 
@@ -16,6 +19,7 @@ use rand::{Rng, SeedableRng};
 
 use crate::abuse::Report;
 use crate::fmi2::*;
+use crate::param_rules::{self, Values};
 use crate::{ERROR, FATAL, Inst, InstOpts, OK, WARNING, Which, status_name};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -78,8 +82,8 @@ struct Tracked {
     time: f64,
     /// The next time event announced by fmi2NewDiscreteStates.
     next_event: Option<f64>,
-    /// A random parameter value was accepted: initialization may then fail legitimately.
-    tainted: bool,
+    /// The parameter values the instance holds (start values, then accepted sets).
+    params: Values,
     nx: usize,
     nz: usize,
 }
@@ -89,6 +93,7 @@ struct Saved {
     ptr: fmi2FMUstate,
     shadow: Shadow,
     time: f64,
+    params: Values,
 }
 
 const MAX_LIVE: usize = 8;
@@ -100,6 +105,8 @@ pub struct Harness {
     blobs: Vec<(Which, Vec<u8>)>,
     pub report: Report,
     seq: u64,
+    /// Start values of the parameters, per FMU (read once from a fresh instance).
+    starts: std::collections::HashMap<Which, Values>,
 }
 
 fn real_value(rng: &mut StdRng) -> f64 {
@@ -136,6 +143,7 @@ impl Harness {
             blobs: Vec::new(),
             report: Report::default(),
             seq: 0,
+            starts: Default::default(),
         }
     }
 
@@ -243,12 +251,13 @@ impl Harness {
             Ok(inst) => {
                 self.report.instances_created += 1;
                 let (nx, nz) = dimensions(&inst);
+                let params = self.start_values(which);
                 self.live.push(Tracked {
                     inst,
                     shadow: Shadow::Instantiated,
                     time: 0.0,
                     next_event: None,
-                    tainted: false,
+                    params,
                     nx,
                     nz,
                 });
@@ -259,6 +268,86 @@ impl Harness {
                 "fmi2Instantiate(ModelExchange) returned NULL: {m:?}"
             )),
         }
+    }
+
+    /// The start values of `which`'s parameters, read from a fresh instance in
+    /// initialization mode (parameters are not calculated: the reads cannot fail).
+    fn start_values(&mut self, which: Which) -> Values {
+        if let Some(v) = self.starts.get(&which) {
+            return v.clone();
+        }
+        let tmp = Inst::instantiate_with(
+            which,
+            InstOpts {
+                keep_messages: false,
+                fmu_type: fmi2Type_fmi2ModelExchange,
+                ..Default::default()
+            },
+        )
+        .expect("instantiate");
+        let b = &tmp.lib.b;
+        let mut ok = unsafe { b.fmi2SetupExperiment(tmp.c, 0, 0.0, 0.0, 0, 0.0) } == OK;
+        ok &= unsafe { b.fmi2EnterInitializationMode(tmp.c) } == OK;
+        let mut v = Values::new();
+        for var in tmp.lib.md.vars.iter().filter(|v| v.causality == "parameter") {
+            let x = if var.is_real() {
+                let (s, x) = tmp.get_real(&[var.vr]);
+                ok &= s == OK;
+                x[0]
+            } else if var.is_integer_access() {
+                let mut x = 0;
+                ok &= unsafe { b.fmi2GetInteger(tmp.c, &var.vr, 1, &mut x) } == OK;
+                f64::from(x)
+            } else {
+                continue;
+            };
+            v.insert(var.name.clone(), x);
+        }
+        assert!(ok, "reading the start values of {which:?}");
+        self.starts.insert(which, v.clone());
+        v
+    }
+
+    /// In initialization mode: the parameter rule the values set so far break (then the
+    /// initial unknowns cannot be calculated and every getter of them returns fmi2Error).
+    fn uncomputable(&self, i: usize) -> Option<String> {
+        let t = &self.live[i];
+        if t.shadow != Shadow::Init {
+            return None;
+        }
+        param_rules::broken(t.inst.lib.which, &t.params)
+    }
+
+    /// Checks an fmi2ExitInitializationMode made in initialization mode: fmi2Error exactly
+    /// when a parameter rule is broken or the dwell is refused, with a message naming the
+    /// call (and the dwell parameter); then moves the shadow.
+    fn check_exit(&mut self, i: usize, s: fmi2Status, text: &str) {
+        let t = &self.live[i];
+        let which = t.inst.lib.which;
+        let broken = param_rules::broken(which, &t.params);
+        let dwell = if which == Which::Etsmc {
+            param_rules::refused_dwell(&t.params)
+        } else {
+            None
+        };
+        match (&broken, dwell) {
+            (None, None) if s != OK => self.violation(format!(
+                "valid fmi2ExitInitializationMode returned {}: {text}",
+                status_name(s)
+            )),
+            (Some(rule), _) if s != ERROR || !text.contains("fmi2ExitInitializationMode") => {
+                self.violation(format!(
+                    "fmi2ExitInitializationMode with {rule} returned {}: {text}",
+                    status_name(s)
+                ))
+            }
+            (None, Some(p)) if s != ERROR || !text.contains(p) => self.violation(format!(
+                "exit with a refused dwell ({p}) returned {}: {text}",
+                status_name(s)
+            )),
+            _ => {}
+        }
+        self.live[i].shadow = if s == OK { Shadow::Event } else { Shadow::Error };
     }
 
     /// A count for an array argument: mostly right, sometimes wrong.
@@ -351,6 +440,8 @@ impl Harness {
                 };
                 let (n, bad) = self.count(right);
                 let null = n > 0 && self.rng.gen_bool(0.05);
+                let uncomputable =
+                    f != "fmi2GetNominalsOfContinuousStates" && self.uncomputable(i).is_some();
                 let mut out = vec![0.0; n];
                 let p = if null {
                     ptr::null_mut()
@@ -365,7 +456,7 @@ impl Harness {
                         _ => b.fmi2GetNominalsOfContinuousStates(c, p, n),
                     }
                 };
-                self.post(i, f, s, bad || null, |_| {});
+                self.post(i, f, s, bad || null || uncomputable, |_| {});
                 if f == "fmi2GetNominalsOfContinuousStates"
                     && s == OK
                     && !null
@@ -399,12 +490,13 @@ impl Harness {
                 });
             }
             13 => {
+                let starts = self.start_values(l.which);
                 let s = unsafe { b.fmi2Reset(c) };
                 self.post(i, "fmi2Reset", s, false, |t| {
                     t.shadow = Shadow::Instantiated;
                     t.time = 0.0;
                     t.next_event = None;
-                    t.tainted = false;
+                    t.params = starts;
                 });
             }
             14 => self.op_set_real(i),
@@ -416,35 +508,34 @@ impl Harness {
                         .map(|v| v.vr)
                         .collect();
                 let mut out = vec![0.0; vrs.len()];
+                // All Real variables: the outputs and calculated parameters among them.
+                let uncomputable = self.uncomputable(i).is_some();
                 let s = unsafe { b.fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-                self.post(i, "fmi2GetReal", s, false, |_| {});
+                self.post(i, "fmi2GetReal", s, uncomputable, |_| {});
             }
             16 => {
                 let s = unsafe { b.fmi2ExitInitializationMode(c) };
-                // The refusals make a valid exit fail for some parameters: not checked here.
                 self.rec("fmi2ExitInitializationMode", s);
                 let shadow = self.live[i].shadow;
                 let text = self.live[i].inst.take_text();
-                if shadow != Shadow::Init && s != ERROR {
+                if shadow == Shadow::Init {
+                    self.check_exit(i, s, &text);
+                    return;
+                }
+                if s != ERROR {
                     self.violation(format!(
                         "fmi2ExitInitializationMode in {} returned {}",
                         shadow.name(),
                         status_name(s)
                     ));
                 }
-                if shadow != Shadow::Init
-                    && shadow != Shadow::Error
-                    && !text.contains("fmi2ExitInitializationMode")
+                if shadow != Shadow::Error && !text.contains("fmi2ExitInitializationMode")
                 {
                     self.violation(format!(
                         "fmi2ExitInitializationMode refused without naming it: {text}"
                     ));
                 }
-                self.live[i].shadow = if s == OK {
-                    Shadow::Event
-                } else {
-                    Shadow::Error
-                };
+                self.live[i].shadow = Shadow::Error;
             }
             17 => self.op_state(i),
             _ => {
@@ -524,7 +615,7 @@ impl Harness {
         if s == ERROR {
             self.live[i].shadow = Shadow::Error;
         } else if v.causality == "parameter" {
-            self.live[i].tainted = true;
+            self.live[i].params.insert(v.name.clone(), value);
         }
     }
 
@@ -538,6 +629,7 @@ impl Harness {
                 let mut st: fmi2FMUstate = ptr::null_mut();
                 let s = unsafe { b.fmi2GetFMUstate(c, &mut st) };
                 let (shadow, time) = (self.live[i].shadow, self.live[i].time);
+                let params = self.live[i].params.clone();
                 self.post(i, "fmi2GetFMUstate", s, false, |_| {});
                 if s == OK {
                     self.saved.push(Saved {
@@ -545,6 +637,7 @@ impl Harness {
                         ptr: st,
                         shadow,
                         time,
+                        params,
                     });
                 }
             }
@@ -558,11 +651,13 @@ impl Harness {
                 let j = own[self.rng.gen_range(0..own.len())];
                 let (p, shadow, time) =
                     (self.saved[j].ptr, self.saved[j].shadow, self.saved[j].time);
+                let params = self.saved[j].params.clone();
                 let s = unsafe { b.fmi2SetFMUstate(c, p) };
                 self.post(i, "fmi2SetFMUstate", s, false, |t| {
                     t.shadow = shadow;
                     t.time = time;
                     t.next_event = None;
+                    t.params = params;
                 });
             }
             2 => {
@@ -672,7 +767,6 @@ impl Harness {
                     .collect();
                 let s = unsafe { b.fmi2SetReal(c, inputs.as_ptr(), inputs.len(), vals.as_ptr()) };
                 self.post(i, "fmi2SetReal", s, false, |_| {});
-                let mut refused = false;
                 if l.which == Which::Etsmc {
                     let trigger = self.rng.gen_range(1..=4);
                     let tau = if self.rng.gen_bool(0.2) { 0.0 } else { 1e-3 };
@@ -680,41 +774,23 @@ impl Harness {
                     let s1 = unsafe { b.fmi2SetInteger(c, &l.md.vr("trigger"), 1, &trigger) };
                     let s2 = unsafe { b.fmi2SetReal(c, &l.md.vr("tauMin"), 1, &tau) };
                     let s3 = unsafe { b.fmi2SetReal(c, &l.md.vr("samplePeriod"), 1, &period) };
-                    for (f, s) in [
-                        ("fmi2SetInteger", s1),
-                        ("fmi2SetReal", s2),
-                        ("fmi2SetReal", s3),
+                    for (f, name, value, s) in [
+                        ("fmi2SetInteger", "trigger", f64::from(trigger), s1),
+                        ("fmi2SetReal", "tauMin", tau, s2),
+                        ("fmi2SetReal", "samplePeriod", period, s3),
                     ] {
-                        self.post(i, f, s, false, |_| {});
+                        self.post(i, f, s, false, |t| {
+                            t.params.insert(name.into(), value);
+                        });
                     }
-                    refused = (tau == 0.0 && (trigger == 3 || trigger == 4))
-                        || (period == 0.0 && trigger == 1);
+                }
+                if self.live[i].shadow != Shadow::Init {
+                    return;
                 }
                 let s = unsafe { b.fmi2ExitInitializationMode(c) };
                 self.rec("fmi2ExitInitializationMode", s);
                 let text = self.live[i].inst.take_text();
-                if refused && !self.live[i].tainted {
-                    let named = ["tauMin = 0", "samplePeriod = 0"]
-                        .iter()
-                        .any(|p| text.contains(p));
-                    if s != ERROR || !named {
-                        self.violation(format!(
-                            "exit with a refused dwell returned {}: {text}",
-                            status_name(s)
-                        ));
-                    }
-                    self.live[i].shadow = Shadow::Error;
-                } else if s == OK {
-                    self.live[i].shadow = Shadow::Event;
-                } else if self.live[i].tainted {
-                    self.live[i].shadow = Shadow::Error;
-                } else {
-                    self.violation(format!(
-                        "valid fmi2ExitInitializationMode returned {}: {text}",
-                        status_name(s)
-                    ));
-                    self.live[i].shadow = Shadow::Error;
-                }
+                self.check_exit(i, s, &text);
             }
             Shadow::Event => {
                 let mut info = fmi2EventInfo {
@@ -792,21 +868,25 @@ impl Harness {
                     let j = own[self.rng.gen_range(0..own.len())];
                     let (p, shadow, time) =
                         (self.saved[j].ptr, self.saved[j].shadow, self.saved[j].time);
+                    let params = self.saved[j].params.clone();
                     let s = unsafe { b.fmi2SetFMUstate(c, p) };
                     self.post(i, "fmi2SetFMUstate", s, false, |t| {
                         t.shadow = shadow;
                         t.time = time;
                         t.next_event = None;
+                        t.params = params;
                     });
                 } else {
                     if self.live[i].shadow == Shadow::Error {
                         self.check_error_state(i);
                     }
+                    let starts = self.start_values(which);
                     let s = unsafe { b.fmi2Reset(c) };
                     self.post(i, "fmi2Reset", s, false, |t| {
                         t.shadow = Shadow::Instantiated;
                         t.time = 0.0;
                         t.next_event = None;
+                        t.params = starts;
                     });
                 }
             }

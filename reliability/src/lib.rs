@@ -17,6 +17,7 @@
 pub mod abuse;
 pub mod abuse_me;
 pub mod md;
+pub mod param_rules;
 pub mod sim;
 
 use std::ffi::{CStr, CString, c_char, c_void};
