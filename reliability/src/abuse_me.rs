@@ -289,7 +289,13 @@ impl Harness {
         let mut ok = unsafe { b.fmi2SetupExperiment(tmp.c, 0, 0.0, 0.0, 0, 0.0) } == OK;
         ok &= unsafe { b.fmi2EnterInitializationMode(tmp.c) } == OK;
         let mut v = Values::new();
-        for var in tmp.lib.md.vars.iter().filter(|v| v.causality == "parameter") {
+        for var in tmp
+            .lib
+            .md
+            .vars
+            .iter()
+            .filter(|v| v.causality == "parameter")
+        {
             let x = if var.is_real() {
                 let (s, x) = tmp.get_real(&[var.vr]);
                 ok &= s == OK;
@@ -335,19 +341,22 @@ impl Harness {
                 "valid fmi2ExitInitializationMode returned {}: {text}",
                 status_name(s)
             )),
-            (Some(rule), _) if s != ERROR || !text.contains("fmi2ExitInitializationMode") => {
-                self.violation(format!(
+            (Some(rule), _) if s != ERROR || !text.contains("fmi2ExitInitializationMode") => self
+                .violation(format!(
                     "fmi2ExitInitializationMode with {rule} returned {}: {text}",
                     status_name(s)
-                ))
-            }
+                )),
             (None, Some(p)) if s != ERROR || !text.contains(p) => self.violation(format!(
                 "exit with a refused dwell ({p}) returned {}: {text}",
                 status_name(s)
             )),
             _ => {}
         }
-        self.live[i].shadow = if s == OK { Shadow::Event } else { Shadow::Error };
+        self.live[i].shadow = if s == OK {
+            Shadow::Event
+        } else {
+            Shadow::Error
+        };
     }
 
     /// A count for an array argument: mostly right, sometimes wrong.
@@ -529,8 +538,7 @@ impl Harness {
                         status_name(s)
                     ));
                 }
-                if shadow != Shadow::Error && !text.contains("fmi2ExitInitializationMode")
-                {
+                if shadow != Shadow::Error && !text.contains("fmi2ExitInitializationMode") {
                     self.violation(format!(
                         "fmi2ExitInitializationMode refused without naming it: {text}"
                     ));

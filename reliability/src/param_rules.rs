@@ -22,7 +22,9 @@ fn matrix(v: &Values, n: usize) -> DMatrix<f64> {
 }
 
 fn dimension(v: &Values) -> usize {
-    (1..).take_while(|i| v.contains_key(&format!("B[{i}]"))).count()
+    (1..)
+        .take_while(|i| v.contains_key(&format!("B[{i}]")))
+        .count()
 }
 
 /// The first rule the values break, or None if the FMU can initialize with them.
