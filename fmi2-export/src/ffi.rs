@@ -60,27 +60,36 @@ static FREED_INSTANCES: AtomicU64 = AtomicU64::new(0);
 const LIVE_CACHE_SLOTS: usize = 4;
 
 thread_local! {
-    /// (address, model type, [`FREED_INSTANCES`] when found live), by address bits.
-    static LIVE_CACHE: Cell<[(usize, Option<TypeId>, u64); LIVE_CACHE_SLOTS]> =
-        const { Cell::new([(0, None, 0); LIVE_CACHE_SLOTS]) };
+    /// (address, model type, [`FREED_INSTANCES`] when found live), by address bits. One
+    /// `Cell` per slot: a lookup copies one entry, not the whole cache.
+    static LIVE_CACHE: [Cell<(usize, Option<TypeId>, u64)>; LIVE_CACHE_SLOTS] =
+        const { [const { Cell::new((0, None, 0)) }; LIVE_CACHE_SLOTS] };
 }
 
 /// [`is_live`] for components, on the path of every call: a hit in this thread's cache is
 /// valid while no component was freed since (one atomic load, no lock).
+#[inline]
 fn is_live_instance<T: 'static>(ptr: *const std::ffi::c_void) -> bool {
     let freed = FREED_INSTANCES.load(Ordering::Acquire);
     let key = (ptr as usize, Some(TypeId::of::<T>()), freed);
     let slot = (ptr as usize >> 4) % LIVE_CACHE_SLOTS;
-    if LIVE_CACHE.with(|c| c.get()[slot] == key) && !ptr.is_null() {
+    if !ptr.is_null() && LIVE_CACHE.with(|c| c[slot].get() == key) {
         return true;
     }
+    is_live_instance_uncached::<T>(ptr, slot, key)
+}
+
+/// The registry lookup of [`is_live_instance`] on a cache miss; caches a live answer.
+#[cold]
+#[inline(never)]
+fn is_live_instance_uncached<T: 'static>(
+    ptr: *const std::ffi::c_void,
+    slot: usize,
+    key: (usize, Option<TypeId>, u64),
+) -> bool {
     let live = is_live::<T>(&LIVE_INSTANCES, ptr);
     if live {
-        LIVE_CACHE.with(|c| {
-            let mut entries = c.get();
-            entries[slot] = key;
-            c.set(entries);
-        });
+        LIVE_CACHE.with(|c| c[slot].set(key));
     }
     live
 }

@@ -161,13 +161,21 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks the call against the state machine table of the instance's interface.
+    #[inline]
     pub(crate) fn enter(&mut self, call: Call, function: &str) -> Result<(), Status> {
         if self.interface.allows(call, self.state) {
             Ok(())
         } else {
-            let state = self.state.name();
-            Err(self.fail(&format!("{function} is not allowed in state {state}")))
+            Err(self.not_allowed(function))
         }
+    }
+
+    /// The error of [`Instance::enter`], kept out of the hot path.
+    #[cold]
+    #[inline(never)]
+    fn not_allowed(&mut self, function: &str) -> Status {
+        let state = self.state.name();
+        self.fail(&format!("{function} is not allowed in state {state}"))
     }
 
     pub(crate) fn log(&self) -> Log<'_> {
@@ -296,6 +304,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks that a variable may be written in the current state.
+    #[inline]
     fn settable(&mut self, function: &str, v: &Variable<M::Slot>) -> Result<(), Status> {
         let allowed = match self.state {
             FmiState::Instantiated | FmiState::InitializationMode => {
@@ -308,8 +317,16 @@ impl<M: Model> Instance<M> {
             _ => v.settable_while_stepping(),
         };
         if allowed {
-            return Ok(());
+            Ok(())
+        } else {
+            Err(self.not_settable(function, v))
         }
+    }
+
+    /// The error of [`Instance::settable`], kept out of the hot path.
+    #[cold]
+    #[inline(never)]
+    fn not_settable(&mut self, function: &str, v: &Variable<M::Slot>) -> Status {
         let kind = match v.causality {
             Causality::Parameter => "fixed parameter",
             Causality::CalculatedParameter => "calculated parameter",
@@ -322,10 +339,10 @@ impl<M: Model> Instance<M> {
             FmiState::ContinuousTimeMode => "in continuous-time mode (only in event mode)",
             _ => "after initialization",
         };
-        Err(self.fail(&format!(
+        self.fail(&format!(
             "{function}: \"{}\" is a {kind} and cannot be set {when}",
             v.name
-        )))
+        ))
     }
 
     fn get_values<T, O: From<T>>(
@@ -339,13 +356,15 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(Call::GetVariable, function) {
             return s;
         }
+        // Values can only be stale in initialization mode: elsewhere the loop reads straight.
+        let may_be_stale = self.initial_values_stale && self.state == FmiState::InitializationMode;
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
             let v = match self.variable(function, *vr, access) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if self.initial_values_stale
-                && self.state == FmiState::InitializationMode
+            if may_be_stale
+                && self.initial_values_stale
                 && v.is_calculated()
                 && let Err(s) = self.calculate_initial_values(function, v)
             {

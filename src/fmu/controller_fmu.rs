@@ -352,6 +352,7 @@ impl Model for ControllerFmu {
         }
     }
 
+    #[inline]
     fn get_real(&self, slot: ControllerSlot) -> f64 {
         use ControllerSlot as S;
         let p = &self.params;
@@ -388,6 +389,7 @@ impl Model for ControllerFmu {
         }
     }
 
+    #[inline]
     fn set_real(&mut self, slot: ControllerSlot, value: f64) -> ModelResult<()> {
         use ControllerSlot as S;
         if let S::X(_) | S::Y = slot {
@@ -399,22 +401,7 @@ impl Model for ControllerFmu {
             self.inputs_fresh = true;
             return Ok(());
         }
-        let p = Arc::make_mut(&mut self.params);
-        match slot {
-            S::Model(e) => set_element(&mut p.a, &mut p.b, &mut p.c, e, value),
-            S::Lambda => p.lambda = value,
-            S::K => p.k = value,
-            S::Beta => p.beta = value,
-            S::Rho => p.rho = value,
-            S::Epsilon => p.epsilon = value,
-            S::Gamma => p.gamma = value,
-            S::Theta => p.theta = value,
-            S::SamplePeriod => p.sample_period = value,
-            S::TauMin => p.tau_min = value,
-            S::UStart => p.u_start = value,
-            S::EstimatorTolerance => p.estimator_tolerance = value,
-            _ => unreachable!("the layer only sets parameters and inputs"),
-        }
+        self.set_parameter(slot, value);
         Ok(())
     }
 
@@ -690,6 +677,29 @@ impl ControllerFmu {
 
     /// e, dhat or shat: with the inputs as last set when they were set after the last step
     /// (direct feedthrough), else the step's own values at its end (inputs extrapolated or held).
+    /// The parameter part of `set_real`, out of the inputs' hot path.
+    #[inline(never)]
+    fn set_parameter(&mut self, slot: ControllerSlot, value: f64) {
+        use ControllerSlot as S;
+        let p = Arc::make_mut(&mut self.params);
+        match slot {
+            S::Model(e) => set_element(&mut p.a, &mut p.b, &mut p.c, e, value),
+            S::Lambda => p.lambda = value,
+            S::K => p.k = value,
+            S::Beta => p.beta = value,
+            S::Rho => p.rho = value,
+            S::Epsilon => p.epsilon = value,
+            S::Gamma => p.gamma = value,
+            S::Theta => p.theta = value,
+            S::SamplePeriod => p.sample_period = value,
+            S::TauMin => p.tau_min = value,
+            S::UStart => p.u_start = value,
+            S::EstimatorTolerance => p.estimator_tolerance = value,
+            _ => unreachable!("the layer only sets parameters and inputs"),
+        }
+    }
+
+    #[inline]
     fn estimate(&self, slot: ControllerSlot) -> f64 {
         let Some(controller) = &self.controller else {
             return 0.0;

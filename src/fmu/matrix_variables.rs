@@ -76,12 +76,20 @@ pub fn set_element(
 }
 
 /// Rejects a non-finite input value (semantics section 7).
+#[inline]
 pub fn finite_input(value: f64) -> Result<f64, String> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(format!("input value {value} is not finite"))
+        Err(not_finite(value))
     }
+}
+
+/// The error of [`finite_input`], kept out of the hot path.
+#[cold]
+#[inline(never)]
+fn not_finite(value: f64) -> String {
+    format!("input value {value} is not finite")
 }
 
 /// Writes A, B and C into a serialized FMU state.
