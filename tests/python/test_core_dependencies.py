@@ -2,15 +2,11 @@
 crate without its default feature `fmi` depends on neither fmi2-export nor fmi-sys (whose
 bindgen build needs libclang); the byte codec of serialized states is its own crate."""
 import pathlib
-import shutil
 import subprocess
-
-import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.skipif(shutil.which("cargo") is None, reason="needs cargo (the test command has it)")
 def test_core_builds_without_the_fmi_layer():
     def tree(*features):
         out = subprocess.run(["cargo", "tree", "-p", "etsmc", *features, "-e", "normal,build",
