@@ -1,27 +1,28 @@
-"""Closed-loop Model Exchange master: controller and plant FMUs integrated together by CVODE.
+"""Closed-loop Model Exchange master: controller and plant FMUs integrated together as one ODE.
 
 ``python -m etsmc_tools.me_master --example va --mode estimateSampling --tau-min 1e-3``
 
 Both FMUs are instantiated as FMI 2.0 Model Exchange (``fmpy.fmi2.FMU2Model``) and integrated
-as ONE ODE in the state vector [x (plant), yhat, u (controller)] by SUNDIALS CVODE (BDF,
-dense Newton, through fmpy's bindings ``fmpy.sundials``) with root finding on the
-controller's event indicators (semantics section 10):
+as ONE ODE in the state vector [x (plant), yhat, u (controller)] with root finding on the
+controller's event indicators (semantics section 10), by SUNDIALS CVODE (BDF, dense Newton,
+through fmpy's bindings ``fmpy.sundials``; the default) or scipy's Radau IIA (``solver=
+"radau"``, for the smallest global error), see :mod:`etsmc_tools.me_solvers`:
 
 * every right-hand-side and root evaluation sets the time and the states of both FMUs, hands
   the controller's ``u`` to the plant and the plant's ``x``, ``y`` to the controller (no
   algebraic loop: u is a state and y = C x), then reads the derivatives / event indicators;
-* CVODE runs in CV_ONE_STEP mode with its stop time at the next time event (the FMUs'
-  ``nextEventTime``) or the end time: after EVERY accepted step both FMUs get
+* the solver takes one accepted step at a time, its stop time at the next time event (the
+  FMUs' ``nextEventTime``) or the end time: after EVERY accepted step both FMUs get
   ``fmi2CompletedIntegratorStep``;
-* at a time event, a state event (a root of an event indicator, located by CVODE inside the
-  step) or a step event both FMUs enter event mode and ``fmi2NewDiscreteStates`` is called
-  until neither needs more, then continuous-time mode and CVODE is re-initialized;
+* at a time event, a state event (a sign change of an event indicator, located by the solver
+  inside the step) or a step event both FMUs enter event mode and ``fmi2NewDiscreteStates``
+  is called until neither needs more, then continuous-time mode and the solver restarts;
 * the end time is not a monitoring instant: an event due exactly at it is not taken (as in
   the co-simulation masters, which run no trigger check at the last point).
 
 :func:`run_me` / :func:`run_me_params` return the arrays of the co-simulation masters
 (:func:`etsmc_tools.master.run_coupled`): one row per output-grid point (states interpolated
-by CVODE's dense output at the point, outputs read from the FMUs there) and one row per event
+by the solver's dense output at the point, outputs read from the FMUs there) and one row per event
 (the values right after the event iteration), sorted by time; ``event_index`` are the event
 rows.  ``meta`` adds the solver statistics (accepted steps, right-hand sides, root returns,
 time / state / step events, the largest number of fmi2NewDiscreteStates calls an event took).
@@ -36,50 +37,15 @@ import math
 import pathlib
 import sys
 import time as _time
-from ctypes import POINTER, byref, c_int, c_long, c_void_p
+from ctypes import POINTER, byref
 
 import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2Boolean, fmi2EventInfo, fmi2Integer, fmi2Real, fmi2ValueReference
-from fmpy.sundials import (CV_BDF, CV_ROOT_RETURN, CV_SUCCESS, CVode, CVodeCreate, CVodeFree,
-                           CVodeGetRootInfo, CVodeInit, CVodeReInit, CVodeRootInit,
-                           CVodeSetLinearSolver, CVodeSetMaxNumSteps, CVodeSetMaxStep,
-                           CVodeSetNoInactiveRootWarn, CVodeSVtolerances, CVRhsFn, CVRootFn,
-                           N_VDestroy_Serial, N_VNew_Serial, NV_DATA_S, SUN_COMM_NULL, SUNContext,
-                           SUNContext_Create, SUNDenseMatrix, SUNLinSol_Dense, realtype)
-from fmpy.sundials.libraries import sundials_core, sundials_cvode
-from fmpy.sundials.sundials_nvector import N_Vector
 
 from .examples import example_params
 from .master import (_COUNTER, _LOGS, _NAMES, InstantiateError, LogRecord, expand_params, fmu_path,
                      load, make_callbacks)
-
-# CVODE functions fmpy does not bind
-CV_ONE_STEP = 2
-CV_TSTOP_RETURN = 1
-_CVodeSetStopTime = sundials_cvode.CVodeSetStopTime
-_CVodeSetStopTime.argtypes = [c_void_p, realtype]
-_CVodeSetStopTime.restype = c_int
-_CVodeGetDky = sundials_cvode.CVodeGetDky
-_CVodeGetDky.argtypes = [c_void_p, realtype, c_int, N_Vector]
-_CVodeGetDky.restype = c_int
-_CVodeGetNumRhsEvals = sundials_cvode.CVodeGetNumRhsEvals
-_CVodeGetNumRhsEvals.argtypes = [c_void_p, POINTER(c_long)]
-_CVodeGetNumRhsEvals.restype = c_int
-# ... and the destructors (fmpy's own CVodeSolver leaves these objects to the process)
-_SUNMatDestroy = sundials_core.SUNMatDestroy
-_SUNMatDestroy.argtypes = [c_void_p]
-_SUNMatDestroy.restype = None
-_SUNLinSolFree = sundials_core.SUNLinSolFree
-_SUNLinSolFree.argtypes = [c_void_p]
-_SUNLinSolFree.restype = c_int
-_SUNContext_Free = sundials_core.SUNContext_Free
-_SUNContext_Free.argtypes = [c_void_p]
-_SUNContext_Free.restype = c_int
-
-
-def _check(flag, what):
-    if flag < 0:
-        raise RuntimeError(f"CVODE: {what} failed with flag {flag}")
+from .me_solvers import SOLVERS, Cvode, RadauStepper
 
 
 class MEModel:
@@ -275,22 +241,25 @@ def _offset(p, k: int):
 def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float = 1e-8,
                   atol: float | None = None, output_interval: float = 1e-3, t0: float = 0.0,
                   max_step: float = math.inf, ctrl_path=None, plant_path=None,
-                  logging_on: bool = False, max_events: int = 50_000_000) -> dict:
+                  logging_on: bool = False, max_events: int = 50_000_000,
+                  solver: str = "cvode") -> dict:
     """Simulate the closed loop in Model Exchange over [t0, t0 + T] (see the module docstring).
 
-    ``rtol``: CVODE's relative tolerance; ``atol``: absolute tolerance of every state (default
-    rtol times the FMUs' state nominals, as fmpy does); ``output_interval``: spacing of the
-    grid rows; ``max_step``: CVODE's largest step."""
+    ``solver``: ``"cvode"`` (SUNDIALS CVODE, BDF; the default and the faster) or ``"radau"``
+    (scipy's Radau IIA; the smaller global error at tight tolerances), see
+    :mod:`etsmc_tools.me_solvers`; ``rtol``: its relative tolerance; ``atol``: absolute
+    tolerance of every state (default rtol times the FMUs' state nominals, as fmpy does);
+    ``output_interval``: spacing of the grid rows; ``max_step``: the solver's largest step."""
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, not {solver!r}")
     wall0 = _time.perf_counter()
     n = len(np.asarray(plant_params["x0"]).reshape(-1))
     t_end = t0 + T
     ctrl = MEModel(ctrl_path or fmu_path("etsmc"), "controller", logging_on)
     plant = MEModel(plant_path or fmu_path("lti_plant"), "plant", logging_on)
-    stats = {"steps": 0, "rhs": 0, "roots": 0, "time_events": 0, "state_events": 0,
+    stats = {"steps": 0, "roots": 0, "time_events": 0, "state_events": 0,
              "step_events": 0, "spurious_roots": 0, "max_iterations": 0}
-    sunctx = SUNContext()
-    mem = A = LS = None
-    vectors = []
+    integrator = None
     try:
         for m, p in ((plant, plant_params), (ctrl, ctrl_params)):
             m.fmu.setupExperiment(tolerance=rtol, startTime=t0, stopTime=t_end)
@@ -326,53 +295,26 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
         loop.exchange(t0, None)
         loop.record(t0, True)          # event 1 at t0
 
-        _check(SUNContext_Create(SUN_COMM_NULL, byref(sunctx)), "SUNContext_Create")
-        z, zdense, abstol = vectors = [N_VNew_Serial(nx, sunctx) for _ in range(3)]
-        zp = NV_DATA_S(z)
+        z = np.empty(nx)
+        zp = z.ctypes.data_as(POINTER(fmi2Real))
         loop.get_states(zp)
-        tolp = NV_DATA_S(abstol)
+        abstol = np.empty(nx)
         if atol is None:
-            loop.nominals(tolp)
-            for i in range(nx):
-                tolp[i] = rtol * tolp[i]
+            loop.nominals(abstol.ctypes.data_as(POINTER(fmi2Real)))
+            abstol *= rtol
         else:
-            for i in range(nx):
-                tolp[i] = atol
+            abstol[:] = atol
 
-        failure: list[BaseException] = []      # an exception in a callback, raised after CVode returns
+        def rhs(t, yp, dp):
+            loop.exchange(t, yp)
+            loop.derivatives(dp)
 
-        def rhs(t, y, ydot, _):
-            try:
-                stats["rhs"] += 1
-                loop.exchange(t, NV_DATA_S(y))
-                loop.derivatives(NV_DATA_S(ydot))
-                return 0
-            except Exception as exc:            # never raise into C
-                failure.append(exc)
-                return -1
+        def roots(t, yp, gp):
+            loop.exchange(t, yp)
+            loop.indicators(gp)
 
-        def roots(t, y, gout, _):
-            try:
-                loop.exchange(t, NV_DATA_S(y))
-                loop.indicators(gout)
-                return 0
-            except Exception as exc:
-                failure.append(exc)
-                return -1
-
-        rhs_c, roots_c = CVRhsFn(rhs), CVRootFn(roots)
-        mem = CVodeCreate(CV_BDF, sunctx)
-        _check(CVodeInit(mem, rhs_c, t0, z), "CVodeInit")
-        _check(CVodeSVtolerances(mem, rtol, abstol), "CVodeSVtolerances")
-        _check(CVodeRootInit(mem, nz, roots_c), "CVodeRootInit")
-        A = SUNDenseMatrix(nx, nx, sunctx)
-        LS = SUNLinSol_Dense(z, A, sunctx)
-        _check(CVodeSetLinearSolver(mem, LS, A), "CVodeSetLinearSolver")
-        _check(CVodeSetMaxStep(mem, max_step), "CVodeSetMaxStep")
-        _check(CVodeSetMaxNumSteps(mem, 100000), "CVodeSetMaxNumSteps")
-        _check(CVodeSetNoInactiveRootWarn(mem), "CVodeSetNoInactiveRootWarn")
-        rootsfound = (c_int * max(nz, 1))()
-        tret = realtype(t0)
+        Stepper = Cvode if solver == "cvode" else RadauStepper
+        integrator = Stepper(rhs, roots, t0, z, nz, rtol, abstol, max_step)
         grid = t0 + output_interval * np.arange(1, int(math.floor(T / output_interval + 1e-9)) + 1)
         gi = 0
         t = t0
@@ -380,22 +322,18 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
         eps_t = 1e-12 * max(1.0, abs(t_end))
         while t < t_end - eps_t and stats["time_events"] + stats["state_events"] < max_events:
             tstop = min(t_event, t_end)
-            _check(_CVodeSetStopTime(mem, tstop), "CVodeSetStopTime")
             t_prev = t
-            flag = CVode(mem, tstop, z, byref(tret), CV_ONE_STEP)
-            if failure:
-                raise failure[0]
-            _check(flag, f"CVode at t = {t}")
-            t = tret.value
+            t, kind = integrator.step(tstop)
             stats["steps"] += 1
-            # grid rows passed by this step: CVODE's interpolant, outputs from the FMUs there
-            while gi < grid.size and grid[gi] <= t + (0.0 if flag != CV_TSTOP_RETURN else eps_t):
+            # grid rows passed by this step: the solver's interpolant, outputs from the FMUs there
+            while gi < grid.size and grid[gi] <= t + (0.0 if kind != "tstop" else eps_t):
                 tg = min(float(grid[gi]), t)
                 if tg > t_prev or (tg == t_prev and gi == 0 and tg > t0):
-                    _check(_CVodeGetDky(mem, tg, 0, zdense), "CVodeGetDky")
-                    loop.exchange(tg, NV_DATA_S(zdense))
+                    zg = integrator.interpolate(tg)
+                    loop.exchange(tg, zg.ctypes.data_as(POINTER(fmi2Real)))
                     loop.record(tg, False)
                 gi += 1
+            z[:] = integrator.z
             loop.exchange(t, zp)
             step_event = False
             for m in (ctrl, plant):
@@ -403,11 +341,10 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
                 step_event |= bool(enter)
                 if terminate:
                     raise RuntimeError(f"{m.name} asked to terminate at t = {t}")
-            state_event = flag == CV_ROOT_RETURN
-            time_event = flag == CV_TSTOP_RETURN and t >= t_event - eps_t and t < t_end - eps_t
+            state_event = kind == "root"
+            time_event = kind == "tstop" and t >= t_event - eps_t and t < t_end - eps_t
             if state_event:
                 stats["roots"] += 1
-                _check(CVodeGetRootInfo(mem, rootsfound), "CVodeGetRootInfo")
             if not (state_event or time_event or step_event):
                 continue
             count_before = ctrl.get("eventCount")
@@ -426,22 +363,13 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
             if fired:
                 loop.record(t, True)
             t_event = min(ctrl.next_time_event(), plant.next_time_event())
-            _check(CVodeReInit(mem, t, z), "CVodeReInit")
-        nrhs = c_long()
-        _CVodeGetNumRhsEvals(mem, byref(nrhs))
+            integrator.reinit(t, z)
+        stats["rhs"] = integrator.rhs_count
         consts = {k: ctrl.get(k) for k in ("CB", "g", "sBand")}
         consts["normA"] = float(np.linalg.norm(np.asarray(ctrl_params["A"], float), 2))
     finally:
-        if mem is not None:
-            CVodeFree(byref(c_void_p(mem)))
-        if LS is not None:
-            _SUNLinSolFree(LS)
-        if A is not None:
-            _SUNMatDestroy(A)
-        for v in vectors:
-            N_VDestroy_Serial(v)
-        if sunctx:
-            _SUNContext_Free(byref(sunctx))
+        if integrator is not None:
+            integrator.close()
         ctrl_log, plant_log = list(ctrl.log), list(plant.log)
         ctrl.free()
         plant.free()
@@ -462,7 +390,7 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
         out[k + "_out"] = out[k]
     out["meta"] = {"source": "fmu", "interface": "ModelExchange", "master": "me", "T": T,
                    "h": output_interval, "rtol": rtol, "atol": atol, "mode": ctrl_params.get("trigger"),
-                   "wall": _time.perf_counter() - wall0, "cvode_rhs": int(nrhs.value), **stats,
+                   "wall": _time.perf_counter() - wall0, "solver": solver, **stats,
                    "ctrl_params": dict(ctrl_params), "plant_params": dict(plant_params),
                    "constants": consts, "ctrl_log": ctrl_log, "plant_log": plant_log}
     return out
@@ -499,6 +427,8 @@ def main(argv=None) -> int:
     ap.add_argument("--tau-min", type=float, default=None, help="tauMin [s] (default: the FMU's, 1e-3)")
     ap.add_argument("--sample-period", type=float, default=None, help="samplePeriod [s] (periodic; > 0)")
     ap.add_argument("--T", type=float, default=None, help="horizon [s] (default: the example's)")
+    ap.add_argument("--solver", choices=SOLVERS, default="cvode",
+                    help="cvode (BDF, the faster) or radau (scipy Radau IIA, the smaller global error)")
     ap.add_argument("--rtol", type=float, default=1e-8)
     ap.add_argument("--atol", type=float, default=None)
     ap.add_argument("--output-interval", type=float, default=1e-3)
@@ -512,10 +442,11 @@ def main(argv=None) -> int:
     if a.sample_period is not None:
         over["samplePeriod"] = a.sample_period
     r = run_me(a.example, a.mode, T=a.T, overrides=over, rtol=a.rtol, atol=a.atol,
-               output_interval=a.output_interval, ctrl_path=a.ctrl, plant_path=a.plant)
+               output_interval=a.output_interval, ctrl_path=a.ctrl, plant_path=a.plant,
+               solver=a.solver)
     m = r["meta"]
     summary = {"example": a.example, "mode": a.mode, "T": m["T"], "tauMin": m["ctrl_params"]["tauMin"], "rtol": a.rtol,
-               "events": int(r["event_times"].size), "steps": m["steps"], "rhs": m["cvode_rhs"],
+               "events": int(r["event_times"].size), "solver": m["solver"], "steps": m["steps"], "rhs": m["rhs"],
                "state_events": m["state_events"], "time_events": m["time_events"],
                "max_iterations": m["max_iterations"], "wall_s": round(m["wall"], 3)}
     print(json.dumps(summary))

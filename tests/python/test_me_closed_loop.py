@@ -32,19 +32,21 @@ CASES = [("vb", m, 3.0) for m in EVENT_MODES] + [("va", m, 0.5) for m in ALL_MOD
 def me_runs(etsmc_fmu, plant_fmu):
     cache = {}
 
-    def get(example, mode, T, tau=1e-3, rtol=1e-12):
-        key = (example, mode, T, tau, rtol)
+    def get(example, mode, T, tau=1e-3, rtol=1e-12, solver="cvode"):
+        key = (example, mode, T, tau, rtol, solver)
         if key not in cache:
             cache[key] = run_me(example, mode, T=T, overrides=_over(mode, tau), rtol=rtol,
-                                atol=rtol * 1e-2, ctrl_path=etsmc_fmu, plant_path=plant_fmu)
+                                atol=rtol * 1e-2, ctrl_path=etsmc_fmu, plant_path=plant_fmu,
+                                solver=solver)
         return cache[key]
 
     return get
 
 
-@pytest.mark.parametrize("example,mode,T", CASES)
-def test_event_times_match_the_continuous_reference(me_runs, example, mode, T):
-    me = me_runs(example, mode, T)
+@pytest.mark.parametrize("example,mode,T,solver",
+                         [c + ("cvode",) for c in CASES] + [("vb", m, 3.0, "radau") for m in EVENT_MODES])
+def test_event_times_match_the_continuous_reference(me_runs, example, mode, T, solver):
+    me = me_runs(example, mode, T, solver=solver)
     ref = run_continuous(example, mode, T=T, overrides=_over(mode), rtol=1e-10, atol=1e-12)
     a, b = me["event_times"], ref["event_times"]
     assert a.size == b.size, (a.size, b.size)
@@ -53,6 +55,18 @@ def test_event_times_match_the_continuous_reference(me_runs, example, mode, T):
     # the FMU's own count and the held samples it reports
     assert me["eventCount"][-1] == a.size
     assert me["meta"]["max_iterations"] == 1            # every event settles in one call
+
+
+def test_the_two_solvers_agree(me_runs):
+    """CVODE (BDF, its own root finding) and Radau (root location on its dense output in
+    me_solvers) give the same events to well below the comparison's 1e-6 s (at this atol,
+    1e-14, CVODE's event times drift from the reference by about 5e-9 s per second in V-B,
+    Radau's by about 1e-10 s per second)."""
+    a, b = (me_runs("vb", "estimateSampling", 3.0, solver=s) for s in ("cvode", "radau"))
+    assert a["event_times"].size == b["event_times"].size > 20
+    assert np.abs(a["event_times"] - b["event_times"]).max() < 1e-7
+    assert b["meta"]["solver"] == "radau" and b["meta"]["state_events"] > 20
+    assert b["meta"]["max_iterations"] == 1
 
 
 def test_result_arrays_are_those_of_the_co_simulation_masters(me_runs):
@@ -107,8 +121,9 @@ def test_output_sampling_needs_no_dwell(me_runs):
 def test_command_line(etsmc_fmu, plant_fmu, capsys, tmp_path):
     out = tmp_path / "r.npz"
     assert me_master.main(["--example", "vb", "--mode", "intermittent", "--T", "1", "--rtol", "1e-10",
-                           "--ctrl", str(etsmc_fmu), "--plant", str(plant_fmu), "--out", str(out)]) == 0
+                           "--solver", "radau", "--ctrl", str(etsmc_fmu), "--plant", str(plant_fmu),
+                           "--out", str(out)]) == 0
     s = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert s["events"] > 5 and s["tauMin"] == 1e-3
+    assert s["events"] > 5 and s["tauMin"] == 1e-3 and s["solver"] == "radau" and s["rhs"] > s["steps"]
     data = np.load(out)
     assert data["event_times"].size == s["events"]
