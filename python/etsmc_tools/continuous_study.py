@@ -13,7 +13,9 @@ its parameters, so the report can be rebuilt and the study resumed.
    the same horizons, against the Model Exchange count at the tightest tolerance.  Uses the
    native runner (:mod:`etsmc_tools.native`) when it is built, else the fmpy master.
 3. **Against the independent reference** (:mod:`etsmc_tools.continuous`): event times over all
-   of V-B and the first 2 s of V-A.
+   of V-B and the first 2 s of V-A, for the Model Exchange master with each of its solvers
+   (CVODE at its tightest tolerance, Radau), and the reference against itself at a looser
+   tolerance (how far it is converged).
 4. **Zeno under continuous monitoring** (Theorem 3): estimate sampling and the intermittent
    schedule in Model Exchange against tauMin = 1e-3, 1e-4, 1e-5, and the Co-Simulation counts
    (tauMin = 0, the old default) against h = 1e-3, 1e-4, 1e-5, with the events that the
@@ -38,7 +40,12 @@ ME_TOLS = (1e-6, 1e-8, 1e-10)
 TAUS = (1e-3, 1e-4)
 CS_H = (1e-3, 1e-4, 1e-5)
 ZENO_TAUS = (1e-3, 1e-4, 1e-5)
-REF_RTOL_ME, REF_RTOL = 1e-14, 1e-12
+# section 3: (solver, rtol, atol) of the Model Exchange runs; the reference and its check.
+# atol is far below rtol x |state|: the trigger and the schedule resolve e = y - yhat, which
+# is 1e-5 of yhat in V-B, and an atol of 1e-16 leaves CVODE a global error in yhat that the
+# V-B intermittent schedule amplifies to 2.6e-6 s in its event times by 44 s.
+REF_ME = (("cvode", 1e-14, 1e-18), ("radau", 1e-12, 1e-18))
+REF, REF_CHECK = (1e-13, 1e-15), (1e-12, 1e-14)
 ZENO_RTOL = 1e-10          # V-B needs rtol <= 1e-10 (section 1)
 EX = {"va": "V-A", "vb": "V-B"}
 
@@ -85,7 +92,8 @@ def job(spec: dict) -> dict:
     over = dict(spec["over"])
     if kind == "me":
         from .me_master import run_me
-        r = run_me(ex, mode, T=T, overrides=over, rtol=spec["rtol"], atol=spec.get("atol"))
+        r = run_me(ex, mode, T=T, overrides=over, rtol=spec["rtol"], atol=spec.get("atol"),
+                   solver=spec.get("solver", "cvode"))
     elif kind == "ref":
         from .continuous import run_continuous
         r = run_continuous(ex, mode, T=T, overrides=over, rtol=spec["rtol"], atol=spec["atol"])
@@ -141,10 +149,12 @@ def specs(quick: bool = False) -> dict[str, list[dict]]:
         Tr = (EXAMPLES[ex]["T"] if ex == "vb" else 2.0) if not quick else 2.0
         for mode in ALL_MODES:
             over = me_over(mode, 1e-3)
-            out["reference"].append({"kind": "me", "example": ex, "mode": mode, "T": Tr, "over": over,
-                                     "rtol": REF_RTOL_ME, "atol": 1e-16})
-            out["reference"].append({"kind": "ref", "example": ex, "mode": mode, "T": Tr, "over": over,
-                                     "rtol": REF_RTOL, "atol": 1e-14})
+            for solver, rtol, atol in REF_ME:
+                out["reference"].append({"kind": "me", "example": ex, "mode": mode, "T": Tr, "over": over,
+                                         "rtol": rtol, "atol": atol, **({"solver": solver} if solver != "cvode" else {})})
+            for rtol, atol in (REF, REF_CHECK):
+                out["reference"].append({"kind": "ref", "example": ex, "mode": mode, "T": Tr, "over": over,
+                                         "rtol": rtol, "atol": atol})
         for mode in ("estimateSampling", "intermittent"):
             for tau in ZENO_TAUS:
                 out["zeno"].append({"kind": "me", "example": ex, "mode": mode, "T": T,
@@ -238,7 +248,7 @@ def _cached(cache: pathlib.Path) -> dict:
 def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dict:
     lines = ["# Continuous monitoring: the closed loop in Model Exchange", "",
              "Output of `scripts/study-continuous` (`python -m etsmc_tools.continuous_study`). Both FMUs in",
-             "Model Exchange, integrated together by CVODE (BDF) with root finding through",
+             "Model Exchange, integrated together by CVODE (BDF; section 3 also scipy's Radau) with root finding through",
              "`etsmc_tools.me_master`; events counted with the one at t0. V-A: 30 s, V-B: 50 s",
              "(semantics section 8).", "", _provenance(results) + (" " + note if note else ""), ""]
     js: dict = {"tolerance": [], "cs": [], "reference": [], "zeno": []}
@@ -246,9 +256,9 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
     # 1. tolerance
     lines += ["## 1. Event counts against the solver tolerance", "",
               f"atol = rtol x the FMUs' state nominals (the master's default); the last column is the run of "
-              f"section 3 (rtol {REF_RTOL_ME:g}, atol 1e-16), where there is one. 'spread' = (max - min) / last "
+              f"section 3 (CVODE, rtol {REF_ME[0][1]:g}, atol {REF_ME[0][2]:g}), where there is one. 'spread' = (max - min) / last "
               "over the three tolerances.", "",
-              "| example | mode | tauMin | " + " | ".join(f"rtol {t:g}" for t in ME_TOLS) + f" | rtol {REF_RTOL_ME:g} | spread |",
+              "| example | mode | tauMin | " + " | ".join(f"rtol {t:g}" for t in ME_TOLS) + f" | rtol {REF_ME[0][1]:g} | spread |",
               "|---|---|---|" + "---|" * len(ME_TOLS) + "---|---|"]
     seen = set()
     for s in parts["tolerance"]:
@@ -261,7 +271,7 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
         spread = f"{100.0 * (max(have) - min(have)) / have[-1]:.2f} %" if len(have) > 1 else "-"
         lbl = s["mode"] + (" (samplePeriod 10 ms)" if s["mode"] == "periodic" else "")
         tight = _events(results, kind="me", example=s["example"], mode=s["mode"], T=s["T"], over=s["over"],
-                        rtol=REF_RTOL_ME, atol=1e-16)
+                        rtol=REF_ME[0][1], atol=REF_ME[0][2])
         lines.append(f"| {EX[s['example']]} | {lbl} | {s['over']['tauMin']:g} | "
                      + " | ".join(_c(c) for c in cnt) + f" | {_c(tight)} | {spread} |")
         js["tolerance"].append({"example": s["example"], "mode": s["mode"], "tauMin": s["over"]["tauMin"],
@@ -295,26 +305,39 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
 
     # 3. against the reference
     lines += ["", "## 3. Event times against the independent continuous-time reference", "",
-              f"Model Exchange master at rtol {REF_RTOL_ME:g} (atol 1e-16) against `etsmc_tools.continuous` "
-              f"(scipy Radau, event location on its dense output, rtol {REF_RTOL:g}, atol 1e-14), tauMin = 1e-3 "
-              "(periodic: samplePeriod 10 ms); all of V-B, the first 2 s of V-A.", "",
-              "| example | mode | horizon | events ME / reference | max abs difference of event times | events off by > 1e-6 s |",
-              "|---|---|---|---|---|---|"]
+              f"The Model Exchange master with each solver against `etsmc_tools.continuous` (scipy Radau on the "
+              f"equations, event location on its dense output, rtol {REF[0]:g}, atol {REF[1]:g}), tauMin = 1e-3 "
+              "(periodic: samplePeriod 10 ms); all of V-B, the first 2 s of V-A. The last rows of each example "
+              f"are the reference at rtol {REF_CHECK[0]:g} (atol {REF_CHECK[1]:g}) against itself at rtol "
+              f"{REF[0]:g}: how far the reference is converged.", "",
+              "| example | mode | horizon | run | events run / reference | max abs difference of event times | events off by > 1e-6 s |",
+              "|---|---|---|---|---|---|---|"]
+    rows = [(solver, {"kind": "me", "rtol": rtol, "atol": atol, **({"solver": solver} if solver != "cvode" else {})},
+             f"ME {solver}, rtol {rtol:g}, atol {atol:g}") for solver, rtol, atol in REF_ME]
+    rows.append(("reference", {"kind": "ref", "rtol": REF_CHECK[0], "atol": REF_CHECK[1]},
+                 f"reference, rtol {REF_CHECK[0]:g}"))
     for s in parts["reference"]:
-        if s["kind"] != "me":
+        if not (s["kind"] == "ref" and s["rtol"] == REF[0]):
             continue
-        me = _get(results, **s)
-        ref = _get(results, **{**s, "kind": "ref", "rtol": REF_RTOL, "atol": 1e-14})
-        if me is None or ref is None:
+        ref = _get(results, **s)
+        if ref is None:
             continue
-        a, b = np.asarray(me["event_times"]), np.asarray(ref["event_times"])
-        m = min(a.size, b.size)
-        d = np.abs(a[:m] - b[:m])
-        mx = float(d.max()) if m else 0.0
-        lines.append(f"| {EX[s['example']]} | {s['mode']} | {s['T']:g} s | {a.size} / {b.size} | "
-                     f"{mx:.2g} s | {int((d > 1e-6).sum())} |")
-        js["reference"].append({"example": s["example"], "mode": s["mode"], "T": s["T"], "me": int(a.size),
-                                "ref": int(b.size), "max_abs_dt": mx, "off_1e-6": int((d > 1e-6).sum())})
+        b = np.asarray(ref["event_times"])
+        base = {k: v for k, v in s.items() if k not in ("kind", "rtol", "atol")}
+        for name, sel, label in rows:
+            run = _get(results, **base, **sel)
+            if run is None:
+                continue
+            a = np.asarray(run["event_times"])
+            m = min(a.size, b.size)
+            d = np.abs(a[:m] - b[:m])
+            mx = float(d.max()) if m else 0.0
+            lines.append(f"| {EX[s['example']]} | {s['mode']} | {s['T']:g} s | {label} | {a.size} / {b.size} | "
+                         f"{mx:.2g} s | {int((d > 1e-6).sum())} |")
+            js["reference"].append({"example": s["example"], "mode": s["mode"], "T": s["T"], "run": name,
+                                    "rtol": sel["rtol"], "atol": sel["atol"], "events": int(a.size),
+                                    "ref": int(b.size), "max_abs_dt": mx, "off_1e-6": int((d > 1e-6).sum()),
+                                    "wall": float(run["summary"]["wall"])})
 
     # 4. zeno
     lines += ["", "## 4. Theorem 3 under continuous monitoring: counts against tauMin and h", "",

@@ -57,16 +57,18 @@ def test_event_times_match_the_continuous_reference(me_runs, example, mode, T, s
     assert me["meta"]["max_iterations"] == 1            # every event settles in one call
 
 
-def test_the_two_solvers_agree(me_runs):
-    """CVODE (BDF, its own root finding) and Radau (root location on its dense output in
-    me_solvers) give the same events to well below the comparison's 1e-6 s (at this atol,
-    1e-14, CVODE's event times drift from the reference by about 5e-9 s per second in V-B,
-    Radau's by about 1e-10 s per second)."""
-    a, b = (me_runs("vb", "estimateSampling", 3.0, solver=s) for s in ("cvode", "radau"))
-    assert a["event_times"].size == b["event_times"].size > 20
-    assert np.abs(a["event_times"] - b["event_times"]).max() < 1e-7
-    assert b["meta"]["solver"] == "radau" and b["meta"]["state_events"] > 20
-    assert b["meta"]["max_iterations"] == 1
+def test_radau_locates_the_state_events_closer_than_cvode(me_runs):
+    """Radau (root location by bisection on its dense output, me_solvers) against the
+    reference to 1e-8 s, where CVODE at the same tolerances stays within about 1e-7 s: at
+    atol 1e-14 CVODE's global error in yhat, which the trigger sees through e = y - yhat
+    (1e-5 of yhat here), is the larger."""
+    ref = run_continuous("vb", "estimateSampling", T=3.0, overrides=_over("estimateSampling"),
+                         rtol=1e-13, atol=1e-15)["event_times"]
+    me = me_runs("vb", "estimateSampling", 3.0, solver="radau")
+    assert me["meta"]["solver"] == "radau" and me["meta"]["state_events"] > 20
+    assert me["event_times"].size == ref.size
+    assert np.abs(me["event_times"] - ref).max() < 1e-8
+    assert me["meta"]["max_iterations"] == 1
 
 
 def test_result_arrays_are_those_of_the_co_simulation_masters(me_runs):
