@@ -9,7 +9,7 @@ its parameters, so the report can be rebuilt and the study resumed.
    outputSampling; periodic with samplePeriod = 10 ms), at
    three CVODE tolerances: the event counts.
 2. **Against Co-Simulation**: the semantics section 4 master (u ramp, the plant's x', y' also handed to the
-   controller) at h = 1e-3, 1e-4, 1e-5 (and 1e-6 for intermittent) under the same tauMin, over
+   controller) at h = 1e-3, 1e-4, 1e-5 (and 1e-6 for intermittent, 1e-7 for V-B intermittent) under the same tauMin, over
    the same horizons, against the Model Exchange count at the tightest tolerance.  Uses the
    native runner (:mod:`etsmc_tools.native`) when it is built, else the fmpy master.
 3. **Against the independent reference** (:mod:`etsmc_tools.continuous`): event times over all
@@ -39,6 +39,7 @@ from .examples import ALL_MODES, EXAMPLES, example_params
 ME_TOLS = (1e-6, 1e-8, 1e-10)
 TAUS = (1e-3, 1e-4)
 CS_H = (1e-3, 1e-4, 1e-5)
+CS_H_FINE = (1e-6, 1e-7)   # intermittent only (1e-7: V-B at tauMin = 1e-3 only)
 ZENO_TAUS = (1e-3, 1e-4, 1e-5)
 # section 3: (solver, rtol, atol) of the Model Exchange runs; the reference and its check.
 # atol is far below rtol x |state|: the trigger and the schedule resolve e = y - yhat, which
@@ -143,6 +144,8 @@ def specs(quick: bool = False) -> dict[str, list[dict]]:
                                              "over": me_over(mode, tau), "rtol": rtol})
                 if mode != "periodic" and tau > 0:
                     hs = CS_H + ((1e-6,) if mode == "intermittent" else ())
+                    if (ex, mode, tau) == ("vb", "intermittent", 1e-3):
+                        hs += (1e-7,)       # 5e8 steps, 20 minutes: see section 2
                     for h in hs:
                         out["cs"].append({"kind": "cs", "example": ex, "mode": mode, "T": T,
                                           "over": {"tauMin": tau}, "h": h})
@@ -281,8 +284,8 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
     lines += ["", "## 2. Against Co-Simulation as h shrinks (same tauMin)", "",
               "semantics section 4 master with the plant's x', y' handed to the controller; Model Exchange at rtol "
               f"{ME_TOLS[-1]:g}. The deviation is (CS - ME) / ME.", "",
-              "| example | mode | tauMin | ME | " + " | ".join(f"CS h={h:g}" for h in CS_H + (1e-6,)) + " |",
-              "|---|---|---|---|" + "---|" * (len(CS_H) + 1)]
+              "| example | mode | tauMin | ME | " + " | ".join(f"CS h={h:g}" for h in CS_H + CS_H_FINE) + " |",
+              "|---|---|---|---|" + "---|" * (len(CS_H) + len(CS_H_FINE))]
     seen = set()
     for s in parts["cs"]:
         key = (s["example"], s["mode"], s["over"]["tauMin"])
@@ -292,7 +295,7 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
         me = _events(results, kind="me", example=s["example"], mode=s["mode"], T=s["T"],
                      over=me_over(s["mode"], s["over"]["tauMin"]), rtol=ME_TOLS[-1])
         cells, row = [], {}
-        for h in CS_H + (1e-6,):
+        for h in CS_H + CS_H_FINE:
             k = _key(**{**s, "h": h})
             if k in results:
                 c = results[k]["summary"]["events"]
