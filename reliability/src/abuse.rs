@@ -6,185 +6,59 @@
 //! component of the *other* library, and freed (and double-freed) components, are also
 //! passed (ffi.rs: the registry of live components rejects them without reading them).
 
-use std::collections::BTreeMap;
 use std::ptr;
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 use crate::fmi2::*;
+use crate::harness::{self, Judged, Pool, Recorder, Report, real_value};
+use crate::shadow::{Interface, Shadow, rule};
 use crate::{DISCARD, ERROR, FATAL, Inst, InstOpts, OK, Which, lib, status_name};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Shadow {
-    Instantiated,
-    Init,
-    StepComplete,
-    /// After fmi2DoStep returned fmi2Discard.
-    StepFailed,
-    Terminated,
-    Error,
-    /// After restoring a state whose content the harness does not know (a blob mutated
-    /// with a recomputed CRC that the FMU accepted).
-    Unknown,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Rule {
-    Allowed,
-    Forbidden,
-    DontCare,
-}
-
-/// semantics section 9, written from docs/semantics.md (not from state_machine.rs).
-fn rule(call: &str, s: Shadow) -> Rule {
-    use Rule::*;
-    use Shadow::*;
-    if s == Unknown {
-        return DontCare;
-    }
-    let yes = |b: bool| if b { Allowed } else { Forbidden };
-    match call {
-        "fmi2SetDebugLogging" => Allowed,
-        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => yes(s == Instantiated),
-        "fmi2ExitInitializationMode" => yes(s == Init),
-        "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => {
-            yes(matches!(s, Instantiated | Init | StepComplete))
-        }
-        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => yes(matches!(
-            s,
-            Init | StepComplete | StepFailed | Terminated | Error
-        )),
-        "fmi2SetRealInputDerivatives" => yes(matches!(s, Instantiated | Init | StepComplete)),
-        "fmi2GetRealOutputDerivatives" => match s {
-            StepComplete | StepFailed | Terminated => Allowed,
-            Error => DontCare,
-            _ => Forbidden,
-        },
-        "fmi2DoStep" => yes(s == StepComplete),
-        "fmi2Terminate" => yes(matches!(s, StepComplete | StepFailed)),
-        // The standard's table: step complete, step failed, terminated (and a step in
-        // progress or canceled, which never happen here).
-        "fmi2Get*Status" => yes(matches!(s, StepComplete | StepFailed | Terminated)),
-        "fmi2Reset"
-        | "fmi2GetFMUstate"
-        | "fmi2SetFMUstate"
-        | "fmi2FreeFMUstate"
-        | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate"
-        | "fmi2DeSerializeFMUstate" => Allowed,
-        "fmi2CancelStep" | "fmi2GetDirectionalDerivative" => Forbidden,
-        _ => DontCare,
-    }
-}
-
-struct Tracked {
+/// A live Co-Simulation instance and what the harness knows about it.
+pub(crate) struct Tracked {
     dead: bool,
-    inst: Inst,
-    shadow: Shadow,
+    pub(crate) inst: Inst,
+    pub(crate) shadow: Shadow,
     time: f64,
     stop: Option<f64>,
 }
 
+/// A live FMU state taken (or deserialized) by a Co-Simulation instance.
 #[derive(Clone)]
-struct Saved {
-    which: Which,
-    ptr: fmi2FMUstate,
-    shadow: Shadow,
+pub(crate) struct Saved {
+    pub(crate) which: Which,
+    pub(crate) ptr: fmi2FMUstate,
+    /// The instance's state when it was taken (Unknown: content unknown).
+    pub(crate) shadow: Shadow,
     time: f64,
     stop: Option<f64>,
 }
 
+/// A serialized FMU state of a Co-Simulation instance.
 #[derive(Clone)]
-struct Blob {
-    which: Which,
-    bytes: Vec<u8>,
-    shadow: Shadow,
+pub(crate) struct Blob {
+    pub(crate) which: Which,
+    pub(crate) bytes: Vec<u8>,
+    pub(crate) shadow: Shadow,
     time: f64,
     stop: Option<f64>,
-}
-
-/// What the harness found.
-#[derive(Default, Debug)]
-pub struct Report {
-    pub sequences: u64,
-    pub calls: u64,
-    pub instances_created: u64,
-    pub max_live_instances: usize,
-    /// function -> status name -> count
-    pub histogram: BTreeMap<&'static str, BTreeMap<&'static str, u64>>,
-    pub violations: Vec<String>,
-    pub violation_count: u64,
-    pub fatal: u64,
-    /// fmi2DoStep calls that returned fmi2Discard (step failed, instance intact).
-    pub discarded_steps: u64,
-    /// Calls made with a freed or double-freed component (all must return fmi2Error).
-    pub freed_component_calls: u64,
-    pub messages_logged: u64,
-}
-
-impl Report {
-    pub fn print(&self) {
-        println!("sequences: {}", self.sequences);
-        println!("calls: {}", self.calls);
-        println!(
-            "instances created: {}, max live at once: {}",
-            self.instances_created, self.max_live_instances
-        );
-        println!("messages logged: {}", self.messages_logged);
-        println!("status histogram per function:");
-        for (f, h) in &self.histogram {
-            let cells: Vec<String> = h.iter().map(|(s, n)| format!("{s}={n}")).collect();
-            println!("  {f:<32} {}", cells.join(" "));
-        }
-        println!("invariant violations: {}", self.violation_count);
-        for v in &self.violations {
-            println!("  VIOLATION: {v}");
-        }
-        println!("fatal (caught panics): {}", self.fatal);
-        println!(
-            "discarded steps (step failed, then recovered or freed): {}",
-            self.discarded_steps
-        );
-        println!(
-            "calls on freed or double-freed components: {}",
-            self.freed_component_calls
-        );
-        println!("crashes: 0");
-    }
 }
 
 const MAX_LIVE: usize = 12;
 
 pub struct Harness {
     rng: StdRng,
-    live: Vec<Tracked>,
-    saved: Vec<Saved>,
+    pub(crate) live: Vec<Tracked>,
+    pub(crate) saved: Vec<Saved>,
     freed: Vec<(Which, usize)>,
     /// Addresses of freed components, by library.
     freed_components: Vec<(Which, usize)>,
-    blobs: Vec<Blob>,
-    pub report: Report,
-    seq: u64,
+    pub(crate) blobs: Vec<Blob>,
+    pub(crate) recorder: Recorder,
     /// Leave out h = 5e-324 (the known estimator panic), to see what else is found.
     pub exclude_tiny_h: bool,
-}
-
-fn real_value(rng: &mut StdRng) -> f64 {
-    match rng.gen_range(0..20) {
-        0 => f64::NAN,
-        1 => f64::INFINITY,
-        2 => f64::NEG_INFINITY,
-        3 => f64::MAX,
-        4 => -f64::MAX,
-        5 => 1e300,
-        6 => 5e-324,
-        7 => -0.0,
-        8 => 0.0,
-        9 => 1e-300,
-        10 => -1.0,
-        _ => rng.gen_range(-5.0..5.0),
-    }
 }
 
 impl Harness {
@@ -196,43 +70,14 @@ impl Harness {
             freed: Vec::new(),
             freed_components: Vec::new(),
             blobs: Vec::new(),
-            report: Report::default(),
-            seq: 0,
+            recorder: Recorder::new("CS"),
             exclude_tiny_h: false,
         }
     }
 
-    fn violation(&mut self, msg: String) {
-        self.report.violation_count += 1;
-        if self.report.violations.len() < 40 {
-            self.report
-                .violations
-                .push(format!("seq {}: {msg}", self.seq));
-        }
-    }
-
-    /// Records a status; checks R1 (never Fatal/Pending/invalid) and returns it.
-    fn rec(&mut self, f: &'static str, s: fmi2Status) -> fmi2Status {
-        self.report.calls += 1;
-        *self
-            .report
-            .histogram
-            .entry(f)
-            .or_default()
-            .entry(status_name(s))
-            .or_default() += 1;
-        if s == FATAL {
-            self.report.fatal += 1;
-            self.violation(format!("{f} returned fmi2Fatal (a caught panic)"));
-        } else if s > FATAL {
-            self.violation(format!("{f} returned status {s}"));
-        }
-        s
-    }
-
     /// Records a call on live instance `i`, checks the state rule and the expected error,
     /// and updates the shadow (Error on fmi2Error; `on_ok` otherwise).
-    fn post(
+    pub(crate) fn post(
         &mut self,
         i: usize,
         f: &'static str,
@@ -240,36 +85,32 @@ impl Harness {
         expect_error: bool,
         on_ok: impl FnOnce(&mut Tracked),
     ) {
-        self.rec(f, s);
+        self.recorder.rec(f, s);
+        let text = self.live[i].inst.take_text();
         if s == FATAL {
-            let m = self.live[i].inst.last_message();
-            self.violation(format!("{f}: fatal message: {m}"));
+            self.recorder
+                .violation(format!("{f}: fatal message: {text}"));
         }
-        self.live[i].inst.clear_messages();
         let shadow = self.live[i].shadow;
-        let r = rule(f, shadow);
-        if r == Rule::Forbidden && s != ERROR {
-            let m = self.live[i].inst.last_message();
-            self.violation(format!(
-                "{f} in state {shadow:?} returned {} (must be Error) [{m}]",
-                status_name(s)
-            ));
-        }
-        if expect_error && s != ERROR && r != Rule::Forbidden && shadow != Shadow::Unknown {
-            self.violation(format!(
-                "{f} with an invalid argument in state {shadow:?} returned {}",
-                status_name(s)
-            ));
-        }
+        self.recorder.judge(Judged {
+            f,
+            s,
+            rule: rule(Interface::CoSimulation, f, shadow),
+            bad: expect_error,
+            exact: false,
+            state: shadow,
+            text: None,
+        });
         if s == DISCARD {
             if f == "fmi2DoStep" {
                 if shadow != Shadow::StepComplete && shadow != Shadow::Unknown {
-                    self.violation(format!("fmi2DoStep in state {shadow:?} returned Discard"));
+                    self.recorder
+                        .violation(format!("fmi2DoStep in state {shadow:?} returned Discard"));
                 }
                 self.live[i].shadow = Shadow::StepFailed;
-                self.report.discarded_steps += 1;
+                self.recorder.report.discarded_steps += 1;
             } else if f != "fmi2Get*Status" {
-                self.violation(format!("{f} returned Discard"));
+                self.recorder.violation(format!("{f} returned Discard"));
             }
         } else if s == ERROR {
             self.live[i].shadow = Shadow::Error;
@@ -290,7 +131,7 @@ impl Harness {
         }
     }
 
-    fn create(&mut self) {
+    fn instantiate(&mut self) {
         if self.live.len() >= MAX_LIVE {
             return;
         }
@@ -302,7 +143,7 @@ impl Harness {
         let name = format!(
             "abuse-{}-{}",
             which.identifier(),
-            self.report.instances_created
+            self.recorder.report.instances_created
         );
         match self.rng.gen_range(0..10) {
             0 => {
@@ -332,15 +173,13 @@ impl Harness {
                 keep_messages: true,
             },
         );
-        self.report.calls += 1;
-        let h = self.report.histogram.entry("fmi2Instantiate").or_default();
         match r {
             Ok(inst) => {
-                *h.entry("non-NULL").or_default() += 1;
+                self.recorder.tally("fmi2Instantiate", "non-NULL");
                 if bad {
-                    self.violation(format!("fmi2Instantiate with a bad GUID/fmuType returned an instance ({guid}, {fmu_type})"));
+                    self.recorder.violation(format!("fmi2Instantiate with a bad GUID/fmuType returned an instance ({guid}, {fmu_type})"));
                 }
-                self.report.instances_created += 1;
+                self.recorder.report.instances_created += 1;
                 self.live.push(Tracked {
                     dead: false,
                     inst,
@@ -348,34 +187,28 @@ impl Harness {
                     time: 0.0,
                     stop: None,
                 });
-                self.report.max_live_instances =
-                    self.report.max_live_instances.max(self.live.len());
+                self.recorder.report.max_live_instances =
+                    self.recorder.report.max_live_instances.max(self.live.len());
             }
-            Err(msgs) => {
-                *h.entry("NULL").or_default() += 1;
-                let _ = msgs;
+            Err(_) => {
+                self.recorder.tally("fmi2Instantiate", "NULL");
                 if !bad {
-                    self.violation("fmi2Instantiate with the right GUID returned NULL".into());
+                    self.recorder
+                        .violation("fmi2Instantiate with the right GUID returned NULL".into());
                 }
             }
         }
     }
 
-    fn free(&mut self, i: usize) {
+    fn free_instance(&mut self, i: usize) {
         let t = self.live.swap_remove(i);
         if self.freed_components.len() < 64 {
             self.freed_components
                 .push((t.inst.lib.which, t.inst.c as usize));
         }
-        self.report.messages_logged += t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
-        self.report.calls += 1;
-        *self
-            .report
-            .histogram
-            .entry("fmi2FreeInstance")
-            .or_default()
-            .entry("void")
-            .or_default() += 1;
+        self.recorder.report.messages_logged +=
+            t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
+        self.recorder.tally("fmi2FreeInstance", "void");
         drop(t); // fmi2FreeInstance
     }
 
@@ -424,7 +257,7 @@ impl Harness {
                 if freed.is_empty() {
                     (self.live[i].inst.c, false)
                 } else {
-                    self.report.freed_component_calls += 1;
+                    self.recorder.report.freed_component_calls += 1;
                     (
                         freed[self.rng.gen_range(0..freed.len())] as fmi2Component,
                         true,
@@ -479,12 +312,12 @@ impl Harness {
         let s = unsafe { self.live[i].inst.lib.b.fmi2DoStep(c, t, h, 0) };
         if bad && s == OK && self.live[i].shadow == Shadow::StepComplete {
             let (time, stop) = (self.live[i].time, self.live[i].stop);
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "fmi2DoStep(t = {t:e}, h = {h:e}) accepted; shadow time {time:e}, stop {stop:?}"
             ));
         }
         if s == FATAL {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "fmi2DoStep(t = {t:e}, h = {h:e}) panicked; before: {before}"
             ));
         }
@@ -492,7 +325,7 @@ impl Harness {
     }
 
     /// One random call on live instance `i`.
-    fn op(&mut self, i: usize) {
+    fn random_call(&mut self, i: usize) {
         let (c, foreign) = self.comp(i);
         let l = self.live[i].inst.lib.clone();
         let b = &l.b;
@@ -522,9 +355,9 @@ impl Harness {
                     unsafe { b.fmi2GetFMUstate(c, &mut st) }
                 }
             };
-            self.rec("(null, foreign or freed component)", s);
+            self.recorder.rec("(null, foreign or freed component)", s);
             if s != ERROR {
-                self.violation(format!(
+                self.recorder.violation(format!(
                     "call on a null/foreign/freed component returned {}",
                     status_name(s)
                 ));
@@ -636,7 +469,7 @@ impl Harness {
                     // getters in the error state answer: fine.
                 }
                 if s != OK && shadow == Shadow::Error && !bad && !null {
-                    self.violation(format!(
+                    self.recorder.violation(format!(
                         "fmi2GetReal in the error state returned {}",
                         status_name(s)
                     ));
@@ -751,7 +584,7 @@ impl Harness {
                             if self.live[i].shadow == Shadow::StepComplete
                                 && v.to_bits() != t.to_bits()
                             {
-                                self.violation(format!(
+                                self.recorder.violation(format!(
                                     "fmi2LastSuccessfulTime = {v}, expected {t}"
                                 ));
                             }
@@ -918,7 +751,7 @@ impl Harness {
         {
             let (_, after) = self.live[i].inst.get_real(&known);
             if crate::bits(&before) != crate::bits(&after) {
-                self.violation(format!(
+                self.recorder.violation(format!(
                     "a refused tunable change of {vrs:?} changed values: {before:?} -> {after:?}"
                 ));
             }
@@ -974,7 +807,7 @@ impl Harness {
                         }
                         None if !expect_error => {
                             if st.is_null() {
-                                self.violation(
+                                self.recorder.violation(
                                     "fmi2GetFMUstate returned OK and a NULL state".into(),
                                 );
                             } else {
@@ -1029,7 +862,7 @@ impl Harness {
                     .is_some_and(|sv| sv.shadow != Shadow::Unknown)
                     && s != OK
                 {
-                    self.violation(format!(
+                    self.recorder.violation(format!(
                         "fmi2SetFMUstate with a live state of this FMU returned {}",
                         status_name(s)
                     ));
@@ -1059,7 +892,8 @@ impl Harness {
                 self.post(i, "fmi2FreeFMUstate", s, !ours, |_| {});
                 if s == OK && ours {
                     if !st.is_null() {
-                        self.violation("fmi2FreeFMUstate did not set the state to NULL".into());
+                        self.recorder
+                            .violation("fmi2FreeFMUstate did not set the state to NULL".into());
                     }
                     let sv = self.saved.swap_remove(j);
                     self.freed.push((sv.which, sv.ptr as usize));
@@ -1067,7 +901,7 @@ impl Harness {
                         self.freed.remove(0);
                     }
                 } else if ours && self.live[i].shadow != Shadow::Unknown {
-                    self.violation(format!(
+                    self.recorder.violation(format!(
                         "fmi2FreeFMUstate of a live state returned {}",
                         status_name(s)
                     ));
@@ -1247,7 +1081,8 @@ impl Harness {
         self.post(i, "fmi2DeSerializeFMUstate", s, expect_error, |_| {});
         if s == OK && !null_out {
             if st.is_null() {
-                self.violation("fmi2DeSerializeFMUstate returned OK and a NULL state".into());
+                self.recorder
+                    .violation("fmi2DeSerializeFMUstate returned OK and a NULL state".into());
                 return;
             }
             let (shadow, time, stop) = match &known {
@@ -1263,7 +1098,7 @@ impl Harness {
             });
         }
         if known.is_some() && s != OK && !null_bytes && !null_out {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "fmi2DeSerializeFMUstate of an intact blob returned {}",
                 status_name(s)
             ));
@@ -1272,7 +1107,7 @@ impl Harness {
 
     /// The next call of a valid protocol for the instance's state (recovery from errors
     /// by fmi2Reset or fmi2SetFMUstate), so that sequences reach deep states.
-    fn guided(&mut self, i: usize) {
+    fn guided_call(&mut self, i: usize) {
         let l = self.live[i].inst.lib.clone();
         let c = self.live[i].inst.c;
         let b = &l.b;
@@ -1289,7 +1124,7 @@ impl Harness {
             h.post(i, "fmi2SetReal", s, false, |_| {});
             if s != OK && h.live[i].shadow != Shadow::Unknown {
                 let m = h.live[i].inst.last_message();
-                h.violation(format!(
+                h.recorder.violation(format!(
                     "fmi2SetReal of finite inputs returned {} [{m}]",
                     status_name(s)
                 ));
@@ -1370,7 +1205,8 @@ impl Harness {
                     self.op_state(i, c);
                 }
             }
-            Shadow::Error | Shadow::Unknown | Shadow::Terminated | Shadow::StepFailed => {
+            // Error, unknown, terminated, step failed (the Model Exchange states never occur).
+            _ => {
                 let own: Vec<Saved> = self
                     .saved
                     .iter()
@@ -1386,7 +1222,7 @@ impl Harness {
                         t.stop = sv.stop;
                     });
                     if s != OK {
-                        self.violation(format!(
+                        self.recorder.violation(format!(
                             "recovery by fmi2SetFMUstate returned {}",
                             status_name(s)
                         ));
@@ -1399,7 +1235,7 @@ impl Harness {
                         t.stop = None;
                     });
                     if s != OK {
-                        self.violation(format!(
+                        self.recorder.violation(format!(
                             "recovery by fmi2Reset returned {}",
                             status_name(s)
                         ));
@@ -1439,9 +1275,10 @@ impl Harness {
         ok &= unsafe {
             b.fmi2SetRealInputDerivatives(c, vrs.as_ptr(), 3, [1, 1, 1].as_ptr(), der.as_ptr())
         } == OK;
-        self.report.calls += 13;
+        self.recorder.report.calls += 13;
         if !ok {
-            self.violation("discard probe: the setup was refused".into());
+            self.recorder
+                .violation("discard probe: the setup was refused".into());
             self.live[i].shadow = Shadow::Unknown;
             return;
         }
@@ -1450,7 +1287,8 @@ impl Harness {
         self.live[i].stop = None;
         self.step_call(i, c, 0.0, 4.496598806216698e-4, false);
         if self.live[i].shadow != Shadow::StepFailed {
-            self.violation("discard probe: the step over budget did not return Discard".into());
+            self.recorder
+                .violation("discard probe: the step over budget did not return Discard".into());
             return;
         }
         let mut t = f64::NAN;
@@ -1463,7 +1301,7 @@ impl Harness {
         };
         self.post(i, "fmi2Get*Status", s, false, |_| {});
         if s != OK || t != 0.0 {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "discard probe: fmi2LastSuccessfulTime returned {} with {t}",
                 status_name(s)
             ));
@@ -1471,7 +1309,7 @@ impl Harness {
     }
 
     /// Invariants after a sequence, on every live instance.
-    fn check(&mut self) {
+    fn check_invariants(&mut self) {
         for i in 0..self.live.len() {
             let l = self.live[i].inst.lib.clone();
             let c = self.live[i].inst.c;
@@ -1482,26 +1320,26 @@ impl Harness {
                 Shadow::Error => {
                     let t = self.live[i].time;
                     let s = unsafe { l.b.fmi2DoStep(c, t, 1e-3, 0) };
-                    self.rec("check: DoStep in error state", s);
+                    self.recorder.rec("check: DoStep in error state", s);
                     if s != ERROR {
-                        self.violation(format!(
+                        self.recorder.violation(format!(
                             "DoStep in the error state returned {}",
                             status_name(s)
                         ));
                     }
                     let s = unsafe { l.b.fmi2SetReal(c, &in_vr, 1, &0.25) };
-                    self.rec("check: SetReal in error state", s);
+                    self.recorder.rec("check: SetReal in error state", s);
                     if s != ERROR {
-                        self.violation(format!(
+                        self.recorder.violation(format!(
                             "SetReal in the error state returned {}",
                             status_name(s)
                         ));
                     }
                     let mut v = 0.0;
                     let s = unsafe { l.b.fmi2GetReal(c, &out_vr, 1, &mut v) };
-                    self.rec("check: GetReal in error state", s);
+                    self.recorder.rec("check: GetReal in error state", s);
                     if s != OK {
-                        self.violation(format!(
+                        self.recorder.violation(format!(
                             "GetReal in the error state returned {}",
                             status_name(s)
                         ));
@@ -1513,18 +1351,19 @@ impl Harness {
                     let s = unsafe {
                         l.b.fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
                     };
-                    self.rec("check: LastSuccessfulTime in step failed", s);
+                    self.recorder
+                        .rec("check: LastSuccessfulTime in step failed", s);
                     if s != OK || t.to_bits() != self.live[i].time.to_bits() {
-                        self.violation(format!(
+                        self.recorder.violation(format!(
                             "LastSuccessfulTime in step failed: {} {t}, expected {}",
                             status_name(s),
                             self.live[i].time
                         ));
                     }
                     let s = unsafe { l.b.fmi2DoStep(c, t, 1e-3, 0) };
-                    self.rec("check: DoStep in step failed", s);
+                    self.recorder.rec("check: DoStep in step failed", s);
                     if s != ERROR {
-                        self.violation(format!(
+                        self.recorder.violation(format!(
                             "DoStep in the step-failed state returned {}",
                             status_name(s)
                         ));
@@ -1540,7 +1379,8 @@ impl Harness {
                     }
                     let mut st: fmi2FMUstate = ptr::null_mut();
                     if unsafe { l.b.fmi2GetFMUstate(c, &mut st) } != OK {
-                        self.violation("GetFMUstate in step complete failed".into());
+                        self.recorder
+                            .violation("GetFMUstate in step complete failed".into());
                         continue;
                     }
                     let outs: Vec<u32> = md
@@ -1558,16 +1398,16 @@ impl Harness {
                         };
                         runs.push((s1, s2, s3, crate::bits(&v)));
                         let s = unsafe { l.b.fmi2SetFMUstate(c, st) };
-                        self.rec("check: SetFMUstate (determinism)", s);
+                        self.recorder.rec("check: SetFMUstate (determinism)", s);
                     }
                     if runs[0] != runs[1] {
-                        self.violation(format!(
+                        self.recorder.violation(format!(
                             "re-running a step from a saved state differs: {:?} vs {:?}",
                             runs[0].1, runs[1].1
                         ));
                     }
                     let s = unsafe { l.b.fmi2FreeFMUstate(c, &mut st) };
-                    self.rec("check: FreeFMUstate", s);
+                    self.recorder.rec("check: FreeFMUstate", s);
                     if s != OK {
                         // still live: track it so that its address is never taken for a freed one
                         self.saved.push(Saved {
@@ -1584,53 +1424,21 @@ impl Harness {
         }
     }
 
-    /// One sequence: a burst of calls over the pool, biased towards a valid protocol.
-    pub fn sequence(&mut self) {
-        self.seq += 1;
-        let n = self.rng.gen_range(10..60);
-        for _ in 0..n {
-            let r = self.rng.gen_range(0..100);
-            if self.live.is_empty() || r < 4 {
-                self.create();
-            } else if r < 7 {
-                let i = self.rng.gen_range(0..self.live.len());
-                self.free(i);
-            } else {
-                let i = self.rng.gen_range(0..self.live.len());
-                if self.rng.gen_bool(0.6) {
-                    self.guided(i);
-                } else {
-                    self.op(i);
-                }
-                if self.live.iter().any(|t| t.dead) {
-                    self.live.retain(|t| !t.dead); // fmi2FreeInstance: all that is left
-                }
-            }
-        }
-        self.check();
-        self.report.sequences += 1;
+    /// Frees the instances that returned fmi2Fatal (freeing is all that is left to them).
+    fn drop_dead(&mut self) {
+        self.live.retain(|t| !t.dead);
     }
 
     /// Frees every state and instance.
     pub fn finish(mut self) -> Report {
         for sv in std::mem::take(&mut self.saved) {
-            if let Some(t) = self.live.iter().find(|t| t.inst.lib.which == sv.which) {
-                let mut p = sv.ptr;
-                let s = unsafe { t.inst.lib.b.fmi2FreeFMUstate(t.inst.c, &mut p) };
-                if s != OK {
-                    // Free needs an instance in a state that allows it: reset a fresh one.
-                    let tmp = Inst::instantiate_with(
-                        sv.which,
-                        InstOpts {
-                            keep_messages: false,
-                            ..Default::default()
-                        },
-                    )
-                    .unwrap();
-                    let mut p = sv.ptr;
-                    unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
-                }
-            } else {
+            let mut p = sv.ptr;
+            let freed = self.live.iter().any(|t| {
+                t.inst.lib.which == sv.which
+                    && unsafe { t.inst.lib.b.fmi2FreeFMUstate(t.inst.c, &mut p) } == OK
+            });
+            if !freed {
+                // No live instance of that FMU in a state that allows it: a fresh one.
                 let tmp = Inst::instantiate_with(
                     sv.which,
                     InstOpts {
@@ -1639,14 +1447,45 @@ impl Harness {
                     },
                 )
                 .unwrap();
-                let mut p = sv.ptr;
                 unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
             }
         }
         while !self.live.is_empty() {
-            self.free(0);
+            self.free_instance(0);
         }
-        self.report
+        self.recorder.report
+    }
+}
+
+impl Pool for Harness {
+    fn rng(&mut self) -> &mut StdRng {
+        &mut self.rng
+    }
+    fn recorder(&mut self) -> &mut Recorder {
+        &mut self.recorder
+    }
+    fn live(&self) -> usize {
+        self.live.len()
+    }
+    fn create(&mut self) {
+        self.instantiate();
+    }
+    fn free(&mut self, i: usize) {
+        self.free_instance(i);
+    }
+    fn guided(&mut self, i: usize) {
+        self.guided_call(i);
+        self.drop_dead();
+    }
+    fn op(&mut self, i: usize) {
+        self.random_call(i);
+        self.drop_dead();
+    }
+    fn guided_share(&self) -> f64 {
+        0.6
+    }
+    fn check(&mut self) {
+        self.check_invariants();
     }
 }
 
@@ -1659,7 +1498,7 @@ pub fn run_with(seed: u64, sequences: u64, exclude_tiny_h: bool) -> Report {
     let mut h = Harness::new(seed);
     h.exclude_tiny_h = exclude_tiny_h;
     for _ in 0..sequences {
-        h.sequence();
+        harness::sequence(&mut h);
     }
     h.finish()
 }

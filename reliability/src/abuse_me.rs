@@ -17,64 +17,11 @@ use std::ptr;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-use crate::abuse::Report;
 use crate::fmi2::*;
+use crate::harness::{self, Judged, Pool, Recorder, Report, real_value, start_values};
 use crate::param_rules::{self, Values};
-use crate::{ERROR, FATAL, Inst, InstOpts, OK, WARNING, Which, status_name};
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Shadow {
-    Instantiated,
-    Init,
-    Event,
-    Continuous,
-    Terminated,
-    Error,
-}
-
-impl Shadow {
-    /// The state's name in the FMU's messages.
-    fn name(self) -> &'static str {
-        match self {
-            Shadow::Instantiated => "instantiated",
-            Shadow::Init => "initialization mode",
-            Shadow::Event => "event mode",
-            Shadow::Continuous => "continuous-time mode",
-            Shadow::Terminated => "terminated",
-            Shadow::Error => "error",
-        }
-    }
-}
-
-/// FMI 2.0.4 section 3.2.3: may `call` be made in state `s`? (None: depends on the
-/// arguments, e.g. which variables are set in continuous-time mode.)
-fn allowed(call: &str, s: Shadow) -> Option<bool> {
-    use Shadow::*;
-    let readable = matches!(s, Init | Event | Continuous | Terminated | Error);
-    Some(match call {
-        "fmi2SetDebugLogging" | "fmi2Reset" | "fmi2GetFMUstate" | "fmi2SetFMUstate" => true,
-        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => s == Instantiated,
-        "fmi2ExitInitializationMode" => s == Init,
-        "fmi2SetReal" => match s {
-            Instantiated | Init | Event => return None,
-            Continuous => return None,
-            _ => false,
-        },
-        "fmi2GetReal"
-        | "fmi2GetDerivatives"
-        | "fmi2GetEventIndicators"
-        | "fmi2GetContinuousStates" => readable,
-        "fmi2GetNominalsOfContinuousStates" => {
-            matches!(s, Instantiated | Event | Continuous | Terminated | Error)
-        }
-        "fmi2Terminate" | "fmi2EnterEventMode" | "fmi2SetTime" => matches!(s, Event | Continuous),
-        "fmi2NewDiscreteStates" | "fmi2EnterContinuousTimeMode" => s == Event,
-        "fmi2CompletedIntegratorStep" | "fmi2SetContinuousStates" => s == Continuous,
-        // Co-Simulation only.
-        "fmi2DoStep" | "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives" => false,
-        _ => return None,
-    })
-}
+use crate::shadow::{Interface, Shadow, rule};
+use crate::{ERROR, Inst, InstOpts, OK, WARNING, Which, status_name};
 
 struct Tracked {
     inst: Inst,
@@ -103,22 +50,7 @@ pub struct Harness {
     live: Vec<Tracked>,
     saved: Vec<Saved>,
     blobs: Vec<(Which, Vec<u8>)>,
-    pub report: Report,
-    seq: u64,
-    /// Start values of the parameters, per FMU (read once from a fresh instance).
-    starts: std::collections::HashMap<Which, Values>,
-}
-
-fn real_value(rng: &mut StdRng) -> f64 {
-    match rng.gen_range(0..12) {
-        0 => f64::NAN,
-        1 => f64::INFINITY,
-        2 => f64::NEG_INFINITY,
-        3 => 1e300,
-        4 => -0.0,
-        5 => 5e-324,
-        _ => rng.gen_range(-2.0..2.0),
-    }
+    pub(crate) recorder: Recorder,
 }
 
 /// (continuous states, event indicators) of an FMU, from its variable table.
@@ -141,35 +73,7 @@ impl Harness {
             live: Vec::new(),
             saved: Vec::new(),
             blobs: Vec::new(),
-            report: Report::default(),
-            seq: 0,
-            starts: Default::default(),
-        }
-    }
-
-    fn violation(&mut self, msg: String) {
-        self.report.violation_count += 1;
-        if self.report.violations.len() < 40 {
-            self.report
-                .violations
-                .push(format!("ME seq {}: {msg}", self.seq));
-        }
-    }
-
-    fn rec(&mut self, f: &'static str, s: fmi2Status) {
-        self.report.calls += 1;
-        *self
-            .report
-            .histogram
-            .entry(f)
-            .or_default()
-            .entry(status_name(s))
-            .or_default() += 1;
-        if s == FATAL {
-            self.report.fatal += 1;
-            self.violation(format!("{f} returned fmi2Fatal (a caught panic)"));
-        } else if s > FATAL {
-            self.violation(format!("{f} returned status {s}"));
+            recorder: Recorder::new("ME"),
         }
     }
 
@@ -183,38 +87,18 @@ impl Harness {
         bad: bool,
         on_ok: impl FnOnce(&mut Tracked),
     ) {
-        self.rec(f, s);
+        self.recorder.rec(f, s);
         let shadow = self.live[i].shadow;
         let text = self.live[i].inst.take_text();
-        match allowed(f, shadow) {
-            Some(false) => {
-                if s != ERROR {
-                    self.violation(format!(
-                        "{f} in {} returned {} (must be Error)",
-                        shadow.name(),
-                        status_name(s)
-                    ));
-                } else if shadow != Shadow::Error
-                    && !(text.contains(f) && text.contains(&format!("state {}", shadow.name())))
-                {
-                    self.violation(format!(
-                        "{f} refused in {} without naming the call and the state: {text}",
-                        shadow.name()
-                    ));
-                }
-            }
-            Some(true) if bad && s != ERROR => self.violation(format!(
-                "{f} with an invalid argument in {} returned {}",
-                shadow.name(),
-                status_name(s)
-            )),
-            Some(true) if !bad && s != OK && s != WARNING => self.violation(format!(
-                "{f} with valid arguments in {} returned {}: {text}",
-                shadow.name(),
-                status_name(s)
-            )),
-            _ => {}
-        }
+        self.recorder.judge(Judged {
+            f,
+            s,
+            rule: rule(Interface::ModelExchange, f, shadow),
+            bad,
+            exact: true,
+            state: shadow,
+            text: Some(&text),
+        });
         if s == ERROR {
             self.live[i].shadow = Shadow::Error;
         } else if s == OK || s == WARNING {
@@ -222,7 +106,7 @@ impl Harness {
         }
     }
 
-    fn create(&mut self) {
+    fn instantiate(&mut self) {
         if self.live.len() >= MAX_LIVE {
             return;
         }
@@ -234,7 +118,7 @@ impl Harness {
         let name = format!(
             "me-{}-{}",
             which.identifier(),
-            self.report.instances_created
+            self.recorder.report.instances_created
         );
         let r = Inst::instantiate_with(
             which,
@@ -246,12 +130,12 @@ impl Harness {
                 ..Default::default()
             },
         );
-        self.report.calls += 1;
+        self.recorder.report.calls += 1;
         match r {
             Ok(inst) => {
-                self.report.instances_created += 1;
+                self.recorder.report.instances_created += 1;
                 let (nx, nz) = dimensions(&inst);
-                let params = self.start_values(which);
+                let params = start_values(which);
                 self.live.push(Tracked {
                     inst,
                     shadow: Shadow::Instantiated,
@@ -261,57 +145,13 @@ impl Harness {
                     nx,
                     nz,
                 });
-                self.report.max_live_instances =
-                    self.report.max_live_instances.max(self.live.len());
+                self.recorder.report.max_live_instances =
+                    self.recorder.report.max_live_instances.max(self.live.len());
             }
-            Err(m) => self.violation(format!(
+            Err(m) => self.recorder.violation(format!(
                 "fmi2Instantiate(ModelExchange) returned NULL: {m:?}"
             )),
         }
-    }
-
-    /// The start values of `which`'s parameters, read from a fresh instance in
-    /// initialization mode (parameters are not calculated: the reads cannot fail).
-    fn start_values(&mut self, which: Which) -> Values {
-        if let Some(v) = self.starts.get(&which) {
-            return v.clone();
-        }
-        let tmp = Inst::instantiate_with(
-            which,
-            InstOpts {
-                keep_messages: false,
-                fmu_type: fmi2Type_fmi2ModelExchange,
-                ..Default::default()
-            },
-        )
-        .expect("instantiate");
-        let b = &tmp.lib.b;
-        let mut ok = unsafe { b.fmi2SetupExperiment(tmp.c, 0, 0.0, 0.0, 0, 0.0) } == OK;
-        ok &= unsafe { b.fmi2EnterInitializationMode(tmp.c) } == OK;
-        let mut v = Values::new();
-        for var in tmp
-            .lib
-            .md
-            .vars
-            .iter()
-            .filter(|v| v.causality == "parameter")
-        {
-            let x = if var.is_real() {
-                let (s, x) = tmp.get_real(&[var.vr]);
-                ok &= s == OK;
-                x[0]
-            } else if var.is_integer_access() {
-                let mut x = 0;
-                ok &= unsafe { b.fmi2GetInteger(tmp.c, &var.vr, 1, &mut x) } == OK;
-                f64::from(x)
-            } else {
-                continue;
-            };
-            v.insert(var.name.clone(), x);
-        }
-        assert!(ok, "reading the start values of {which:?}");
-        self.starts.insert(which, v.clone());
-        v
     }
 
     /// In initialization mode: the parameter rule the values set so far break (then the
@@ -337,16 +177,17 @@ impl Harness {
             None
         };
         match (&broken, dwell) {
-            (None, None) if s != OK => self.violation(format!(
+            (None, None) if s != OK => self.recorder.violation(format!(
                 "valid fmi2ExitInitializationMode returned {}: {text}",
                 status_name(s)
             )),
-            (Some(rule), _) if s != ERROR || !text.contains("fmi2ExitInitializationMode") => self
-                .violation(format!(
+            (Some(rule), _) if s != ERROR || !text.contains("fmi2ExitInitializationMode") => {
+                self.recorder.violation(format!(
                     "fmi2ExitInitializationMode with {rule} returned {}: {text}",
                     status_name(s)
-                )),
-            (None, Some(p)) if s != ERROR || !text.contains(p) => self.violation(format!(
+                ))
+            }
+            (None, Some(p)) if s != ERROR || !text.contains(p) => self.recorder.violation(format!(
                 "exit with a refused dwell ({p}) returned {}: {text}",
                 status_name(s)
             )),
@@ -369,7 +210,7 @@ impl Harness {
     }
 
     /// One random call (any state, random arguments).
-    fn op(&mut self, i: usize) {
+    fn random_call(&mut self, i: usize) {
         let l = self.live[i].inst.lib.clone();
         let b = &l.b;
         let c = self.live[i].inst.c;
@@ -420,7 +261,7 @@ impl Harness {
                 };
                 self.post(i, "fmi2CompletedIntegratorStep", s, null, |_| {});
                 if s == OK && (e != 0 || term != 0) {
-                    self.violation(format!(
+                    self.recorder.violation(format!(
                         "fmi2CompletedIntegratorStep asked for ({e}, {term})"
                     ));
                 }
@@ -471,7 +312,8 @@ impl Harness {
                     && !null
                     && let Some(v) = out.iter().find(|v| !(v.is_finite() && **v > 0.0))
                 {
-                    self.violation(format!("nominal {v} is not positive and finite"));
+                    self.recorder
+                        .violation(format!("nominal {v} is not positive and finite"));
                 }
             }
             10 => {
@@ -499,7 +341,7 @@ impl Harness {
                 });
             }
             13 => {
-                let starts = self.start_values(l.which);
+                let starts = start_values(l.which);
                 let s = unsafe { b.fmi2Reset(c) };
                 self.post(i, "fmi2Reset", s, false, |t| {
                     t.shadow = Shadow::Instantiated;
@@ -524,7 +366,7 @@ impl Harness {
             }
             16 => {
                 let s = unsafe { b.fmi2ExitInitializationMode(c) };
-                self.rec("fmi2ExitInitializationMode", s);
+                self.recorder.rec("fmi2ExitInitializationMode", s);
                 let shadow = self.live[i].shadow;
                 let text = self.live[i].inst.take_text();
                 if shadow == Shadow::Init {
@@ -532,14 +374,14 @@ impl Harness {
                     return;
                 }
                 if s != ERROR {
-                    self.violation(format!(
+                    self.recorder.violation(format!(
                         "fmi2ExitInitializationMode in {} returned {}",
                         shadow.name(),
                         status_name(s)
                     ));
                 }
                 if shadow != Shadow::Error && !text.contains("fmi2ExitInitializationMode") {
-                    self.violation(format!(
+                    self.recorder.violation(format!(
                         "fmi2ExitInitializationMode refused without naming it: {text}"
                     ));
                 }
@@ -563,12 +405,12 @@ impl Harness {
             info.valuesOfContinuousStatesChanged,
         ];
         if flags.iter().any(|&f| f != 0) {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "fmi2NewDiscreteStates did not settle in one call: {flags:?}"
             ));
         }
         if info.nextEventTimeDefined != 0 && !info.nextEventTime.is_finite() {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "next event time {} is not finite",
                 info.nextEventTime
             ));
@@ -596,10 +438,10 @@ impl Harness {
         };
         let bad = !settable || (v.causality == "input" && !value.is_finite());
         let s = unsafe { l.b.fmi2SetReal(c, &v.vr, 1, &value) };
-        self.rec("fmi2SetReal", s);
+        self.recorder.rec("fmi2SetReal", s);
         let text = self.live[i].inst.take_text();
         if bad && s != ERROR && shadow != Shadow::Error {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "fmi2SetReal of \"{}\" = {value} in {} returned {}",
                 v.name,
                 shadow.name(),
@@ -607,14 +449,14 @@ impl Harness {
             ));
         }
         if matches!(shadow, Shadow::Error | Shadow::Terminated) && s != ERROR {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "fmi2SetReal in {} returned {}",
                 shadow.name(),
                 status_name(s)
             ));
         }
         if !bad && v.causality == "input" && s != OK {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "fmi2SetReal of input \"{}\" in {} refused: {text}",
                 v.name,
                 shadow.name()
@@ -678,7 +520,7 @@ impl Harness {
                 let p = self.saved[own[self.rng.gen_range(0..own.len())]].ptr;
                 let mut size = 0usize;
                 let s = unsafe { b.fmi2SerializedFMUstateSize(c, p, &mut size) };
-                self.rec("fmi2SerializedFMUstateSize", s);
+                self.recorder.rec("fmi2SerializedFMUstateSize", s);
                 if s != OK {
                     return;
                 }
@@ -686,7 +528,7 @@ impl Harness {
                 let s = unsafe {
                     b.fmi2SerializeFMUstate(c, p, buf.as_mut_ptr() as *mut fmi2Byte, size)
                 };
-                self.rec("fmi2SerializeFMUstate", s);
+                self.recorder.rec("fmi2SerializeFMUstate", s);
                 if s == OK {
                     self.blobs.push((which, buf));
                     if self.blobs.len() > 16 {
@@ -720,7 +562,7 @@ impl Harness {
                 if s == OK {
                     // Shadow unknown to the harness: free it again.
                     let s = unsafe { b.fmi2FreeFMUstate(c, &mut st) };
-                    self.rec("fmi2FreeFMUstate", s);
+                    self.recorder.rec("fmi2FreeFMUstate", s);
                 }
             }
         }
@@ -742,13 +584,13 @@ impl Harness {
         .expect("instantiate");
         let mut p = sv.ptr;
         let s = unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
-        self.rec("fmi2FreeFMUstate", s);
+        self.recorder.rec("fmi2FreeFMUstate", s);
     }
 
     /// The next call of a valid protocol (a small explicit-Euler master with event mode at
     /// every time event and every sign change of the indicators), so that sequences reach
     /// deep states; recovery from errors by fmi2Reset or fmi2SetFMUstate.
-    fn guided(&mut self, i: usize) {
+    fn guided_call(&mut self, i: usize) {
         let l = self.live[i].inst.lib.clone();
         let b = &l.b;
         let c = self.live[i].inst.c;
@@ -796,7 +638,7 @@ impl Harness {
                     return;
                 }
                 let s = unsafe { b.fmi2ExitInitializationMode(c) };
-                self.rec("fmi2ExitInitializationMode", s);
+                self.recorder.rec("fmi2ExitInitializationMode", s);
                 let text = self.live[i].inst.take_text();
                 self.check_exit(i, s, &text);
             }
@@ -839,7 +681,8 @@ impl Harness {
                         self.post(i, f, s, false, |_| {});
                     }
                     if crate::bits(&dx) != crate::bits(&dx2) {
-                        self.violation("fmi2GetDerivatives is not pure: two calls differ".into());
+                        self.recorder
+                            .violation("fmi2GetDerivatives is not pure: two calls differ".into());
                     }
                     if self.live[i].shadow != Shadow::Continuous {
                         return;
@@ -867,7 +710,8 @@ impl Harness {
                     }
                 }
             }
-            Shadow::Error | Shadow::Terminated => {
+            // Error, terminated (the Co-Simulation states never occur here).
+            _ => {
                 let which = l.which;
                 let own: Vec<usize> = (0..self.saved.len())
                     .filter(|&j| self.saved[j].which == which)
@@ -888,7 +732,7 @@ impl Harness {
                     if self.live[i].shadow == Shadow::Error {
                         self.check_error_state(i);
                     }
-                    let starts = self.start_values(which);
+                    let starts = start_values(which);
                     let s = unsafe { b.fmi2Reset(c) };
                     self.post(i, "fmi2Reset", s, false, |t| {
                         t.shadow = Shadow::Instantiated;
@@ -908,19 +752,20 @@ impl Harness {
         let nx = self.live[i].nx;
         let mut x = vec![0.0; nx];
         let s = unsafe { l.b.fmi2GetContinuousStates(c, x.as_mut_ptr(), nx) };
-        self.rec("check: GetContinuousStates in error", s);
+        self.recorder.rec("check: GetContinuousStates in error", s);
         if s != OK {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "fmi2GetContinuousStates in the error state returned {}",
                 status_name(s)
             ));
         }
         let s = unsafe { l.b.fmi2SetTime(c, 0.5) };
-        self.rec("check: SetTime in error", s);
+        self.recorder.rec("check: SetTime in error", s);
         let s2 = unsafe { l.b.fmi2EnterContinuousTimeMode(c) };
-        self.rec("check: EnterContinuousTimeMode in error", s2);
+        self.recorder
+            .rec("check: EnterContinuousTimeMode in error", s2);
         if s != ERROR || s2 != ERROR {
-            self.violation(format!(
+            self.recorder.violation(format!(
                 "in the error state fmi2SetTime returned {}, fmi2EnterContinuousTimeMode {}",
                 status_name(s),
                 status_name(s2)
@@ -929,36 +774,48 @@ impl Harness {
         self.live[i].inst.take_text();
     }
 
-    pub fn sequence(&mut self) {
-        self.seq += 1;
-        for _ in 0..self.rng.gen_range(10..60) {
-            let r = self.rng.gen_range(0..100);
-            if self.live.is_empty() || r < 4 {
-                self.create();
-            } else if r < 7 {
-                let i = self.rng.gen_range(0..self.live.len());
-                let t = self.live.swap_remove(i);
-                self.report.messages_logged +=
-                    t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
-                self.report.calls += 1;
-            } else {
-                let i = self.rng.gen_range(0..self.live.len());
-                if self.rng.gen_bool(0.65) {
-                    self.guided(i);
-                } else {
-                    self.op(i);
-                }
-            }
-        }
-        self.report.sequences += 1;
+    fn free_instance(&mut self, i: usize) {
+        let t = self.live.swap_remove(i);
+        self.recorder.report.messages_logged +=
+            t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
+        self.recorder.tally("fmi2FreeInstance", "void");
     }
 
     pub fn finish(mut self) -> Report {
         while !self.saved.is_empty() {
             self.free_saved(0);
         }
-        self.live.clear();
-        self.report
+        while !self.live.is_empty() {
+            self.free_instance(0);
+        }
+        self.recorder.report
+    }
+}
+
+impl Pool for Harness {
+    fn rng(&mut self) -> &mut StdRng {
+        &mut self.rng
+    }
+    fn recorder(&mut self) -> &mut Recorder {
+        &mut self.recorder
+    }
+    fn live(&self) -> usize {
+        self.live.len()
+    }
+    fn create(&mut self) {
+        self.instantiate();
+    }
+    fn free(&mut self, i: usize) {
+        self.free_instance(i);
+    }
+    fn guided(&mut self, i: usize) {
+        self.guided_call(i);
+    }
+    fn op(&mut self, i: usize) {
+        self.random_call(i);
+    }
+    fn guided_share(&self) -> f64 {
+        0.65
     }
 }
 
@@ -966,7 +823,7 @@ impl Harness {
 pub fn run(seed: u64, sequences: u64) -> Report {
     let mut h = Harness::new(seed);
     for _ in 0..sequences {
-        h.sequence();
+        harness::sequence(&mut h);
     }
     h.finish()
 }

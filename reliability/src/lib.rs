@@ -16,8 +16,10 @@
 
 pub mod abuse;
 pub mod abuse_me;
+pub mod harness;
 pub mod md;
 pub mod param_rules;
+pub mod shadow;
 pub mod sim;
 
 use std::ffi::{CStr, CString, c_char, c_void};
