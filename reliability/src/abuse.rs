@@ -57,6 +57,9 @@ pub struct Harness {
     freed_components: Vec<(Which, usize)>,
     pub(crate) blobs: Vec<Blob>,
     pub(crate) recorder: Recorder,
+    /// Addresses of the components and FMU states live outside this harness (the mixed
+    /// harness's Model Exchange ones): a freed address they reuse is not freed any more.
+    pub(crate) in_use_elsewhere: Vec<usize>,
     /// Leave out h = 5e-324 (the known estimator panic), to see what else is found.
     pub exclude_tiny_h: bool,
 }
@@ -71,12 +74,14 @@ impl Harness {
             freed_components: Vec::new(),
             blobs: Vec::new(),
             recorder: Recorder::new("CS"),
+            in_use_elsewhere: Vec::new(),
             exclude_tiny_h: false,
         }
     }
 
     /// Records a call on live instance `i`, checks the state rule and the expected error,
-    /// and updates the shadow (Error on fmi2Error; `on_ok` otherwise).
+    /// and updates the shadow (Error on fmi2Error; `on_ok` otherwise). Returns the messages
+    /// the call logged.
     pub(crate) fn post(
         &mut self,
         i: usize,
@@ -84,7 +89,7 @@ impl Harness {
         s: fmi2Status,
         expect_error: bool,
         on_ok: impl FnOnce(&mut Tracked),
-    ) {
+    ) -> String {
         self.recorder.rec(f, s);
         let text = self.live[i].inst.take_text();
         if s == FATAL {
@@ -121,6 +126,7 @@ impl Harness {
         } else if s == OK || s == crate::WARNING {
             on_ok(&mut self.live[i]);
         }
+        text
     }
 
     fn which(&mut self) -> Which {
@@ -250,7 +256,9 @@ impl Harness {
                     .freed_components
                     .iter()
                     .filter(|(w, p)| {
-                        *w == which && !self.live.iter().any(|t| t.inst.c as usize == *p)
+                        *w == which
+                            && !self.live.iter().any(|t| t.inst.c as usize == *p)
+                            && !self.in_use_elsewhere.contains(p)
                     })
                     .map(|(_, p)| *p)
                     .collect();
@@ -789,6 +797,7 @@ impl Harness {
                         .saved
                         .iter()
                         .any(|s| s.ptr as usize == p && s.which == which)
+                        && !self.in_use_elsewhere.contains(&p)
                     {
                         st = p as fmi2FMUstate;
                         expect_error = true;
@@ -831,7 +840,9 @@ impl Harness {
                     (ptr::null_mut(), None)
                 } else if mode == 1 && !self.freed.is_empty() {
                     let (_, p) = self.freed[self.rng.gen_range(0..self.freed.len())];
-                    if self.saved.iter().any(|s| s.ptr as usize == p) {
+                    if self.saved.iter().any(|s| s.ptr as usize == p)
+                        || self.in_use_elsewhere.contains(&p)
+                    {
                         return;
                     }
                     (p as fmi2FMUstate, None)
@@ -1425,7 +1436,7 @@ impl Harness {
     }
 
     /// Frees the instances that returned fmi2Fatal (freeing is all that is left to them).
-    fn drop_dead(&mut self) {
+    pub(crate) fn drop_dead(&mut self) {
         self.live.retain(|t| !t.dead);
     }
 

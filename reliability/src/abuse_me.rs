@@ -23,9 +23,10 @@ use crate::param_rules::{self, Values};
 use crate::shadow::{Interface, Shadow, rule};
 use crate::{ERROR, Inst, InstOpts, OK, WARNING, Which, status_name};
 
-struct Tracked {
-    inst: Inst,
-    shadow: Shadow,
+/// A live Model Exchange instance and what the harness knows about it.
+pub(crate) struct Tracked {
+    pub(crate) inst: Inst,
+    pub(crate) shadow: Shadow,
     time: f64,
     /// The next time event announced by fmi2NewDiscreteStates.
     next_event: Option<f64>,
@@ -35,9 +36,10 @@ struct Tracked {
     nz: usize,
 }
 
-struct Saved {
-    which: Which,
-    ptr: fmi2FMUstate,
+/// A live FMU state taken by a Model Exchange instance.
+pub(crate) struct Saved {
+    pub(crate) which: Which,
+    pub(crate) ptr: fmi2FMUstate,
     shadow: Shadow,
     time: f64,
     params: Values,
@@ -47,9 +49,10 @@ const MAX_LIVE: usize = 8;
 
 pub struct Harness {
     rng: StdRng,
-    live: Vec<Tracked>,
-    saved: Vec<Saved>,
-    blobs: Vec<(Which, Vec<u8>)>,
+    pub(crate) live: Vec<Tracked>,
+    pub(crate) saved: Vec<Saved>,
+    /// Serialized states of Model Exchange instances.
+    pub(crate) blobs: Vec<(Which, Vec<u8>)>,
     pub(crate) recorder: Recorder,
 }
 
@@ -78,15 +81,15 @@ impl Harness {
     }
 
     /// Checks a call's status against the table and the arguments, then moves the shadow:
-    /// to Error on fmi2Error, by `on_ok` on success.
-    fn post(
+    /// to Error on fmi2Error, by `on_ok` on success. Returns the messages the call logged.
+    pub(crate) fn post(
         &mut self,
         i: usize,
         f: &'static str,
         s: fmi2Status,
         bad: bool,
         on_ok: impl FnOnce(&mut Tracked),
-    ) {
+    ) -> String {
         self.recorder.rec(f, s);
         let shadow = self.live[i].shadow;
         let text = self.live[i].inst.take_text();
@@ -104,6 +107,7 @@ impl Harness {
         } else if s == OK || s == WARNING {
             on_ok(&mut self.live[i]);
         }
+        text
     }
 
     fn instantiate(&mut self) {
@@ -130,9 +134,9 @@ impl Harness {
                 ..Default::default()
             },
         );
-        self.recorder.report.calls += 1;
         match r {
             Ok(inst) => {
+                self.recorder.tally("fmi2Instantiate", "non-NULL");
                 self.recorder.report.instances_created += 1;
                 let (nx, nz) = dimensions(&inst);
                 let params = start_values(which);
@@ -148,9 +152,12 @@ impl Harness {
                 self.recorder.report.max_live_instances =
                     self.recorder.report.max_live_instances.max(self.live.len());
             }
-            Err(m) => self.recorder.violation(format!(
-                "fmi2Instantiate(ModelExchange) returned NULL: {m:?}"
-            )),
+            Err(m) => {
+                self.recorder.tally("fmi2Instantiate", "NULL");
+                self.recorder.violation(format!(
+                    "fmi2Instantiate(ModelExchange) returned NULL: {m:?}"
+                ))
+            }
         }
     }
 

@@ -130,10 +130,15 @@ impl Recorder {
     /// Counts a call whose outcome is not a status (fmi2Instantiate, fmi2FreeInstance).
     pub fn tally(&mut self, f: &'static str, outcome: &'static str) {
         self.report.calls += 1;
+        self.mark(f, outcome);
+    }
+
+    /// Counts, in the histogram only, a kind of call already recorded under its own name.
+    pub fn mark(&mut self, what: &'static str, outcome: &'static str) {
         *self
             .report
             .histogram
-            .entry(f)
+            .entry(what)
             .or_default()
             .entry(outcome)
             .or_default() += 1;
@@ -201,7 +206,12 @@ pub struct Judged<'a> {
 }
 
 /// Does a refusal's message name the call and the state (semantics section 9)?
+/// fmi2CancelStep is the exception: the FMU refuses it in every state without looking the
+/// state up (no step is ever in progress), and its message names the call and that reason.
 pub fn names_call_and_state(text: &str, f: &str, state: Shadow) -> bool {
+    if f == "fmi2CancelStep" {
+        return text.contains("fmi2CancelStep: no step is in progress");
+    }
     text.contains(f) && text.contains(&format!("state {}", state.name()))
 }
 

@@ -16,6 +16,7 @@
 
 pub mod abuse;
 pub mod abuse_me;
+pub mod abuse_mixed;
 pub mod harness;
 pub mod md;
 pub mod param_rules;

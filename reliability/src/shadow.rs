@@ -95,7 +95,7 @@ pub const CO_SIMULATION_CALLS: [&str; 5] = [
     "fmi2CancelStep",
     "fmi2SetRealInputDerivatives",
     "fmi2GetRealOutputDerivatives",
-    "fmi2Get*Status",
+    "fmi2GetRealStatus",
 ];
 
 /// May `call` be made in state `s` of an instance of `interface`?
@@ -137,7 +137,9 @@ fn co_simulation(call: &str, s: Shadow) -> Rule {
         "fmi2Terminate" => yes(matches!(s, StepComplete | StepFailed)),
         // The standard's table: step complete, step failed, terminated (and a step in
         // progress or canceled, which never happen here).
-        "fmi2Get*Status" => yes(matches!(s, StepComplete | StepFailed | Terminated)),
+        "fmi2Get*Status" | "fmi2GetRealStatus" => {
+            yes(matches!(s, StepComplete | StepFailed | Terminated))
+        }
         "fmi2Reset"
         | "fmi2GetFMUstate"
         | "fmi2SetFMUstate"

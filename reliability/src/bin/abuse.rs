@@ -1,34 +1,44 @@
-//! `cargo run --release -p reliability --bin abuse -- --seed S --sequences N`
+//! `cargo run --release -p reliability --bin abuse -- --seed S --sequences N [--harness H]`
+//!
+//! Runs the Co-Simulation harness (N sequences), the Model Exchange one (N / 2) and the
+//! mixed one (N / 2), or only the one `--harness cs|me|mixed` names (N sequences).
+use reliability::harness::Report;
+
 fn main() {
     let mut seed = 1u64;
     let mut sequences = 2000u64;
     let mut exclude_tiny_h = false;
+    let mut only: Option<String> = None;
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut it = args.iter();
+    let usage = || -> ! {
+        eprintln!(
+            "usage: abuse [--seed S] [--sequences N] [--harness cs|me|mixed] [--exclude-tiny-h]"
+        );
+        std::process::exit(2);
+    };
     while let Some(a) = it.next() {
         match a.as_str() {
-            "--seed" => seed = it.next().and_then(|v| v.parse().ok()).expect("--seed N"),
+            "--seed" => {
+                seed = it
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or_else(|| usage())
+            }
             "--exclude-tiny-h" => exclude_tiny_h = true,
             "--sequences" => {
                 sequences = it
                     .next()
                     .and_then(|v| v.parse().ok())
-                    .expect("--sequences N")
+                    .unwrap_or_else(|| usage())
             }
-            _ => {
-                eprintln!("usage: abuse [--seed S] [--sequences N] [--exclude-tiny-h]");
-                std::process::exit(2);
-            }
+            "--harness" => match it.next().map(String::as_str) {
+                Some(h @ ("cs" | "me" | "mixed")) => only = Some(h.to_string()),
+                _ => usage(),
+            },
+            _ => usage(),
         }
     }
-    println!(
-        "abuse harness: seed {seed}, {sequences} sequences{}",
-        if exclude_tiny_h {
-            " (h = 5e-324 excluded)"
-        } else {
-            ""
-        }
-    );
     if std::env::var("ETSMC_LIB_DIR").as_deref() == Ok("fmu") {
         println!(
             "libraries: the binaries inside {}/*.fmu",
@@ -37,17 +47,47 @@ fn main() {
     } else {
         println!("libraries: {}", reliability::lib_dir().display());
     }
-    let t0 = std::time::Instant::now();
-    let report = reliability::abuse::run_with(seed, sequences, exclude_tiny_h);
-    report.print();
-    println!("elapsed: {:.1} s", t0.elapsed().as_secs_f64());
+    let share = |name: &str| match &only {
+        None if name == "cs" => Some(sequences),
+        None => Some(sequences / 2),
+        Some(h) if h == name => Some(sequences),
+        Some(_) => None,
+    };
+    let mut clean = true;
+    let mut part = |title: String, run: &dyn Fn() -> Report| {
+        println!("\n{title}");
+        let t0 = std::time::Instant::now();
+        let report = run();
+        report.print();
+        println!("elapsed: {:.1} s", t0.elapsed().as_secs_f64());
+        clean &= report.clean();
+    };
+    if let Some(n) = share("cs") {
+        let note = if exclude_tiny_h {
+            " (h = 5e-324 excluded)"
+        } else {
+            ""
+        };
+        part(
+            format!("Co-Simulation: seed {seed}, {n} sequences{note}"),
+            &|| reliability::abuse::run_with(seed, n, exclude_tiny_h),
+        );
+    }
     // Model Exchange instances (semantics section 10): their own state machine and calls.
-    let t1 = std::time::Instant::now();
-    println!("\nModel Exchange: seed {seed}, {} sequences", sequences / 2);
-    let me = reliability::abuse_me::run(seed, sequences / 2);
-    me.print();
-    println!("elapsed: {:.1} s", t1.elapsed().as_secs_f64());
-    if report.violation_count > 0 || report.fatal > 0 || me.violation_count > 0 || me.fatal > 0 {
+    if let Some(n) = share("me") {
+        part(
+            format!("Model Exchange: seed {seed}, {n} sequences"),
+            &|| reliability::abuse_me::run(seed, n),
+        );
+    }
+    // Both interfaces in one sequence, with calls and states across them.
+    if let Some(n) = share("mixed") {
+        part(
+            format!("Mixed interfaces: seed {seed}, {n} sequences"),
+            &|| reliability::abuse_mixed::run(seed, n),
+        );
+    }
+    if !clean {
         std::process::exit(1);
     }
 }
