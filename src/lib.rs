@@ -10,8 +10,9 @@ pub mod plant;
 
 use std::sync::Arc;
 
-/// Makes `dst` share `src`'s value. When both already share it (the steady state of the FMI
-/// layer's copy of a model before each step) nothing is done, not even a reference count.
+/// Makes `dst` share `src`'s value. When both already share it (the steady state of repeated
+/// copies of a model, as the FMI layer's scratch copy) nothing is done, not even a reference
+/// count.
 pub(crate) fn share<T>(dst: &mut Arc<T>, src: &Arc<T>) {
     if !Arc::ptr_eq(dst, src) {
         *dst = Arc::clone(src);

@@ -59,7 +59,7 @@ pub struct Instance<M: Model> {
     pub(crate) start_time: f64,
     stop_time: Option<f64>,
     pub(crate) model: M,
-    /// The copy a step or a change of tunables works on; committed by a swap on success.
+    /// The copy a change of tunables works on; committed by a swap on success.
     scratch: M,
     /// Per value reference: the position among the Real inputs, or [`NOT_AN_INPUT`].
     input_position: Vec<u32>,
@@ -633,14 +633,13 @@ impl<M: Model> Instance<M> {
                 "{F}: the step to {end} passes the stop time {stop}"
             ));
         }
-        // The step keeps a copy of the model and restores it on failure: a failed step leaves
-        // the model as it was, whatever the model's own code does. (Stepping the model in
-        // place spares the successful step, the hot path, a swap of the whole model.)
-        self.scratch.clone_from(&self.model);
+        // The model steps in place from a checkpoint of what its step changes, and is rolled
+        // back to it on failure: a failed step leaves the model as it was.
+        let checkpoint = self.model.checkpoint();
         let log = Log::new(&*self.sink, self.categories);
         let result = self.model.do_step(t, h, &self.input_derivatives, &log);
         if result.is_err() {
-            std::mem::swap(&mut self.model, &mut self.scratch);
+            self.model.rollback(checkpoint);
         }
         match result {
             Ok(()) => {

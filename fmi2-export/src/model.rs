@@ -1,6 +1,6 @@
 //! The trait a model implements. It knows its variables, start values, calculations and
 //! step; the layer owns the FMI state machine, value references, input derivatives, the
-//! copy-and-commit of steps and tunable changes, and the C ABI.
+//! checkpoint and rollback of steps, the copy-and-commit of tunable changes, and the C ABI.
 
 use crate::codec::{DecodeError, Reader, Writer};
 use crate::logger::Log;
@@ -9,8 +9,8 @@ use crate::variables::ModelDescription;
 /// A model's answer to a rejected request: the sentence that names the cause.
 pub type ModelResult<T> = Result<T, String>;
 
-/// Why a step failed. Either way the model is left as it was: the layer steps a copy and
-/// commits it only on success.
+/// Why a step failed. Either way the model is left as it was: the layer takes the model's
+/// [`Model::Checkpoint`] before the step and rolls the model back to it on failure.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum StepFailure {
     /// A smaller communication step would succeed (the work budget of one step ran out):
@@ -26,13 +26,28 @@ pub enum StepFailure {
 /// The layer has already checked the call's state, the value reference, the variable's
 /// type and whether it may be set now, so the model only sees valid slots.
 ///
-/// `Clone` is on the hot path: the layer copies the model (`clone_from` into a scratch
-/// instance it keeps) before every step and every change of tunable parameters, and keeps
-/// the copy only on success. Implement `clone_from` so that it reuses allocations (share
-/// what never changes during a step, e.g. behind `Arc`), so that a step allocates nothing.
+/// A step is guarded by a checkpoint: the layer saves [`Model::checkpoint`] before every
+/// step and calls [`Model::rollback`] when the step fails, so it costs only what the
+/// model's step changes. `Clone` is used by a change of tunable parameters (the layer writes
+/// them into a copy, `clone_from` into a scratch instance it keeps, and keeps the copy only
+/// if the model accepts them), by saved FMU states and by initialization; implement
+/// `clone_from` so that it reuses allocations (share what never changes, e.g. behind `Arc`).
 pub trait Model: Clone + Send + 'static {
     /// The model's handle for one variable (an enum of its fields, say).
     type Slot: Copy + Send + Sync + 'static;
+
+    /// What [`Model::do_step`] may have changed when it fails: enough to put the model back
+    /// exactly as it was before the step. It is taken before every step, so hold only that
+    /// (plain values are copied, nothing is allocated); a model whose step can only fail
+    /// before it changes anything declares `()`.
+    type Checkpoint;
+
+    /// Saves what the next [`Model::do_step`] may change.
+    fn checkpoint(&self) -> Self::Checkpoint;
+
+    /// Puts back what [`Model::checkpoint`] saved, after a failed step: the model is then
+    /// exactly as it was when the checkpoint was taken.
+    fn rollback(&mut self, checkpoint: Self::Checkpoint);
 
     /// The variable table and metadata for state dimension `n`.
     fn describe(n: usize) -> ModelDescription<Self::Slot>;
@@ -82,8 +97,8 @@ pub trait Model: Clone + Send + 'static {
     /// Advances from `t` to `t + h` (the layer has checked `h` and `t`).
     /// `input_derivatives[k]` is the first time derivative of the k-th Real input (in
     /// value-reference order) as set by `fmi2SetRealInputDerivatives`, 0 when none was set
-    /// or the input was set again since (a derivative belongs to its input). Called on the
-    /// layer's copy of the model, which is kept only on success.
+    /// or the input was set again since (a derivative belongs to its input). On failure the
+    /// layer rolls the model back to the [`Model::checkpoint`] it took before the call.
     fn do_step(
         &mut self,
         t: f64,

@@ -13,7 +13,9 @@ use super::matrix_variables::{
     MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model, finite_input,
     get_element, set_element,
 };
-use crate::controller::{Constants, Controller, Inputs, Parameters, StepError, TriggerMode};
+use crate::controller::{
+    Constants, Controller, Inputs, Parameters, StepCheckpoint, StepError, TriggerMode,
+};
 
 /// The variables of `etsmc`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,7 +58,7 @@ pub enum ControllerSlot {
 /// initial values are calculated. (The layer holds the input derivatives.)
 #[derive(Debug)]
 pub struct ControllerFmu {
-    /// Shared until a set changes them, so that the layer's copy before a step is cheap.
+    /// Shared until a set changes them, so that the layer's copy for a tunable change is cheap.
     params: Arc<Parameters>,
     x: Vec<f64>,
     y: f64,
@@ -69,8 +71,16 @@ pub struct ControllerFmu {
     controller: Option<Controller>,
 }
 
+/// What a step of [`ControllerFmu`] changes: the core's dynamic state and outputs, and
+/// whether the inputs were set since the last step.
+#[derive(Clone, Copy, Debug)]
+pub struct ControllerCheckpoint {
+    core: Option<StepCheckpoint>,
+    inputs_fresh: bool,
+}
+
 /// `clone_from` reuses the input vector and shares the rest: the copy the layer takes
-/// before every step allocates nothing.
+/// for a change of tunable parameters allocates nothing.
 impl Clone for ControllerFmu {
     fn clone(&self) -> Self {
         let mut copy = Self {
@@ -145,6 +155,23 @@ fn trigger_variable(start: TriggerMode) -> Variable<ControllerSlot> {
 
 impl Model for ControllerFmu {
     type Slot = ControllerSlot;
+    type Checkpoint = ControllerCheckpoint;
+
+    #[inline]
+    fn checkpoint(&self) -> ControllerCheckpoint {
+        ControllerCheckpoint {
+            core: self.controller.as_ref().map(Controller::checkpoint),
+            inputs_fresh: self.inputs_fresh,
+        }
+    }
+
+    #[inline]
+    fn rollback(&mut self, checkpoint: ControllerCheckpoint) {
+        if let (Some(controller), Some(core)) = (&mut self.controller, checkpoint.core) {
+            controller.rollback(core);
+        }
+        self.inputs_fresh = checkpoint.inputs_fresh;
+    }
 
     fn describe(n: usize) -> ModelDescription<ControllerSlot> {
         use ControllerSlot as S;

@@ -36,7 +36,7 @@ pub enum PlantSlot {
 /// initial values are calculated. (The layer holds the input derivatives.)
 #[derive(Debug)]
 pub struct PlantFmu {
-    /// Shared until a set changes them, so that the layer's copy before a step is cheap.
+    /// Shared until a set changes them, so that the layer's copy for a tunable change is cheap.
     params: Arc<PlantParameters>,
     /// Inputs u and dIn as last set.
     u: f64,
@@ -50,7 +50,8 @@ pub struct PlantFmu {
     plant: Option<Plant>,
 }
 
-/// `clone_from` reuses the core's buffers: the layer's copy before a step allocates nothing.
+/// `clone_from` reuses the core's buffers: the layer's copy for a tunable change allocates
+/// nothing.
 impl Clone for PlantFmu {
     fn clone(&self) -> Self {
         Self {
@@ -81,6 +82,13 @@ const VR_NONE: Vec<u32> = Vec::new();
 
 impl Model for PlantFmu {
     type Slot = PlantSlot;
+    /// Nothing to save: a step fails only before it changes anything (no plant yet, or a
+    /// wrong number of input derivatives); the core's exact step cannot fail.
+    type Checkpoint = ();
+
+    fn checkpoint(&self) {}
+
+    fn rollback(&mut self, _checkpoint: ()) {}
 
     fn describe(n: usize) -> ModelDescription<PlantSlot> {
         let p = PlantParameters::section_va(n);

@@ -20,7 +20,7 @@ use nalgebra::DMatrix;
 /// The plant: parameters, state x at the current time, and the discretization cache.
 ///
 /// What a step does not change is shared (`Arc`), and `clone_from` reuses the state
-/// vectors, so the copy the FMI layer takes before each step allocates nothing.
+/// vectors, so a copy (as the FMI layer takes for a change of tunables) allocates nothing.
 #[derive(Debug)]
 pub struct Plant {
     params: Arc<PlantParameters>,
