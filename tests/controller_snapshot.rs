@@ -3,7 +3,7 @@
 mod controller_common;
 
 use controller_common::ExactPlant;
-use etsmc::controller::{Controller, Inputs, Outputs, Parameters, TriggerMode};
+use etsmc::controller::{Controller, Inputs, Outputs, Parameters, StepError, TriggerMode};
 use state_codec::{Reader, Writer};
 
 fn bits(o: &Outputs) -> Vec<u64> {
@@ -110,4 +110,67 @@ fn truncated_or_foreign_blobs_are_rejected_and_change_nothing() {
     let err = other.decode_state(&mut Reader::new(&blob3)).unwrap_err();
     assert!(err.0.contains("n = 3"), "{err}");
     assert_eq!(*other.outputs(), before);
+}
+
+/// The whole dynamic state, as serialized.
+fn encoded(ctrl: &Controller) -> Vec<u8> {
+    let mut blob = Vec::new();
+    ctrl.encode_state(&mut Writer::new(&mut blob));
+    blob
+}
+
+/// A step that fails changes nothing (the FMU's failed step relies on it: it takes no copy
+/// of the core): over its work budget, and where no step can succeed. The two cases of the
+/// adversarial search in reliability/tests/conformance.rs, at the core.
+#[test]
+fn a_failed_step_changes_nothing() {
+    let cases = [
+        // (epsilon, rho, tolerance, trigger, x, y - y0, [x', y'], h, over budget?)
+        (
+            1e-9,
+            1e3,
+            1e-6,
+            TriggerMode::OutputSampling,
+            [0.34211509281380525, -0.03006669364019348],
+            7.739741704426706e-6,
+            [5.006193671132478, 0.002186996253537033, 1.09454478413082e-3],
+            4.496598806216698e-4,
+            true,
+        ),
+        (
+            1e-12,
+            1e6,
+            1e-15,
+            TriggerMode::EstimateSampling, // the default
+            [553.6646427284702, 0.002630425651535152],
+            -3.808509063674137e-12,
+            [-13.398175589796233, 4721.624399965216, 27.154724661754255],
+            11.24903314615116,
+            false,
+        ),
+    ];
+    for (epsilon, rho, tolerance, trigger, x, dy, derivatives, h, over_budget) in cases {
+        let mut params = Parameters::section_va(2);
+        params.epsilon = epsilon;
+        params.rho = rho;
+        params.estimator_tolerance = tolerance;
+        params.trigger = trigger;
+        params.b[1] = 1.0;
+        let y0 = 0.8 * x[0] + 1.5 * x[1];
+        let mut ctrl = Controller::new(params, 0.0, &x, y0).unwrap();
+        let before = encoded(&ctrl);
+        let inputs = Inputs {
+            x: &x,
+            y: y0 + dy,
+            x_dot: Some(&derivatives[..2]),
+            y_dot: Some(derivatives[2]),
+        };
+        let err = ctrl.step(0.0, h, &inputs).unwrap_err();
+        assert_eq!(
+            matches!(err, StepError::OverBudget(_)),
+            over_budget,
+            "{err:?}"
+        );
+        assert_eq!(encoded(&ctrl), before, "{err}");
+    }
 }

@@ -38,8 +38,9 @@ pub trait Model: Clone + Send + 'static {
 
     /// What [`Model::do_step`] may have changed when it fails: enough to put the model back
     /// exactly as it was before the step. It is taken before every step, so hold only that
-    /// (plain values are copied, nothing is allocated); a model whose step can only fail
-    /// before it changes anything declares `()`.
+    /// (plain values, copied without allocating). A model whose step changes nothing when it
+    /// fails (it fails before any change, or commits its changes only on success) declares
+    /// `()`, and its steps cost nothing extra.
     type Checkpoint;
 
     /// Saves what the next [`Model::do_step`] may change.

@@ -76,15 +76,6 @@ pub(crate) struct State {
     pub shat_k: f64,
 }
 
-/// What [`Controller::step`] changes (the dynamic state and the outputs), saved by
-/// [`Controller::checkpoint`] and put back by [`Controller::rollback`]: plain values, so
-/// taking one is a copy.
-#[derive(Clone, Copy, Debug)]
-pub struct StepCheckpoint {
-    state: State,
-    outputs: Outputs,
-}
-
 /// The event-triggered sliding mode controller of Kong & Wang (semantics sections 1-4).
 ///
 /// Parameters and constants are shared (`Arc`): they do not change during a step, so a
@@ -312,23 +303,6 @@ impl Controller {
         };
         self.state = s;
         Ok(triggered)
-    }
-
-    /// Saves everything [`Controller::step`] changes. (A failed step already changes
-    /// nothing; a caller that promises more than that, like the FMI layer, rolls back.)
-    #[inline]
-    pub fn checkpoint(&self) -> StepCheckpoint {
-        StepCheckpoint {
-            state: self.state,
-            outputs: self.outputs,
-        }
-    }
-
-    /// Puts back the dynamic state and outputs of a [`Controller::checkpoint`].
-    #[inline]
-    pub fn rollback(&mut self, checkpoint: StepCheckpoint) {
-        self.state = checkpoint.state;
-        self.outputs = checkpoint.outputs;
     }
 
     /// The outputs at the end of the last step (at t0 before the first).

@@ -21,5 +21,5 @@ pub mod trigger;
 
 pub use constants::Constants;
 pub use estimator::StepError;
-pub use instance::{Controller, Inputs, Outputs, StepCheckpoint};
+pub use instance::{Controller, Inputs, Outputs};
 pub use parameters::{ParameterError, Parameters, TriggerMode};

@@ -13,9 +13,7 @@ use super::matrix_variables::{
     MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model, finite_input,
     get_element, set_element,
 };
-use crate::controller::{
-    Constants, Controller, Inputs, Parameters, StepCheckpoint, StepError, TriggerMode,
-};
+use crate::controller::{Constants, Controller, Inputs, Parameters, StepError, TriggerMode};
 
 /// The variables of `etsmc`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,14 +67,6 @@ pub struct ControllerFmu {
     /// The time of the evaluations (Model Exchange).
     time: f64,
     controller: Option<Controller>,
-}
-
-/// What a step of [`ControllerFmu`] changes: the core's dynamic state and outputs, and
-/// whether the inputs were set since the last step.
-#[derive(Clone, Copy, Debug)]
-pub struct ControllerCheckpoint {
-    core: Option<StepCheckpoint>,
-    inputs_fresh: bool,
 }
 
 /// `clone_from` reuses the input vector and shares the rest: the copy the layer takes
@@ -155,23 +145,14 @@ fn trigger_variable(start: TriggerMode) -> Variable<ControllerSlot> {
 
 impl Model for ControllerFmu {
     type Slot = ControllerSlot;
-    type Checkpoint = ControllerCheckpoint;
+    /// Nothing to save: a failed step changes nothing. The core's step works on a copy of
+    /// its plain state and commits it only on success (`Controller::step`: "on error nothing
+    /// changes"), and `do_step` below changes `inputs_fresh` only after it succeeded.
+    type Checkpoint = ();
 
-    #[inline]
-    fn checkpoint(&self) -> ControllerCheckpoint {
-        ControllerCheckpoint {
-            core: self.controller.as_ref().map(Controller::checkpoint),
-            inputs_fresh: self.inputs_fresh,
-        }
-    }
+    fn checkpoint(&self) {}
 
-    #[inline]
-    fn rollback(&mut self, checkpoint: ControllerCheckpoint) {
-        if let (Some(controller), Some(core)) = (&mut self.controller, checkpoint.core) {
-            controller.rollback(core);
-        }
-        self.inputs_fresh = checkpoint.inputs_fresh;
-    }
+    fn rollback(&mut self, _checkpoint: ()) {}
 
     fn describe(n: usize) -> ModelDescription<ControllerSlot> {
         use ControllerSlot as S;
