@@ -1,7 +1,7 @@
 //! Shared pieces of the benchmark binaries (issue 6): loading an FMI 2.0 Co-Simulation FMU
 //! through the `fmi` crate, the Real inputs/outputs of its modelDescription, a raw C-API
 //! slave (for the calls the `fmi` crate does not wrap, e.g. fmi2SetRealInputDerivatives),
-//! the LD_PRELOAD malloc counter and small statistics helpers.
+//! the LD_PRELOAD malloc counter and small statistics helpers; robust timing in [`timing`].
 
 use std::ffi::CString;
 use std::path::Path;
@@ -11,6 +11,8 @@ use fmi::fmi2::binding::{self, Fmi2Binding};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::{Causality, ScalarVariableElement, Variability};
 use fmi::traits::FmiImport;
+
+pub mod timing;
 
 pub type Error = Box<dyn std::error::Error>;
 

@@ -1,5 +1,6 @@
-//! `fmu-bench PATH.fmu [--workload held|sine|steps|paper] [--plant PLANT.fmu] [--steps N]
-//! [--repeats R] [--h H] [--warmup W] [--breakdown] [--quiet] [--model-exchange]`
+//! `fmu-bench PATH.fmu [--workload held|sine|steps|paper] [--plant PLANT.fmu] [--rounds Q]
+//! [--repeats R] [--steps N] [--h H] [--warmup W] [--cpu C] [--breakdown] [--quiet]
+//! [--model-exchange]`
 //!
 //! `--model-exchange` times the Model Exchange evaluation cycle instead (what a solver
 //! calls per right-hand side): `fmi2SetTime(t); fmi2SetReal(every Real input);
@@ -15,7 +16,10 @@
 //! fmi2SetReal(every Real input, the workload's row k); fmi2DoStep(t_k, h); fmi2GetReal(every Real output)
 //! ```
 //!
-//! after W warm-up cycles, R times N cycles, and prints min/median/max ns per cycle. The
+//! after W warm-up cycles, in Q rounds of R batches of N cycles (module `bench::timing`): per
+//! batch the wall-clock and the thread CPU time per cycle, per round the median batch, and
+//! it prints the median of the Q round medians with their min and max (the spread), for both
+//! times. `--cpu C` pins the timing thread to CPU C first. The
 //! workload is what the master feeds the Real inputs at t_k = t0 + k h (row 0 also before
 //! fmi2ExitInitializationMode), computed before the timing so that only the FMU is timed:
 //!
@@ -37,6 +41,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use bench::timing::{Plan, Spread, Timings, pin_to_cpu, thread_cpu_ns, time_rounds};
 use bench::{
     ClosedLoop, Error, RealVar, cs_identifier, default_step, import, min_med_max,
     preloaded_malloc_counter, real_vars, settable_real_starts,
@@ -153,7 +158,7 @@ struct Cycles {
 /// accumulates its time. Never inlined, so that a profiler can count exactly these
 /// instructions: `valgrind --tool=callgrind --collect-atstart=no
 /// --toggle-collect='*exchange_cycles*' fmu-bench ...` (instructions per cycle = the total
-/// over warm-up + repeats x steps).
+/// over warm-up + rounds x repeats x steps).
 #[inline(never)]
 fn exchange_cycles<I: CoSimulation>(
     inst: &mut I,
@@ -183,10 +188,14 @@ struct Options {
     path: String,
     workload: Workload,
     plant: Option<String>,
+    /// Cycles per batch.
     steps: usize,
+    /// Batches per round.
     repeats: usize,
+    rounds: usize,
     h: Option<f64>,
     warmup: Option<usize>,
+    cpu: Option<usize>,
     breakdown: bool,
     quiet: bool,
     model_exchange: bool,
@@ -197,10 +206,12 @@ fn parse() -> Result<Options, Error> {
         path: String::new(),
         workload: Workload::Held,
         plant: None,
-        steps: 200_000,
-        repeats: 7,
+        steps: 2_000,
+        repeats: 50,
+        rounds: 7,
         h: None,
         warmup: None,
+        cpu: None,
         breakdown: false,
         quiet: false,
         model_exchange: false,
@@ -213,6 +224,8 @@ fn parse() -> Result<Options, Error> {
             "--plant" => o.plant = Some(val()?),
             "--steps" => o.steps = val()?.parse()?,
             "--repeats" => o.repeats = val()?.parse()?,
+            "--rounds" => o.rounds = val()?.parse()?,
+            "--cpu" => o.cpu = Some(val()?.parse()?),
             "--h" => o.h = Some(val()?.parse()?),
             "--warmup" => o.warmup = Some(val()?.parse()?),
             "--breakdown" => o.breakdown = true,
@@ -220,7 +233,8 @@ fn parse() -> Result<Options, Error> {
             "--model-exchange" => o.model_exchange = true,
             "-h" | "--help" => {
                 println!(
-                    "usage: fmu-bench PATH.fmu [--workload held|sine|steps|paper] [--plant PLANT.fmu] [--steps N] [--repeats R] [--h H] [--warmup W] [--breakdown] [--quiet] [--model-exchange]"
+                    "usage: fmu-bench PATH.fmu [--workload held|sine|steps|paper] [--plant PLANT.fmu] [--rounds Q] [--repeats R] [--steps N] [--h H] [--warmup W] [--cpu C] [--breakdown] [--quiet] [--model-exchange]\n\
+                     times Q rounds of R batches of N cycles (defaults 7, 50, 2000) after W warm-up cycles; --cpu pins the timing thread to CPU C"
                 );
                 std::process::exit(0);
             }
@@ -229,28 +243,73 @@ fn parse() -> Result<Options, Error> {
         }
     }
     if o.path.is_empty() {
-        return Err("usage: fmu-bench PATH.fmu [--steps N] [--repeats R] [--h H]".into());
+        return Err(
+            "usage: fmu-bench PATH.fmu [--rounds Q] [--repeats R] [--steps N] [--h H]".into(),
+        );
     }
-    if o.steps == 0 || o.repeats == 0 {
-        return Err("--steps and --repeats must be positive".into());
+    if o.steps == 0 || o.repeats == 0 || o.rounds == 0 {
+        return Err("--steps, --repeats and --rounds must be positive".into());
     }
     Ok(o)
 }
 
-/// CPU time of this thread [ns]: on a shared machine, the time it actually ran (a loaded
-/// machine still slows it down through shared caches, but not by descheduling it).
-fn thread_cpu_ns() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: a valid timespec to write into.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64
+impl Options {
+    fn plan(&self) -> Plan {
+        Plan {
+            rounds: self.rounds,
+            batches: self.repeats,
+            cycles: self.steps,
+        }
+    }
+
+    /// Warm-up cycles: as given, else a fifth of one round.
+    fn warmup(&self) -> usize {
+        self.warmup
+            .unwrap_or((self.steps * self.repeats / 5).max(1))
+    }
 }
 
 fn fmt_ns(x: f64) -> String {
     format!("{x:.1}")
+}
+
+/// `median M min A max B` of a [`Spread`].
+fn fmt_spread(s: &Spread) -> String {
+    format!(
+        "median {} min {} max {}",
+        fmt_ns(s.median),
+        fmt_ns(s.min),
+        fmt_ns(s.max)
+    )
+}
+
+/// The machine-readable line of `--quiet` (scripts/bench reads it by position):
+/// `ID KIND median M min A max B cpu_ns median M min A max B ...`.
+fn quiet_line(id: &str, kind: &str, t: &Timings, tail: &str) -> String {
+    format!(
+        "{id} {kind} {} cpu_ns {} {tail}",
+        fmt_spread(&t.wall),
+        fmt_spread(&t.cpu)
+    )
+}
+
+/// The human-readable lines of a measurement.
+fn print_timings(o: &Options, warmup: usize, t: &Timings) {
+    let pinned = o
+        .cpu
+        .map_or("not pinned".to_string(), |c| format!("pinned to CPU {c}"));
+    println!(
+        "runs           {} rounds x {} batches x {} cycles after {warmup} warm-up cycles ({pinned})",
+        o.rounds, o.repeats, o.steps
+    );
+    println!(
+        "ns per cycle   {}   (median of the rounds' median batches; min/max: spread of the rounds)",
+        fmt_spread(&t.wall)
+    );
+    println!(
+        "CPU ns/cycle   {}   (this thread's CPU time: not inflated by descheduling)",
+        fmt_spread(&t.cpu)
+    );
 }
 
 fn main() {
@@ -262,6 +321,9 @@ fn main() {
 
 fn run() -> Result<(), Error> {
     let o = parse()?;
+    if let Some(cpu) = o.cpu {
+        pin_to_cpu(cpu)?;
+    }
     if o.model_exchange {
         return run_model_exchange(&o);
     }
@@ -280,7 +342,7 @@ fn run() -> Result<(), Error> {
     let in_val: Vec<f64> = inputs.iter().map(|v| v.start.unwrap_or(0.0)).collect();
     let out_vr: Vec<u32> = outputs.iter().map(|v| v.vr).collect();
     let out_val = vec![0.0; out_vr.len()];
-    let warmup = o.warmup.unwrap_or((o.steps / 10).max(1));
+    let warmup = o.warmup();
     let plant = o.plant.clone().unwrap_or_else(|| {
         let dir = std::path::Path::new(&o.path).parent();
         let p = dir.map_or("lti_plant.fmu".into(), |d| d.join("lti_plant.fmu"));
@@ -293,7 +355,7 @@ fn run() -> Result<(), Error> {
         &plant,
         t0,
         h,
-        warmup + o.repeats * o.steps,
+        warmup + o.plan().total(),
     )?;
 
     let mut inst = imp.instantiate_cs("fmu-bench", false, false)?;
@@ -324,58 +386,28 @@ fn run() -> Result<(), Error> {
     let counter = preloaded_malloc_counter();
     // Touch the clock and the counter once first, so that lazy symbol binding on the host
     // side happens before the baseline.
-    black_box(Instant::now());
+    black_box((Instant::now(), thread_cpu_ns()));
     if let Some(c) = counter {
         black_box(c());
     }
-    let mut per_cycle = Vec::with_capacity(o.repeats);
-    let mut per_cycle_cpu = Vec::with_capacity(o.repeats);
     let allocs_before = counter.map(|c| c());
-    for _ in 0..o.repeats {
-        let start = Instant::now();
-        let cpu_start = thread_cpu_ns();
-        exchange_cycles(&mut inst, &mut cy, o.steps)?;
-        per_cycle.push(start.elapsed().as_nanos() as f64 / o.steps as f64);
-        per_cycle_cpu.push((thread_cpu_ns() - cpu_start) / o.steps as f64);
-    }
+    let timings = time_rounds(o.plan(), || exchange_cycles(&mut inst, &mut cy, o.steps))?;
     let allocs = counter.map(|c| c() - allocs_before.unwrap_or(0));
-    let timed_cycles = (o.steps * o.repeats) as f64;
+    let timed_cycles = o.plan().total() as f64;
 
-    let (mn, med, mx) = min_med_max(&per_cycle);
-    let (cpu_mn, cpu_med, _) = min_med_max(&per_cycle_cpu);
     if o.quiet {
-        println!(
-            "{id} cycle_ns min {} median {} max {} workload {} cpu_ns min {} median {}",
-            fmt_ns(mn),
-            fmt_ns(med),
-            fmt_ns(mx),
-            o.workload.name(),
-            fmt_ns(cpu_mn),
-            fmt_ns(cpu_med)
-        );
+        let tail = format!("workload {}", o.workload.name());
+        println!("{}", quiet_line(&id, "cycle_ns", &timings, &tail));
     } else {
         println!("FMU            {} ({id}, {})", o.path, md.model_name);
         println!(
-            "exchange cycle set {} Real inputs ({} workload), fmi2DoStep(h = {h:e}), get {} Real outputs",
+            "exchange cycle set {} Real inputs ({} workload), fmi2DoStep(h = {h:e}), get {} Real outputs (t from {t0} to {:.3})",
             cy.in_vr.len(),
             o.workload.name(),
-            cy.out_vr.len()
+            cy.out_vr.len(),
+            cy.t
         );
-        println!(
-            "runs           {} x {} cycles after {} warm-up cycles (t from {t0} to {:.3})",
-            o.repeats, o.steps, warmup, cy.t
-        );
-        println!(
-            "ns per cycle   min {}  median {}  max {}",
-            fmt_ns(mn),
-            fmt_ns(med),
-            fmt_ns(mx)
-        );
-        println!(
-            "CPU ns/cycle   min {}  median {}  (this thread's CPU time: not inflated by descheduling)",
-            fmt_ns(cpu_mn),
-            fmt_ns(cpu_med)
-        );
+        print_timings(&o, warmup, &timings);
     }
     match allocs {
         Some(a) => println!(
@@ -449,7 +481,7 @@ fn run_model_exchange(o: &Options) -> Result<(), Error> {
     let inputs = real_vars(&imp, Causality::Input);
     let in_vr: Vec<u32> = inputs.iter().map(|v| v.vr).collect();
     let in_val: Vec<f64> = inputs.iter().map(|v| v.start.unwrap_or(0.0)).collect();
-    let warmup = o.warmup.unwrap_or((o.steps / 10).max(1));
+    let warmup = o.warmup();
 
     let mut inst = imp.instantiate_me("fmu-bench", false, false)?;
     FmiInstance::enter_initialization_mode(&mut inst, None, 0.0, None)
@@ -500,25 +532,17 @@ fn run_model_exchange(o: &Options) -> Result<(), Error> {
     if let Some(c) = counter {
         black_box(c());
     }
-    let mut per_cycle = Vec::with_capacity(o.repeats);
     let allocs_before = counter.map(|c| c());
-    for _ in 0..o.repeats {
-        let start = Instant::now();
+    let timings = time_rounds(o.plan(), || {
         for _ in 0..o.steps {
             cycle!();
         }
-        per_cycle.push(start.elapsed().as_nanos() as f64 / o.steps as f64);
-    }
+        Ok(())
+    })?;
     let allocs = counter.map(|c| c() - allocs_before.unwrap_or(0));
-    let timed_cycles = (o.steps * o.repeats) as f64;
-    let (mn, med, mx) = min_med_max(&per_cycle);
+    let timed_cycles = o.plan().total() as f64;
     if o.quiet {
-        println!(
-            "{id} me_cycle_ns min {} median {} max {}",
-            fmt_ns(mn),
-            fmt_ns(med),
-            fmt_ns(mx)
-        );
+        println!("{}", quiet_line(&id, "me_cycle_ns", &timings, ""));
     } else {
         println!(
             "FMU            {} ({id}, {}), Model Exchange",
@@ -528,16 +552,7 @@ fn run_model_exchange(o: &Options) -> Result<(), Error> {
             "eval cycle     fmi2SetTime, set {} Real inputs, set {nx} states, get {nx} derivatives, get {nz} event indicators",
             in_vr.len()
         );
-        println!(
-            "runs           {} x {} cycles after {warmup} warm-up cycles",
-            o.repeats, o.steps
-        );
-        println!(
-            "ns per cycle   min {}  median {}  max {}",
-            fmt_ns(mn),
-            fmt_ns(med),
-            fmt_ns(mx)
-        );
+        print_timings(o, warmup, &timings);
     }
     match allocs {
         Some(a) => println!(
