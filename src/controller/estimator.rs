@@ -204,6 +204,12 @@ fn root_of_sum_of_squares(b: f64, c: f64) -> f64 {
     }
 }
 
+/// The larger of two numbers that are not NaN (either of two equal ones).
+#[inline]
+fn larger(a: f64, b: f64) -> f64 {
+    if b > a { b } else { a }
+}
+
 /// One SDIRK4 step from (tau, e) with step dt. Each stage's implicit equation is solved by
 /// [`solve_stage`]. The stages are combined through their increments d_i = E_i - known_i =
 /// dt gamma f_i, taken from the stage equations, which stays accurate when dt phi' is huge:
@@ -226,9 +232,11 @@ pub fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) ->
         let guess = if i == 0 { e } else { known + d[i - 1] };
         stage = solve_stage(ode, known, dtg, r, guess, stage_tol)?;
         d[i] = stage - known;
-        magnitude = magnitude.max(known.abs()).max(stage.abs());
-        lowest = lowest.min(stage);
-        highest = highest.max(stage);
+        // Plain comparisons, not f64::max/min, whose NaN handling costs a few instructions
+        // each: stage is finite here, and so is known once stage 0 was (known_0 = e).
+        magnitude = larger(larger(magnitude, known.abs()), stage.abs());
+        lowest = if stage < lowest { stage } else { lowest };
+        highest = larger(highest, stage);
     }
     let raw: f64 = d
         .iter()

@@ -14,12 +14,16 @@ pub fn sgn(v: f64) -> f64 {
     }
 }
 
-/// Row vector times a state slice, `r x`, without allocating. Lengths must agree.
+/// Row vector times a state slice, `r x`, without allocating. Lengths must agree. Over the
+/// vector's contiguous storage: nalgebra's strided element iterator costs several times the
+/// multiply-adds at small n (the same products, summed in the same order).
+#[inline]
 pub fn dot(r: &DVector<f64>, x: &[f64]) -> f64 {
-    r.iter().zip(x).map(|(a, b)| a * b).sum()
+    r.as_slice().iter().zip(x).map(|(a, b)| a * b).sum()
 }
 
 /// Euclidean norm of a state slice.
+#[inline]
 pub fn norm(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
