@@ -12,7 +12,8 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 use crate::fmi2::*;
-use crate::harness::{self, Judged, Pool, Recorder, Report, real_value};
+use crate::harness::{self, Judged, Pool, Recorder, Report, real_value, start_values};
+use crate::param_rules::{self, Values};
 use crate::shadow::{Interface, Shadow, rule};
 use crate::{DISCARD, ERROR, FATAL, Inst, InstOpts, OK, Which, lib, status_name};
 
@@ -23,6 +24,27 @@ pub(crate) struct Tracked {
     pub(crate) shadow: Shadow,
     time: f64,
     stop: Option<f64>,
+    /// The parameter values the instance holds (start values, accepted sets, restored
+    /// states), unless it restored a state of unknown content.
+    params: Option<Values>,
+}
+
+impl Tracked {
+    /// After fmi2Reset: instantiated, with the start values.
+    fn reset(&mut self) {
+        self.shadow = Shadow::Instantiated;
+        self.time = 0.0;
+        self.stop = None;
+        self.params = Some(start_values(self.inst.lib.which));
+    }
+
+    /// After fmi2SetFMUstate of `sv`.
+    fn restore(&mut self, sv: &Saved) {
+        self.shadow = sv.shadow;
+        self.time = sv.time;
+        self.stop = sv.stop;
+        self.params = sv.params.clone();
+    }
 }
 
 /// A live FMU state taken (or deserialized) by a Co-Simulation instance.
@@ -34,6 +56,7 @@ pub(crate) struct Saved {
     pub(crate) shadow: Shadow,
     time: f64,
     stop: Option<f64>,
+    params: Option<Values>,
 }
 
 /// A serialized FMU state of a Co-Simulation instance.
@@ -44,6 +67,7 @@ pub(crate) struct Blob {
     pub(crate) shadow: Shadow,
     time: f64,
     stop: Option<f64>,
+    params: Option<Values>,
 }
 
 const MAX_LIVE: usize = 12;
@@ -192,6 +216,7 @@ impl Harness {
                     shadow: Shadow::Instantiated,
                     time: 0.0,
                     stop: None,
+                    params: Some(start_values(which)),
                 });
                 self.recorder.report.max_live_instances =
                     self.recorder.report.max_live_instances.max(self.live.len());
@@ -332,6 +357,152 @@ impl Harness {
         self.post(i, "fmi2DoStep", s, bad, |tr| tr.time = t + h);
     }
 
+    /// The parameter rule that instance `i`'s values break (`Some(None)`: none), when the
+    /// harness knows its values.
+    fn broken_rule(&self, i: usize, params: Option<&Values>) -> Option<Option<String>> {
+        params.map(|p| param_rules::broken(self.live[i].inst.lib.which, p))
+    }
+
+    /// Counts the outcomes of the calls the parameter rules predict, by prediction.
+    fn mark_prediction(
+        &mut self,
+        what: &'static str,
+        known: &Option<Option<String>>,
+        s: fmi2Status,
+    ) {
+        let key = match (what, known) {
+            (_, None) => return,
+            ("exit initialization", Some(Some(_))) => "exit initialization (rule broken)",
+            ("exit initialization", Some(None)) => "exit initialization (rules kept)",
+            ("tunable change", Some(Some(_))) => "tunable change (rule broken)",
+            ("tunable change", Some(None)) => "tunable change (rules kept)",
+            (_, Some(Some(_))) => "read calculated in init (rule broken)",
+            (_, Some(None)) => "read calculated in init (rules kept)",
+        };
+        self.recorder.mark(key, status_name(s));
+    }
+
+    /// fmi2ExitInitializationMode: in initialization mode, refused exactly when a parameter
+    /// rule is broken (README "Rejected values are never stored"), accepted otherwise.
+    fn exit_init(&mut self, i: usize, c: fmi2Component) {
+        let s = unsafe { self.live[i].inst.lib.b.fmi2ExitInitializationMode(c) };
+        let known = if self.live[i].shadow == Shadow::Init {
+            self.broken_rule(i, self.live[i].params.as_ref())
+        } else {
+            None
+        };
+        let refused = matches!(known, Some(Some(_)));
+        let text = self.post(i, "fmi2ExitInitializationMode", s, refused, |t| {
+            t.shadow = Shadow::StepComplete
+        });
+        self.mark_prediction("exit initialization", &known, s);
+        if known == Some(None) && s != OK {
+            self.recorder.violation(format!(
+                "fmi2ExitInitializationMode with parameters that break no rule returned {}: {text}",
+                status_name(s)
+            ));
+        }
+    }
+
+    /// A getter: in initialization mode a calculated variable is calculated from the
+    /// parameters set so far, so reading one is refused exactly when a parameter rule is
+    /// broken (README "Initial unknowns in initialization mode").
+    fn post_read(&mut self, i: usize, f: &'static str, s: fmi2Status, bad: bool, vrs: &[u32]) {
+        let md = &self.live[i].inst.lib.md;
+        let calculated = vrs
+            .iter()
+            .any(|vr| md.vars.iter().any(|v| v.vr == *vr && v.is_calculated()));
+        let known = if self.live[i].shadow == Shadow::Init && calculated {
+            self.broken_rule(i, self.live[i].params.as_ref())
+        } else {
+            None
+        };
+        let refused = matches!(known, Some(Some(_)));
+        let text = self.post(i, f, s, bad || refused, |_| {});
+        if !bad {
+            self.mark_prediction("read calculated in initialization", &known, s);
+        }
+        if known == Some(None) && !bad && s != OK {
+            self.recorder.violation(format!(
+                "{f} of calculated variables in initialization mode, with parameters that break no rule, returned {}: {text}",
+                status_name(s)
+            ));
+        }
+    }
+
+    /// A setter of Real or Integer variables: in step complete a change of tunable
+    /// parameters is validated as a whole, so it is refused exactly when the values it
+    /// leaves break a parameter rule, and accepted otherwise; what is accepted is what the
+    /// instance holds from then on.
+    fn post_parameter_set(
+        &mut self,
+        i: usize,
+        f: &'static str,
+        s: fmi2Status,
+        bad: bool,
+        vrs: &[u32],
+        vals: &[f64],
+    ) {
+        let md = self.live[i].inst.lib.md.clone();
+        let shadow = self.live[i].shadow;
+        let names: Vec<Option<&str>> = vrs
+            .iter()
+            .map(|vr| {
+                md.vars
+                    .iter()
+                    .find(|v| v.vr == *vr && v.causality == "parameter")
+                    .map(|v| v.name.as_str())
+            })
+            .collect();
+        // Outputs, calculated and local variables are never set; fixed parameters only
+        // before initialization ends.
+        let unsettable = vrs.iter().any(|vr| {
+            md.vars.iter().any(|v| {
+                v.vr == *vr
+                    && (matches!(
+                        v.causality.as_str(),
+                        "output" | "calculatedParameter" | "local"
+                    ) || (v.causality == "parameter"
+                        && v.variability == "fixed"
+                        && shadow == Shadow::StepComplete))
+            })
+        });
+        let bad = bad || unsettable;
+        let tuning = shadow == Shadow::StepComplete && names.iter().any(Option::is_some);
+        let next = self.live[i].params.clone().map(|mut p| {
+            for (name, v) in names.iter().zip(vals) {
+                if let Some(name) = name {
+                    p.insert(name.to_string(), *v);
+                }
+            }
+            p
+        });
+        let known = if tuning {
+            self.broken_rule(i, next.as_ref())
+        } else {
+            None
+        };
+        let refused = matches!(known, Some(Some(_)));
+        let settable = matches!(
+            shadow,
+            Shadow::Instantiated | Shadow::Init | Shadow::StepComplete
+        );
+        let text = self.post(i, f, s, bad || refused, |t| {
+            if settable {
+                t.params = next;
+            }
+        });
+        if !bad {
+            self.mark_prediction("tunable change", &known, s);
+        }
+        if known == Some(None) && !bad && s != OK {
+            self.recorder.violation(format!(
+                "{f} of a tunable change that breaks no parameter rule returned {}: {text}",
+                status_name(s)
+            ));
+        }
+    }
+
     /// One random call on live instance `i`.
     fn random_call(&mut self, i: usize) {
         let (c, foreign) = self.comp(i);
@@ -408,12 +579,7 @@ impl Harness {
                     t.shadow = Shadow::Init
                 });
             }
-            8..=12 => {
-                let s = unsafe { b.fmi2ExitInitializationMode(c) };
-                self.post(i, "fmi2ExitInitializationMode", s, false, |t| {
-                    t.shadow = Shadow::StepComplete
-                });
-            }
+            8..=12 => self.exit_init(i, c),
             13..=32 => self.op_step(i, c),
             33..=45 => self.op_set_real(i, c),
             46..=49 => {
@@ -439,7 +605,8 @@ impl Harness {
                 let bad = bad
                     || null
                     || (which == Which::Etsmc && vals.iter().any(|&v| !(1..=4).contains(&v)));
-                self.post(i, "fmi2SetInteger", s, bad, |_| {});
+                let vals: Vec<f64> = vals.iter().map(|&v| f64::from(v)).collect();
+                self.post_parameter_set(i, "fmi2SetInteger", s, bad, &vrs, &vals);
             }
             50..=52 => {
                 let (vrs, bad) = self.vrs(i, |v| v.ty == crate::md::VarType::Boolean);
@@ -472,10 +639,7 @@ impl Harness {
                         },
                     )
                 };
-                self.post(i, "fmi2GetReal", s, bad || null, |_| {});
-                if s == OK && shadow == Shadow::Error {
-                    // getters in the error state answer: fine.
-                }
+                self.post_read(i, "fmi2GetReal", s, bad || null, &vrs);
                 if s != OK && shadow == Shadow::Error && !bad && !null {
                     self.recorder.violation(format!(
                         "fmi2GetReal in the error state returned {}",
@@ -487,11 +651,11 @@ impl Harness {
                 let (vrs, bad) = self.vrs(i, |v| v.is_integer_access());
                 let mut out = vec![0; vrs.len()];
                 let s = unsafe { b.fmi2GetInteger(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-                self.post(i, "fmi2GetInteger", s, bad, |_| {});
+                self.post_read(i, "fmi2GetInteger", s, bad, &vrs);
                 let (vrs, bad) = self.vrs(i, |v| v.ty == crate::md::VarType::Boolean);
                 let mut out = vec![0; vrs.len()];
                 let s = unsafe { b.fmi2GetBoolean(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-                self.post(i, "fmi2GetBoolean", s, bad, |_| {});
+                self.post_read(i, "fmi2GetBoolean", s, bad, &vrs);
             }
             66..=68 => {
                 let (vrs, _) = self.vrs(i, |v| v.is_real());
@@ -527,11 +691,7 @@ impl Harness {
             }
             71..=73 => {
                 let s = unsafe { b.fmi2Reset(c) };
-                self.post(i, "fmi2Reset", s, false, |t| {
-                    t.shadow = Shadow::Instantiated;
-                    t.time = 0.0;
-                    t.stop = None;
-                });
+                self.post(i, "fmi2Reset", s, false, Tracked::reset);
             }
             74..=75 => {
                 let cats = [
@@ -696,22 +856,11 @@ impl Harness {
             } else {
                 real_value(&mut self.rng)
             };
-            if let Some(var) = md.vars.iter().find(|x| x.vr == vr) {
-                if var.causality == "input" && !v.is_finite() {
-                    bad = true;
-                }
-                if matches!(
-                    var.causality.as_str(),
-                    "output" | "calculatedParameter" | "local"
-                ) {
-                    bad = true;
-                }
-                if var.causality == "parameter"
-                    && var.variability == "fixed"
-                    && shadow == Shadow::StepComplete
-                {
-                    bad = true;
-                }
+            if let Some(var) = md.vars.iter().find(|x| x.vr == vr)
+                && var.causality == "input"
+                && !v.is_finite()
+            {
+                bad = true;
             }
             vals.push(v);
         }
@@ -764,7 +913,7 @@ impl Harness {
                 ));
             }
         }
-        self.post(i, "fmi2SetReal", s, bad || null, |_| {});
+        self.post_parameter_set(i, "fmi2SetReal", s, bad || null, &vrs, &vals);
     }
 
     fn op_state(&mut self, i: usize, c: fmi2Component) {
@@ -806,6 +955,7 @@ impl Harness {
                 }
                 let s = unsafe { b.fmi2GetFMUstate(c, &mut st) };
                 let (sh, t, stop) = (self.live[i].shadow, self.live[i].time, self.live[i].stop);
+                let params = self.live[i].params.clone();
                 self.post(i, "fmi2GetFMUstate", s, expect_error, |_| {});
                 if s == OK {
                     match update {
@@ -813,6 +963,7 @@ impl Harness {
                             self.saved[j].shadow = sh;
                             self.saved[j].time = t;
                             self.saved[j].stop = stop;
+                            self.saved[j].params = params;
                         }
                         None if !expect_error => {
                             if st.is_null() {
@@ -826,6 +977,7 @@ impl Harness {
                                     shadow: sh,
                                     time: t,
                                     stop,
+                                    params,
                                 });
                             }
                         }
@@ -861,9 +1013,7 @@ impl Harness {
                 let expect_error = known.is_none();
                 self.post(i, "fmi2SetFMUstate", s, expect_error, |t| {
                     if let Some(sv) = &known {
-                        t.shadow = sv.shadow;
-                        t.time = sv.time;
-                        t.stop = sv.stop;
+                        t.restore(sv);
                     }
                 });
                 // A state of unknown content (a mutated blob the FMU accepted) may hold
@@ -980,6 +1130,7 @@ impl Harness {
                         shadow: sv.shadow,
                         time: sv.time,
                         stop: sv.stop,
+                        params: sv.params,
                     });
                     if self.blobs.len() > 32 {
                         self.blobs.remove(0);
@@ -1096,9 +1247,9 @@ impl Harness {
                     .violation("fmi2DeSerializeFMUstate returned OK and a NULL state".into());
                 return;
             }
-            let (shadow, time, stop) = match &known {
-                Some(bl) => (bl.shadow, bl.time, bl.stop),
-                None => (Shadow::Unknown, f64::NAN, None),
+            let (shadow, time, stop, params) = match &known {
+                Some(bl) => (bl.shadow, bl.time, bl.stop, bl.params.clone()),
+                None => (Shadow::Unknown, f64::NAN, None, None),
             };
             self.saved.push(Saved {
                 which,
@@ -1106,6 +1257,7 @@ impl Harness {
                 shadow,
                 time,
                 stop,
+                params,
             });
         }
         if known.is_some() && s != OK && !null_bytes && !null_out {
@@ -1177,17 +1329,13 @@ impl Harness {
             Shadow::Init => {
                 if which == Which::Etsmc && self.rng.gen_bool(0.3) {
                     let m = self.rng.gen_range(1..=4);
-                    let s = unsafe { b.fmi2SetInteger(c, &md.vr("trigger"), 1, &m) };
-                    self.post(i, "fmi2SetInteger", s, false, |_| {});
+                    let vr = md.vr("trigger");
+                    let s = unsafe { b.fmi2SetInteger(c, &vr, 1, &m) };
+                    self.post_parameter_set(i, "fmi2SetInteger", s, false, &[vr], &[f64::from(m)]);
                 } else if self.rng.gen_bool(0.4) {
                     set_inputs(self, i);
                 } else {
-                    let s = unsafe { b.fmi2ExitInitializationMode(c) };
-                    let t0 = self.live[i].time;
-                    self.post(i, "fmi2ExitInitializationMode", s, false, |t| {
-                        t.shadow = Shadow::StepComplete;
-                        t.time = t0;
-                    });
+                    self.exit_init(i, c);
                 }
             }
             Shadow::StepComplete => {
@@ -1215,6 +1363,9 @@ impl Harness {
                 if self.rng.gen_bool(0.2) {
                     self.op_state(i, c);
                 }
+                if self.rng.gen_bool(0.15) && self.live[i].shadow == Shadow::StepComplete {
+                    self.tune(i, c);
+                }
             }
             // Error, unknown, terminated, step failed (the Model Exchange states never occur).
             _ => {
@@ -1227,11 +1378,7 @@ impl Harness {
                 if !own.is_empty() && self.rng.gen_bool(0.5) {
                     let sv = own[self.rng.gen_range(0..own.len())].clone();
                     let s = unsafe { b.fmi2SetFMUstate(c, sv.ptr) };
-                    self.post(i, "fmi2SetFMUstate", s, false, |t| {
-                        t.shadow = sv.shadow;
-                        t.time = sv.time;
-                        t.stop = sv.stop;
-                    });
+                    self.post(i, "fmi2SetFMUstate", s, false, |t| t.restore(&sv));
                     if s != OK {
                         self.recorder.violation(format!(
                             "recovery by fmi2SetFMUstate returned {}",
@@ -1240,11 +1387,7 @@ impl Harness {
                     }
                 } else {
                     let s = unsafe { b.fmi2Reset(c) };
-                    self.post(i, "fmi2Reset", s, false, |t| {
-                        t.shadow = Shadow::Instantiated;
-                        t.time = 0.0;
-                        t.stop = None;
-                    });
+                    self.post(i, "fmi2Reset", s, false, Tracked::reset);
                     if s != OK {
                         self.recorder.violation(format!(
                             "recovery by fmi2Reset returned {}",
@@ -1254,6 +1397,25 @@ impl Harness {
                 }
             }
         }
+    }
+
+    /// A change of one tunable Real parameter at step complete: a value near its own, or
+    /// one that may break a rule (0, negative, huge, non-finite).
+    fn tune(&mut self, i: usize, c: fmi2Component) {
+        let l = self.live[i].inst.lib.clone();
+        let tunable = l
+            .md
+            .filter(|v| v.is_real() && v.causality == "parameter" && v.variability == "tunable");
+        let var = tunable[self.rng.gen_range(0..tunable.len())];
+        let held = self.live[i].params.as_ref().map_or(1.0, |p| p[&var.name]);
+        let value = match self.rng.gen_range(0..8) {
+            0 => 0.0,
+            1 => -held,
+            2 => real_value(&mut self.rng),
+            _ => held * self.rng.gen_range(0.5..2.0),
+        };
+        let s = unsafe { l.b.fmi2SetReal(c, &var.vr, 1, &value) };
+        self.post_parameter_set(i, "fmi2SetReal", s, false, &[var.vr], &[value]);
     }
 
     /// Drives a controller into a step over the work budget (a case of the adversarial
@@ -1291,11 +1453,23 @@ impl Harness {
             self.recorder
                 .violation("discard probe: the setup was refused".into());
             self.live[i].shadow = Shadow::Unknown;
+            self.live[i].params = None;
             return;
+        }
+        let mut params = start_values(Which::Etsmc);
+        for (name, v) in [
+            ("epsilon", 1e-9),
+            ("rho", 1e3),
+            ("estimatorTolerance", 1e-6),
+            ("B[2]", 1.0),
+            ("trigger", 2.0),
+        ] {
+            params.insert(name.into(), v);
         }
         self.live[i].shadow = Shadow::StepComplete;
         self.live[i].time = 0.0;
         self.live[i].stop = None;
+        self.live[i].params = Some(params);
         self.step_call(i, c, 0.0, 4.496598806216698e-4, false);
         if self.live[i].shadow != Shadow::StepFailed {
             self.recorder
@@ -1427,6 +1601,7 @@ impl Harness {
                             shadow: Shadow::Unknown,
                             time: f64::NAN,
                             stop: None,
+                            params: None,
                         });
                     }
                 }

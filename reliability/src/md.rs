@@ -18,12 +18,19 @@ pub struct VarInfo {
     pub vr: u32,
     pub causality: String,
     pub variability: String,
+    /// The `initial` attribute, when given.
+    pub initial: Option<String>,
     pub ty: VarType,
 }
 
 impl VarInfo {
     pub fn is_real(&self) -> bool {
         self.ty == VarType::Real
+    }
+    /// Calculated from the parameters and inputs (read in initialization mode, it is
+    /// calculated from the values set so far).
+    pub fn is_calculated(&self) -> bool {
+        self.initial.as_deref() == Some("calculated")
     }
     pub fn is_integer_access(&self) -> bool {
         matches!(self.ty, VarType::Integer | VarType::Enumeration)
@@ -93,6 +100,7 @@ impl ModelInfo {
                     .map_err(|_| "bad valueReference")?,
                 causality: attr(tag, "causality").unwrap_or_else(|| "local".into()),
                 variability: attr(tag, "variability").unwrap_or_else(|| "continuous".into()),
+                initial: attr(tag, "initial"),
                 ty,
             });
             rest = &tail[end..];
