@@ -46,6 +46,9 @@ ZENO_TAUS = (1e-3, 1e-4, 1e-5)
 # is 1e-5 of yhat in V-B, and an atol of 1e-16 leaves CVODE a global error in yhat that the
 # V-B intermittent schedule amplifies to 2.6e-6 s in its event times by 44 s.
 REF_ME = (("cvode", 1e-14, 1e-18), ("radau", 1e-12, 1e-18))
+# ... with the solver's step at most 1 ms: a threshold excursion shorter than a step is stepped
+# over (V-A output sampling, 1.764 s: f > 0 for 0.5 ms; me_master.run_me_params)
+REF_MAX_STEP = 1e-3
 REF, REF_CHECK = (1e-13, 1e-15), (1e-12, 1e-14)
 ZENO_RTOL = 1e-10          # V-B needs rtol <= 1e-10 (section 1)
 EX = {"va": "V-A", "vb": "V-B"}
@@ -94,7 +97,7 @@ def job(spec: dict) -> dict:
     if kind == "me":
         from .me_master import run_me
         r = run_me(ex, mode, T=T, overrides=over, rtol=spec["rtol"], atol=spec.get("atol"),
-                   solver=spec.get("solver", "cvode"))
+                   solver=spec.get("solver", "cvode"), max_step=spec.get("max_step", math.inf))
     elif kind == "ref":
         from .continuous import run_continuous
         r = run_continuous(ex, mode, T=T, overrides=over, rtol=spec["rtol"], atol=spec["atol"])
@@ -154,7 +157,8 @@ def specs(quick: bool = False) -> dict[str, list[dict]]:
             over = me_over(mode, 1e-3)
             for solver, rtol, atol in REF_ME:
                 out["reference"].append({"kind": "me", "example": ex, "mode": mode, "T": Tr, "over": over,
-                                         "rtol": rtol, "atol": atol, **({"solver": solver} if solver != "cvode" else {})})
+                                         "rtol": rtol, "atol": atol, "max_step": REF_MAX_STEP,
+                                         **({"solver": solver} if solver != "cvode" else {})})
             for rtol, atol in (REF, REF_CHECK):
                 out["reference"].append({"kind": "ref", "example": ex, "mode": mode, "T": Tr, "over": over,
                                          "rtol": rtol, "atol": atol})
@@ -188,10 +192,11 @@ def run_all(parts: dict, cache: pathlib.Path, jobs: int = 1, log=print) -> dict:
             elif s["kind"] == "cs" and s["h"] < 1e-4 and not _native_available():
                 skipped += 1                # hours through the fmpy master: needs the native runner
             elif k not in [t[0] for t in todo]:
-                todo.append((k, s))
-    # the tauMin = 1e-3 runs first (the tables' main rows), cheap co-simulations before fine ones
-    todo.sort(key=lambda ks: (ks[1].get("over", {}).get("tauMin") != 1e-3, ks[1]["kind"] == "cs",
-                              -ks[1].get("h", 1.0)))
+                todo.append((k, s, part))
+    # section 3 first, then the tauMin = 1e-3 runs (the tables' main rows), cheap
+    # co-simulations before fine ones
+    todo.sort(key=lambda t: (t[2] != "reference", t[1].get("over", {}).get("tauMin") != 1e-3,
+                             t[1]["kind"] == "cs", -t[1].get("h", 1.0)))
     log(f"continuous study: {len(results)} cached runs, {len(todo)} to do"
         + (f", {skipped} fine-h co-simulations left out (build the native runner)" if skipped else ""))
 
@@ -204,11 +209,11 @@ def run_all(parts: dict, cache: pathlib.Path, jobs: int = 1, log=print) -> dict:
 
     if jobs > 1:
         with cf.ProcessPoolExecutor(jobs) as pool:
-            futs = {pool.submit(job, s): k for k, s in todo}
+            futs = {pool.submit(job, s): k for k, s, _ in todo}
             for fu in cf.as_completed(futs):
                 done(futs[fu], fu.result())
     else:
-        for k, s in todo:
+        for k, s, _ in todo:
             done(k, job(s))
     return results
 
@@ -308,14 +313,15 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
 
     # 3. against the reference
     lines += ["", "## 3. Event times against the independent continuous-time reference", "",
-              f"The Model Exchange master with each solver against `etsmc_tools.continuous` (scipy Radau on the "
+              f"The Model Exchange master with each solver (largest step {REF_MAX_STEP:g} s) against `etsmc_tools.continuous` (scipy Radau on the "
               f"equations, event location on its dense output, rtol {REF[0]:g}, atol {REF[1]:g}), tauMin = 1e-3 "
               "(periodic: samplePeriod 10 ms); all of V-B, the first 2 s of V-A. The last rows of each example "
               f"are the reference at rtol {REF_CHECK[0]:g} (atol {REF_CHECK[1]:g}) against itself at rtol "
               f"{REF[0]:g}: how far the reference is converged.", "",
               "| example | mode | horizon | run | events run / reference | max abs difference of event times | events off by > 1e-6 s |",
               "|---|---|---|---|---|---|---|"]
-    rows = [(solver, {"kind": "me", "rtol": rtol, "atol": atol, **({"solver": solver} if solver != "cvode" else {})},
+    rows = [(solver, {"kind": "me", "rtol": rtol, "atol": atol, "max_step": REF_MAX_STEP,
+                      **({"solver": solver} if solver != "cvode" else {})},
              f"ME {solver}, rtol {rtol:g}, atol {atol:g}") for solver, rtol, atol in REF_ME]
     rows.append(("reference", {"kind": "ref", "rtol": REF_CHECK[0], "atol": REF_CHECK[1]},
                  f"reference, rtol {REF_CHECK[0]:g}"))

@@ -240,7 +240,7 @@ def _offset(p, k: int):
 
 def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float = 1e-8,
                   atol: float | None = None, output_interval: float = 1e-3, t0: float = 0.0,
-                  max_step: float | None = None, ctrl_path=None, plant_path=None,
+                  max_step: float = math.inf, ctrl_path=None, plant_path=None,
                   logging_on: bool = False, max_events: int = 50_000_000,
                   solver: str = "cvode") -> dict:
     """Simulate the closed loop in Model Exchange over [t0, t0 + T] (see the module docstring).
@@ -250,10 +250,12 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
     :mod:`etsmc_tools.me_solvers`; ``rtol``: its relative tolerance; ``atol``: absolute
     tolerance of every state (default rtol times the FMUs' state nominals, as fmpy does);
     ``output_interval``: spacing of the grid rows; ``max_step``: the solver's largest step
-    (default: the output interval). The solver sees an event indicator only at its step ends
-    and inside steps whose ends differ in sign: a threshold crossing that goes back within one
-    step is missed. In Section V-A output sampling, f exceeds 0 by 6e-4 for half a millisecond
-    at t = 1.764 s; CVODE at rtol 1e-14 and atol 1e-18 stepped over it with no limit."""
+    (default: no limit). The solver sees an event indicator only at its step ends and inside
+    steps whose ends differ in sign: a threshold crossing that goes back within one step is
+    missed. In Section V-A output sampling, f exceeds 0 by 6e-4 for half a millisecond at
+    t = 1.764 s; CVODE at rtol 1e-14 and atol 1e-18 stepped over it with no limit, and found
+    it with max_step = 1e-3. Limit the step where every event instant matters (a step limit
+    costs time at loose tolerances, where the steps are long)."""
     if solver not in SOLVERS:
         raise ValueError(f"solver must be one of {SOLVERS}, not {solver!r}")
     wall0 = _time.perf_counter()
@@ -318,8 +320,7 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
             loop.indicators(gp)
 
         Stepper = Cvode if solver == "cvode" else RadauStepper
-        integrator = Stepper(rhs, roots, t0, z, nz, rtol, abstol,
-                             output_interval if max_step is None else max_step)
+        integrator = Stepper(rhs, roots, t0, z, nz, rtol, abstol, max_step)
         grid = t0 + output_interval * np.arange(1, int(math.floor(T / output_interval + 1e-9)) + 1)
         gi = 0
         t = t0
@@ -437,7 +438,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rtol", type=float, default=1e-8)
     ap.add_argument("--atol", type=float, default=None)
     ap.add_argument("--output-interval", type=float, default=1e-3)
-    ap.add_argument("--max-step", type=float, default=None, help="largest solver step (default: the output interval)")
+    ap.add_argument("--max-step", type=float, default=math.inf, help="largest solver step (default: no limit)")
     ap.add_argument("--ctrl", default=None, help="controller FMU (default: dist/etsmc.fmu)")
     ap.add_argument("--plant", default=None, help="plant FMU (default: dist/lti_plant.fmu)")
     ap.add_argument("--out", default=None, help="write the result arrays to this .npz file")
