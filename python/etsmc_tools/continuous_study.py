@@ -7,7 +7,7 @@ its parameters, so the report can be rebuilt and the study resumed.
 1. **Tolerance**: the closed-loop Model Exchange master (:mod:`etsmc_tools.me_master`) on both
    examples over their full horizons, all four modes, tauMin = 1e-3 and 1e-4 (and 0 for
    outputSampling; periodic with samplePeriod = 10 ms), at
-   three CVODE tolerances: the event counts.
+   CVODE tolerances 1e-6, 1e-8, 1e-10 (V-B also 1e-12): the event counts.
 2. **Against Co-Simulation**: the semantics section 4 master (u ramp, the plant's x', y' also handed to the
    controller) at h = 1e-3, 1e-4, 1e-5 (and 1e-6 for intermittent, 1e-7 for V-B intermittent) under the same tauMin, over
    the same horizons, against the Model Exchange count at the tightest tolerance.  Uses the
@@ -36,7 +36,9 @@ import numpy as np
 
 from .examples import ALL_MODES, EXAMPLES, example_params
 
-ME_TOLS = (1e-6, 1e-8, 1e-10)
+ME_TOLS = (1e-6, 1e-8, 1e-10, 1e-12)
+ME_TOLS_VA = ME_TOLS[:3]    # V-A's counts have settled by 1e-10; V-B's intermittent ones need 1e-12
+ME_CMP_RTOL = 1e-10         # the Model Exchange count that section 2 compares with
 TAUS = (1e-3, 1e-4)
 CS_H = (1e-3, 1e-4, 1e-5)
 CS_H_FINE = (1e-6, 1e-7)   # intermittent only (1e-7: V-B at tauMin = 1e-3 only)
@@ -142,7 +144,7 @@ def specs(quick: bool = False) -> dict[str, list[dict]]:
         for mode in ALL_MODES:
             taus = (1e-3,) if mode == "periodic" else TAUS + ((0.0,) if mode == "outputSampling" else ())
             for tau in taus:
-                for rtol in ME_TOLS:
+                for rtol in (ME_TOLS_VA if ex == "va" else ME_TOLS):
                     out["tolerance"].append({"kind": "me", "example": ex, "mode": mode, "T": T,
                                              "over": me_over(mode, tau), "rtol": rtol})
                 if mode != "periodic" and tau > 0:
@@ -265,7 +267,7 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
     lines += ["## 1. Event counts against the solver tolerance", "",
               f"atol = rtol x the FMUs' state nominals (the master's default); the last column is the run of "
               f"section 3 (CVODE, rtol {REF_ME[0][1]:g}, atol {REF_ME[0][2]:g}), where there is one. 'spread' = (max - min) / last "
-              "over the three tolerances.", "",
+              "over the last three tolerances.", "",
               "| example | mode | tauMin | " + " | ".join(f"rtol {t:g}" for t in ME_TOLS) + f" | rtol {REF_ME[0][1]:g} | spread |",
               "|---|---|---|" + "---|" * len(ME_TOLS) + "---|---|"]
     seen = set()
@@ -275,11 +277,11 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
             continue
         seen.add(key)
         cnt = [_events(results, **{**s, "rtol": r}) for r in ME_TOLS]
-        have = [c for c in cnt if c is not None]
+        have = [c for c in cnt if c is not None][-3:]
         spread = f"{100.0 * (max(have) - min(have)) / have[-1]:.2f} %" if len(have) > 1 else "-"
         lbl = s["mode"] + (" (samplePeriod 10 ms)" if s["mode"] == "periodic" else "")
         tight = _events(results, kind="me", example=s["example"], mode=s["mode"], T=s["T"], over=s["over"],
-                        rtol=REF_ME[0][1], atol=REF_ME[0][2])
+                        rtol=REF_ME[0][1], atol=REF_ME[0][2], max_step=REF_MAX_STEP)
         lines.append(f"| {EX[s['example']]} | {lbl} | {s['over']['tauMin']:g} | "
                      + " | ".join(_c(c) for c in cnt) + f" | {_c(tight)} | {spread} |")
         js["tolerance"].append({"example": s["example"], "mode": s["mode"], "tauMin": s["over"]["tauMin"],
@@ -288,7 +290,7 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
     # 2. against co-simulation
     lines += ["", "## 2. Against Co-Simulation as h shrinks (same tauMin)", "",
               "semantics section 4 master with the plant's x', y' handed to the controller; Model Exchange at rtol "
-              f"{ME_TOLS[-1]:g}. The deviation is (CS - ME) / ME.", "",
+              f"{ME_CMP_RTOL:g}. The deviation is (CS - ME) / ME.", "",
               "| example | mode | tauMin | ME | " + " | ".join(f"CS h={h:g}" for h in CS_H + CS_H_FINE) + " |",
               "|---|---|---|---|" + "---|" * (len(CS_H) + len(CS_H_FINE))]
     seen = set()
@@ -298,7 +300,7 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
             continue
         seen.add(key)
         me = _events(results, kind="me", example=s["example"], mode=s["mode"], T=s["T"],
-                     over=me_over(s["mode"], s["over"]["tauMin"]), rtol=ME_TOLS[-1])
+                     over=me_over(s["mode"], s["over"]["tauMin"]), rtol=ME_CMP_RTOL)
         cells, row = [], {}
         for h in CS_H + CS_H_FINE:
             k = _key(**{**s, "h": h})
