@@ -13,24 +13,20 @@ fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
     hash
 }
 
-/// The canonical text the fingerprint is taken over.
+/// The canonical text the fingerprint is taken over. Its sixth header field is the number
+/// of enumeration types, which is 0 since the layer declares none: kept, so that a GUID
+/// changes only when a model's interface does.
 fn canonical<S>(d: &ModelDescription<S>) -> String {
     let mut text = format!(
-        "{}|{}|{}|{}|{}|{}|{}|{}\n",
+        "{}|{}|{}|{}|{}|0|{}|{}\n",
         d.model_identifier,
         d.version,
         d.dimension,
         d.can_interpolate_inputs,
         d.max_output_derivative_order,
-        d.enumerations.len(),
         d.model_exchange,
         d.event_indicators
     );
-    for e in &d.enumerations {
-        for (name, value, _) in &e.items {
-            text.push_str(&format!("{}:{name}={value}\n", e.name));
-        }
-    }
     for (vr, v) in d.variables.iter().enumerate() {
         let start = match v.start {
             Some(Start::Real(x)) => format!("{:016x}", x.to_bits()),

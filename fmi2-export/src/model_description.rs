@@ -163,30 +163,6 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
         x.end("UnitDefinitions");
     }
 
-    if !d.enumerations.is_empty() {
-        x.start("TypeDefinitions", &[]);
-        for e in &d.enumerations {
-            x.start(
-                "SimpleType",
-                &[("name", e.name), ("description", e.description)],
-            );
-            x.start("Enumeration", &[]);
-            for (name, value, description) in &e.items {
-                x.empty(
-                    "Item",
-                    &[
-                        ("name", name),
-                        ("value", &value.to_string()),
-                        ("description", description),
-                    ],
-                );
-            }
-            x.end("Enumeration");
-            x.end("SimpleType");
-        }
-        x.end("TypeDefinitions");
-    }
-
     x.start("LogCategories", &[]);
     for (name, description) in LOG_CATEGORIES {
         x.empty("Category", &[("name", name), ("description", description)]);
@@ -221,16 +197,12 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
             Start::Integer(i) => i.to_string(),
             Start::Boolean(b) => b.to_string(),
         });
-        let (tag, declared) = match v.ty {
-            VarType::Real => ("Real", None),
-            VarType::Integer => ("Integer", None),
-            VarType::Boolean => ("Boolean", None),
-            VarType::Enumeration(t) => ("Enumeration", Some(t)),
+        let tag = match v.ty {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
         };
         let mut type_attrs: Vec<(&str, &str)> = Vec::new();
-        if let Some(t) = declared {
-            type_attrs.push(("declaredType", t));
-        }
         if let Some(u) = v.unit {
             type_attrs.push(("unit", u));
         }

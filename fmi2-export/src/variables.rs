@@ -29,14 +29,12 @@ pub enum Initial {
     Calculated,
 }
 
-/// The FMI type of a variable. Enumerations are read and written with the Integer functions.
+/// The FMI type of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VarType {
     Real,
     Integer,
     Boolean,
-    /// An enumeration declared in [`ModelDescription::enumerations`], by its type name.
-    Enumeration(&'static str),
 }
 
 impl VarType {
@@ -44,7 +42,7 @@ impl VarType {
     pub fn access(self) -> Access {
         match self {
             VarType::Real => Access::Real,
-            VarType::Integer | VarType::Enumeration(_) => Access::Integer,
+            VarType::Integer => Access::Integer,
             VarType::Boolean => Access::Boolean,
         }
     }
@@ -122,15 +120,6 @@ impl<S> Variable<S> {
     }
 }
 
-/// An FMI enumeration type.
-#[derive(Clone, Debug)]
-pub struct EnumerationType {
-    pub name: &'static str,
-    pub description: &'static str,
-    /// (item name, value, description)
-    pub items: Vec<(&'static str, i32, &'static str)>,
-}
-
 /// The `DefaultExperiment` element.
 #[derive(Clone, Copy, Debug)]
 pub struct DefaultExperiment {
@@ -149,7 +138,6 @@ pub struct ModelDescription<S> {
     /// State dimension the model was built for.
     pub dimension: usize,
     pub variables: Vec<Variable<S>>,
-    pub enumerations: Vec<EnumerationType>,
     pub default_experiment: DefaultExperiment,
     pub can_interpolate_inputs: bool,
     pub max_output_derivative_order: u32,
@@ -359,12 +347,6 @@ impl<S> Variable<S> {
     pub fn with_range(mut self, min: i32, max: i32) -> Self {
         debug_assert_eq!(self.ty, VarType::Integer);
         self.range = Some((min, max));
-        self
-    }
-
-    /// Declares the variable as an enumeration of the named type (start must be Integer).
-    pub fn with_enumeration(mut self, type_name: &'static str) -> Self {
-        self.ty = VarType::Enumeration(type_name);
         self
     }
 }

@@ -65,20 +65,6 @@ pub fn index_html<S>(d: &ModelDescription<S>) -> String {
             escape(&v.description)
         ));
     }
-    let mut enums = String::new();
-    for e in &d.enumerations {
-        enums.push_str(&format!(
-            "<h2>Enumeration <code>{}</code></h2><ul>\n",
-            e.name
-        ));
-        for (name, value, description) in &e.items {
-            enums.push_str(&format!(
-                "<li><code>{name}</code> = {value}: {}</li>\n",
-                escape(description)
-            ));
-        }
-        enums.push_str("</ul>\n");
-    }
     format!(
         r#"<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{id}</title>
@@ -90,7 +76,7 @@ pub fn index_html<S>(d: &ModelDescription<S>) -> String {
 communication step sizes, first-order input interpolation (canInterpolateInputs), output
 derivatives of order 1, FMU state get/set/serialize. Log categories: logEvents,
 logStatusWarning, logStatusError, logAll.</p>
-{model_text}{enums}<h2>Variables</h2>
+{model_text}<h2>Variables</h2>
 <table><tr><th>name</th><th>value reference</th><th>causality</th><th>start</th><th>description</th></tr>
 {rows}</table>
 <h2>Example (fmpy)</h2>

@@ -38,11 +38,11 @@ struct Component {
     parameters: Vec<(String, Start)>,
 }
 
-/// The SSP type element of an FMI type (enumerations are set as their Integer codes).
+/// The SSP type element of an FMI type.
 fn type_name(ty: VarType) -> &'static str {
     match ty {
         VarType::Real => "Real",
-        VarType::Integer | VarType::Enumeration(_) => "Integer",
+        VarType::Integer => "Integer",
         VarType::Boolean => "Boolean",
     }
 }

@@ -8,7 +8,6 @@ pub enum VarType {
     Real,
     Integer,
     Boolean,
-    Enumeration,
     String,
 }
 
@@ -33,7 +32,7 @@ impl VarInfo {
         self.initial.as_deref() == Some("calculated")
     }
     pub fn is_integer_access(&self) -> bool {
-        matches!(self.ty, VarType::Integer | VarType::Enumeration)
+        self.ty == VarType::Integer
     }
 }
 
@@ -80,7 +79,7 @@ impl ModelInfo {
             let end = tail.find('>').ok_or("bad ScalarVariable")?;
             let tag = &tail[..end];
             let body = &tail[end..];
-            let ty = ["Real", "Integer", "Boolean", "Enumeration", "String"]
+            let ty = ["Real", "Integer", "Boolean", "String"]
                 .iter()
                 .filter_map(|t| body.find(&format!("<{t}")).map(|p| (p, *t)))
                 .min()
@@ -88,7 +87,6 @@ impl ModelInfo {
                     "Real" => VarType::Real,
                     "Integer" => VarType::Integer,
                     "Boolean" => VarType::Boolean,
-                    "Enumeration" => VarType::Enumeration,
                     _ => VarType::String,
                 })
                 .ok_or("variable without type")?;

@@ -333,7 +333,6 @@ impl Model for ControllerFmu {
             version: env!("CARGO_PKG_VERSION"),
             dimension: n,
             variables: t.into_variables(),
-            enumerations: Vec::new(),
             default_experiment: DefaultExperiment {
                 start_time: 0.0,
                 stop_time: 30.0,
