@@ -41,7 +41,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use bench::timing::{Plan, Spread, Timings, pin_to_cpu, thread_cpu_ns, time_rounds};
+use bench::timing::{Plan, Spread, Timer, Timings, pin_to_cpu, thread_cpu_ns};
 use bench::{
     ClosedLoop, Error, RealVar, cs_identifier, default_step, import, min_med_max,
     preloaded_malloc_counter, real_vars, settable_real_starts,
@@ -390,8 +390,9 @@ fn run() -> Result<(), Error> {
     if let Some(c) = counter {
         black_box(c());
     }
+    let mut timer = Timer::new(o.plan());
     let allocs_before = counter.map(|c| c());
-    let timings = time_rounds(o.plan(), || exchange_cycles(&mut inst, &mut cy, o.steps))?;
+    let timings = timer.run(|| exchange_cycles(&mut inst, &mut cy, o.steps))?;
     let allocs = counter.map(|c| c() - allocs_before.unwrap_or(0));
     let timed_cycles = o.plan().total() as f64;
 
@@ -528,12 +529,13 @@ fn run_model_exchange(o: &Options) -> Result<(), Error> {
         cycle!();
     }
     let counter = preloaded_malloc_counter();
-    black_box(Instant::now());
+    black_box((Instant::now(), thread_cpu_ns()));
     if let Some(c) = counter {
         black_box(c());
     }
+    let mut timer = Timer::new(o.plan());
     let allocs_before = counter.map(|c| c());
-    let timings = time_rounds(o.plan(), || {
+    let timings = timer.run(|| {
         for _ in 0..o.steps {
             cycle!();
         }

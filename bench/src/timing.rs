@@ -43,9 +43,9 @@ pub fn pin_to_cpu(cpu: usize) -> Result<(), Error> {
     }
 }
 
-/// The median of a sample (the mean of the two middle values for an even count).
-pub fn median(xs: &[f64]) -> f64 {
-    let mut v = xs.to_vec();
+/// The median of a sample (the mean of the two middle values for an even count); sorts it
+/// in place, so that timing allocates nothing between the malloc counter's readings.
+pub fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     let n = v.len();
     if n % 2 == 1 {
@@ -64,14 +64,12 @@ pub struct Spread {
 }
 
 impl Spread {
-    fn of(round_medians: &[f64]) -> Self {
+    fn of(round_medians: &mut [f64]) -> Self {
+        let median = median(round_medians);
         Self {
-            median: median(round_medians),
-            min: round_medians.iter().copied().fold(f64::INFINITY, f64::min),
-            max: round_medians
-                .iter()
-                .copied()
-                .fold(f64::NEG_INFINITY, f64::max),
+            median,
+            min: round_medians[0],
+            max: round_medians[round_medians.len() - 1],
         }
     }
 }
@@ -98,33 +96,52 @@ impl Plan {
     }
 }
 
-/// Times `plan`: `batch` runs `plan.cycles` cycles per call. Per batch, wall and CPU time
-/// per cycle; per round, the median batch; over the rounds, [`Spread`].
-pub fn time_rounds(
+/// Times a [`Plan`]. Its buffers are allocated by [`Timer::new`], so that [`Timer::run`]
+/// allocates nothing (the malloc counter around it counts only the FMU's allocations).
+pub struct Timer {
     plan: Plan,
-    mut batch: impl FnMut() -> Result<(), Error>,
-) -> Result<Timings, Error> {
-    let cycles = plan.cycles as f64;
-    let (mut wall_rounds, mut cpu_rounds) = (Vec::new(), Vec::new());
-    let (mut wall, mut cpu) = (Vec::new(), Vec::new());
-    for _ in 0..plan.rounds {
-        wall.clear();
-        cpu.clear();
-        for _ in 0..plan.batches {
-            let start = Instant::now();
-            let cpu_start = thread_cpu_ns();
-            batch()?;
-            let cpu_end = thread_cpu_ns();
-            wall.push(start.elapsed().as_nanos() as f64 / cycles);
-            cpu.push((cpu_end - cpu_start) / cycles);
+    wall: Vec<f64>,
+    cpu: Vec<f64>,
+    wall_rounds: Vec<f64>,
+    cpu_rounds: Vec<f64>,
+}
+
+impl Timer {
+    pub fn new(plan: Plan) -> Self {
+        Self {
+            plan,
+            wall: Vec::with_capacity(plan.batches),
+            cpu: Vec::with_capacity(plan.batches),
+            wall_rounds: Vec::with_capacity(plan.rounds),
+            cpu_rounds: Vec::with_capacity(plan.rounds),
         }
-        wall_rounds.push(median(&wall));
-        cpu_rounds.push(median(&cpu));
     }
-    Ok(Timings {
-        wall: Spread::of(&wall_rounds),
-        cpu: Spread::of(&cpu_rounds),
-    })
+
+    /// `batch` runs `plan.cycles` cycles per call. Per batch, wall and CPU time per cycle;
+    /// per round, the median batch; over the rounds, [`Spread`].
+    pub fn run(&mut self, mut batch: impl FnMut() -> Result<(), Error>) -> Result<Timings, Error> {
+        let cycles = self.plan.cycles as f64;
+        self.wall_rounds.clear();
+        self.cpu_rounds.clear();
+        for _ in 0..self.plan.rounds {
+            self.wall.clear();
+            self.cpu.clear();
+            for _ in 0..self.plan.batches {
+                let start = Instant::now();
+                let cpu_start = thread_cpu_ns();
+                batch()?;
+                let cpu_end = thread_cpu_ns();
+                self.wall.push(start.elapsed().as_nanos() as f64 / cycles);
+                self.cpu.push((cpu_end - cpu_start) / cycles);
+            }
+            self.wall_rounds.push(median(&mut self.wall));
+            self.cpu_rounds.push(median(&mut self.cpu));
+        }
+        Ok(Timings {
+            wall: Spread::of(&mut self.wall_rounds),
+            cpu: Spread::of(&mut self.cpu_rounds),
+        })
+    }
 }
 
 #[cfg(test)]
@@ -133,13 +150,13 @@ mod tests {
 
     #[test]
     fn median_of_odd_and_even_samples() {
-        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
     }
 
     #[test]
     fn spread_is_median_min_and_max_of_the_rounds() {
-        let s = Spread::of(&[5.0, 1.0, 9.0, 2.0, 3.0]);
+        let s = Spread::of(&mut [5.0, 1.0, 9.0, 2.0, 3.0]);
         assert_eq!(
             s,
             Spread {
@@ -158,11 +175,12 @@ mod tests {
             cycles: 10,
         };
         let mut calls = 0;
-        time_rounds(plan, || {
-            calls += 1;
-            Ok(())
-        })
-        .unwrap();
+        Timer::new(plan)
+            .run(|| {
+                calls += 1;
+                Ok(())
+            })
+            .unwrap();
         assert_eq!(calls, 12);
         assert_eq!(plan.total(), 120);
     }
