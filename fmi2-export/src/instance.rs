@@ -22,9 +22,14 @@ pub enum Status {
 /// one ended" and "the step does not pass the stop time": a few ulps, as the Reference FMUs.
 const TIME_ULPS: f64 = 8.0 * f64::EPSILON;
 
-/// Whether two times agree to a few ulps; false when either is NaN or infinite.
+/// Whether two times agree to a few ulps; false when either is NaN or infinite. (Written
+/// with comparisons: `is_finite` and `max` compile to a dozen integer instructions each on
+/// the path of every step.)
+#[inline]
 fn within_ulps(a: f64, b: f64) -> bool {
-    a.is_finite() && b.is_finite() && (a - b).abs() <= TIME_ULPS * a.abs().max(b.abs())
+    let (a_abs, b_abs) = (a.abs(), b.abs());
+    let larger = if a_abs > b_abs { a_abs } else { b_abs };
+    larger < f64::INFINITY && (a - b).abs() <= TIME_ULPS * larger
 }
 
 /// Everything a saved FMU state holds.
@@ -613,7 +618,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(Call::DoStep, F) {
             return s;
         }
-        if !(h > 0.0 && h.is_finite()) {
+        if !(h > 0.0 && h < f64::INFINITY) {
             return self.fail(&format!(
                 "{F}: communicationStepSize = {h} must be positive and finite"
             ));

@@ -171,7 +171,10 @@ fn solve_stage(
             2.0 * m * ode.epsilon / (b + root_disc)
         };
         let e = magnitude.copysign(big_r);
-        return (e.is_finite() && root_disc.is_finite()).then_some(if m == 0.0 { 0.0 } else { e });
+        // Both finite (root_disc is >= 0 or NaN), as comparisons: `is_finite` compiles to
+        // integer tests on the critical path of every stage.
+        let finite = e.abs() < f64::INFINITY && root_disc < f64::INFINITY;
+        return finite.then_some(if m == 0.0 { 0.0 } else { e });
     }
     let mut x = guess;
     for _ in 0..MAX_NEWTON {
