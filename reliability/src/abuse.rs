@@ -161,88 +161,6 @@ impl Harness {
         }
     }
 
-    fn instantiate(&mut self) {
-        if self.live.len() >= MAX_LIVE {
-            return;
-        }
-        let which = self.which();
-        let l = lib(which);
-        let mut bad = false;
-        let guid;
-        let mut fmu_type = fmi2Type_fmi2CoSimulation;
-        let name = format!(
-            "abuse-{}-{}",
-            which.identifier(),
-            self.recorder.report.instances_created
-        );
-        match self.rng.gen_range(0..10) {
-            0 => {
-                guid = "{00000000-bad-guid}".to_string();
-                bad = true;
-            }
-            1 => {
-                guid = lib(which.other()).md.guid.clone();
-                bad = true;
-            }
-            2 => {
-                guid = l.md.guid.clone();
-                // Neither fmi2ModelExchange nor fmi2CoSimulation.
-                fmu_type = if self.rng.gen_bool(0.5) { 2 } else { 7 };
-                bad = true;
-            }
-            _ => guid = l.md.guid.clone(),
-        }
-        let logging_on = self.rng.gen_bool(0.3);
-        let r = Inst::instantiate_with(
-            which,
-            InstOpts {
-                name: &name,
-                guid: Some(&guid),
-                fmu_type,
-                logging_on,
-                keep_messages: true,
-            },
-        );
-        match r {
-            Ok(inst) => {
-                self.recorder.tally("fmi2Instantiate", "non-NULL");
-                if bad {
-                    self.recorder.violation(format!("fmi2Instantiate with a bad GUID/fmuType returned an instance ({guid}, {fmu_type})"));
-                }
-                self.recorder.report.instances_created += 1;
-                self.live.push(Tracked {
-                    dead: false,
-                    inst,
-                    shadow: Shadow::Instantiated,
-                    time: 0.0,
-                    stop: None,
-                    params: Some(start_values(which)),
-                });
-                self.recorder.report.max_live_instances =
-                    self.recorder.report.max_live_instances.max(self.live.len());
-            }
-            Err(_) => {
-                self.recorder.tally("fmi2Instantiate", "NULL");
-                if !bad {
-                    self.recorder
-                        .violation("fmi2Instantiate with the right GUID returned NULL".into());
-                }
-            }
-        }
-    }
-
-    fn free_instance(&mut self, i: usize) {
-        let t = self.live.swap_remove(i);
-        if self.freed_components.len() < 64 {
-            self.freed_components
-                .push((t.inst.lib.which, t.inst.c as usize));
-        }
-        self.recorder.report.messages_logged +=
-            t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
-        self.recorder.tally("fmi2FreeInstance", "void");
-        drop(t); // fmi2FreeInstance
-    }
-
     /// A value reference of the instance's FMU: mostly valid, sometimes unknown.
     fn vrs(&mut self, i: usize, pick: impl Fn(&crate::VarInfo) -> bool) -> (Vec<u32>, bool) {
         let md = &self.live[i].inst.lib.md;
@@ -312,13 +230,7 @@ impl Harness {
     fn dump(&self, i: usize) -> String {
         let inst = &self.live[i].inst;
         let md = &inst.lib.md;
-        let vrs: Vec<u32> = md
-            .vars
-            .iter()
-            .filter(|v| v.is_real())
-            .map(|v| v.vr)
-            .collect();
-        let (s, v) = inst.get_real(&vrs);
+        let (s, v) = inst.get_real(&md.real_vrs());
         if s != OK {
             return format!("(GetReal: {})", status_name(s));
         }
@@ -1493,8 +1405,142 @@ impl Harness {
         }
     }
 
+    /// Frees the instances that returned fmi2Fatal (freeing is all that is left to them).
+    pub(crate) fn drop_dead(&mut self) {
+        self.live.retain(|t| !t.dead);
+    }
+
+    /// Frees every state and instance.
+    pub fn finish(mut self) -> Report {
+        for sv in std::mem::take(&mut self.saved) {
+            let mut p = sv.ptr;
+            let freed = self.live.iter().any(|t| {
+                t.inst.lib.which == sv.which
+                    && unsafe { t.inst.lib.b.fmi2FreeFMUstate(t.inst.c, &mut p) } == OK
+            });
+            if !freed {
+                // No live instance of that FMU in a state that allows it: a fresh one.
+                let tmp = Inst::instantiate_with(
+                    sv.which,
+                    InstOpts {
+                        keep_messages: false,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
+            }
+        }
+        while !self.live.is_empty() {
+            self.free(0);
+        }
+        self.recorder.report
+    }
+}
+
+impl Pool for Harness {
+    fn rng(&mut self) -> &mut StdRng {
+        &mut self.rng
+    }
+    fn recorder(&mut self) -> &mut Recorder {
+        &mut self.recorder
+    }
+    fn live(&self) -> usize {
+        self.live.len()
+    }
+    fn create(&mut self) {
+        if self.live.len() >= MAX_LIVE {
+            return;
+        }
+        let which = self.which();
+        let l = lib(which);
+        let mut bad = false;
+        let guid;
+        let mut fmu_type = fmi2Type_fmi2CoSimulation;
+        let name = format!(
+            "abuse-{}-{}",
+            which.identifier(),
+            self.recorder.report.instances_created
+        );
+        match self.rng.gen_range(0..10) {
+            0 => {
+                guid = "{00000000-bad-guid}".to_string();
+                bad = true;
+            }
+            1 => {
+                guid = lib(which.other()).md.guid.clone();
+                bad = true;
+            }
+            2 => {
+                guid = l.md.guid.clone();
+                // Neither fmi2ModelExchange nor fmi2CoSimulation.
+                fmu_type = if self.rng.gen_bool(0.5) { 2 } else { 7 };
+                bad = true;
+            }
+            _ => guid = l.md.guid.clone(),
+        }
+        let logging_on = self.rng.gen_bool(0.3);
+        let r = Inst::instantiate_with(
+            which,
+            InstOpts {
+                name: &name,
+                guid: Some(&guid),
+                fmu_type,
+                logging_on,
+                keep_messages: true,
+            },
+        );
+        match r {
+            Ok(inst) => {
+                self.recorder.tally("fmi2Instantiate", "non-NULL");
+                if bad {
+                    self.recorder.violation(format!("fmi2Instantiate with a bad GUID/fmuType returned an instance ({guid}, {fmu_type})"));
+                }
+                self.recorder.report.instances_created += 1;
+                self.live.push(Tracked {
+                    dead: false,
+                    inst,
+                    shadow: Shadow::Instantiated,
+                    time: 0.0,
+                    stop: None,
+                    params: Some(start_values(which)),
+                });
+                self.recorder.report.max_live_instances =
+                    self.recorder.report.max_live_instances.max(self.live.len());
+            }
+            Err(_) => {
+                self.recorder.tally("fmi2Instantiate", "NULL");
+                if !bad {
+                    self.recorder
+                        .violation("fmi2Instantiate with the right GUID returned NULL".into());
+                }
+            }
+        }
+    }
+    fn free(&mut self, i: usize) {
+        let t = self.live.swap_remove(i);
+        if self.freed_components.len() < 64 {
+            self.freed_components
+                .push((t.inst.lib.which, t.inst.c as usize));
+        }
+        self.recorder.report.messages_logged +=
+            t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
+        self.recorder.tally("fmi2FreeInstance", "void");
+        drop(t); // fmi2FreeInstance
+    }
+    fn guided(&mut self, i: usize) {
+        self.guided_call(i);
+        self.drop_dead();
+    }
+    fn op(&mut self, i: usize) {
+        self.random_call(i);
+        self.drop_dead();
+    }
+    fn guided_share(&self) -> f64 {
+        0.6
+    }
     /// Invariants after a sequence, on every live instance.
-    fn check_invariants(&mut self) {
+    fn check(&mut self) {
         for i in 0..self.live.len() {
             let l = self.live[i].inst.lib.clone();
             let c = self.live[i].inst.c;
@@ -1608,70 +1654,6 @@ impl Harness {
                 _ => {}
             }
         }
-    }
-
-    /// Frees the instances that returned fmi2Fatal (freeing is all that is left to them).
-    pub(crate) fn drop_dead(&mut self) {
-        self.live.retain(|t| !t.dead);
-    }
-
-    /// Frees every state and instance.
-    pub fn finish(mut self) -> Report {
-        for sv in std::mem::take(&mut self.saved) {
-            let mut p = sv.ptr;
-            let freed = self.live.iter().any(|t| {
-                t.inst.lib.which == sv.which
-                    && unsafe { t.inst.lib.b.fmi2FreeFMUstate(t.inst.c, &mut p) } == OK
-            });
-            if !freed {
-                // No live instance of that FMU in a state that allows it: a fresh one.
-                let tmp = Inst::instantiate_with(
-                    sv.which,
-                    InstOpts {
-                        keep_messages: false,
-                        ..Default::default()
-                    },
-                )
-                .unwrap();
-                unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
-            }
-        }
-        while !self.live.is_empty() {
-            self.free_instance(0);
-        }
-        self.recorder.report
-    }
-}
-
-impl Pool for Harness {
-    fn rng(&mut self) -> &mut StdRng {
-        &mut self.rng
-    }
-    fn recorder(&mut self) -> &mut Recorder {
-        &mut self.recorder
-    }
-    fn live(&self) -> usize {
-        self.live.len()
-    }
-    fn create(&mut self) {
-        self.instantiate();
-    }
-    fn free(&mut self, i: usize) {
-        self.free_instance(i);
-    }
-    fn guided(&mut self, i: usize) {
-        self.guided_call(i);
-        self.drop_dead();
-    }
-    fn op(&mut self, i: usize) {
-        self.random_call(i);
-        self.drop_dead();
-    }
-    fn guided_share(&self) -> f64 {
-        0.6
-    }
-    fn check(&mut self) {
-        self.check_invariants();
     }
 }
 

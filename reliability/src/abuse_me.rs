@@ -110,57 +110,6 @@ impl Harness {
         text
     }
 
-    fn instantiate(&mut self) {
-        if self.live.len() >= MAX_LIVE {
-            return;
-        }
-        let which = if self.rng.gen_bool(0.6) {
-            Which::Etsmc
-        } else {
-            Which::Plant
-        };
-        let name = format!(
-            "me-{}-{}",
-            which.identifier(),
-            self.recorder.report.instances_created
-        );
-        let r = Inst::instantiate_with(
-            which,
-            InstOpts {
-                name: &name,
-                fmu_type: fmi2Type_fmi2ModelExchange,
-                logging_on: self.rng.gen_bool(0.2),
-                keep_messages: true,
-                ..Default::default()
-            },
-        );
-        match r {
-            Ok(inst) => {
-                self.recorder.tally("fmi2Instantiate", "non-NULL");
-                self.recorder.report.instances_created += 1;
-                let (nx, nz) = dimensions(&inst);
-                let params = start_values(which);
-                self.live.push(Tracked {
-                    inst,
-                    shadow: Shadow::Instantiated,
-                    time: 0.0,
-                    next_event: None,
-                    params,
-                    nx,
-                    nz,
-                });
-                self.recorder.report.max_live_instances =
-                    self.recorder.report.max_live_instances.max(self.live.len());
-            }
-            Err(m) => {
-                self.recorder.tally("fmi2Instantiate", "NULL");
-                self.recorder.violation(format!(
-                    "fmi2Instantiate(ModelExchange) returned NULL: {m:?}"
-                ))
-            }
-        }
-    }
-
     /// In initialization mode: the parameter rule the values set so far break (then the
     /// initial unknowns cannot be calculated and every getter of them returns fmi2Error).
     fn uncomputable(&self, i: usize) -> Option<String> {
@@ -213,194 +162,6 @@ impl Harness {
             0 => (right + 1, true),
             1 if right > 0 => (right - 1, true),
             _ => (right, false),
-        }
-    }
-
-    /// One random call (any state, random arguments).
-    fn random_call(&mut self, i: usize) {
-        let l = self.live[i].inst.lib.clone();
-        let b = &l.b;
-        let c = self.live[i].inst.c;
-        let (nx, nz) = (self.live[i].nx, self.live[i].nz);
-        match self.rng.gen_range(0..19) {
-            0 => {
-                let s = unsafe { b.fmi2EnterEventMode(c) };
-                self.post(i, "fmi2EnterEventMode", s, false, |t| {
-                    t.shadow = Shadow::Event
-                });
-            }
-            1 => {
-                let null = self.rng.gen_bool(0.1);
-                let mut info = fmi2EventInfo {
-                    newDiscreteStatesNeeded: 9,
-                    terminateSimulation: 9,
-                    nominalsOfContinuousStatesChanged: 9,
-                    valuesOfContinuousStatesChanged: 9,
-                    nextEventTimeDefined: 9,
-                    nextEventTime: f64::NAN,
-                };
-                let s = unsafe {
-                    b.fmi2NewDiscreteStates(c, if null { ptr::null_mut() } else { &mut info })
-                };
-                self.post(i, "fmi2NewDiscreteStates", s, null, |t| {
-                    t.next_event = (info.nextEventTimeDefined != 0).then_some(info.nextEventTime)
-                });
-                if s == OK && !null {
-                    self.check_event_info(&info);
-                }
-            }
-            2 => {
-                let s = unsafe { b.fmi2EnterContinuousTimeMode(c) };
-                self.post(i, "fmi2EnterContinuousTimeMode", s, false, |t| {
-                    t.shadow = Shadow::Continuous
-                });
-            }
-            3 => {
-                let null = self.rng.gen_bool(0.1);
-                let (mut e, mut term) = (9, 9);
-                let s = unsafe {
-                    b.fmi2CompletedIntegratorStep(
-                        c,
-                        1,
-                        if null { ptr::null_mut() } else { &mut e },
-                        &mut term,
-                    )
-                };
-                self.post(i, "fmi2CompletedIntegratorStep", s, null, |_| {});
-                if s == OK && (e != 0 || term != 0) {
-                    self.recorder.violation(format!(
-                        "fmi2CompletedIntegratorStep asked for ({e}, {term})"
-                    ));
-                }
-            }
-            4 => {
-                let t = real_value(&mut self.rng);
-                let s = unsafe { b.fmi2SetTime(c, t) };
-                self.post(i, "fmi2SetTime", s, !t.is_finite(), |tr| tr.time = t);
-            }
-            5 => {
-                let (n, mut bad) = self.count(nx);
-                let vals: Vec<f64> = (0..n).map(|_| real_value(&mut self.rng)).collect();
-                bad |= vals.iter().any(|v| !v.is_finite());
-                let null = n > 0 && self.rng.gen_bool(0.05);
-                let s = unsafe {
-                    b.fmi2SetContinuousStates(c, if null { ptr::null() } else { vals.as_ptr() }, n)
-                };
-                self.post(i, "fmi2SetContinuousStates", s, bad || null, |_| {});
-            }
-            6..=9 => {
-                let (f, right): (&'static str, usize) = match self.rng.gen_range(0..4) {
-                    0 => ("fmi2GetDerivatives", nx),
-                    1 => ("fmi2GetEventIndicators", nz),
-                    2 => ("fmi2GetContinuousStates", nx),
-                    _ => ("fmi2GetNominalsOfContinuousStates", nx),
-                };
-                let (n, bad) = self.count(right);
-                let null = n > 0 && self.rng.gen_bool(0.05);
-                let uncomputable =
-                    f != "fmi2GetNominalsOfContinuousStates" && self.uncomputable(i).is_some();
-                let mut out = vec![0.0; n];
-                let p = if null {
-                    ptr::null_mut()
-                } else {
-                    out.as_mut_ptr()
-                };
-                let s = unsafe {
-                    match f {
-                        "fmi2GetDerivatives" => b.fmi2GetDerivatives(c, p, n),
-                        "fmi2GetEventIndicators" => b.fmi2GetEventIndicators(c, p, n),
-                        "fmi2GetContinuousStates" => b.fmi2GetContinuousStates(c, p, n),
-                        _ => b.fmi2GetNominalsOfContinuousStates(c, p, n),
-                    }
-                };
-                self.post(i, f, s, bad || null || uncomputable, |_| {});
-                if f == "fmi2GetNominalsOfContinuousStates"
-                    && s == OK
-                    && !null
-                    && let Some(v) = out.iter().find(|v| !(v.is_finite() && **v > 0.0))
-                {
-                    self.recorder
-                        .violation(format!("nominal {v} is not positive and finite"));
-                }
-            }
-            10 => {
-                let s = unsafe { b.fmi2DoStep(c, self.live[i].time, 1e-3, 0) };
-                self.post(i, "fmi2DoStep", s, false, |_| {});
-            }
-            11 => {
-                let vr = [l
-                    .md
-                    .vars
-                    .iter()
-                    .find(|v| v.causality == "input")
-                    .unwrap()
-                    .vr];
-                let s = unsafe { b.fmi2SetRealInputDerivatives(c, vr.as_ptr(), 1, &1, &0.5) };
-                self.post(i, "fmi2SetRealInputDerivatives", s, false, |_| {});
-                let mut v = 0.0;
-                let s = unsafe { b.fmi2GetRealOutputDerivatives(c, vr.as_ptr(), 1, &1, &mut v) };
-                self.post(i, "fmi2GetRealOutputDerivatives", s, false, |_| {});
-            }
-            12 => {
-                let s = unsafe { b.fmi2Terminate(c) };
-                self.post(i, "fmi2Terminate", s, false, |t| {
-                    t.shadow = Shadow::Terminated
-                });
-            }
-            13 => {
-                let starts = start_values(l.which);
-                let s = unsafe { b.fmi2Reset(c) };
-                self.post(i, "fmi2Reset", s, false, |t| {
-                    t.shadow = Shadow::Instantiated;
-                    t.time = 0.0;
-                    t.next_event = None;
-                    t.params = starts;
-                });
-            }
-            14 => self.op_set_real(i),
-            15 => {
-                let vrs: Vec<u32> =
-                    l.md.vars
-                        .iter()
-                        .filter(|v| v.is_real())
-                        .map(|v| v.vr)
-                        .collect();
-                let mut out = vec![0.0; vrs.len()];
-                // All Real variables: the outputs and calculated parameters among them.
-                let uncomputable = self.uncomputable(i).is_some();
-                let s = unsafe { b.fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-                self.post(i, "fmi2GetReal", s, uncomputable, |_| {});
-            }
-            16 => {
-                let s = unsafe { b.fmi2ExitInitializationMode(c) };
-                self.recorder.rec("fmi2ExitInitializationMode", s);
-                let shadow = self.live[i].shadow;
-                let text = self.live[i].inst.take_text();
-                if shadow == Shadow::Init {
-                    self.check_exit(i, s, &text);
-                    return;
-                }
-                if s != ERROR {
-                    self.recorder.violation(format!(
-                        "fmi2ExitInitializationMode in {} returned {}",
-                        shadow.name(),
-                        status_name(s)
-                    ));
-                }
-                if shadow != Shadow::Error && !text.contains("fmi2ExitInitializationMode") {
-                    self.recorder.violation(format!(
-                        "fmi2ExitInitializationMode refused without naming it: {text}"
-                    ));
-                }
-                self.live[i].shadow = Shadow::Error;
-            }
-            17 => self.op_state(i),
-            _ => {
-                let s = unsafe { b.fmi2EnterInitializationMode(c) };
-                self.post(i, "fmi2EnterInitializationMode", s, false, |t| {
-                    t.shadow = Shadow::Init
-                });
-            }
         }
     }
 
@@ -594,10 +355,116 @@ impl Harness {
         self.recorder.rec("fmi2FreeFMUstate", s);
     }
 
+    /// After fmi2Error: setters and mode changes refuse, getters answer.
+    fn check_error_state(&mut self, i: usize) {
+        let l = self.live[i].inst.lib.clone();
+        let c = self.live[i].inst.c;
+        let nx = self.live[i].nx;
+        let mut x = vec![0.0; nx];
+        let s = unsafe { l.b.fmi2GetContinuousStates(c, x.as_mut_ptr(), nx) };
+        self.recorder.rec("check: GetContinuousStates in error", s);
+        if s != OK {
+            self.recorder.violation(format!(
+                "fmi2GetContinuousStates in the error state returned {}",
+                status_name(s)
+            ));
+        }
+        let s = unsafe { l.b.fmi2SetTime(c, 0.5) };
+        self.recorder.rec("check: SetTime in error", s);
+        let s2 = unsafe { l.b.fmi2EnterContinuousTimeMode(c) };
+        self.recorder
+            .rec("check: EnterContinuousTimeMode in error", s2);
+        if s != ERROR || s2 != ERROR {
+            self.recorder.violation(format!(
+                "in the error state fmi2SetTime returned {}, fmi2EnterContinuousTimeMode {}",
+                status_name(s),
+                status_name(s2)
+            ));
+        }
+        self.live[i].inst.take_text();
+    }
+
+    pub fn finish(mut self) -> Report {
+        while !self.saved.is_empty() {
+            self.free_saved(0);
+        }
+        while !self.live.is_empty() {
+            self.free(0);
+        }
+        self.recorder.report
+    }
+}
+
+impl Pool for Harness {
+    fn rng(&mut self) -> &mut StdRng {
+        &mut self.rng
+    }
+    fn recorder(&mut self) -> &mut Recorder {
+        &mut self.recorder
+    }
+    fn live(&self) -> usize {
+        self.live.len()
+    }
+    fn create(&mut self) {
+        if self.live.len() >= MAX_LIVE {
+            return;
+        }
+        let which = if self.rng.gen_bool(0.6) {
+            Which::Etsmc
+        } else {
+            Which::Plant
+        };
+        let name = format!(
+            "me-{}-{}",
+            which.identifier(),
+            self.recorder.report.instances_created
+        );
+        let r = Inst::instantiate_with(
+            which,
+            InstOpts {
+                name: &name,
+                fmu_type: fmi2Type_fmi2ModelExchange,
+                logging_on: self.rng.gen_bool(0.2),
+                keep_messages: true,
+                ..Default::default()
+            },
+        );
+        match r {
+            Ok(inst) => {
+                self.recorder.tally("fmi2Instantiate", "non-NULL");
+                self.recorder.report.instances_created += 1;
+                let (nx, nz) = dimensions(&inst);
+                let params = start_values(which);
+                self.live.push(Tracked {
+                    inst,
+                    shadow: Shadow::Instantiated,
+                    time: 0.0,
+                    next_event: None,
+                    params,
+                    nx,
+                    nz,
+                });
+                self.recorder.report.max_live_instances =
+                    self.recorder.report.max_live_instances.max(self.live.len());
+            }
+            Err(m) => {
+                self.recorder.tally("fmi2Instantiate", "NULL");
+                self.recorder.violation(format!(
+                    "fmi2Instantiate(ModelExchange) returned NULL: {m:?}"
+                ))
+            }
+        }
+    }
+    fn free(&mut self, i: usize) {
+        let t = self.live.swap_remove(i);
+        self.recorder.report.messages_logged +=
+            t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
+        self.recorder.tally("fmi2FreeInstance", "void");
+    }
     /// The next call of a valid protocol (a small explicit-Euler master with event mode at
     /// every time event and every sign change of the indicators), so that sequences reach
     /// deep states; recovery from errors by fmi2Reset or fmi2SetFMUstate.
-    fn guided_call(&mut self, i: usize) {
+    fn guided(&mut self, i: usize) {
         let l = self.live[i].inst.lib.clone();
         let b = &l.b;
         let c = self.live[i].inst.c;
@@ -650,14 +517,7 @@ impl Harness {
                 self.check_exit(i, s, &text);
             }
             Shadow::Event => {
-                let mut info = fmi2EventInfo {
-                    newDiscreteStatesNeeded: 0,
-                    terminateSimulation: 0,
-                    nominalsOfContinuousStatesChanged: 0,
-                    valuesOfContinuousStatesChanged: 0,
-                    nextEventTimeDefined: 0,
-                    nextEventTime: 0.0,
-                };
+                let mut info = harness::event_info();
                 let s = unsafe { b.fmi2NewDiscreteStates(c, &mut info) };
                 self.post(i, "fmi2NewDiscreteStates", s, false, |t| {
                     t.next_event = (info.nextEventTimeDefined != 0).then_some(info.nextEventTime)
@@ -751,75 +611,187 @@ impl Harness {
             }
         }
     }
-
-    /// After fmi2Error: setters and mode changes refuse, getters answer.
-    fn check_error_state(&mut self, i: usize) {
-        let l = self.live[i].inst.lib.clone();
-        let c = self.live[i].inst.c;
-        let nx = self.live[i].nx;
-        let mut x = vec![0.0; nx];
-        let s = unsafe { l.b.fmi2GetContinuousStates(c, x.as_mut_ptr(), nx) };
-        self.recorder.rec("check: GetContinuousStates in error", s);
-        if s != OK {
-            self.recorder.violation(format!(
-                "fmi2GetContinuousStates in the error state returned {}",
-                status_name(s)
-            ));
-        }
-        let s = unsafe { l.b.fmi2SetTime(c, 0.5) };
-        self.recorder.rec("check: SetTime in error", s);
-        let s2 = unsafe { l.b.fmi2EnterContinuousTimeMode(c) };
-        self.recorder
-            .rec("check: EnterContinuousTimeMode in error", s2);
-        if s != ERROR || s2 != ERROR {
-            self.recorder.violation(format!(
-                "in the error state fmi2SetTime returned {}, fmi2EnterContinuousTimeMode {}",
-                status_name(s),
-                status_name(s2)
-            ));
-        }
-        self.live[i].inst.take_text();
-    }
-
-    fn free_instance(&mut self, i: usize) {
-        let t = self.live.swap_remove(i);
-        self.recorder.report.messages_logged +=
-            t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
-        self.recorder.tally("fmi2FreeInstance", "void");
-    }
-
-    pub fn finish(mut self) -> Report {
-        while !self.saved.is_empty() {
-            self.free_saved(0);
-        }
-        while !self.live.is_empty() {
-            self.free_instance(0);
-        }
-        self.recorder.report
-    }
-}
-
-impl Pool for Harness {
-    fn rng(&mut self) -> &mut StdRng {
-        &mut self.rng
-    }
-    fn recorder(&mut self) -> &mut Recorder {
-        &mut self.recorder
-    }
-    fn live(&self) -> usize {
-        self.live.len()
-    }
-    fn create(&mut self) {
-        self.instantiate();
-    }
-    fn free(&mut self, i: usize) {
-        self.free_instance(i);
-    }
-    fn guided(&mut self, i: usize) {
-        self.guided_call(i);
-    }
+    /// One random call (any state, random arguments).
     fn op(&mut self, i: usize) {
-        self.random_call(i);
+        let l = self.live[i].inst.lib.clone();
+        let b = &l.b;
+        let c = self.live[i].inst.c;
+        let (nx, nz) = (self.live[i].nx, self.live[i].nz);
+        match self.rng.gen_range(0..19) {
+            0 => {
+                let s = unsafe { b.fmi2EnterEventMode(c) };
+                self.post(i, "fmi2EnterEventMode", s, false, |t| {
+                    t.shadow = Shadow::Event
+                });
+            }
+            1 => {
+                let null = self.rng.gen_bool(0.1);
+                let mut info = fmi2EventInfo {
+                    newDiscreteStatesNeeded: 9,
+                    terminateSimulation: 9,
+                    nominalsOfContinuousStatesChanged: 9,
+                    valuesOfContinuousStatesChanged: 9,
+                    nextEventTimeDefined: 9,
+                    nextEventTime: f64::NAN,
+                };
+                let s = unsafe {
+                    b.fmi2NewDiscreteStates(c, if null { ptr::null_mut() } else { &mut info })
+                };
+                self.post(i, "fmi2NewDiscreteStates", s, null, |t| {
+                    t.next_event = (info.nextEventTimeDefined != 0).then_some(info.nextEventTime)
+                });
+                if s == OK && !null {
+                    self.check_event_info(&info);
+                }
+            }
+            2 => {
+                let s = unsafe { b.fmi2EnterContinuousTimeMode(c) };
+                self.post(i, "fmi2EnterContinuousTimeMode", s, false, |t| {
+                    t.shadow = Shadow::Continuous
+                });
+            }
+            3 => {
+                let null = self.rng.gen_bool(0.1);
+                let (mut e, mut term) = (9, 9);
+                let s = unsafe {
+                    b.fmi2CompletedIntegratorStep(
+                        c,
+                        1,
+                        if null { ptr::null_mut() } else { &mut e },
+                        &mut term,
+                    )
+                };
+                self.post(i, "fmi2CompletedIntegratorStep", s, null, |_| {});
+                if s == OK && (e != 0 || term != 0) {
+                    self.recorder.violation(format!(
+                        "fmi2CompletedIntegratorStep asked for ({e}, {term})"
+                    ));
+                }
+            }
+            4 => {
+                let t = real_value(&mut self.rng);
+                let s = unsafe { b.fmi2SetTime(c, t) };
+                self.post(i, "fmi2SetTime", s, !t.is_finite(), |tr| tr.time = t);
+            }
+            5 => {
+                let (n, mut bad) = self.count(nx);
+                let vals: Vec<f64> = (0..n).map(|_| real_value(&mut self.rng)).collect();
+                bad |= vals.iter().any(|v| !v.is_finite());
+                let null = n > 0 && self.rng.gen_bool(0.05);
+                let s = unsafe {
+                    b.fmi2SetContinuousStates(c, if null { ptr::null() } else { vals.as_ptr() }, n)
+                };
+                self.post(i, "fmi2SetContinuousStates", s, bad || null, |_| {});
+            }
+            6..=9 => {
+                let (f, right): (&'static str, usize) = match self.rng.gen_range(0..4) {
+                    0 => ("fmi2GetDerivatives", nx),
+                    1 => ("fmi2GetEventIndicators", nz),
+                    2 => ("fmi2GetContinuousStates", nx),
+                    _ => ("fmi2GetNominalsOfContinuousStates", nx),
+                };
+                let (n, bad) = self.count(right);
+                let null = n > 0 && self.rng.gen_bool(0.05);
+                let uncomputable =
+                    f != "fmi2GetNominalsOfContinuousStates" && self.uncomputable(i).is_some();
+                let mut out = vec![0.0; n];
+                let p = if null {
+                    ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                let s = unsafe {
+                    match f {
+                        "fmi2GetDerivatives" => b.fmi2GetDerivatives(c, p, n),
+                        "fmi2GetEventIndicators" => b.fmi2GetEventIndicators(c, p, n),
+                        "fmi2GetContinuousStates" => b.fmi2GetContinuousStates(c, p, n),
+                        _ => b.fmi2GetNominalsOfContinuousStates(c, p, n),
+                    }
+                };
+                self.post(i, f, s, bad || null || uncomputable, |_| {});
+                if f == "fmi2GetNominalsOfContinuousStates"
+                    && s == OK
+                    && !null
+                    && let Some(v) = out.iter().find(|v| !(v.is_finite() && **v > 0.0))
+                {
+                    self.recorder
+                        .violation(format!("nominal {v} is not positive and finite"));
+                }
+            }
+            10 => {
+                let s = unsafe { b.fmi2DoStep(c, self.live[i].time, 1e-3, 0) };
+                self.post(i, "fmi2DoStep", s, false, |_| {});
+            }
+            11 => {
+                let vr = [l
+                    .md
+                    .vars
+                    .iter()
+                    .find(|v| v.causality == "input")
+                    .unwrap()
+                    .vr];
+                let s = unsafe { b.fmi2SetRealInputDerivatives(c, vr.as_ptr(), 1, &1, &0.5) };
+                self.post(i, "fmi2SetRealInputDerivatives", s, false, |_| {});
+                let mut v = 0.0;
+                let s = unsafe { b.fmi2GetRealOutputDerivatives(c, vr.as_ptr(), 1, &1, &mut v) };
+                self.post(i, "fmi2GetRealOutputDerivatives", s, false, |_| {});
+            }
+            12 => {
+                let s = unsafe { b.fmi2Terminate(c) };
+                self.post(i, "fmi2Terminate", s, false, |t| {
+                    t.shadow = Shadow::Terminated
+                });
+            }
+            13 => {
+                let starts = start_values(l.which);
+                let s = unsafe { b.fmi2Reset(c) };
+                self.post(i, "fmi2Reset", s, false, |t| {
+                    t.shadow = Shadow::Instantiated;
+                    t.time = 0.0;
+                    t.next_event = None;
+                    t.params = starts;
+                });
+            }
+            14 => self.op_set_real(i),
+            15 => {
+                let vrs = l.md.real_vrs();
+                let mut out = vec![0.0; vrs.len()];
+                // All Real variables: the outputs and calculated parameters among them.
+                let uncomputable = self.uncomputable(i).is_some();
+                let s = unsafe { b.fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+                self.post(i, "fmi2GetReal", s, uncomputable, |_| {});
+            }
+            16 => {
+                let s = unsafe { b.fmi2ExitInitializationMode(c) };
+                self.recorder.rec("fmi2ExitInitializationMode", s);
+                let shadow = self.live[i].shadow;
+                let text = self.live[i].inst.take_text();
+                if shadow == Shadow::Init {
+                    self.check_exit(i, s, &text);
+                    return;
+                }
+                if s != ERROR {
+                    self.recorder.violation(format!(
+                        "fmi2ExitInitializationMode in {} returned {}",
+                        shadow.name(),
+                        status_name(s)
+                    ));
+                }
+                if shadow != Shadow::Error && !text.contains("fmi2ExitInitializationMode") {
+                    self.recorder.violation(format!(
+                        "fmi2ExitInitializationMode refused without naming it: {text}"
+                    ));
+                }
+                self.live[i].shadow = Shadow::Error;
+            }
+            17 => self.op_state(i),
+            _ => {
+                let s = unsafe { b.fmi2EnterInitializationMode(c) };
+                self.post(i, "fmi2EnterInitializationMode", s, false, |t| {
+                    t.shadow = Shadow::Init
+                });
+            }
+        }
     }
     fn guided_share(&self) -> f64 {
         0.65

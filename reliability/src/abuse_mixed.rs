@@ -45,15 +45,7 @@ fn real_values(inst: &Inst, interface: Interface, shadow: Shadow) -> Option<Vec<
     if shadow == Shadow::Init || rule(interface, "fmi2GetReal", shadow) != Rule::Allowed {
         return None;
     }
-    let vrs: Vec<u32> = inst
-        .lib
-        .md
-        .vars
-        .iter()
-        .filter(|v| v.is_real())
-        .map(|v| v.vr)
-        .collect();
-    let (s, v) = inst.get_real(&vrs);
+    let (s, v) = inst.get_real(&inst.lib.md.real_vrs());
     inst.clear_messages();
     (s == OK).then(|| bits(&v))
 }
@@ -135,15 +127,7 @@ impl Harness {
                     match f {
                         "fmi2EnterEventMode" => b.fmi2EnterEventMode(c),
                         "fmi2NewDiscreteStates" => {
-                            let mut info = fmi2EventInfo {
-                                newDiscreteStatesNeeded: 0,
-                                terminateSimulation: 0,
-                                nominalsOfContinuousStatesChanged: 0,
-                                valuesOfContinuousStatesChanged: 0,
-                                nextEventTimeDefined: 0,
-                                nextEventTime: 0.0,
-                            };
-                            b.fmi2NewDiscreteStates(c, &mut info)
+                            b.fmi2NewDiscreteStates(c, &mut harness::event_info())
                         }
                         "fmi2EnterContinuousTimeMode" => b.fmi2EnterContinuousTimeMode(c),
                         "fmi2CompletedIntegratorStep" => {

@@ -265,6 +265,18 @@ pub fn sequence<P: Pool>(p: &mut P) {
     p.recorder().report.sequences += 1;
 }
 
+/// An event info for fmi2NewDiscreteStates to fill in (all flags false).
+pub fn event_info() -> fmi2EventInfo {
+    fmi2EventInfo {
+        newDiscreteStatesNeeded: 0,
+        terminateSimulation: 0,
+        nominalsOfContinuousStatesChanged: 0,
+        valuesOfContinuousStatesChanged: 0,
+        nextEventTimeDefined: 0,
+        nextEventTime: 0.0,
+    }
+}
+
 /// A Real argument: mostly plain, often NaN, infinite, huge, subnormal or a signed zero.
 pub fn real_value(rng: &mut StdRng) -> f64 {
     match rng.gen_range(0..20) {

@@ -123,6 +123,14 @@ impl ModelInfo {
     pub fn unknown_vr(&self) -> u32 {
         self.vars.iter().map(|v| v.vr).max().map_or(0, |m| m + 1)
     }
+    /// The value references of every Real variable, in declaration order.
+    pub fn real_vrs(&self) -> Vec<u32> {
+        self.vars
+            .iter()
+            .filter(|v| v.is_real())
+            .map(|v| v.vr)
+            .collect()
+    }
     pub fn filter(&self, f: impl Fn(&VarInfo) -> bool) -> Vec<&VarInfo> {
         self.vars.iter().filter(|v| f(v)).collect()
     }

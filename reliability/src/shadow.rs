@@ -98,6 +98,17 @@ pub const CO_SIMULATION_CALLS: [&str; 5] = [
     "fmi2GetRealStatus",
 ];
 
+/// The FMU-state calls, allowed in every state of both interfaces (but a step in progress,
+/// which never happens here).
+const FMU_STATE_CALLS: [&str; 6] = [
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+];
+
 /// May `call` be made in state `s` of an instance of `interface`?
 pub fn rule(interface: Interface, call: &str, s: Shadow) -> Rule {
     if s == Shadow::Unknown {
@@ -140,13 +151,8 @@ fn co_simulation(call: &str, s: Shadow) -> Rule {
         "fmi2Get*Status" | "fmi2GetRealStatus" => {
             yes(matches!(s, StepComplete | StepFailed | Terminated))
         }
-        "fmi2Reset"
-        | "fmi2GetFMUstate"
-        | "fmi2SetFMUstate"
-        | "fmi2FreeFMUstate"
-        | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate"
-        | "fmi2DeSerializeFMUstate" => Rule::Allowed,
+        "fmi2Reset" => Rule::Allowed,
+        c if FMU_STATE_CALLS.contains(&c) => Rule::Allowed,
         "fmi2CancelStep" | "fmi2GetDirectionalDerivative" => Rule::Forbidden,
         c if MODEL_EXCHANGE_CALLS.contains(&c) => Rule::Forbidden,
         _ => Rule::DontCare,
@@ -158,14 +164,8 @@ fn model_exchange(call: &str, s: Shadow) -> Rule {
     use Shadow::*;
     let readable = matches!(s, Init | Event | Continuous | Terminated | Error);
     match call {
-        "fmi2SetDebugLogging"
-        | "fmi2Reset"
-        | "fmi2GetFMUstate"
-        | "fmi2SetFMUstate"
-        | "fmi2FreeFMUstate"
-        | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate"
-        | "fmi2DeSerializeFMUstate" => Rule::Allowed,
+        "fmi2SetDebugLogging" | "fmi2Reset" => Rule::Allowed,
+        c if FMU_STATE_CALLS.contains(&c) => Rule::Allowed,
         "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => yes(s == Instantiated),
         "fmi2ExitInitializationMode" => yes(s == Init),
         // Which variables may be set depends on the state (decided per variable).
