@@ -48,7 +48,7 @@ fn allocations() -> usize {
 fn steps_after_the_first_allocate_nothing() {
     let mut plant = Plant::new(PlantParameters::section_va(4), 0.0).unwrap();
     let before = allocations();
-    plant.step(0.0, 1e-3, 0.1, 0.2, 0.0);
+    plant.step(0.0, 1e-3, 0.1, 0.2, 0.0).unwrap();
     assert!(
         allocations() > before,
         "the first step computes the exponential"
@@ -58,18 +58,18 @@ fn steps_after_the_first_allocate_nothing() {
     let mut out = [0.0; 4];
     for k in 1..5000 {
         let t = k as f64 * 1e-3;
-        plant.step(t, 1e-3, 0.1, 0.2, 0.01);
+        plant.step(t, 1e-3, 0.1, 0.2, 0.01).unwrap();
         plant.x_dot_into(t, 0.1, 0.01, &mut out);
         std::hint::black_box((plant.y(), plant.y_dot(t, 0.1, 0.01), out));
     }
     assert_eq!(allocations(), before, "fixed-step run allocated per step");
 
-    plant.step(5.0, 0.1, 0.0, 0.0, 0.0); // second size: computed once
+    plant.step(5.0, 0.1, 0.0, 0.0, 0.0).unwrap(); // second size: computed once
     let before = allocations();
     let mut t = 5.1;
     for k in 0..1000 {
         let h = if k % 2 == 0 { 1e-3 } else { 0.1 };
-        plant.step(t, h, 0.0, 0.0, 0.0);
+        plant.step(t, h, 0.0, 0.0, 0.0).unwrap();
         t += h;
     }
     assert_eq!(allocations(), before, "alternating cached sizes allocated");

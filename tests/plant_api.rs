@@ -176,7 +176,7 @@ fn step_moves_time_and_state() {
     assert_eq!(plant.time(), 2.0);
     assert_eq!(plant.x(), &[1.0, 0.0]);
     assert_eq!(plant.y(), 0.8);
-    plant.step(2.0, 0.5, 0.0, 0.0, 0.0);
+    plant.step(2.0, 0.5, 0.0, 0.0, 0.0).unwrap();
     assert_eq!(plant.time(), 2.5);
     assert_ne!(plant.x(), &[1.0, 0.0]);
 }
@@ -192,10 +192,10 @@ fn same_as_uncached(params: &PlantParameters, hs: &[f64], steps: usize) {
         let u0 = (0.3 * k as f64).cos();
         let u_dot = 0.1 * (k % 3) as f64;
         let d_in = 0.01 * k as f64;
-        cached.step(t, h, u0, u_dot, d_in);
+        cached.step(t, h, u0, u_dot, d_in).unwrap();
         let mut fresh = Plant::new(params.clone(), t).unwrap();
         fresh.set_state(&fresh_x);
-        fresh.step(t, h, u0, u_dot, d_in);
+        fresh.step(t, h, u0, u_dot, d_in).unwrap();
         fresh_x.copy_from_slice(fresh.x());
         assert_eq!(bits(cached.x()), bits(&fresh_x), "step {k}, h = {h}");
         assert!(cached.cached_step_sizes() <= 4);
@@ -212,7 +212,7 @@ fn cache_does_not_change_results() {
     // Fixed step: one discretization.
     let mut plant = Plant::new(p.clone(), 0.0).unwrap();
     for k in 0..10 {
-        plant.step(k as f64 * 1e-3, 1e-3, 0.0, 0.0, 0.0);
+        plant.step(k as f64 * 1e-3, 1e-3, 0.0, 0.0, 0.0).unwrap();
     }
     assert_eq!(plant.cached_step_sizes(), 1);
 }
@@ -221,10 +221,10 @@ fn cache_does_not_change_results() {
 fn changing_the_frequency_drops_the_cache() {
     let p = PlantParameters::section_va(2);
     let mut plant = Plant::new(p.clone(), 0.0).unwrap();
-    plant.step(0.0, 0.1, 1.0, 0.0, 0.0);
+    plant.step(0.0, 0.1, 1.0, 0.0, 0.0).unwrap();
     let x1 = plant.x().to_vec();
     plant.set_disturbance(0.7, 3.0, 0.2, 0.1).unwrap();
-    plant.step(0.1, 0.1, 1.0, 0.0, 0.0);
+    plant.step(0.1, 0.1, 1.0, 0.0, 0.0).unwrap();
 
     let q = PlantParameters {
         d_amplitude: 0.7,
@@ -235,7 +235,7 @@ fn changing_the_frequency_drops_the_cache() {
     };
     let mut reference = Plant::new(q, 0.1).unwrap();
     reference.set_state(&x1);
-    reference.step(0.1, 0.1, 1.0, 0.0, 0.0);
+    reference.step(0.1, 0.1, 1.0, 0.0, 0.0).unwrap();
     assert_eq!(bits(plant.x()), bits(reference.x()));
 
     let before = plant.x().to_vec();
@@ -250,7 +250,7 @@ fn run(plant: &mut Plant, t0: f64, steps: usize) -> Vec<Vec<u64>> {
     let mut out = Vec::new();
     for k in 0..steps {
         let h = if k % 2 == 0 { 1e-3 } else { 0.02 };
-        plant.step(t, h, (t * 3.0).sin(), 0.5, 0.01);
+        plant.step(t, h, (t * 3.0).sin(), 0.5, 0.01).unwrap();
         t += h;
         out.push(bits(plant.x()));
     }
@@ -332,8 +332,47 @@ fn corrupted_state_is_rejected_and_leaves_the_plant_unchanged() {
     // A state from a plant of another dimension.
     let mut big = Plant::new(PlantParameters::section_va(3), 0.0).unwrap();
     let mut big_blob = Vec::new();
-    big.step(0.0, 0.1, 0.0, 0.0, 0.0);
+    big.step(0.0, 0.1, 0.0, 0.0, 0.0).unwrap();
     big.encode_state(&mut Writer::new(&mut big_blob));
     assert!(target.decode_state(&mut Reader::new(&big_blob)).is_err());
     check_unchanged(&target);
+}
+
+/// A stiff A whose step norm ||A h|| (1e12) made nalgebra's scaling-and-squaring ask for an
+/// unbounded number of squarings: the step never returned. Now the step is computed:
+/// x1 = x1(0) e^(-1e15 h) = 0 and x2 = x2(0) e^(-h), the latter only to 1e-5 (7e-6 here):
+/// the 2^40 scaling that the fast mode needs costs the slow one that many digits in the
+/// squarings, a limit of scaling and squaring on so stiff a plant.
+#[test]
+fn a_very_stiff_plant_steps() {
+    let mut p = PlantParameters::section_va(2);
+    p.a = DMatrix::from_row_slice(2, 2, &[-1e15, 0.0, 0.0, -1.0]);
+    p.b = DVector::from_vec(vec![0.0, 0.0]);
+    p.x0 = DVector::from_vec(vec![1.0, 2.0]);
+    let mut plant = Plant::new(p, 0.0).unwrap();
+    plant.step(0.0, 1e-3, 0.0, 0.0, 0.0).unwrap();
+    assert_eq!(plant.x()[0], 0.0);
+    let want = 2.0 * (-1e-3f64).exp();
+    assert!(
+        (plant.x()[1] - want).abs() <= 1e-5 * want,
+        "{}",
+        plant.x()[1]
+    );
+}
+
+/// Finite parameters whose exponential is not finite (A = [[0, f64::MAX], [1e-300, -0.5]],
+/// found by the abuse harness: the step hung) give an error at once and change nothing.
+#[test]
+fn a_plant_whose_discretization_overflows_refuses_the_step() {
+    let mut p = PlantParameters::section_va(2);
+    p.a = DMatrix::from_row_slice(2, 2, &[0.0, f64::MAX, 1e-300, -0.5]);
+    let mut plant = Plant::new(p, 0.0).unwrap();
+    let before = bits(plant.x());
+    let err = plant.step(0.0, 1e-3, 0.0, 0.0, 0.0).unwrap_err();
+    assert!(
+        err.contains("double precision") && err.contains("h = 0.001"),
+        "{err}"
+    );
+    assert_eq!(bits(plant.x()), before);
+    assert_eq!(plant.time(), 0.0);
 }

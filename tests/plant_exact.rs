@@ -130,7 +130,7 @@ fn run_against_closed_form(
     while clock.t() < t_end - 1e-12 {
         let t = clock.t();
         let h = hs[k % hs.len()].min(t_end - t);
-        plant.step(t, h, f.u0 + f.ud * t, f.ud, d_in);
+        plant.step(t, h, f.u0 + f.ud * t, f.ud, d_in).unwrap();
         clock.add(h);
         let t = clock.t();
         k += 1;
@@ -259,7 +259,7 @@ fn scalar_against_fine_rk4() {
     let h = 0.1;
     for k in 0..20 {
         let t = k as f64 * h;
-        plant.step(t, h, f.u0 + f.ud * t, f.ud, 0.0);
+        plant.step(t, h, f.u0 + f.ud * t, f.ud, 0.0).unwrap();
     }
     let reference = rk4(&p, &f, 2.0, 20_000);
     let e = rel_err(plant.x(), &reference, 1e-3);
@@ -355,7 +355,7 @@ fn second_order_against_fine_rk4() {
     let mut t = 0.0;
     for k in 0..30 {
         let h = hs[k % 3];
-        plant.step(t, h, f.u0 + f.ud * t, f.ud, 0.0);
+        plant.step(t, h, f.u0 + f.ud * t, f.ud, 0.0).unwrap();
         t += h;
     }
     let reference = rk4(&p, &f, t, 40_000);
@@ -376,7 +376,7 @@ fn third_order_default_against_fine_rk4() {
     let h = 0.05;
     for k in 0..40 {
         let t = k as f64 * h;
-        plant.step(t, h, f.u0 + f.ud * t, f.ud, 0.0);
+        plant.step(t, h, f.u0 + f.ud * t, f.ud, 0.0).unwrap();
     }
     let reference = rk4(&p, &f, 2.0, 40_000);
     let e = rel_err(plant.x(), &reference, 1e-3);
@@ -407,7 +407,7 @@ fn piecewise_held_u_step_by_step() {
             ..p.clone()
         };
         let reference = closed_form(&local_p, &local, h);
-        plant.step(t, h, u, 0.0, 0.0);
+        plant.step(t, h, u, 0.0, 0.0).unwrap();
         t += h;
         let e = rel_err(plant.x(), &reference, 1e-3);
         assert!(e < 1e-12, "step {k}: rel err {e:e}");

@@ -52,7 +52,7 @@ fn worst_error(b1: f64, reference: &[[f64; 2]; 5], hs: &[f64]) -> f64 {
     for (&t_check, r) in TIMES.iter().zip(reference) {
         while t < t_check - 1e-12 {
             let h = hs[k % hs.len()].min(t_check - t);
-            plant.step(t, h, 0.3 - 0.2 * t, -0.2, 0.05);
+            plant.step(t, h, 0.3 - 0.2 * t, -0.2, 0.05).unwrap();
             k += 1;
             t = if hs.len() == 1 && h == hs[0] {
                 k as f64 * h

@@ -73,7 +73,7 @@ fn record(n: usize) -> Trajectory {
         odes.push((ode, e0, dt0));
         dt0 = run.next_dt;
         let u1 = ctrl.outputs().u;
-        plant.step(t, H, u0, (u1 - u0) / H, 0.0);
+        plant.step(t, H, u0, (u1 - u0) / H, 0.0).unwrap();
         t += H;
     }
     Trajectory { n, xs, ys, odes }
@@ -185,11 +185,13 @@ fn plant_step(c: &mut Criterion) {
     for n in DIMS {
         let mut plant = Plant::new(PlantParameters::section_va(n), 0.0).unwrap();
         let mut t = 0.0;
-        plant.step(t, H, 0.1, 0.2, 0.0);
+        plant.step(t, H, 0.1, 0.2, 0.0).unwrap();
         t += H;
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
             b.iter(|| {
-                plant.step(t, H, black_box(0.1), black_box(0.2), 0.0);
+                plant
+                    .step(t, H, black_box(0.1), black_box(0.2), 0.0)
+                    .unwrap();
                 black_box(plant.x());
                 t += H;
             })

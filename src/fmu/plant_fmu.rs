@@ -309,7 +309,9 @@ impl Model for PlantFmu {
             .plant
             .as_mut()
             .ok_or_else(|| StepFailure::Error("the plant is not initialized".into()))?;
-        plant.step(t, h, self.u, u_dot + d_in_dot, self.d_in);
+        plant
+            .step(t, h, self.u, u_dot + d_in_dot, self.d_in)
+            .map_err(StepFailure::Error)?;
         self.time = t + h;
         self.u_now = self.u + h * u_dot;
         self.d_in_now = self.d_in + h * d_in_dot;

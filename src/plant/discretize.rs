@@ -26,6 +26,13 @@ pub(crate) const EXO: usize = 5;
 /// How many distinct step sizes are remembered.
 const CAPACITY: usize = 4;
 
+/// The largest 1-norm of `M h` handed to nalgebra's `exp`. Its scaling-and-squaring chooses
+/// the number of squarings from a norm of `|M h|^27`, which overflows for norms above about
+/// 1e11 and then asks for an unbounded number of squarings (a step that never returns). Above
+/// this norm we scale by 2^-s ourselves and square s times: at most about 1100 squarings for
+/// any finite norm.
+const EXP_NORM_LIMIT: f64 = 1e10;
+
 /// The generator `M` of the augmented system (unscaled by h).
 pub(crate) fn augmented_generator(a: &DMatrix<f64>, b: &DVector<f64>, w: f64) -> DMatrix<f64> {
     let n = a.nrows();
@@ -50,21 +57,55 @@ struct Entry {
     g: Vec<f64>,
 }
 
+/// `expm(m)` by scaling and squaring around nalgebra's Pade approximant; `None` when it
+/// cannot be computed in double precision: the result is not finite, or the scaling would
+/// flush a nonzero entry of `m` to zero (or a subnormal), losing it.
+fn bounded_exp(m: DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let norm = m.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
+    if !norm.is_finite() {
+        return None;
+    }
+    let squarings = if norm > EXP_NORM_LIMIT {
+        (norm / EXP_NORM_LIMIT).log2().ceil() as i32
+    } else {
+        0
+    };
+    let scale = 2f64.powi(-squarings);
+    if m.iter()
+        .any(|&v| v != 0.0 && (v * scale).abs() < f64::MIN_POSITIVE)
+    {
+        return None;
+    }
+    let mut e = (m * scale).exp();
+    for _ in 0..squarings {
+        e = &e * &e;
+        if !e.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+    }
+    e.iter().all(|v| v.is_finite()).then_some(e)
+}
+
 impl Entry {
-    fn new(generator: &DMatrix<f64>, h: f64) -> Self {
+    fn new(generator: &DMatrix<f64>, h: f64) -> Result<Self, String> {
         let n = generator.nrows() - EXO;
-        let e = (generator * h).exp();
+        let e = bounded_exp(generator * h).ok_or_else(|| {
+            format!(
+                "the exact discretization over h = {h} cannot be computed in double precision \
+                 (A h is too large or too badly scaled)"
+            )
+        })?;
         let mut phi = Vec::with_capacity(n * n);
         let mut g = Vec::with_capacity(n * EXO);
         for i in 0..n {
             phi.extend((0..n).map(|j| e[(i, j)]));
             g.extend((n..n + EXO).map(|j| e[(i, j)]));
         }
-        Self {
+        Ok(Self {
             h_bits: h.to_bits(),
             phi,
             g,
-        }
+        })
     }
 }
 
@@ -107,13 +148,18 @@ impl DiscretizationCache {
         self.entries.clear();
     }
 
-    /// `(Phi, G)` for step `h`, row-major (n x n and n x 5). A hit allocates nothing.
-    pub(crate) fn get(&mut self, generator: &DMatrix<f64>, h: f64) -> (&[f64], &[f64]) {
+    /// `(Phi, G)` for step `h`, row-major (n x n and n x 5). A hit allocates nothing; an
+    /// error (nothing cached) when the discretization is not finite.
+    pub(crate) fn get(
+        &mut self,
+        generator: &DMatrix<f64>,
+        h: f64,
+    ) -> Result<(&[f64], &[f64]), String> {
         let bits = h.to_bits();
         match self.entries.iter().position(|e| e.h_bits == bits) {
             Some(i) => self.entries[..=i].rotate_right(1),
             None => {
-                let entry = Arc::new(Entry::new(generator, h));
+                let entry = Arc::new(Entry::new(generator, h)?);
                 if self.entries.len() < CAPACITY {
                     self.entries.push(entry);
                 } else {
@@ -125,7 +171,7 @@ impl DiscretizationCache {
             }
         }
         let front = &self.entries[0];
-        (&front.phi, &front.g)
+        Ok((&front.phi, &front.g))
     }
 
     /// Number of cached step sizes (for tests and diagnostics).

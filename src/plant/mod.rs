@@ -113,10 +113,11 @@ impl Plant {
     /// Exact step over `[t, t + h]` for `u(s) = u0 + u_dot (s - t)` and a held `d_in`;
     /// afterwards `x()`, `y()` and `time()` are at `t + h`.
     ///
-    /// The caller (the FMU adapter) checks that the inputs are finite and `h > 0`; this
-    /// function does not fail. The sinusoid is evaluated at `t` and propagated exactly,
+    /// The caller (the FMU adapter) checks that the inputs are finite and `h > 0`. The
+    /// step fails, and changes nothing, only when the exact discretization over `h` is not
+    /// finite (`A h` too large). The sinusoid is evaluated at `t` and propagated exactly,
     /// so results do not drift with t. No heap allocation when `h` is cached.
-    pub fn step(&mut self, t: f64, h: f64, u0: f64, u_dot: f64, d_in: f64) {
+    pub fn step(&mut self, t: f64, h: f64, u0: f64, u_dot: f64, d_in: f64) -> Result<(), String> {
         let p = &self.params;
         let arg = p.d_frequency * t + p.d_phase;
         let v: [f64; EXO] = [
@@ -127,7 +128,7 @@ impl Plant {
             p.d_offset + d_in,
         ];
         let n = self.x.len();
-        let (phi, g) = self.cache.get(&self.generator, h);
+        let (phi, g) = self.cache.get(&self.generator, h)?;
         for (i, out) in self.x_next.iter_mut().enumerate() {
             let phi_row = &phi[i * n..(i + 1) * n];
             let g_row = &g[i * EXO..(i + 1) * EXO];
@@ -142,6 +143,7 @@ impl Plant {
         }
         std::mem::swap(&mut self.x, &mut self.x_next);
         self.t = t + h;
+        Ok(())
     }
 
     /// Current state.
