@@ -58,7 +58,7 @@ struct Entry {
 }
 
 /// `expm(m)` by scaling and squaring around nalgebra's Pade approximant; `None` when it
-/// cannot be computed in double precision: the result is not finite, or the scaling would
+/// cannot be computed in double precision: the result is not finite, or our scaling would
 /// flush a nonzero entry of `m` to zero (or a subnormal), losing it.
 fn bounded_exp(m: DMatrix<f64>) -> Option<DMatrix<f64>> {
     let norm = m.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
