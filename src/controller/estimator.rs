@@ -207,7 +207,8 @@ fn root_of_sum_of_squares(b: f64, c: f64) -> f64 {
     }
 }
 
-/// The larger of two numbers that are not NaN (either of two equal ones).
+/// The larger of two numbers (either of two equal ones), `a` if `b` is NaN: f64::max for an
+/// `a` that is not NaN, without its NaN handling's cost.
 #[inline]
 fn larger(a: f64, b: f64) -> f64 {
     if b > a { b } else { a }
@@ -266,7 +267,8 @@ pub fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) ->
 /// of the jump costs at most about `tol`. Inside the boundary layer (|e| <= epsilon on both
 /// ends) nu is smooth on the scale of the step and nothing is done.
 fn crossing_fraction(ode: &ErrorOde, e: f64, s: &SdirkStep, tol: f64) -> Option<f64> {
-    let leaves_layer = e.abs().max(s.e.abs()) > ode.epsilon;
+    // (`larger` differs from f64::max only for a NaN e, where `e.abs() > tol` fails anyway.)
+    let leaves_layer = larger(e.abs(), s.e.abs()) > ode.epsilon;
     if !(s.crosses_kink && s.e.is_finite() && leaves_layer && e.abs() > tol) {
         return None;
     }
@@ -340,7 +342,12 @@ pub fn integrate(
     dt0: f64,
     max_substeps: u32,
 ) -> Result<Integration, StepError> {
-    let mut dt = if dt0 > 0.0 { dt0.min(h) } else { h };
+    // dt0.min(h), ignoring a NaN h as f64::min does, without the cost of its NaN handling.
+    let mut dt = if dt0 > 0.0 {
+        if h < dt0 { h } else { dt0 }
+    } else {
+        h
+    };
     let dt_min = h * 1e-15;
     let mut tau = 0.0;
     let mut e = e0;
@@ -376,9 +383,16 @@ pub fn integrate(
             other => other,
         };
         match attempt {
-            Some(s) if s.e.is_finite() && s.err.is_finite() && s.err <= tol.max(s.rounding) => {
+            // Comparisons instead of is_finite and max (integer classification, on the path
+            // of every sub-step): err is >= 0 or NaN, rounding is not NaN, and `larger`
+            // ignores a NaN second argument as f64::max does.
+            Some(s)
+                if s.e.abs() < f64::INFINITY
+                    && s.err < f64::INFINITY
+                    && s.err <= larger(s.rounding, tol) =>
+            {
                 accepted += 1;
-                let tol_eff = tol.max(s.rounding);
+                let tol_eff = larger(s.rounding, tol);
                 let cap = if last_rejected { 1.0 } else { FAC_MAX };
                 let fac = step_factor(s.err, tol_eff, s.crosses_kink).clamp(FAC_MIN, cap);
                 let proposal = this_dt * fac;
@@ -387,7 +401,7 @@ pub fn integrate(
                 last_rejected = false;
                 // A clipped final sub-step says nothing against the unclipped proposal.
                 next_dt = if last && fac >= 1.0 {
-                    proposal.max(dt)
+                    larger(proposal, dt)
                 } else {
                     proposal
                 };
