@@ -82,8 +82,10 @@ const VR_NONE: Vec<u32> = Vec::new();
 
 impl Model for PlantFmu {
     type Slot = PlantSlot;
-    /// Nothing to save: a step fails only before it changes anything (no plant yet, or a
-    /// wrong number of input derivatives); the core's exact step cannot fail.
+    /// Nothing to save: a step fails only before it changes anything. It fails with no
+    /// plant yet, with a wrong number of input derivatives, or when the core's exact
+    /// discretization is not finite; the core then changes nothing, and `do_step` below
+    /// changes its own fields only after the core's step.
     type Checkpoint = ();
 
     fn checkpoint(&self) {}
