@@ -266,11 +266,12 @@ impl Controller {
         // Integrate over [t, t+h]: u' = omega / CB (13) exactly, e by the estimator (7).
         let y_dot = inputs.y_dot.unwrap_or(0.0);
         let (ca_xd, sx_xd) = match inputs.x_dot {
-            Some(xd) => (law::dot(&c.ca, xd), law::dot(&c.sx, xd)),
+            Some(xd) => law::dot2(&c.ca, &c.sx, xd),
             None => (0.0, 0.0),
         };
+        let (ca_x, sx_x) = law::dot2(&c.ca, &c.sx, x);
         let ode = ErrorOde {
-            p: y_dot - law::dot(&c.ca, x) - c.cb * s.u,
+            p: y_dot - ca_x - c.cb * s.u,
             q: -ca_xd - s.omega,
             cb_rho: c.cb * p.rho,
             epsilon: p.epsilon,
@@ -287,7 +288,7 @@ impl Controller {
         let e1 = law::output_error(y1, s.yhat);
         let nu1 = law::nu(e1, p.rho, p.epsilon);
         let dhat1 = law::dhat(e1, p.beta, c.cb, nu1);
-        let sx_x1 = law::dot(&c.sx, x) + h * sx_xd;
+        let sx_x1 = sx_x + h * sx_xd;
         self.outputs = Outputs {
             u: s.u,
             omega: s.omega,
@@ -364,8 +365,9 @@ pub(super) fn sample(
     let e = law::output_error(y, s.yhat);
     let nu = law::nu(e, p.rho, p.epsilon);
     let dhat = law::dhat(e, p.beta, c.cb, nu);
-    let shat = law::shat(law::dot(&c.sx, x), c.cb, s.u, dhat);
-    s.omega = law::omega(law::dot(&c.kx, x), c.ku, s.u, p.k, shat);
+    let (sx_x, kx_x) = law::dot2(&c.sx, &c.kx, x);
+    let shat = law::shat(sx_x, c.cb, s.u, dhat);
+    s.omega = law::omega(kx_x, c.ku, s.u, p.k, shat);
     s.shat_k = shat;
     if s.event_count > 0 {
         s.inter_event_time = t - s.t_k;

@@ -22,6 +22,18 @@ pub fn dot(r: &DVector<f64>, x: &[f64]) -> f64 {
     r.as_slice().iter().zip(x).map(|(a, b)| a * b).sum()
 }
 
+/// `(r x, s x)` in one pass over x, each summed exactly as [`dot`] sums it (from -0.0, as
+/// `Sum for f64` starts, in order of the index), so the results are [`dot`]'s to the bit.
+#[inline]
+pub fn dot2(r: &DVector<f64>, s: &DVector<f64>, x: &[f64]) -> (f64, f64) {
+    let (mut rx, mut sx) = (-0.0, -0.0);
+    for ((ri, si), xi) in r.as_slice().iter().zip(s.as_slice()).zip(x) {
+        rx += ri * xi;
+        sx += si * xi;
+    }
+    (rx, sx)
+}
+
 /// Euclidean norm of a state slice.
 #[inline]
 pub fn norm(x: &[f64]) -> f64 {
@@ -78,6 +90,21 @@ mod tests {
         assert_eq!(sgn(2.0), 1.0);
         assert_eq!(sgn(-1e-300), -1.0);
         assert!(sgn(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn dot2_is_two_dots_to_the_bit() {
+        let r = DVector::from_vec(vec![0.1, -3.0, 7.25e-9, -0.0]);
+        let s = DVector::from_vec(vec![-0.0, 1.0 / 3.0, 2.0e300, 5.5]);
+        for x in [
+            [1.0, 2.0, -3.0, 0.5],
+            [-0.0, -0.0, -0.0, -0.0],
+            [1e-300, -7.0, 1e-10, f64::MIN_POSITIVE],
+        ] {
+            let (rx, sx) = dot2(&r, &s, &x);
+            assert_eq!(rx.to_bits(), dot(&r, &x).to_bits());
+            assert_eq!(sx.to_bits(), dot(&s, &x).to_bits());
+        }
     }
 
     #[test]
