@@ -92,10 +92,16 @@ fn target_dir() -> PathBuf {
         .unwrap_or_else(|| workspace_root().join("target"))
 }
 
-fn build_library(package: &str, n: usize) -> Result<(), String> {
+/// Builds the FMUs' shared libraries for dimension `n`, in one cargo call so that cargo
+/// builds them side by side.
+fn build_libraries(packages: &[&str], n: usize) -> Result<(), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let mut args = vec!["build", "--release", "--quiet"];
+    for package in packages {
+        args.extend(["-p", package]);
+    }
     let status = Command::new(cargo)
-        .args(["build", "--release", "--quiet", "-p", package])
+        .args(&args)
         .current_dir(workspace_root())
         .env("FMU_STATE_DIM", n.to_string())
         .status()
@@ -103,20 +109,27 @@ fn build_library(package: &str, n: usize) -> Result<(), String> {
     if status.success() {
         Ok(())
     } else {
-        Err(format!("cargo build of {package} failed ({status})"))
+        Err(format!(
+            "cargo build of {} failed ({status})",
+            packages.join(", ")
+        ))
     }
 }
 
 fn run(options: &Options) -> Result<(), String> {
     std::fs::create_dir_all(&options.out).map_err(|e| format!("{}: {e}", options.out.display()))?;
-    for fmu in fmus(options.n) {
+    let fmus = fmus(options.n);
+    if !options.model_descriptions_only {
+        let packages: Vec<&str> = fmus.iter().map(|fmu| fmu.package).collect();
+        build_libraries(&packages, options.n)?;
+    }
+    for fmu in fmus {
         if options.model_descriptions_only {
             let path = options.out.join(format!("{}.xml", fmu.identifier));
             std::fs::write(&path, &fmu.xml).map_err(|e| format!("{}: {e}", path.display()))?;
             println!("wrote {}", path.display());
             continue;
         }
-        build_library(fmu.package, options.n)?;
         let library = target_dir().join("release").join(fmu.library);
         let path = options.out.join(format!("{}.fmu", fmu.identifier));
         archive::write_fmu(&path, fmu.identifier, &fmu.xml, &fmu.html, &library)?;
