@@ -73,6 +73,8 @@ pub struct Instance<M: Model> {
     input_derivatives: Vec<f64>,
     /// Something was set since the model last calculated its initial values.
     pub(crate) initial_values_stale: bool,
+    /// The number of continuous states (Model Exchange), counted once from the table.
+    pub(crate) state_count: usize,
 }
 
 impl<M: Model> Instance<M> {
@@ -125,6 +127,7 @@ impl<M: Model> Instance<M> {
             input_position,
             input_derivatives: vec![0.0; inputs as usize],
             initial_values_stale: true,
+            state_count: description.state_count(),
         }
     }
 

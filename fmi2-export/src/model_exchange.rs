@@ -138,15 +138,22 @@ impl<M: ModelExchange> Instance<M> {
             return s;
         }
         if !time.is_finite() {
-            return self.fail(&format!("{F}: time = {time} is not finite"));
+            return self.time_not_finite(time);
         }
         self.time = time;
         self.model.set_time(time);
         Status::Ok
     }
 
+    #[cold]
+    #[inline(never)]
+    fn time_not_finite(&mut self, time: f64) -> Status {
+        self.fail(&format!("fmi2SetTime: time = {time} is not finite"))
+    }
+
     /// Checks that the importer's array has one entry per continuous state (or event
     /// indicator, as `what` says).
+    #[inline]
     fn check_count(
         &mut self,
         function: &str,
@@ -157,10 +164,17 @@ impl<M: ModelExchange> Instance<M> {
         if given == expected {
             Ok(())
         } else {
-            Err(self.fail(&format!(
-                "{function}: {given} {what} passed, this FMU has {expected}"
-            )))
+            Err(self.wrong_count(function, what, given, expected))
         }
+    }
+
+    /// The error of [`Instance::check_count`], kept out of the hot path.
+    #[cold]
+    #[inline(never)]
+    fn wrong_count(&mut self, function: &str, what: &str, given: usize, expected: usize) -> Status {
+        self.fail(&format!(
+            "{function}: {given} {what} passed, this FMU has {expected}"
+        ))
     }
 
     pub fn set_continuous_states(&mut self, states: &[f64]) -> Status {
@@ -168,20 +182,25 @@ impl<M: ModelExchange> Instance<M> {
         if let Err(s) = self.enter(Call::SetContinuousStates, F) {
             return s;
         }
-        let expected = self.description.state_count();
+        let expected = self.state_count;
         if let Err(s) = self.check_count(F, "states", states.len(), expected) {
             return s;
         }
         if let Some(i) = states.iter().position(|x| !x.is_finite()) {
-            let name = self.state_name(i);
-            return self.fail(&format!(
-                "{F}: state {} (\"{name}\") = {} is not finite",
-                i + 1,
-                states[i]
-            ));
+            return self.state_not_finite(F, i, states[i]);
         }
         self.model.set_continuous_states(states);
         Status::Ok
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn state_not_finite(&mut self, function: &str, i: usize, value: f64) -> Status {
+        let name = self.state_name(i);
+        self.fail(&format!(
+            "{function}: state {} (\"{name}\") = {value} is not finite",
+            i + 1
+        ))
     }
 
     /// The name of continuous state `i` (0-based), for messages.
@@ -227,7 +246,7 @@ impl<M: ModelExchange> Instance<M> {
     }
 
     pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Status {
-        let n = self.description.state_count();
+        let n = self.state_count;
         self.get_array(
             "fmi2GetContinuousStates",
             Call::GetContinuousStates,
@@ -239,7 +258,7 @@ impl<M: ModelExchange> Instance<M> {
     }
 
     pub fn get_derivatives(&mut self, out: &mut [f64]) -> Status {
-        let n = self.description.state_count();
+        let n = self.state_count;
         self.get_array(
             "fmi2GetDerivatives",
             Call::GetContinuousStates,
@@ -263,7 +282,7 @@ impl<M: ModelExchange> Instance<M> {
     }
 
     pub fn get_nominals_of_continuous_states(&mut self, out: &mut [f64]) -> Status {
-        let n = self.description.state_count();
+        let n = self.state_count;
         self.get_array(
             "fmi2GetNominalsOfContinuousStates",
             Call::GetNominalsOfContinuousStates,

@@ -172,20 +172,25 @@ impl Plant {
             self.x.len(),
             "x_dot_into: output length must be n"
         );
+        let f = u + self.disturbance(t, d_in);
         for (i, o) in out.iter_mut().enumerate() {
-            *o = self.x_dot_component(t, u, d_in, i);
+            *o = self.x_dot_row(i, f);
         }
     }
 
-    /// Component `i` of `x' = A x + B (u + d(t))` (O(n), no allocation).
-    pub fn x_dot_component(&self, t: f64, u: f64, d_in: f64, i: usize) -> f64 {
-        let f = u + self.disturbance(t, d_in);
+    /// Row `i` of `A x + B f`, summed as [`Plant::x_dot_component`] sums it.
+    fn x_dot_row(&self, i: usize, f: f64) -> f64 {
         let a = &self.params.a;
         let mut acc = self.params.b[i] * f;
         for (j, xj) in self.x.iter().enumerate() {
             acc += a[(i, j)] * xj;
         }
         acc
+    }
+
+    /// Component `i` of `x' = A x + B (u + d(t))` (O(n), no allocation).
+    pub fn x_dot_component(&self, t: f64, u: f64, d_in: f64, i: usize) -> f64 {
+        self.x_dot_row(i, u + self.disturbance(t, d_in))
     }
 
     /// `y' = C A x + C B (u + d(t))` at the current state.
