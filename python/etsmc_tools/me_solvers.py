@@ -177,7 +177,8 @@ class RadauStepper:
     After every step the event indicators are evaluated at the step's end; where one has
     changed sign, the crossing is located on the step's dense output by bisection to a time
     tolerance of a few ulps of t, and the step is cut there (the returned instant is the first
-    at which the sign has changed, as CVODE returns it)."""
+    at which the sign has changed, as CVODE returns it). rtol below 1e-13 is taken as 1e-13
+    (scipy's floor is 100 machine epsilons, about 2.2e-14)."""
 
     def __init__(self, rhs, roots, t0: float, z0: np.ndarray, nz: int, rtol: float,
                  atol: np.ndarray, max_step: float):
