@@ -16,12 +16,11 @@
 #![allow(clippy::missing_safety_doc)]
 
 use std::any::TypeId;
-use std::cell::Cell;
 use std::collections::BTreeMap;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use fmi_sys::fmi2::*;
 
@@ -37,7 +36,7 @@ use crate::variables::ModelDescription;
 /// state passed as a component, or the other way round, is refused).
 type Registry = Mutex<BTreeMap<usize, TypeId>>;
 
-/// The live components (`Box<Instance<M>>`).
+/// The live components (`Box<Component<M>>`).
 static LIVE_INSTANCES: Registry = Mutex::new(BTreeMap::new());
 /// The live in-memory FMU states (`Box<Snapshot<M>>`).
 static LIVE_STATES: Registry = Mutex::new(BTreeMap::new());
@@ -53,45 +52,52 @@ fn is_live<T: 'static>(registry: &'static Registry, ptr: *const std::ffi::c_void
     !ptr.is_null() && lock(registry).get(&(ptr as usize)) == Some(&TypeId::of::<T>())
 }
 
-/// How many components have been freed: a component found live stays live until then.
-static FREED_INSTANCES: AtomicU64 = AtomicU64::new(0);
+/// Slots of the lock-free cache of live components.
+const LIVE_SLOTS: usize = 64;
 
-/// Slots of the per-thread cache of components found live.
-const LIVE_CACHE_SLOTS: usize = 4;
+/// A cache of [`LIVE_INSTANCES`] on the path of every call: each slot holds 0 or the address
+/// of a live component of this library, by address bits. Slots are only filled and cleared
+/// under the registry's lock, by the lookup that found the address live and by
+/// `free_instance`, so a slot never holds a freed address. (A process-wide array of atomics,
+/// not a thread-local: in a shared library, a thread-local costs a `__tls_get_addr` call.)
+static LIVE_SLOT: [AtomicUsize; LIVE_SLOTS] = [const { AtomicUsize::new(0) }; LIVE_SLOTS];
 
-thread_local! {
-    /// (address, model type, [`FREED_INSTANCES`] when found live), by address bits. One
-    /// `Cell` per slot: a lookup copies one entry, not the whole cache.
-    static LIVE_CACHE: [Cell<(usize, Option<TypeId>, u64)>; LIVE_CACHE_SLOTS] =
-        const { [const { Cell::new((0, None, 0)) }; LIVE_CACHE_SLOTS] };
+fn live_slot(address: usize) -> &'static AtomicUsize {
+    &LIVE_SLOT[(address >> 4 ^ address >> 10) % LIVE_SLOTS]
 }
 
-/// [`is_live`] for components, on the path of every call: a hit in this thread's cache is
-/// valid while no component was freed since (one atomic load, no lock).
+/// What a component points to: the instance behind a header that names its model type, at
+/// the same offset for every model (`repr(C)`), so that a cached address can be checked for
+/// the model type without knowing it.
+#[repr(C)]
+struct Component<M: Model> {
+    model_type: TypeId,
+    instance: Instance<M>,
+}
+
+/// Whether `ptr` is a live component of this library holding an `Instance<M>`: one atomic
+/// load and a type compare when cached, else the registry (which then caches it).
 #[inline]
-fn is_live_instance<T: 'static>(ptr: *const std::ffi::c_void) -> bool {
-    let freed = FREED_INSTANCES.load(Ordering::Acquire);
-    let key = (ptr as usize, Some(TypeId::of::<T>()), freed);
-    let slot = (ptr as usize >> 4) % LIVE_CACHE_SLOTS;
-    if !ptr.is_null() && LIVE_CACHE.with(|c| c[slot].get() == key) {
-        return true;
+fn is_live_instance<M: Model>(ptr: *const std::ffi::c_void) -> bool {
+    let address = ptr as usize;
+    if address != 0 && live_slot(address).load(Ordering::Acquire) == address {
+        // SAFETY: the slot holds only live components of this library (see `LIVE_SLOT`),
+        // each a `Box<Component<_>>` whose first field is its model type.
+        return unsafe { *(ptr as *const TypeId) } == TypeId::of::<Component<M>>();
     }
-    is_live_instance_uncached::<T>(ptr, slot, key)
+    is_live_instance_uncached::<M>(ptr)
 }
 
 /// The registry lookup of [`is_live_instance`] on a cache miss; caches a live answer.
 #[cold]
 #[inline(never)]
-fn is_live_instance_uncached<T: 'static>(
-    ptr: *const std::ffi::c_void,
-    slot: usize,
-    key: (usize, Option<TypeId>, u64),
-) -> bool {
-    let live = is_live::<T>(&LIVE_INSTANCES, ptr);
-    if live {
-        LIVE_CACHE.with(|c| c[slot].set(key));
+fn is_live_instance_uncached<M: Model>(ptr: *const std::ffi::c_void) -> bool {
+    let live = lock(&LIVE_INSTANCES);
+    let found = !ptr.is_null() && live.get(&(ptr as usize)) == Some(&TypeId::of::<Component<M>>());
+    if found {
+        live_slot(ptr as usize).store(ptr as usize, Ordering::Release);
     }
-    live
+    found
 }
 
 /// Boxes `value` and registers its address as live.
@@ -111,6 +117,13 @@ fn unregister<T: 'static>(
         return None;
     }
     live.remove(&(ptr as usize));
+    // Under the lock, as every fill: from here on no slot holds the freed address.
+    let _ = live_slot(ptr as usize).compare_exchange(
+        ptr as usize,
+        0,
+        Ordering::AcqRel,
+        Ordering::Relaxed,
+    );
     // SAFETY: the registry held this address for a `Box<T>` made by `register`, and
     // removing it under the lock makes this the only owner.
     Some(unsafe { Box::from_raw(ptr as *mut T) })
@@ -177,12 +190,12 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// Resolves a component to its instance, or None unless it is live (nothing is read from
 /// a pointer that is not).
 unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
-    if !is_live_instance::<Instance<M>>(c) {
+    if !is_live_instance::<M>(c) {
         return None;
     }
     // SAFETY: a live box made by `instantiate`; FMI 2.0 lets one thread at a time use an
     // instance, so this is the only reference while the call runs.
-    Some(unsafe { &mut *(c as *mut Instance<M>) })
+    Some(unsafe { &mut (*(c as *mut Component<M>)).instance })
 }
 
 /// Runs `f` on the instance behind `c`, catching panics. A fatal instance refuses all.
@@ -307,7 +320,11 @@ pub unsafe fn instantiate<M: Model>(
         }
         let instance =
             Instance::<M>::with_interface(description, interface, Box::new(sink), logging_on != 0);
-        register(&LIVE_INSTANCES, instance) as fmi2Component
+        let component = Component {
+            model_type: TypeId::of::<Component<M>>(),
+            instance,
+        };
+        register(&LIVE_INSTANCES, component) as fmi2Component
     }));
     result.unwrap_or(std::ptr::null_mut())
 }
@@ -315,9 +332,7 @@ pub unsafe fn instantiate<M: Model>(
 /// Frees a live instance; a null, foreign, freed or double-freed pointer is ignored
 /// (fmi2FreeInstance returns nothing) without being read.
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
-    if let Some(boxed) = unregister::<Instance<M>>(&LIVE_INSTANCES, c) {
-        // Every thread's cache of live components is stale from here on.
-        FREED_INSTANCES.fetch_add(1, Ordering::Release);
+    if let Some(boxed) = unregister::<Component<M>>(&LIVE_INSTANCES, c) {
         let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
     }
 }

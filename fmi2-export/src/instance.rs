@@ -2,11 +2,12 @@
 //! The C entry points in `ffi` only convert pointers and call these.
 
 use crate::codec::{Reader, Writer};
+use crate::dispatch::{self, Entry, Phase};
 use crate::logger::{Categories, Log, Severity, Sink};
 use crate::model::{Model, StepFailure};
 use crate::state_machine::{Call, FmiState};
 use crate::state_machine_me::Interface;
-use crate::variables::{Access, Causality, ModelDescription, Variability, Variable};
+use crate::variables::{Access, Causality, ModelDescription, Variable};
 
 /// The outcome of a call, mapped to fmi2Status by the C layer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -50,9 +51,6 @@ const STATE_MAGIC: &[u8; 8] = b"FMI2STAT";
 /// Exchange or Co-Simulation).
 const STATE_FORMAT_VERSION: u32 = 3;
 
-/// Marks a value reference that is not a Real input in [`Instance::input_position`].
-const NOT_AN_INPUT: u32 = u32::MAX;
-
 pub struct Instance<M: Model> {
     pub(crate) description: &'static ModelDescription<M::Slot>,
     /// Chosen by fmi2Instantiate's fmuType; decides which state machine table applies.
@@ -66,8 +64,8 @@ pub struct Instance<M: Model> {
     pub(crate) model: M,
     /// The copy a change of tunables works on; committed by a swap on success.
     scratch: M,
-    /// Per value reference: the position among the Real inputs, or [`NOT_AN_INPUT`].
-    input_position: Vec<u32>,
+    /// Per value reference: what the get and set paths need of the variable.
+    entries: Vec<Entry<M::Slot>>,
     /// First derivative of each Real input (`fmi2SetRealInputDerivatives`); setting the
     /// input clears its own derivative and no other.
     input_derivatives: Vec<f64>,
@@ -99,19 +97,7 @@ impl<M: Model> Instance<M> {
             warnings: true,
             errors: true,
         };
-        let mut inputs = 0;
-        let input_position = description
-            .variables
-            .iter()
-            .map(|v| {
-                if v.causality == Causality::Input && v.ty.access() == Access::Real {
-                    inputs += 1;
-                    inputs - 1
-                } else {
-                    NOT_AN_INPUT
-                }
-            })
-            .collect();
+        let (entries, inputs) = dispatch::entries(description);
         let model = M::new(description.dimension);
         Self {
             description,
@@ -124,8 +110,8 @@ impl<M: Model> Instance<M> {
             stop_time: None,
             scratch: model.clone(),
             model,
-            input_position,
-            input_derivatives: vec![0.0; inputs as usize],
+            entries,
+            input_derivatives: vec![0.0; inputs],
             initial_values_stale: true,
             state_count: description.state_count(),
         }
@@ -280,19 +266,26 @@ impl<M: Model> Instance<M> {
 
     /// Looks a value reference up and checks its type.
     #[inline]
+    fn entry(&mut self, function: &str, vr: u32, access: Access) -> Result<Entry<M::Slot>, Status> {
+        match self.entries.get(vr as usize) {
+            Some(e) if e.access == access => Ok(*e),
+            _ => Err(self.unknown_variable(function, vr, access)),
+        }
+    }
+
+    /// Looks a value reference up, checks its type and returns its table row (for the paths
+    /// that use the variable's name or causality).
     fn variable(
         &mut self,
         function: &str,
         vr: u32,
         access: Access,
     ) -> Result<&'static Variable<M::Slot>, Status> {
-        match self.description.variables.get(vr as usize) {
-            Some(v) if v.ty.access() == access => Ok(v),
-            _ => Err(self.unknown_variable(function, vr, access)),
-        }
+        self.entry(function, vr, access)?;
+        Ok(&self.description.variables[vr as usize])
     }
 
-    /// The error of [`Instance::variable`], kept out of the hot path.
+    /// The error of [`Instance::entry`], kept out of the hot path.
     #[cold]
     #[inline(never)]
     fn unknown_variable(&mut self, function: &str, vr: u32, access: Access) -> Status {
@@ -311,30 +304,11 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Checks that a variable may be written in the current state.
-    #[inline]
-    fn settable(&mut self, function: &str, v: &Variable<M::Slot>) -> Result<(), Status> {
-        let allowed = match self.state {
-            FmiState::Instantiated | FmiState::InitializationMode => {
-                v.settable_before_initialization()
-            }
-            // Model Exchange: only continuous inputs change between events.
-            FmiState::ContinuousTimeMode => {
-                v.causality == Causality::Input && v.variability == Variability::Continuous
-            }
-            _ => v.settable_while_stepping(),
-        };
-        if allowed {
-            Ok(())
-        } else {
-            Err(self.not_settable(function, v))
-        }
-    }
-
-    /// The error of [`Instance::settable`], kept out of the hot path.
+    /// The variable `vr`, found by [`Instance::entry`], may not be written now.
     #[cold]
     #[inline(never)]
-    fn not_settable(&mut self, function: &str, v: &Variable<M::Slot>) -> Status {
+    fn not_settable(&mut self, function: &str, vr: u32) -> Status {
+        let v = &self.description.variables[vr as usize];
         let kind = match v.causality {
             Causality::Parameter => "fixed parameter",
             Causality::CalculatedParameter => "calculated parameter",
@@ -353,6 +327,14 @@ impl<M: Model> Instance<M> {
         ))
     }
 
+    /// The error of a model's refusal of a value.
+    #[cold]
+    #[inline(never)]
+    fn refused(&mut self, function: &str, vr: u32, message: &str) -> Status {
+        let name = &self.description.variables[vr as usize].name;
+        self.fail(&format!("{function}: \"{name}\": {message}"))
+    }
+
     fn get_values<T, O: From<T>>(
         &mut self,
         function: &str,
@@ -365,32 +347,43 @@ impl<M: Model> Instance<M> {
             return s;
         }
         // Values can only be stale in initialization mode: elsewhere the loop reads straight.
-        let may_be_stale = self.initial_values_stale && self.state == FmiState::InitializationMode;
+        if self.initial_values_stale
+            && self.state == FmiState::InitializationMode
+            && let Err(s) = self.refresh_initial_values(function, access, vrs)
+        {
+            return s;
+        }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let v = match self.variable(function, *vr, access) {
-                Ok(v) => v,
-                Err(s) => return s,
-            };
-            if may_be_stale
-                && self.initial_values_stale
-                && v.is_calculated()
-                && let Err(s) = self.calculate_initial_values(function, v)
-            {
-                return s;
+            match self.entries.get(*vr as usize) {
+                Some(e) if e.access == access => *value = O::from(read(&self.model, e.slot)),
+                _ => return self.unknown_variable(function, *vr, access),
             }
-            *value = O::from(read(&self.model, v.slot));
         }
         Status::Ok
+    }
+
+    /// Before a get in initialization mode while the values are stale: calculates them if
+    /// the call reads a calculated variable, reporting the first error in the order the
+    /// read would meet it.
+    #[cold]
+    fn refresh_initial_values(
+        &mut self,
+        function: &str,
+        access: Access,
+        vrs: &[u32],
+    ) -> Result<(), Status> {
+        for vr in vrs {
+            if self.entry(function, *vr, access)?.calculated {
+                return self.calculate_initial_values(function, *vr);
+            }
+        }
+        Ok(())
     }
 
     /// Brings the outputs and calculated parameters up to date in initialization mode
     /// (the values are stale after every set there), as the model would at exit.
     #[cold]
-    fn calculate_initial_values(
-        &mut self,
-        function: &str,
-        v: &Variable<M::Slot>,
-    ) -> Result<(), Status> {
+    fn calculate_initial_values(&mut self, function: &str, vr: u32) -> Result<(), Status> {
         match self.model.calculate_initial_values(self.start_time) {
             Ok(()) => {
                 self.initial_values_stale = false;
@@ -398,7 +391,7 @@ impl<M: Model> Instance<M> {
             }
             Err(message) => Err(self.fail(&format!(
                 "{function}: \"{}\" cannot be calculated from the parameters and inputs set so far: {message}",
-                v.name
+                self.description.variables[vr as usize].name
             ))),
         }
     }
@@ -414,39 +407,36 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(Call::SetVariable, function) {
             return s;
         }
-        let initializing = matches!(
-            self.state,
-            FmiState::Instantiated | FmiState::InitializationMode
-        );
-        if initializing {
+        let phase = Phase::of(self.state);
+        if phase == Phase::BEFORE_INITIALIZATION {
             self.initial_values_stale = true;
         } else if self.sets_parameter(vrs) {
             return self.set_tunables(function, access, vrs, values, write);
         }
         for (vr, value) in vrs.iter().zip(values.iter()) {
-            let v = match self.variable(function, *vr, access) {
-                Ok(v) => v,
+            let e = match self.entry(function, *vr, access) {
+                Ok(e) => e,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable(function, v) {
-                return s;
+            if !e.settable_in(phase) {
+                return self.not_settable(function, *vr);
             }
-            if let Err(message) = write(&mut self.model, v.slot, *value) {
-                return self.fail(&format!("{function}: \"{}\": {message}", v.name));
+            if let Err(message) = write(&mut self.model, e.slot, *value) {
+                return self.refused(function, *vr, &message);
             }
-            self.clear_input_derivative(*vr);
+            // A new value of an input: its own derivative no longer applies.
+            if let Some(k) = e.input_position() {
+                self.input_derivatives[k] = 0.0;
+            }
         }
         Status::Ok
     }
 
     /// Whether a set call names any parameter (after initialization: a tunable change).
+    #[inline]
     fn sets_parameter(&self, vrs: &[u32]) -> bool {
-        vrs.iter().any(|&vr| {
-            self.description
-                .variables
-                .get(vr as usize)
-                .is_some_and(|v| v.causality == Causality::Parameter)
-        })
+        vrs.iter()
+            .any(|&vr| self.entries.get(vr as usize).is_some_and(|e| e.parameter))
     }
 
     /// A set call with tunable parameters after initialization: all of its values are
@@ -462,17 +452,18 @@ impl<M: Model> Instance<M> {
         values: &[T],
         write: impl Fn(&mut M, M::Slot, T) -> Result<(), String>,
     ) -> Status {
+        let phase = Phase::of(self.state);
         self.scratch.clone_from(&self.model);
         for (vr, value) in vrs.iter().zip(values.iter()) {
-            let v = match self.variable(function, *vr, access) {
-                Ok(v) => v,
+            let e = match self.entry(function, *vr, access) {
+                Ok(e) => e,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable(function, v) {
-                return s;
+            if !e.settable_in(phase) {
+                return self.not_settable(function, *vr);
             }
-            if let Err(message) = write(&mut self.scratch, v.slot, *value) {
-                return self.fail(&format!("{function}: \"{}\": {message}", v.name));
+            if let Err(message) = write(&mut self.scratch, e.slot, *value) {
+                return self.refused(function, *vr, &message);
             }
         }
         if let Err(message) = self.scratch.update_tunables() {
@@ -480,18 +471,11 @@ impl<M: Model> Instance<M> {
         }
         std::mem::swap(&mut self.model, &mut self.scratch);
         for vr in vrs {
-            self.clear_input_derivative(*vr);
+            if let Some(k) = self.entries[*vr as usize].input_position() {
+                self.input_derivatives[k] = 0.0;
+            }
         }
         Status::Ok
-    }
-
-    /// A new value of an input: its own derivative no longer applies.
-    #[inline]
-    fn clear_input_derivative(&mut self, vr: u32) {
-        let k = self.input_position[vr as usize];
-        if k != NOT_AN_INPUT {
-            self.input_derivatives[k as usize] = 0.0;
-        }
     }
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
@@ -578,7 +562,8 @@ impl<M: Model> Instance<M> {
                     v.name
                 ));
             }
-            self.input_derivatives[self.input_position[*vr as usize] as usize] = *value;
+            let k = self.entries[*vr as usize].input_position();
+            self.input_derivatives[k.expect("an input has a position")] = *value;
         }
         Status::Ok
     }

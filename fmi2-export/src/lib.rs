@@ -9,6 +9,7 @@
 //! ([`model_description`]) and the C ABI ([`ffi`], the only `unsafe` code).
 //! [`export_fmu!`] emits the `fmi2*` symbols for one model, once per shared library.
 
+mod dispatch;
 pub mod ffi;
 pub mod guid;
 pub mod instance;
