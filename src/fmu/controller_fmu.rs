@@ -10,8 +10,8 @@ use fmi2_export::{
 };
 
 use super::matrix_variables::{
-    MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model, finite_input,
-    get_element, set_element,
+    Index, MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model,
+    finite_input, get_element, set_element,
 };
 use crate::controller::{Constants, Controller, Inputs, Parameters, StepError, TriggerMode};
 
@@ -32,7 +32,7 @@ pub enum ControllerSlot {
     UStart,
     StartOnSurface,
     EstimatorTolerance,
-    X(usize),
+    X(Index),
     Y,
     U,
     Omega,
@@ -224,7 +224,7 @@ impl Model for ControllerFmu {
         for i in 0..n {
             x_and_y.push(t.add(Variable::input(
                 format!("x[{}]", i + 1),
-                S::X(i),
+                S::X(Index::new(i)),
                 Start::Real(0.0),
                 "measured plant state",
             )));
@@ -377,7 +377,7 @@ impl Model for ControllerFmu {
             S::TauMin => p.tau_min,
             S::UStart => p.u_start,
             S::EstimatorTolerance => p.estimator_tolerance,
-            S::X(i) => self.x[i],
+            S::X(i) => self.x[i.get()],
             S::Y => self.y,
             S::U => self.states().map_or(p.u_start, |s| s[1]),
             S::Omega => out.map_or(0.0, |o| o.omega),
@@ -402,7 +402,7 @@ impl Model for ControllerFmu {
         if let S::X(_) | S::Y = slot {
             let value = finite_input(value)?;
             match slot {
-                S::X(i) => self.x[i] = value,
+                S::X(i) => self.x[i.get()] = value,
                 _ => self.y = value,
             }
             self.inputs_fresh = true;

@@ -5,12 +5,29 @@ use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{Start, Variable, VariableTable};
 use nalgebra::{DMatrix, DVector};
 
+/// A 0-based vector index held in a slot: 32 bits, so that a slot (and the layer's
+/// dispatch entry around it) stays small enough to be passed in registers on the path of
+/// every get and set. (n is far below 2^32: the table has n^2 + ... variables.)
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Index(u32);
+
+impl Index {
+    pub fn new(i: usize) -> Self {
+        Self(u32::try_from(i).expect("a vector index below 2^32"))
+    }
+
+    #[inline]
+    pub fn get(self) -> usize {
+        self.0 as usize
+    }
+}
+
 /// Which element of the plant model a slot refers to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MatrixElement {
-    A(usize, usize),
-    B(usize),
-    C(usize),
+    A(Index, Index),
+    B(Index),
+    C(Index),
 }
 
 /// Declares `A[i,j]` (row-major), `B[i]` and `C[j]` as fixed parameters with the given
@@ -27,7 +44,7 @@ pub fn declare_plant_model<S>(
         for j in 0..n {
             table.add(Variable::parameter(
                 format!("A[{},{}]", i + 1, j + 1),
-                slot(MatrixElement::A(i, j)),
+                slot(MatrixElement::A(Index::new(i), Index::new(j))),
                 Start::Real(a[(i, j)]),
                 "system matrix of x' = A x + B (u + d)",
             ));
@@ -36,7 +53,7 @@ pub fn declare_plant_model<S>(
     for i in 0..n {
         table.add(Variable::parameter(
             format!("B[{}]", i + 1),
-            slot(MatrixElement::B(i)),
+            slot(MatrixElement::B(Index::new(i))),
             Start::Real(b[i]),
             "input vector of x' = A x + B (u + d)",
         ));
@@ -44,7 +61,7 @@ pub fn declare_plant_model<S>(
     for j in 0..n {
         table.add(Variable::parameter(
             format!("C[{}]", j + 1),
-            slot(MatrixElement::C(j)),
+            slot(MatrixElement::C(Index::new(j))),
             Start::Real(c[j]),
             "output row of y = C x",
         ));
@@ -54,9 +71,9 @@ pub fn declare_plant_model<S>(
 /// Reads one element.
 pub fn get_element(a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, e: MatrixElement) -> f64 {
     match e {
-        MatrixElement::A(i, j) => a[(i, j)],
-        MatrixElement::B(i) => b[i],
-        MatrixElement::C(j) => c[j],
+        MatrixElement::A(i, j) => a[(i.get(), j.get())],
+        MatrixElement::B(i) => b[i.get()],
+        MatrixElement::C(j) => c[j.get()],
     }
 }
 
@@ -69,9 +86,9 @@ pub fn set_element(
     v: f64,
 ) {
     match e {
-        MatrixElement::A(i, j) => a[(i, j)] = v,
-        MatrixElement::B(i) => b[i] = v,
-        MatrixElement::C(j) => c[j] = v,
+        MatrixElement::A(i, j) => a[(i.get(), j.get())] = v,
+        MatrixElement::B(i) => b[i.get()] = v,
+        MatrixElement::C(j) => c[j.get()] = v,
     }
 }
 

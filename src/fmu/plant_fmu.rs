@@ -10,8 +10,8 @@ use fmi2_export::{
 };
 
 use super::matrix_variables::{
-    MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model, finite_input,
-    get_element, set_element,
+    Index, MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model,
+    finite_input, get_element, set_element,
 };
 use crate::plant::{Plant, PlantParameters};
 
@@ -19,17 +19,17 @@ use crate::plant::{Plant, PlantParameters};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlantSlot {
     Model(MatrixElement),
-    X0(usize),
+    X0(Index),
     DAmplitude,
     DFrequency,
     DPhase,
     DOffset,
     U,
     DIn,
-    X(usize),
+    X(Index),
     Y,
     D,
-    DerX(usize),
+    DerX(Index),
 }
 
 /// The plant FMU: parameters and inputs as set by the master, and the core once its
@@ -99,7 +99,7 @@ impl Model for PlantFmu {
         for i in 0..n {
             t.add(Variable::parameter(
                 format!("x0[{}]", i + 1),
-                PlantSlot::X0(i),
+                PlantSlot::X0(Index::new(i)),
                 Start::Real(p.x0[i]),
                 "initial state",
             ));
@@ -158,7 +158,7 @@ impl Model for PlantFmu {
         for i in 0..n {
             states.push(t.add(Variable::output(
                 format!("x[{}]", i + 1),
-                PlantSlot::X(i),
+                PlantSlot::X(Index::new(i)),
                 VarType::Real,
                 VR_NONE,
                 "state",
@@ -182,7 +182,7 @@ impl Model for PlantFmu {
         for (i, state) in states.into_iter().enumerate() {
             t.add(Variable::derivative(
                 format!("der(x[{}])", i + 1),
-                PlantSlot::DerX(i),
+                PlantSlot::DerX(Index::new(i)),
                 state,
                 "x' = A x + B (u + d)",
             ));
@@ -224,18 +224,21 @@ impl Model for PlantFmu {
         let p = &self.params;
         match slot {
             PlantSlot::Model(e) => get_element(&p.a, &p.b, &p.c, e),
-            PlantSlot::X0(i) => p.x0[i],
+            PlantSlot::X0(i) => p.x0[i.get()],
             PlantSlot::DAmplitude => p.d_amplitude,
             PlantSlot::DFrequency => p.d_frequency,
             PlantSlot::DPhase => p.d_phase,
             PlantSlot::DOffset => p.d_offset,
             PlantSlot::U => self.u,
             PlantSlot::DIn => self.d_in,
-            PlantSlot::X(i) => self.plant.as_ref().map_or(p.x0[i], |pl| pl.x()[i]),
+            PlantSlot::X(i) => self
+                .plant
+                .as_ref()
+                .map_or(p.x0[i.get()], |pl| pl.x()[i.get()]),
             PlantSlot::Y => self.plant.as_ref().map_or_else(|| p.c.dot(&p.x0), Plant::y),
             PlantSlot::D => self.disturbance(),
             PlantSlot::DerX(i) => self.plant.as_ref().map_or(0.0, |pl| {
-                pl.x_dot_component(self.time, self.u_now, self.d_in_now, i)
+                pl.x_dot_component(self.time, self.u_now, self.d_in_now, i.get())
             }),
         }
     }
@@ -257,7 +260,7 @@ impl Model for PlantFmu {
         let p = Arc::make_mut(&mut self.params);
         match slot {
             PlantSlot::Model(e) => set_element(&mut p.a, &mut p.b, &mut p.c, e, value),
-            PlantSlot::X0(i) => p.x0[i] = value,
+            PlantSlot::X0(i) => p.x0[i.get()] = value,
             PlantSlot::DAmplitude => p.d_amplitude = value,
             PlantSlot::DFrequency => p.d_frequency = value,
             PlantSlot::DPhase => p.d_phase = value,
@@ -323,7 +326,9 @@ impl Model for PlantFmu {
     fn output_derivative(&self, slot: PlantSlot, _order: i32) -> ModelResult<f64> {
         let plant = self.plant.as_ref().ok_or("the plant is not initialized")?;
         match slot {
-            PlantSlot::X(i) => Ok(plant.x_dot_component(self.time, self.u_now, self.d_in_now, i)),
+            PlantSlot::X(i) => {
+                Ok(plant.x_dot_component(self.time, self.u_now, self.d_in_now, i.get()))
+            }
             PlantSlot::Y => Ok(plant.y_dot(self.time, self.u_now, self.d_in_now)),
             _ => Err("only x and y have output derivatives".into()),
         }
