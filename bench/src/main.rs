@@ -84,13 +84,26 @@ impl Workload {
 struct InputTable {
     m: usize,
     rows: Vec<f64>,
+    /// The number of rows (at least 1): the workload repeats after it.
+    count: usize,
 }
 
 impl InputTable {
+    fn new(m: usize, rows: Vec<f64>) -> Self {
+        let count = (rows.len() / m.max(1)).max(1);
+        Self { m, rows, count }
+    }
+
     #[inline]
-    fn row(&self, k: usize) -> &[f64] {
-        let i = k % (self.rows.len() / self.m.max(1)).max(1);
+    fn row(&self, i: usize) -> &[f64] {
         &self.rows[i * self.m..(i + 1) * self.m]
+    }
+
+    /// The row after row `i`, wrapping (a compare, not the two integer divisions of
+    /// `k % count`, which would add the master's own latency to every timed cycle).
+    #[inline]
+    fn next(&self, i: usize) -> usize {
+        if i + 1 == self.count { 0 } else { i + 1 }
     }
 }
 
@@ -140,7 +153,7 @@ fn input_table(
             rows
         }
     };
-    Ok(InputTable { m, rows })
+    Ok(InputTable::new(m, rows))
 }
 
 /// The state of the exchange cycles: value references, the workload, the outputs, the time.
@@ -151,10 +164,11 @@ struct Cycles {
     out_val: Vec<f64>,
     t: f64,
     h: f64,
-    k: usize,
+    /// The workload's row for the next cycle.
+    row: usize,
 }
 
-/// `count` exchange cycles from cycle `cy.k` on. `t` advances as t += h, exactly as the FMU
+/// `count` exchange cycles from the workload's row `cy.row` on. `t` advances as t += h, exactly as the FMU
 /// accumulates its time. Never inlined, so that a profiler can count exactly these
 /// instructions: `valgrind --tool=callgrind --collect-atstart=no
 /// --toggle-collect='*exchange_cycles*' fmu-bench ...` (instructions per cycle = the total
@@ -168,7 +182,7 @@ fn exchange_cycles<I: CoSimulation>(
     let t = &mut cy.t;
     for _ in 0..count {
         if !cy.in_vr.is_empty() {
-            Common::set_real(inst, &cy.in_vr, black_box(cy.table.row(cy.k)))
+            Common::set_real(inst, &cy.in_vr, black_box(cy.table.row(cy.row)))
                 .map_err(|e| format!("fmi2SetReal at t = {t}: {e:?}"))?;
         }
         CoSimulation::do_step(inst, *t, cy.h, true)
@@ -179,7 +193,7 @@ fn exchange_cycles<I: CoSimulation>(
         }
         black_box(&cy.out_val);
         *t += cy.h;
-        cy.k += 1;
+        cy.row = cy.table.next(cy.row);
     }
     Ok(())
 }
@@ -380,7 +394,7 @@ fn run() -> Result<(), Error> {
         out_val,
         t: t0,
         h,
-        k: 0,
+        row: 0,
     };
     exchange_cycles(&mut inst, &mut cy, warmup)?;
     let counter = preloaded_malloc_counter();
@@ -444,7 +458,7 @@ fn run() -> Result<(), Error> {
                 CoSimulation::do_step(&inst, cy.t, h, true)
                     .map_err(|e| format!("fmi2DoStep at t = {}: {e:?}", cy.t))?;
                 cy.t += h;
-                cy.k += 1;
+                cy.row = cy.table.next(cy.row);
             }
             step.push(start.elapsed().as_nanos() as f64 / o.steps as f64);
         }
