@@ -141,41 +141,64 @@ const B_MINUS_BHAT: [f64; 5] = [
 /// Newton iterations allowed per stage.
 const MAX_NEWTON: u32 = 60;
 
-/// Solves the stage equation E = known + dt gamma (r - phi(E)) for E.
+/// The stage equation E = R - dt gamma phi(E), R = known + dt gamma r, for CB rho >= 0, with
+/// the parts that depend only on the step (dt gamma) computed once per step.
 ///
 /// With CB rho >= 0 (beta >= 0 is validated) the left side minus the right is strictly
-/// increasing and odd in (E, R), R = known + dt gamma r, so the root has the sign of R, and
-/// multiplying by |E| + epsilon turns the equation into a quadratic with exactly one root of
-/// that sign: solved in closed form, with the cancellation-free formula. (Newton's method is
-/// a poor fit here: on the steep side of the boundary layer its corrections are tiny far from
-/// the root.) With CB < 0 the equation is not monotone and Newton's method from `guess` is
-/// used, the error control keeping dt small. Returns `None` if no finite root is found.
-fn solve_stage(
-    ode: &ErrorOde,
-    known: f64,
-    dtg: f64,
-    r: f64,
-    guess: f64,
-    stage_tol: f64,
-) -> Option<f64> {
-    let big_r = known + dtg * r;
-    if ode.cb_rho >= 0.0 {
-        // s |E| (|E| + eps) + dtg CB rho |E| = |R| (|E| + eps)  for |E|, then sign(E) = sign(R).
+/// increasing and odd in (E, R), so the root has the sign of R, and multiplying by
+/// |E| + epsilon turns the equation into a quadratic with exactly one root of that sign:
+/// solved in closed form, with the cancellation-free formula. (Newton's method is a poor fit
+/// here: on the steep side of the boundary layer its corrections are tiny far from the root.)
+struct StageQuadratic {
+    epsilon: f64,
+    /// s epsilon + dt gamma CB rho, with s = 1 + dt gamma beta.
+    b_offset: f64,
+    /// 4 s epsilon.
+    four_s_epsilon: f64,
+    /// 2 s.
+    two_s: f64,
+}
+
+impl StageQuadratic {
+    fn new(ode: &ErrorOde, dtg: f64) -> Self {
         let s = 1.0 + dtg * ode.beta;
-        let m = big_r.abs();
-        let b = s * ode.epsilon + dtg * ode.cb_rho - m;
-        let root_disc = root_of_sum_of_squares(b, m * (4.0 * s * ode.epsilon));
-        let magnitude = if b < 0.0 {
-            (root_disc - b) / (2.0 * s)
-        } else {
-            2.0 * m * ode.epsilon / (b + root_disc)
-        };
-        let e = magnitude.copysign(big_r);
-        // Both finite (root_disc is >= 0 or NaN), as comparisons: `is_finite` compiles to
-        // integer tests on the critical path of every stage.
-        let finite = e.abs() < f64::INFINITY && root_disc < f64::INFINITY;
-        return finite.then_some(if m == 0.0 { 0.0 } else { e });
+        Self {
+            epsilon: ode.epsilon,
+            b_offset: s * ode.epsilon + dtg * ode.cb_rho,
+            four_s_epsilon: 4.0 * s * ode.epsilon,
+            two_s: 2.0 * s,
+        }
     }
+
+    /// E for R = `big_r`: s |E| (|E| + eps) + dtg CB rho |E| = |R| (|E| + eps) for |E|, then
+    /// sign(E) = sign(R), with `root(b, c)` = sqrt(b^2 + c). `None` if the root is not
+    /// finite, or if `root` gives none.
+    #[inline(always)]
+    fn solve(&self, big_r: f64, root: impl Fn(f64, f64) -> Option<f64>) -> Option<f64> {
+        let m = big_r.abs();
+        let b = self.b_offset - m;
+        let root_disc = root(b, m * self.four_s_epsilon)?;
+        let magnitude = if b < 0.0 {
+            (root_disc - b) / self.two_s
+        } else {
+            2.0 * m * self.epsilon / (b + root_disc)
+        };
+        // Both finite, as comparisons: `is_finite`, or `abs() < INFINITY`, compiles to integer
+        // tests on the critical path of every stage. magnitude is >= 0 or NaN (epsilon > 0,
+        // and s >= 1 with dt >= 0, beta >= 0), so this is |E| < INFINITY; root_disc likewise.
+        let finite = magnitude < f64::INFINITY && root_disc < f64::INFINITY;
+        finite.then_some(if m == 0.0 {
+            0.0
+        } else {
+            magnitude.copysign(big_r)
+        })
+    }
+}
+
+/// The stage equation E = R - dt gamma phi(E), R = known + dt gamma r, for CB rho < 0: not
+/// monotone, so Newton's method from `guess` is used, the error control keeping dt small.
+/// Returns `None` if no finite root is found.
+fn newton_stage(ode: &ErrorOde, big_r: f64, dtg: f64, guess: f64, stage_tol: f64) -> Option<f64> {
     let mut x = guess;
     for _ in 0..MAX_NEWTON {
         let (phi, dphi) = ode.phi_and_dphi(x);
@@ -194,17 +217,20 @@ fn solve_stage(
     None
 }
 
-/// sqrt(b^2 + c) for c >= 0 (within about an ulp): one square root wherever b^2 + c neither
-/// overflows nor loses precision to underflow, else `hypot`, which scales. (`hypot(b, sqrt(c))`
-/// everywhere would put two square roots and a division on the critical path of every stage.)
+/// sqrt(b^2 + c) for c >= 0 with one square root, wherever b^2 + c neither overflows nor
+/// loses precision to underflow; `None` elsewhere, where [`scaled_root_of_sum_of_squares`]
+/// takes over. (`hypot(b, sqrt(c))` everywhere would put two square roots and a division on
+/// the critical path of every stage.)
 #[inline]
-fn root_of_sum_of_squares(b: f64, c: f64) -> f64 {
+fn root_of_sum_of_squares(b: f64, c: f64) -> Option<f64> {
     let sum = b * b + c;
-    if sum > 1e-290 && sum < 1e300 {
-        sum.sqrt()
-    } else {
-        b.hypot(c.sqrt())
-    }
+    (sum > 1e-290 && sum < 1e300).then(|| sum.sqrt())
+}
+
+/// sqrt(b^2 + c) for c >= 0 (within about an ulp) for any b, c: [`root_of_sum_of_squares`]
+/// where it applies, else `hypot`, which scales.
+fn scaled_root_of_sum_of_squares(b: f64, c: f64) -> Option<f64> {
+    Some(root_of_sum_of_squares(b, c).unwrap_or_else(|| b.hypot(c.sqrt())))
 }
 
 /// The larger of two numbers (either of two equal ones), `a` if `b` is NaN: f64::max for an
@@ -214,43 +240,102 @@ fn larger(a: f64, b: f64) -> f64 {
     if b > a { b } else { a }
 }
 
-/// One SDIRK4 step from (tau, e) with step dt. Each stage's implicit equation is solved by
-/// [`solve_stage`]. The stages are combined through their increments d_i = E_i - known_i =
+/// One SDIRK4 step from (tau, e) with step dt. Each stage's implicit equation is solved in
+/// closed form ([`StageQuadratic`]) for CB rho >= 0, else by Newton's method
+/// ([`newton_stage`]). The stages are combined through their increments d_i = E_i - known_i =
 /// dt gamma f_i, taken from the stage equations, which stays accurate when dt phi' is huge:
 /// known_i = e + sum_j (A_ij / gamma) d_j and the error estimate sum_i ((b - bhat)_i / gamma) d_i,
 /// with 1 / gamma = 4 exact, so no division by dt gamma is on the critical path.
 /// Returns `None` if a stage equation could not be solved.
 pub fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) -> Option<SdirkStep> {
     let dtg = dt * GAMMA;
-    let mut d = [0.0f64; 5];
-    let mut stage = e;
+    if ode.cb_rho >= 0.0 {
+        let quadratic = StageQuadratic::new(ode, dtg);
+        // First with square roots only, so that the stages call no function (which would
+        // make every step save and restore what lives in registers); where a stage's sum of
+        // squares needs scaling (or a stage fails), the step again with `hypot`: the same
+        // step where the first succeeds.
+        sdirk4_stages(ode, tau, e, dt, |known, r, _| {
+            quadratic.solve(known + dtg * r, root_of_sum_of_squares)
+        })
+        .or_else(|| sdirk4_step_scaled(ode, tau, e, dt))
+    } else {
+        sdirk4_step_newton(ode, tau, e, dt, stage_tol)
+    }
+}
+
+/// [`sdirk4_step`] for CB rho >= 0 with [`scaled_root_of_sum_of_squares`].
+#[cold]
+#[inline(never)]
+fn sdirk4_step_scaled(ode: &ErrorOde, tau: f64, e: f64, dt: f64) -> Option<SdirkStep> {
+    let dtg = dt * GAMMA;
+    let quadratic = StageQuadratic::new(ode, dtg);
+    sdirk4_stages(ode, tau, e, dt, |known, r, _| {
+        quadratic.solve(known + dtg * r, scaled_root_of_sum_of_squares)
+    })
+}
+
+/// [`sdirk4_step`] for CB rho < 0, apart so that the closed-form stages stay a tight body.
+#[cold]
+#[inline(never)]
+fn sdirk4_step_newton(
+    ode: &ErrorOde,
+    tau: f64,
+    e: f64,
+    dt: f64,
+    stage_tol: f64,
+) -> Option<SdirkStep> {
+    let dtg = dt * GAMMA;
+    sdirk4_stages(ode, tau, e, dt, |known, r, guess| {
+        newton_stage(ode, known + dtg * r, dtg, guess, stage_tol)
+    })
+}
+
+/// The five stages of [`sdirk4_step`], with `solve(known_i, r_i, guess_i)` solving stage i's
+/// equation E = known_i + dt gamma (r_i - phi(E)), r_i the forcing at tau + c_i dt.
+///
+/// Written out stage by stage: the compiler keeps the loops over i and j (it loads A and C
+/// and tests j at every term), and the stages are most of the work of a step. The sums are
+/// those of the loops, term by term in the order of j.
+#[inline(always)]
+fn sdirk4_stages(
+    ode: &ErrorOde,
+    tau: f64,
+    e: f64,
+    dt: f64,
+    solve: impl Fn(f64, f64, f64) -> Option<f64>,
+) -> Option<SdirkStep> {
     let mut magnitude = e.abs();
     let (mut lowest, mut highest) = (e, e);
-    for i in 0..5 {
-        let mut known = e;
-        for j in 0..i {
-            known += INV_GAMMA * A[i][j] * d[j];
-        }
+    // Stage i from known_i and the predictor `guess` (for Newton's method): its increment d_i
+    // and value E_i.
+    let mut stage = |i: usize, known: f64, guess: f64| {
         let r = ode.p + ode.q * (tau + C[i] * dt);
-        // Predictor: the previous stage's increment carried over (one Newton step fewer).
-        let guess = if i == 0 { e } else { known + d[i - 1] };
-        stage = solve_stage(ode, known, dtg, r, guess, stage_tol)?;
-        d[i] = stage - known;
+        let value = solve(known, r, guess)?;
         // Plain comparisons, not f64::max/min, whose NaN handling costs a few instructions
-        // each: stage is finite here, and so is known once stage 0 was (known_0 = e).
-        magnitude = larger(larger(magnitude, known.abs()), stage.abs());
-        lowest = if stage < lowest { stage } else { lowest };
-        highest = larger(highest, stage);
-    }
-    let raw: f64 = d
-        .iter()
-        .zip(B_MINUS_BHAT)
-        .map(|(di, w)| INV_GAMMA * w * di)
-        .sum::<f64>();
-    let err = raw.abs();
+        // each: value is finite here, and so is known once stage 0 was (known_0 = e).
+        magnitude = larger(larger(magnitude, known.abs()), value.abs());
+        lowest = if value < lowest { value } else { lowest };
+        highest = larger(highest, value);
+        Some((value - known, value))
+    };
+    let a = |i: usize, j: usize| INV_GAMMA * A[i][j];
+    // The predictor of stage i > 0 (the last argument): the previous stage's increment
+    // carried over (one Newton step fewer).
+    let (d0, _) = stage(0, e, e)?;
+    let known = e + a(1, 0) * d0;
+    let (d1, _) = stage(1, known, known + d0)?;
+    let known = e + a(2, 0) * d0 + a(2, 1) * d1;
+    let (d2, _) = stage(2, known, known + d1)?;
+    let known = e + a(3, 0) * d0 + a(3, 1) * d1 + a(3, 2) * d2;
+    let (d3, _) = stage(3, known, known + d2)?;
+    let known = e + a(4, 0) * d0 + a(4, 1) * d1 + a(4, 2) * d2 + a(4, 3) * d3;
+    let (d4, end) = stage(4, known, known + d3)?;
+    let w = |i: usize| INV_GAMMA * B_MINUS_BHAT[i];
+    let raw = w(0) * d0 + w(1) * d1 + w(2) * d2 + w(3) * d3 + w(4) * d4;
     Some(SdirkStep {
-        e: stage,
-        err,
+        e: end,
+        err: raw.abs(),
         rounding: 64.0 * f64::EPSILON * magnitude,
         crosses_kink: lowest < 0.0 && highest > 0.0,
     })
@@ -282,7 +367,9 @@ fn crossing_fraction(ode: &ErrorOde, e: f64, s: &SdirkStep, tol: f64) -> Option<
 
 /// A step across e = 0 inside the boundary layer, checked by step doubling: phi is only C^1
 /// at e = 0 (phi'' jumps by 4 CB rho / epsilon^2), which the embedded estimate does not see;
-/// the difference between the step and two half steps (whose result is kept) does.
+/// the difference between the step and two half steps (whose result is kept) does. Not
+/// inlined: it is rare, and inlined it costs [`integrate`]'s every sub-step a few instructions.
+#[inline(never)]
 fn kink_checked_step(
     ode: &ErrorOde,
     tau: f64,
