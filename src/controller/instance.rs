@@ -116,10 +116,17 @@ fn check_len(what: &'static str, len: usize, n: usize) -> Result<(), StepError> 
     if len == n {
         Ok(())
     } else {
-        Err(StepError::Failed(format!(
-            "{what} has {len} entries, the controller's n is {n}"
-        )))
+        Err(length_mismatch(what, len, n))
     }
+}
+
+/// The error of [`check_len`], apart so that the check costs a step only its comparison.
+#[cold]
+#[inline(never)]
+fn length_mismatch(what: &'static str, len: usize, n: usize) -> StepError {
+    StepError::Failed(format!(
+        "{what} has {len} entries, the controller's n is {n}"
+    ))
 }
 
 impl Controller {
@@ -265,11 +272,10 @@ impl Controller {
 
         // Integrate over [t, t+h]: u' = omega / CB (13) exactly, e by the estimator (7).
         let y_dot = inputs.y_dot.unwrap_or(0.0);
-        let (ca_xd, sx_xd) = match inputs.x_dot {
-            Some(xd) => law::dot2(&c.ca, &c.sx, xd),
-            None => (0.0, 0.0),
+        let ((ca_x, sx_x), (ca_xd, sx_xd)) = match inputs.x_dot {
+            Some(xd) => law::dot2_of_two(&c.ca, &c.sx, x, xd),
+            None => (law::dot2(&c.ca, &c.sx, x), (0.0, 0.0)),
         };
-        let (ca_x, sx_x) = law::dot2(&c.ca, &c.sx, x);
         let ode = ErrorOde {
             p: y_dot - ca_x - c.cb * s.u,
             q: -ca_xd - s.omega,
@@ -365,7 +371,7 @@ pub(super) fn sample(
     let e = law::output_error(y, s.yhat);
     let nu = law::nu(e, p.rho, p.epsilon);
     let dhat = law::dhat(e, p.beta, c.cb, nu);
-    let (sx_x, kx_x) = law::dot2(&c.sx, &c.kx, x);
+    let (sx_x, kx_x, norm_x) = law::dot2_and_norm(&c.sx, &c.kx, x);
     let shat = law::shat(sx_x, c.cb, s.u, dhat);
     s.omega = law::omega(kx_x, c.ku, s.u, p.k, shat);
     s.shat_k = shat;
@@ -376,10 +382,11 @@ pub(super) fn sample(
     s.t_k = t;
     s.y_k = y;
     s.yhat_k = s.yhat;
-    s.zeno_bound = trigger::zeno_bound(p, c, law::norm(x));
     s.t_next = match p.trigger {
         TriggerMode::Intermittent => trigger::next_scheduled(p, c, t, y, s.yhat),
         _ => t + p.tau_min,
     };
+    // Last: little is live across the call of ln_1p.
+    s.zeno_bound = trigger::zeno_bound(p, c, norm_x);
     shat
 }

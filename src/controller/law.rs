@@ -34,10 +34,37 @@ pub fn dot2(r: &DVector<f64>, s: &DVector<f64>, x: &[f64]) -> (f64, f64) {
     (rx, sx)
 }
 
-/// Euclidean norm of a state slice.
+/// `((r x, s x), (r z, s z))` in one pass over x and z, each summed exactly as [`dot`] sums
+/// it, so the results are [`dot2`]'s to the bit (one loop instead of two: at small n its
+/// overhead is most of a dot product's cost).
 #[inline]
-pub fn norm(x: &[f64]) -> f64 {
-    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+pub fn dot2_of_two(
+    r: &DVector<f64>,
+    s: &DVector<f64>,
+    x: &[f64],
+    z: &[f64],
+) -> ((f64, f64), (f64, f64)) {
+    let (mut rx, mut sx, mut rz, mut sz) = (-0.0, -0.0, -0.0, -0.0);
+    for (((ri, si), xi), zi) in r.as_slice().iter().zip(s.as_slice()).zip(x).zip(z) {
+        rx += ri * xi;
+        sx += si * xi;
+        rz += ri * zi;
+        sz += si * zi;
+    }
+    ((rx, sx), (rz, sz))
+}
+
+/// `(r x, s x, ||x||)` (the Euclidean norm) in one pass over x, the sums as [`dot2`] forms
+/// them, the sum of squares likewise (from -0.0, in order of the index).
+#[inline]
+pub fn dot2_and_norm(r: &DVector<f64>, s: &DVector<f64>, x: &[f64]) -> (f64, f64, f64) {
+    let (mut rx, mut sx, mut xx) = (-0.0, -0.0, -0.0);
+    for ((ri, si), xi) in r.as_slice().iter().zip(s.as_slice()).zip(x) {
+        rx += ri * xi;
+        sx += si * xi;
+        xx += xi * xi;
+    }
+    (rx, sx, xx.sqrt())
 }
 
 /// e = y - yhat, eq. (6).
@@ -104,6 +131,29 @@ mod tests {
             let (rx, sx) = dot2(&r, &s, &x);
             assert_eq!(rx.to_bits(), dot(&r, &x).to_bits());
             assert_eq!(sx.to_bits(), dot(&s, &x).to_bits());
+        }
+    }
+
+    #[test]
+    fn fused_dots_are_dots_to_the_bit() {
+        let r = DVector::from_vec(vec![0.1, -3.0, 7.25e-9, -0.0]);
+        let s = DVector::from_vec(vec![-0.0, 1.0 / 3.0, 2.0e300, 5.5]);
+        let xs = [
+            [1.0, 2.0, -3.0, 0.5],
+            [-0.0, -0.0, -0.0, -0.0],
+            [1e-300, -7.0, 1e-10, f64::MIN_POSITIVE],
+        ];
+        for x in xs {
+            let bits = |(a, b): (f64, f64)| (a.to_bits(), b.to_bits());
+            let (rx, sx, norm) = dot2_and_norm(&r, &s, &x);
+            assert_eq!(bits((rx, sx)), bits(dot2(&r, &s, &x)));
+            let squares: f64 = x.iter().map(|v| v * v).sum();
+            assert_eq!(norm.to_bits(), squares.sqrt().to_bits());
+            for z in xs {
+                let (of_x, of_z) = dot2_of_two(&r, &s, &x, &z);
+                assert_eq!(bits(of_x), bits(dot2(&r, &s, &x)));
+                assert_eq!(bits(of_z), bits(dot2(&r, &s, &z)));
+            }
         }
     }
 
