@@ -420,7 +420,10 @@ fn step_factor(err: f64, tol: f64, across_kink: bool) -> f64 {
 /// Integrates `ode` from e(0) = `e0` over [0, h] with local error |err| <= `tol` per accepted
 /// sub-step (absolute; never below a few ulps of the solution, which rounding cannot beat),
 /// starting with sub-step min(`dt0`, h) (pass `f64::INFINITY` for "the whole step").
-/// At most `max_substeps` attempts, else [`StepError`].
+/// At most `max_substeps` attempts, else [`StepError`]. Always inlined: into
+/// [`super::Controller::step`], its caller on every communication step, it saves the call and
+/// the passing of its arguments and result through memory.
+#[inline(always)]
 pub fn integrate(
     ode: &ErrorOde,
     e0: f64,
