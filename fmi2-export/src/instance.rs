@@ -414,9 +414,13 @@ impl<M: Model> Instance<M> {
             return self.set_tunables(function, access, vrs, values, write);
         }
         for (vr, value) in vrs.iter().zip(values.iter()) {
-            let e = match self.entry(function, *vr, access) {
-                Ok(e) => e,
-                Err(s) => return s,
+            // The entry borrowed in place (no copy): it and the model are separate fields.
+            let Some(e) = self
+                .entries
+                .get(*vr as usize)
+                .filter(|e| e.access == access)
+            else {
+                return self.unknown_variable(function, *vr, access);
             };
             if !e.settable_in(phase) {
                 return self.not_settable(function, *vr);
