@@ -399,16 +399,15 @@ impl Model for ControllerFmu {
     #[inline]
     fn set_real(&mut self, slot: ControllerSlot, value: f64) -> ModelResult<()> {
         use ControllerSlot as S;
-        if let S::X(_) | S::Y = slot {
-            let value = finite_input(value)?;
-            match slot {
-                S::X(i) => self.x[i.get()] = value,
-                _ => self.y = value,
+        match slot {
+            S::X(i) => self.x[i.get()] = finite_input(value)?,
+            S::Y => self.y = finite_input(value)?,
+            _ => {
+                self.set_parameter(slot, value);
+                return Ok(());
             }
-            self.inputs_fresh = true;
-            return Ok(());
         }
-        self.set_parameter(slot, value);
+        self.inputs_fresh = true;
         Ok(())
     }
 
