@@ -15,8 +15,9 @@
 //! stiffly accurate SDIRK4 of Hairer & Wanner (order 4, embedded order 3) under absolute local
 //! error control: a step never straddles a fast zero crossing of e, where nu(e) jumps
 //! ([`crossing_fraction`]), and a step across e = 0 inside the boundary layer is checked
-//! by step doubling ([`kink_checked_step`]); each stage's scalar implicit equation is solved (to 1e-3 of the tolerance,
-//! or a few ulps) by a bracketed Newton iteration. (A linearly implicit Rosenbrock method was
+//! by step doubling ([`kink_checked_step`]); each stage's scalar implicit equation is solved
+//! in closed form for CB rho >= 0 (a quadratic, `StageQuadratic`), else by Newton's method
+//! (to 1e-3 of the tolerance, or a few ulps). (A linearly implicit Rosenbrock method was
 //! tried first: its single linearization per step misjudges steps across the kink, and its
 //! error estimate accepted wrong steps at loose tolerances when epsilon = 1e-9.)
 
@@ -241,8 +242,8 @@ fn larger(a: f64, b: f64) -> f64 {
 }
 
 /// One SDIRK4 step from (tau, e) with step dt. Each stage's implicit equation is solved in
-/// closed form ([`StageQuadratic`]) for CB rho >= 0, else by Newton's method
-/// ([`newton_stage`]). The stages are combined through their increments d_i = E_i - known_i =
+/// closed form (`StageQuadratic`) for CB rho >= 0, else by Newton's method
+/// (`newton_stage`). The stages are combined through their increments d_i = E_i - known_i =
 /// dt gamma f_i, taken from the stage equations, which stays accurate when dt phi' is huge:
 /// known_i = e + sum_j (A_ij / gamma) d_j and the error estimate sum_i ((b - bhat)_i / gamma) d_i,
 /// with 1 / gamma = 4 exact, so no division by dt gamma is on the critical path.
