@@ -3,8 +3,8 @@ use reliability::sim::{init_ok, set_ctrl_inputs};
 use reliability::{ERROR, FATAL, Inst, OK, Which, status_name};
 
 /// Controller: a DoStep with a tiny positive h (5e-324, found by the abuse harness) must
-/// return fmi2Error, not panic into fmi2Fatal (`f64::clamp` with NaN bounds panics in
-/// src/controller/estimator.rs `solve_stage`).
+/// return fmi2Error, not panic into fmi2Fatal (`f64::clamp` with NaN bounds panicked in the
+/// estimator's stage solver, src/controller/estimator.rs, when this was found).
 #[test]
 fn huge_inputs_or_step_are_an_error_not_a_panic() {
     let mut found = Vec::new();
