@@ -226,6 +226,58 @@ fn freed_and_double_freed_components_are_refused() {
     }
 }
 
+/// The live-component check with many instances at once: more than the 64 slots of the
+/// layer's lock-free cache, so that addresses share slots and evict one another. Every live
+/// component keeps working, every freed one is refused (also after its slot was refilled by
+/// others), and an address reused by a new instance works for it.
+#[test]
+fn many_live_components_and_frees_through_the_slot_cache() {
+    for which in Which::BOTH {
+        let mut live: Vec<Option<Inst>> = (0..300)
+            .map(|k| Some(Inst::new(which, &format!("i{k}"))))
+            .collect();
+        let step_ok = |inst: &Inst| {
+            let (s, _) = inst.get_real(&[0]);
+            assert_eq!(s, OK, "{}", inst.take_text());
+        };
+        for inst in live.iter().flatten() {
+            init_ok(inst, None, None);
+        }
+        // Round robin: each call may evict another address from its slot.
+        for _ in 0..3 {
+            live.iter().flatten().for_each(step_ok);
+        }
+        let mut freed = Vec::new();
+        for (k, slot) in live.iter_mut().enumerate() {
+            if k % 3 == 0 {
+                let inst = slot.take().expect("live");
+                let (lib, c) = (inst.lib.clone(), inst.c);
+                drop(inst); // fmi2FreeInstance
+                freed.push((lib, c));
+            }
+        }
+        // New instances may land on freed addresses: they must work.
+        let reused: Vec<Inst> = (0..50)
+            .map(|k| Inst::new(which, &format!("r{k}")))
+            .collect();
+        for inst in &reused {
+            init_ok(inst, None, None);
+            step_ok(inst);
+        }
+        let reused_addresses: Vec<fmi2Component> = reused.iter().map(|i| i.c).collect();
+        for (lib, c) in &freed {
+            if reused_addresses.contains(c) {
+                continue; // a live component again, of a new instance
+            }
+            let (vr, mut r) = (0u32, 0.0);
+            // SAFETY of the test: the library must refuse the freed pointer without reading it.
+            assert_eq!(unsafe { lib.b.fmi2GetReal(*c, &vr, 1, &mut r) }, ERROR);
+            assert_eq!(unsafe { lib.b.fmi2DoStep(*c, 0.0, 1e-3, 1) }, ERROR);
+        }
+        live.iter().flatten().for_each(step_ok);
+    }
+}
+
 /// A step whose work exceeds the budget of one fmi2DoStep (a case of the adversarial
 /// search, `worst_step`: a boundary layer of 1e-9 that e keeps crossing) is discarded within
 /// a fraction of a second, with the instance intact; the master restores its saved state.
