@@ -113,3 +113,15 @@ def test_refused_configuration_names_the_cause(etsmc_fmu, plant_fmu):
     with pytest.raises(ValueError, match="types differ"):
         native.runner(etsmc_fmu, plant_fmu).run(json.dumps({
             "h": h, "steps": 10, "connections": [["controller.eventCount", "plant.u"]]}))
+
+
+def test_paper_digest_is_deterministic(etsmc_fmu, plant_fmu):
+    """The fingerprint that speed-ups are checked against (etsmc_tools.digest) covers the 24
+    runs and is the same on every run of one build: nothing in the FMUs or the runner depends
+    on addresses, timing or uninitialized memory."""
+    from etsmc_tools import digest
+    a = list(digest.run_digests(etsmc_fmu.parent))
+    b = list(digest.run_digests(etsmc_fmu.parent))
+    assert len(a) == 24 and len({d for *_, d in a}) == 24
+    assert all(events > 1 for *_, events, _ in a)
+    assert a == b
