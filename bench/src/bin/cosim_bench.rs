@@ -16,6 +16,7 @@
 use std::process::ExitCode;
 use std::time::Instant;
 
+use bench::timing::thread_cpu_ns;
 use cosim::{Coupling, Experiment, Runner};
 use serde_json::Value;
 
@@ -88,17 +89,6 @@ fn experiment(
     }
 }
 
-/// CPU time of this thread [s].
-fn thread_cpu_seconds() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: a valid out-pointer for clock_gettime.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
-
 /// Resident memory in kB (VmRSS of /proc/self/status).
 fn resident_kb() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -116,9 +106,9 @@ fn throughput(r: &mut Runner, label: &str, exp: &Experiment, runs: usize) -> Res
     let (mut cpu, mut wall) = (Vec::new(), Vec::new());
     let mut events = 0.0;
     for _ in 0..runs {
-        let (c0, w0) = (thread_cpu_seconds(), Instant::now());
+        let (c0, w0) = (thread_cpu_ns() * 1e-9, Instant::now());
         let out = r.run(exp)?;
-        let (c, w) = (thread_cpu_seconds() - c0, w0.elapsed().as_secs_f64());
+        let (c, w) = (thread_cpu_ns() * 1e-9 - c0, w0.elapsed().as_secs_f64());
         if let Some(e) = out.error {
             return Err(format!("{label}: {e}"));
         }
