@@ -80,7 +80,8 @@ pub fn entries<S: Copy>(description: &ModelDescription<S>) -> (Vec<Entry<S>>, us
             } else {
                 NOT_AN_INPUT
             };
-            let phases = [
+            // Model Exchange's continuous-time mode: only continuous inputs change.
+            let settable = [
                 (
                     Phase::BEFORE_INITIALIZATION,
                     v.settable_before_initialization(),
@@ -90,11 +91,12 @@ pub fn entries<S: Copy>(description: &ModelDescription<S>) -> (Vec<Entry<S>>, us
                     v.causality == Causality::Input && v.variability == Variability::Continuous,
                 ),
                 (Phase::AFTER_INITIALIZATION, v.settable_while_stepping()),
-            ];
-            let settable = phases
-                .iter()
-                .filter(|(_, allowed)| *allowed)
-                .fold(0, |bits, (phase, _)| bits | phase.0);
+            ]
+            .into_iter()
+            .fold(
+                0,
+                |bits, (phase, allowed)| if allowed { bits | phase.0 } else { bits },
+            );
             Entry {
                 slot: v.slot,
                 access,
