@@ -8,6 +8,15 @@ the pinned third-party packages: the code and the FMU files travel with the swee
 ``DIR/results.csv`` as they arrive (``as_completed``), one fsync-ed row per point; an
 interrupted sweep continues with ``--resume``.  At the end: ``DIR/pareto.png`` (events
 against the integral of y^2 per trigger mode, Pareto fronts marked) and ``DIR/summary.txt``.
+
+Before any point is submitted, every start value is checked against both FMUs'
+modelDescription.xml (:mod:`etsmc_sweep.variables`) and the output folder against the
+study record (:mod:`etsmc_sweep.identity`: a folder holds one study's results).
+
+Exit status: 0 every point of the study is ok; 3 the sweep ran but some points failed
+(their rows, with the error, are in the table); 2 the study could not run (a bad study
+file or option, a missing FMU, a start value the FMUs refuse, a folder of another study,
+workers that could not be prepared); 130 interrupted (continue with --resume).
 """
 
 from __future__ import annotations
@@ -23,8 +32,15 @@ import time
 from etsmc_tools import master
 
 from . import report, runner, shipping
+from .identity import FolderError, file_sha256, make_record
 from .store import TAIL_COLUMNS, ResultStore, StoreError, read_table
 from .study import Study, StudyError
+from .variables import FmuVariables, check_points
+
+EXIT_OK = 0
+EXIT_CANNOT_RUN = 2
+EXIT_POINTS_FAILED = 3
+EXIT_INTERRUPTED = 130
 
 
 def parse_args(argv=None):
@@ -69,36 +85,54 @@ def _sigterm(signum, frame):
     raise KeyboardInterrupt
 
 
+def _refuse(*messages) -> int:
+    for m in messages:
+        print(f"sweep: {m}", file=sys.stderr)
+    return EXIT_CANNOT_RUN
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
         study = Study.load(args.study)
     except (OSError, StudyError) as exc:
-        print(f"sweep: {exc}", file=sys.stderr)
-        return 2
+        return _refuse(exc)
     ctrl_path, plant_path = _fmu_paths(args)
     for p in (ctrl_path, plant_path):
         if not p.is_file():
-            print(f"sweep: FMU {p} is missing (build: cargo run --release -q -p packaging -- "
-                  f"--out dist)", file=sys.stderr)
-            return 2
-    points = study.points()
+            return _refuse(f"FMU {p} is missing (build: cargo run --release -q -p packaging "
+                           f"-- --out dist)")
+    fmus = {"controller": file_sha256(ctrl_path), "plant": file_sha256(plant_path)}
+    try:
+        all_points = study.points(fmus)
+        variables = {"controller": FmuVariables(ctrl_path), "plant": FmuVariables(plant_path)}
+    except (StudyError, KeyError) as exc:
+        return _refuse(exc)
+    except Exception as exc:   # an FMU whose modelDescription.xml does not read
+        return _refuse(f"reading the FMUs' model descriptions failed: {type(exc).__name__}: "
+                       f"{exc}")
+    problems = check_points(all_points, variables)
+    if problems:
+        return _refuse(*problems, f"{len(problems)} start value problem(s) in {args.study}: "
+                                  f"no point was run")
+    points = all_points
     if args.limit is not None:
         points = points[: max(args.limit, 0)]
     out = pathlib.Path(args.out or pathlib.Path("out") / "sweeps" / study.name)
     param_cols = list(study.swept) + [k for k in study.fixed if k not in study.swept]
     columns = ["id"] + param_cols + study.metrics + TAIL_COLUMNS
+    record = make_record(study.definition(fmus), columns, [p["id"] for p in all_points])
     try:
-        store = ResultStore(out, columns, resume=args.resume)
-    except StoreError as exc:
-        print(f"sweep: {exc}", file=sys.stderr)
-        return 2
+        store = ResultStore(out, columns, record, resume=args.resume)
+    except (StoreError, FolderError) as exc:
+        return _refuse(exc)
     info = store.info
     if info["torn_bytes"] or info["bad_lines"] or info["duplicates"]:
         print(f"sweep: resume: dropped a torn last line of {info['torn_bytes']} bytes, "
               f"{info['bad_lines']} unreadable and {info['duplicates']} duplicate rows",
               file=sys.stderr)
-    (out / "study.toml").write_bytes(pathlib.Path(args.study).read_bytes())
+    if store.new_record:   # the study file as it was started, beside its record
+        (out / "study.toml").write_bytes(pathlib.Path(args.study).read_bytes())
     todo = [p for p in points if p["id"] not in store.done]
     default_mode = "estimateSampling" if "controller.trigger" not in study.fixed \
         else study.fixed["controller.trigger"]
@@ -196,12 +230,11 @@ def main(argv=None) -> int:
                 pass
     wall = time.perf_counter() - t_start
     if setup_error is not None:
-        print(f"sweep: {setup_error}", file=sys.stderr)
-        return 2
+        return _refuse(setup_error)
     if interrupted:
         print(f"\nsweep: interrupted; {len(submitted)} points written this run, "
               f"{len(store.done)} in {store.path}. Continue with --resume.", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
     header, rows, _ = read_table(store.path)
     ids = {p["id"] for p in points}
@@ -222,7 +255,8 @@ def main(argv=None) -> int:
     text = "\n".join(lines)
     print(text)
     (out / "summary.txt").write_text(text + "\n")
-    return 0
+    failed = sum(r["status"] != "ok" for r in rows if r["id"] in ids)
+    return EXIT_POINTS_FAILED if failed else EXIT_OK
 
 
 if __name__ == "__main__":

@@ -44,6 +44,11 @@ from etsmc_tools.examples import example_params
 
 METRICS = ("events", "iet_mean", "iet_min", "iy2", "ymax_tail", "shat_max")
 
+# What a point computes, part of every point's id (etsmc_sweep.study.point_id): the coupling
+# loop (semantics section 4, both engines alike) and the definitions of METRICS.  A change
+# to either gives every point a new id, so no table mixes results of both.
+POINT_SEMANTICS = "semantics-4-master/controller-first; metrics/1"
+
 # (ctrl path, plant path, file versions) -> {"ctrl": Slave, "plant": Slave}
 _CACHE: dict[tuple, dict] = {}
 STATS = {"instantiations": 0, "resets": 0, "points": 0, "fallbacks": 0}

@@ -6,8 +6,12 @@ message is folded to one line, so every complete line is one complete row.  What
 can leave is therefore at most a torn LAST line (no final newline).  Reading ignores it;
 opening for ``--resume`` cuts it off (so the point is run again, once).  A complete line
 that does not parse (wrong number of fields, no id) is ignored and reported as well.  Each
-point's id is a hash of its parameters (``study.point_id``), so resuming submits exactly
-the ids not yet in the table.  A lock file keeps two sweeps from writing one table.
+point's id is a hash of everything that determines its result (``study.point_id``), so
+resuming submits exactly the ids not yet in the table.  The folder is one study's: before
+anything is written, :func:`etsmc_sweep.identity.check_folder` compares the study record
+``study.json`` with this study's and refuses another study's folder untouched; a new
+folder gets the record before its first row.  A lock file keeps two sweeps from writing
+one table.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ import io
 import math
 import os
 import pathlib
+
+from .identity import check_folder, write_record
 
 TAIL_COLUMNS = ["status", "error", "wall", "cpu", "worker"]
 
@@ -73,24 +79,33 @@ def read_table(path) -> tuple[list[str] | None, list[dict], dict]:
 
 
 class ResultStore:
-    def __init__(self, directory, columns: list[str], resume: bool = False):
+    def __init__(self, directory, columns: list[str], record: dict, resume: bool = False):
+        """Open DIR's table for this study (``record``: :func:`etsmc_sweep.identity.make_record`);
+        raises :class:`etsmc_sweep.identity.FolderError` before touching DIR when it holds
+        another study's results (or this study's, without ``resume``)."""
         self.dir = pathlib.Path(directory)
+        self._lock = None
+        check_folder(self.dir, record, resume)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.path = self.dir / "results.csv"
         self.columns = list(columns)
-        self._lock = open(self.dir / ".lock", "w")
+        self._lock = open(self.dir / ".lock", "a")
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             self._lock.close()
+            self._lock = None
             raise StoreError(f"{self.dir}: another sweep is writing this table") from None
+        try:   # again under the lock: a sweep that started meanwhile may have recorded its study
+            self.new_record = not check_folder(self.dir, record, resume)
+        except Exception:
+            self.close()
+            raise
+        if self.new_record:
+            write_record(self.dir, record)
         self.info = {"torn_bytes": 0, "bad_lines": 0, "duplicates": 0}
         self.done: dict[str, dict] = {}
         if self.path.exists() and self.path.stat().st_size > 0:
-            if not resume:
-                self.close()
-                raise StoreError(f"{self.path} exists: pass --resume to continue it, "
-                                 f"or choose another --out")
             header, rows, info = read_table(self.path)
             self.info = info
             if header is not None and header != self.columns:

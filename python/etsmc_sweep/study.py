@@ -32,16 +32,18 @@ or one element, ``"plant.x0[1]" = 0.5``); a bare ``A``, ``B`` or ``C`` sets both
 the controller's model stays the plant.  ``controller.trigger`` takes the mode's
 name or its code (1 periodic, 2 outputSampling, 3 estimateSampling, 4 intermittent).
 
-A point's id is the first 16 hex digits of the SHA-256 of its canonical JSON (example, T, h,
-coupling and every set parameter, sorted; numbers as floats, trigger modes by name), so the
-same point always has the same id, whatever order or file it comes from.
+A point's id is the first 16 hex digits of the SHA-256 of the canonical JSON of everything
+that determines its result: the runner's ``POINT_SEMANTICS``, the example, T, h, the
+coupling, the SHA-256 of both FMU files, every set parameter (sorted; numbers as floats,
+trigger modes by name) and the start values they resolve to on each FMU (the example's
+defaults included).  So the same point always has the same id, whatever order or file it
+comes from, and anything that would change its result gives it another id.
 """
 
 from __future__ import annotations
 
 import hashlib
 import itertools
-import json
 import math
 import pathlib
 import tomllib
@@ -49,9 +51,11 @@ import tomllib
 import numpy as np
 
 from etsmc_tools.examples import (CONTROLLER_DEFAULTS, EXAMPLES, PLANT_DEFAULTS, SHARED,
-                                  TRIGGER_MODES)
+                                  TRIGGER_MODES, example_params)
+from etsmc_tools.master import scalar_params
 
-from .runner import METRICS
+from .identity import canonical_json
+from .runner import METRICS, POINT_SEMANTICS
 
 MODE_NAMES = {v: k for k, v in TRIGGER_MODES.items()}
 INTEGER_PARAMS = {"controller.trigger"}
@@ -138,12 +142,17 @@ def _sample(name, spec, rng):
     return _num(rng.uniform(lo, hi))
 
 
-def point_id(settings: dict, params: dict) -> str:
-    blob = json.dumps({"example": settings["example"], "T": float(settings["T"]),
-                       "h": float(settings["h"]), "coupling": settings["coupling"],
-                       "params": {k: params[k] for k in sorted(params)}},
-                      sort_keys=True, separators=(",", ":"))
+def point_id(context: dict, params: dict, starts: dict) -> str:
+    """context: :meth:`Study.context`; params: the point's set parameters (canonical
+    names); starts: {'controller': {...}, 'plant': {...}} the FMUs' start values."""
+    blob = canonical_json({"context": context, "params": params, "starts": starts})
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def resolved_starts(example: str, overrides: dict) -> dict:
+    """The start values a point sets on each FMU (FMU variable names: A[1,1], trigger code ...)."""
+    ctrl, plant, _T, _h = example_params(example, None, overrides)
+    return {"controller": scalar_params(ctrl), "plant": scalar_params(plant)}
 
 
 class Study:
@@ -198,8 +207,21 @@ class Study:
     def settings(self) -> dict:
         return {"example": self.example, "T": self.T, "h": self.h, "coupling": self.coupling}
 
-    def points(self) -> list[dict]:
-        """Every point: {'id', 'params' (canonical names), 'overrides' (example_params keys)}."""
+    def context(self, fmus: dict) -> dict:
+        """What every point of this study shares: fmus = {'controller': sha256, 'plant': sha256}."""
+        return dict(self.settings, semantics=POINT_SEMANTICS,
+                    fmus={"controller": fmus["controller"], "plant": fmus["plant"]})
+
+    def definition(self, fmus: dict) -> dict:
+        """The study as written (for the study record: what a refusal says differs)."""
+        return dict(self.context(fmus), metrics=self.metrics, fixed=self.fixed, grid=self.grid,
+                    random=dict(self.random, n=self.n_random, seed=self.seed)
+                    if self.random else {})
+
+    def points(self, fmus: dict) -> list[dict]:
+        """Every point: {'id', 'params' (canonical names), 'overrides' (example_params keys),
+        'starts' (per FMU)}; fmus as in :meth:`context`."""
+        context = self.context(fmus)
         names = list(self.grid)
         combos = list(itertools.product(*[self.grid[k] for k in names])) if names else [()]
         samples = [{}]
@@ -213,11 +235,12 @@ class Study:
                 params = dict(self.fixed)
                 params.update(zip(names, combo))
                 params.update(sample)
-                pid = point_id(self.settings, params)
+                ov = {to_override(k): v for k, v in params.items()}
+                starts = resolved_starts(self.example, ov)
+                pid = point_id(context, params, starts)
                 if pid in seen:       # duplicate values in a list: one point
                     continue
                 seen.add(pid)
-                ov = {to_override(k): v for k, v in params.items()}
                 ov.update(T=self.T, h=self.h)
-                out.append({"id": pid, "params": params, "overrides": ov})
+                out.append({"id": pid, "params": params, "overrides": ov, "starts": starts})
         return out

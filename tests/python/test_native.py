@@ -15,6 +15,7 @@ import pytest
 from etsmc_tools import master, native
 from etsmc_tools.examples import ALL_MODES, example_params
 from etsmc_sweep import runner
+from etsmc_sweep.identity import file_sha256
 from etsmc_sweep.study import Study
 
 ARRAYS = ("t", "x", "y", "u", "d", "s", "shat", "dhat", "yhat", "e", "e_out", "dhat_out",
@@ -69,7 +70,8 @@ seed = 7
 def test_random_sweep_points_identical(tmp_path, etsmc_fmu, plant_fmu):
     f = tmp_path / "random.toml"
     f.write_text(RANDOM)
-    points = Study.load(f).points()
+    points = Study.load(f).points({"controller": file_sha256(etsmc_fmu),
+                                   "plant": file_sha256(plant_fmu)})
     assert len(points) == 12
     settings = {"example": "va", "coupling": "derivative", "ctrl_path": str(etsmc_fmu),
                 "plant_path": str(plant_fmu)}

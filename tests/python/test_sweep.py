@@ -1,5 +1,6 @@
 """The sweep command (python/etsmc_sweep): study parsing, the per-worker FMU runner, a small
 sweep on a 2-worker LocalCluster, failing points, and resume after a kill / a torn line.
+The output folder's study record and the start-value checks are in test_sweep_refusals.py.
 
 Kept small (short horizons, one shared cluster): the whole file runs in well under a minute.
 """
@@ -25,6 +26,7 @@ from etsmc_tools import master  # noqa: E402
 from etsmc_tools.examples import example_params  # noqa: E402
 
 from etsmc_sweep import cli, runner  # noqa: E402
+from etsmc_sweep.identity import FolderError, file_sha256, make_record  # noqa: E402
 from etsmc_sweep.store import ResultStore, StoreError, read_table  # noqa: E402
 from etsmc_sweep.study import Study, StudyError  # noqa: E402
 
@@ -39,6 +41,14 @@ def _settings(etsmc_fmu, plant_fmu, coupling="derivative"):
 def _write(path, text):
     path.write_text(text)
     return path
+
+
+# stand-ins for the FMUs' SHA-256 where no FMU runs
+FMUS = {"controller": "c" * 64, "plant": "p" * 64}
+
+
+def _fmus(etsmc_fmu, plant_fmu):
+    return {"controller": file_sha256(etsmc_fmu), "plant": file_sha256(plant_fmu)}
 
 
 def _rows(out):
@@ -60,7 +70,7 @@ def test_study_grid_random_and_ids():
             "fixed": {"plant.dAmplitude": 0.3},
             "grid": {"gamma": [0.5, 1], "controller.trigger": ["intermittent", 2],
                      "controller.theta": {"start": 0.1, "stop": 0.3, "num": 3}}}
-    pts = Study(data).points()
+    pts = Study(data).points(FMUS)
     assert len(pts) == 2 * 2 * 3
     assert len({p["id"] for p in pts}) == len(pts)
     assert {p["params"]["controller.trigger"] for p in pts} == {"intermittent", "outputSampling"}
@@ -71,15 +81,22 @@ def test_study_grid_random_and_ids():
              "fixed": {"plant.dAmplitude": 0.3},
              "grid": {"controller.theta": [0.3, 0.2, 0.1], "controller.trigger": [2, "intermittent"],
                       "ctrl.gamma": [1.0, 0.5]}}
-    assert {p["id"] for p in Study(data2).points()} == {p["id"] for p in pts}
-    # ... and a different horizon or coupling is a different point
-    data2["study"]["coupling"] = "hold"
-    assert not {p["id"] for p in Study(data2).points()} & {p["id"] for p in pts}
+    assert {p["id"] for p in Study(data2).points(FMUS)} == {p["id"] for p in pts}
+    # ... and whatever determines the result makes another point: the coupling, the step,
+    # a fixed value, either FMU's content
+    ids = {p["id"] for p in pts}
+    for edit in ({"study": dict(data2["study"], coupling="hold")},
+                 {"study": dict(data2["study"], h=2e-3)},
+                 {"fixed": {"plant.dAmplitude": 0.31}}):
+        assert not {p["id"] for p in Study(dict(data2, **edit)).points(FMUS)} & ids, edit
+    for role in FMUS:
+        other = dict(FMUS, **{role: "0" * 64})
+        assert not {p["id"] for p in Study(data2).points(other)} & ids, role
     # seeded random samples are reproducible and within bounds
     rnd = {"study": {"T": 1.0}, "random": {"n": 20, "seed": 7,
                                            "controller.gamma": {"low": 0.1, "high": 10, "log": True},
                                            "controller.trigger": {"choice": ["periodic", 4]}}}
-    a, b = Study(rnd).points(), Study(rnd).points()
+    a, b = Study(rnd).points(FMUS), Study(rnd).points(FMUS)
     assert [p["id"] for p in a] == [p["id"] for p in b] and len(a) == 20
     assert all(0.1 <= p["params"]["controller.gamma"] <= 10 for p in a)
     with pytest.raises(StudyError):
@@ -128,23 +145,25 @@ def test_reset_after_error_equals_fresh_instances(etsmc_fmu, plant_fmu):
 # ---------------------------------------------------------------------------------- store
 def test_store_torn_line_and_refusals(tmp_path):
     cols = ["id", "p", "events", "status", "error", "wall", "worker"]
-    with ResultStore(tmp_path, cols) as st:
+    rec = make_record({"example": "va"}, cols, ["a", "b", "c"])
+    with ResultStore(tmp_path, cols, rec) as st:
         st.append({"id": "a", "p": 1.0, "events": 3, "status": "ok", "error": "", "wall": 0.1})
         st.append({"id": "b", "p": 2.0, "events": 4, "status": "error",
                    "error": "line one\nline two, with a comma", "wall": 0.1})
         assert not st.append({"id": "a", "p": 1.0, "status": "ok"})     # never twice
         with pytest.raises(StoreError):          # a second writer of the same table
-            ResultStore(tmp_path, cols, resume=True)
+            ResultStore(tmp_path, cols, rec, resume=True)
     with open(tmp_path / "results.csv", "ab") as f:
         f.write(b"c,3.0,5,o")                    # a torn last row
     header, rows, info = read_table(tmp_path / "results.csv")
     assert [r["id"] for r in rows] == ["a", "b"] and info["torn_bytes"] == 9
     assert rows[1]["error"] == "line one line two, with a comma"
-    with pytest.raises(StoreError):
-        ResultStore(tmp_path, cols)              # exists: needs --resume
-    with pytest.raises(StoreError):
-        ResultStore(tmp_path, cols[:-1] + ["x"], resume=True)   # another study's table
-    with ResultStore(tmp_path, cols, resume=True) as st:
+    with pytest.raises(FolderError, match="pass --resume"):
+        ResultStore(tmp_path, cols, rec)         # exists: needs --resume
+    other = make_record({"example": "va"}, cols[:-1] + ["x"], ["a", "b", "c"])
+    with pytest.raises(FolderError, match="columns"):
+        ResultStore(tmp_path, other["columns"], other, resume=True)   # another study's table
+    with ResultStore(tmp_path, cols, rec, resume=True) as st:
         assert set(st.done) == {"a", "b"}
         st.append({"id": "c", "p": 3.0, "events": 5, "status": "ok", "error": "", "wall": 0.1})
     header, rows, info = read_table(tmp_path / "results.csv")
@@ -172,10 +191,11 @@ def test_small_sweep_on_two_workers(tmp_path, cluster, etsmc_fmu, plant_fmu, cap
     png = tmp_path / "copy" / "p.png"
     rc = cli.main([str(study), "--out", str(out), "--scheduler", cluster.scheduler_address,
                    "--dist", str(etsmc_fmu.parent), "--no-progress", "--png", str(png)])
-    assert rc == 0
+    assert rc == cli.EXIT_POINTS_FAILED == 3      # it ran; the epsilon = -1 points failed
     rows = _rows(out)
     assert len(rows) == 8 and len({r["id"] for r in rows}) == 8
-    assert {r["id"] for r in rows} == {p["id"] for p in Study.load(study).points()}
+    fmus = _fmus(etsmc_fmu, plant_fmu)
+    assert {r["id"] for r in rows} == {p["id"] for p in Study.load(study).points(fmus)}
     bad = [r for r in rows if r["controller.epsilon"] == "-1.0"]
     ok = [r for r in rows if r["controller.epsilon"] == "0.5"]
     assert all(r["status"] == "error" and "epsilon = -1 must be > 0" in r["error"] for r in bad)
@@ -197,7 +217,7 @@ def test_small_sweep_on_two_workers(tmp_path, cluster, etsmc_fmu, plant_fmu, cap
     # nothing left to do: a resume runs no point and changes nothing
     before = (out / "results.csv").read_bytes()
     assert cli.main([str(study), "--out", str(out), "--resume", "--no-progress",
-                     "--dist", str(etsmc_fmu.parent)]) == 0
+                     "--dist", str(etsmc_fmu.parent)]) == cli.EXIT_POINTS_FAILED   # rows stay
     assert (out / "results.csv").read_bytes() == before
 
 
@@ -230,7 +250,7 @@ def test_resume_after_kill_and_torn_line(tmp_path, cluster, etsmc_fmu, plant_fmu
     finally:
         os.killpg(proc.pid, signal.SIGKILL)      # the sweep, its cluster and its workers
         proc.wait()
-    all_ids = {p["id"] for p in Study.load(study).points()}
+    all_ids = {p["id"] for p in Study.load(study).points(_fmus(etsmc_fmu, plant_fmu))}
     header, before, _ = read_table(res)
     assert 3 <= len(before) < len(all_ids), "the sweep was not interrupted mid-way"
     missing = sorted(all_ids - {r["id"] for r in before})
@@ -238,7 +258,7 @@ def test_resume_after_kill_and_torn_line(tmp_path, cluster, etsmc_fmu, plant_fmu
         f.write(f"{missing[0]},1.0,intermittent,12".encode())
     rc = cli.main([str(study), "--out", str(out), "--resume", "--no-progress",
                    "--scheduler", cluster.scheduler_address, "--dist", str(etsmc_fmu.parent)])
-    assert rc == 0
+    assert rc == cli.EXIT_OK == 0
     data = res.read_bytes()
     assert data.endswith(b"\n")
     rows = list(csv.DictReader(data.decode().splitlines()))
