@@ -3,6 +3,8 @@
 Modules
 -------
 study    study files (TOML): example, horizon, coupling, grid / seeded random points, ids
+identity the study record of an output folder (one study's results per folder)
+variables start values checked against both FMUs' modelDescription.xml before a sweep
 runner   the worker side: one coupled FMU run per point, FMUs cached per worker process
 store    the crash-safe, append-only results table (resume without loss or repetition)
 report   Pareto fronts, the events vs integral-of-y^2 PNG, the summary

@@ -7,6 +7,9 @@ scheduler file) so that parallel runs of the test command do not meet on 8786.  
 process the test starts is stopped at the end, also on failure: each runs in its own
 session, and the whole process group (nanny, worker, their helpers) gets SIGTERM, then
 SIGKILL after a grace period.
+
+On the same cluster a longer study is interrupted (the client killed mid-sweep) and resumed:
+every point ends up in the table once, all ok, the rows finished before the kill untouched.
 """
 
 from __future__ import annotations
@@ -26,9 +29,19 @@ import distributed
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
 from etsmc_tools import native  # noqa: E402
+from etsmc_sweep.store import read_table  # noqa: E402
 
 DASK = pathlib.Path(sys.executable).parent / "dask"
 STUDY = ROOT / "studies" / "small_random.toml"
+# long points (300,000 steps each), so that the client is killed while points are running
+LONG = """
+[study]
+example = "va"
+T = 300.0
+[grid]
+"controller.gamma" = [0.5, 1.0, 2.0, 4.0]
+"controller.trigger" = ["outputSampling", "estimateSampling", "intermittent"]
+"""
 RUN_COLUMNS_THAT_DIFFER = {"wall", "cpu", "worker"}   # timings and who ran the point
 
 
@@ -54,10 +67,29 @@ def _stop(procs):
         p.wait()
 
 
-def _sweep(args, env):
-    return subprocess.run([str(ROOT / "scripts" / "sweep"), str(STUDY), "--no-progress", *args],
+def _sweep(args, env, study=STUDY):
+    return subprocess.run([str(ROOT / "scripts" / "sweep"), str(study), "--no-progress", *args],
                           cwd=ROOT, env=dict(env, PYTHON=sys.executable), capture_output=True,
                           text=True, timeout=120)
+
+
+def _killed_mid_sweep(study, address, out, dist, env, rows_first=2):
+    """Start the sweep, SIGKILL its client once rows_first rows are in the table."""
+    proc = subprocess.Popen([str(ROOT / "scripts" / "sweep"), str(study), "--no-progress",
+                             "--scheduler", address, "--out", str(out), "--dist", str(dist)],
+                            cwd=ROOT, env=dict(env, PYTHON=sys.executable),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    res = out / "results.csv"
+    deadline = time.monotonic() + 90
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if res.exists() and res.read_bytes().count(b"\n") >= 1 + rows_first:
+                break
+            time.sleep(0.02)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
 
 
 def _results(out):
@@ -103,6 +135,24 @@ def test_sweep_on_a_scheduler_and_two_workers_without_the_package(tmp_path, etsm
                 assert "native runner unavailable" not in remote.stderr, remote.stderr
                 fallbacks = client.run(eval, "__import__('etsmc_sweep.runner').runner.STATS")
                 assert [s["fallbacks"] for s in fallbacks.values()] == [0, 0], fallbacks
+
+                # the client killed mid-sweep, then the same study resumed on the same cluster
+                long_study = elsewhere / "long.toml"
+                long_study.write_text(LONG)
+                long_out = tmp_path / "long"
+                _killed_mid_sweep(long_study, address, long_out, etsmc_fmu.parent, env)
+                _, before, _ = read_table(long_out / "results.csv")   # a torn last line dropped
+                assert 2 <= len(before) < 12, "the sweep was not interrupted mid-way"
+                resumed = _sweep(["--scheduler", address, "--out", str(long_out), "--resume",
+                                  "--dist", str(etsmc_fmu.parent)], env, long_study)
+                assert resumed.returncode == 0, resumed.stderr
+                assert f"({len(before)} already in" in resumed.stdout, resumed.stdout
+                rows_long, _ = _results(long_out)
+                ids = [r["id"] for r in rows_long]
+                assert len(ids) == len(set(ids)) == 12, "a point was lost or written twice"
+                assert all(r["status"] == "ok" for r in rows_long), rows_long
+                old = {r["id"]: r for r in before}
+                assert all(r == old[r["id"]] for r in rows_long if r["id"] in old)
         finally:
             _stop(procs[1:] + procs[:1])
     local = _sweep(["--workers", "2", "--out", str(tmp_path / "local"),
