@@ -10,6 +10,9 @@
 //! [`export_fmu!`] emits the `fmi2*` symbols for one model, once per shared library.
 
 mod dispatch;
+/// The C ABI behind [`export_fmu!`]: public only so that the macro's expansion in a model's
+/// crate can call it; not an API of its own.
+#[doc(hidden)]
 pub mod ffi;
 pub mod guid;
 pub mod instance;

@@ -120,6 +120,16 @@ impl<S> Variable<S> {
     }
 }
 
+/// What a model says of itself in its FMU's `documentation/index.html`, beside the
+/// generated variable table.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Documentation {
+    /// HTML: the model's equations and how it behaves in each interface.
+    pub model_html: &'static str,
+    /// An fmpy example that runs the FMU alone (plain text).
+    pub example: &'static str,
+}
+
 /// The `DefaultExperiment` element.
 #[derive(Clone, Copy, Debug)]
 pub struct DefaultExperiment {
@@ -146,6 +156,8 @@ pub struct ModelDescription<S> {
     pub model_exchange: bool,
     /// `numberOfEventIndicators` (Model Exchange).
     pub event_indicators: usize,
+    /// The model's own pages of its `documentation/index.html` (not part of the GUID).
+    pub documentation: Documentation,
     /// Computed from the rest with [`crate::guid::fingerprint`].
     pub guid: String,
 }

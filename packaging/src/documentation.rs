@@ -21,30 +21,12 @@ fn causality(c: Causality) -> &'static str {
     }
 }
 
-/// The model's equations and how it behaves in each interface (hand-written HTML beside this
-/// file; the variable table below is generated).
-fn model_text(identifier: &str) -> &'static str {
-    if identifier == "etsmc" {
-        include_str!("doc/etsmc.html")
+/// The interfaces the FMU offers, as the page names them.
+fn interfaces<S>(d: &ModelDescription<S>) -> &'static str {
+    if d.model_exchange {
+        "Co-Simulation and Model Exchange"
     } else {
-        include_str!("doc/lti_plant.html")
-    }
-}
-
-fn example(identifier: &str) -> &'static str {
-    if identifier == "etsmc" {
-        r#"from fmpy import simulate_fmu
-# standalone: the controller with the measured state held at x = [1, 0], y = 0.8
-result = simulate_fmu('etsmc.fmu', stop_time=1.0, output_interval=1e-3,
-                      start_values={'x[1]': 1.0, 'y': 0.8, 'trigger': 3},
-                      output=['u', 'shat', 'eventCount'])
-print(result['eventCount'][-1])"#
-    } else {
-        r#"from fmpy import simulate_fmu
-# standalone: the plant with u = 0 (the disturbance still acts)
-result = simulate_fmu('lti_plant.fmu', stop_time=5.0, output_interval=1e-3,
-                      output=['x[1]', 'x[2]', 'y', 'd'])
-print(result['y'][-1])"#
+        "Co-Simulation"
     }
 }
 
@@ -72,7 +54,7 @@ pub fn index_html<S>(d: &ModelDescription<S>) -> String {
 </head><body>
 <h1>{id}</h1>
 <p>{description}</p>
-<p>FMI 2.0 Co-Simulation, state dimension n = {n}, GUID <code>{guid}</code>. Variable
+<p>FMI 2.0 {interfaces}, state dimension n = {n}, GUID <code>{guid}</code>. Variable
 communication step sizes, first-order input interpolation (canInterpolateInputs), output
 derivatives of order 1, FMU state get/set/serialize. Log categories: logEvents,
 logStatusWarning, logStatusError, logAll.</p>
@@ -87,7 +69,8 @@ logStatusWarning, logStatusError, logAll.</p>
         description = escape(d.description),
         n = d.dimension,
         guid = d.guid,
-        model_text = model_text(d.model_identifier),
-        example = escape(example(d.model_identifier)),
+        interfaces = interfaces(d),
+        model_text = d.documentation.model_html,
+        example = escape(d.documentation.example),
     )
 }

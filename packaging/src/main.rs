@@ -5,10 +5,12 @@
 //! It also writes `DIR/closed_loop.ssp`, the SSP archive of the loop of both FMUs (for
 //! N = 2 the paper's Section V-A example). `--model-descriptions DIR` only writes the two
 //! modelDescription.xml files (the committed copies under `modelDescription/` are made this
-//! way, for N = 2).
+//! way, for N = 2). `--interface FILE` only rewrites the generated interface tables in FILE
+//! (the README's "interface at a glance", for N = 2).
 
 mod archive;
 mod documentation;
+mod interface;
 mod ssp;
 
 use std::path::{Path, PathBuf};
@@ -25,6 +27,7 @@ struct Fmu {
     identifier: &'static str,
     xml: String,
     html: String,
+    interface: String,
 }
 
 fn fmus(n: usize) -> Vec<Fmu> {
@@ -36,6 +39,7 @@ fn fmus(n: usize) -> Vec<Fmu> {
             identifier: d.model_identifier,
             xml: write_model_description(&d),
             html: documentation::index_html(&d),
+            interface: interface::markdown_table(&d),
         }
     }
     vec![
@@ -48,6 +52,7 @@ struct Options {
     n: usize,
     out: PathBuf,
     model_descriptions_only: bool,
+    interface_of: Option<PathBuf>,
 }
 
 fn parse_args() -> Result<Options, String> {
@@ -55,6 +60,7 @@ fn parse_args() -> Result<Options, String> {
         n: 2,
         out: PathBuf::from("dist"),
         model_descriptions_only: false,
+        interface_of: None,
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -72,8 +78,11 @@ fn parse_args() -> Result<Options, String> {
                 options.out = PathBuf::from(value()?);
                 options.model_descriptions_only = true;
             }
+            "--interface" => options.interface_of = Some(PathBuf::from(value()?)),
             "-h" | "--help" => {
-                println!("usage: packaging [--n N] [--out DIR] [--model-descriptions DIR]");
+                println!(
+                    "usage: packaging [--n N] [--out DIR] [--model-descriptions DIR] [--interface FILE]"
+                );
                 std::process::exit(0);
             }
             other => return Err(format!("unknown argument {other} (try --help)")),
@@ -116,7 +125,25 @@ fn build_libraries(packages: &[&str], n: usize) -> Result<(), String> {
     }
 }
 
+/// The generated interface tables of every FMU, as they stand between the markers.
+fn interface_tables(n: usize) -> String {
+    let tables: Vec<String> = fmus(n).into_iter().map(|fmu| fmu.interface).collect();
+    tables.join("\n")
+}
+
+fn write_interface(path: &Path, n: usize) -> Result<(), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = interface::splice(&text, &interface_tables(n))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    println!("wrote the interface tables of {}", path.display());
+    Ok(())
+}
+
 fn run(options: &Options) -> Result<(), String> {
+    if let Some(path) = &options.interface_of {
+        return write_interface(path, options.n);
+    }
     std::fs::create_dir_all(&options.out).map_err(|e| format!("{}: {e}", options.out.display()))?;
     let fmus = fmus(options.n);
     if !options.model_descriptions_only {
@@ -148,5 +175,22 @@ fn main() {
     if let Err(message) = result {
         eprintln!("packaging: {message}");
         std::process::exit(1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The README's interface tables are the generated ones (for n = 2).
+    #[test]
+    fn readme_interface_is_generated() {
+        let path = workspace_root().join("README.md");
+        let text = std::fs::read_to_string(&path).expect("README.md");
+        let expected = interface::splice(&text, &interface_tables(2)).expect("markers");
+        assert!(
+            text == expected,
+            "README.md's interface tables are out of date: run `cargo run -p packaging -- --interface README.md`"
+        );
     }
 }

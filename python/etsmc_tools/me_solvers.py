@@ -15,7 +15,7 @@ restart after every event.  The master does the rest (FMI calls, event iteration
 ``Cvode`` is SUNDIALS CVODE (BDF, dense Newton, its own root finding) through fmpy's
 bindings; ``RadauStepper`` is scipy's Radau IIA (order 5, finite-difference Jacobian) with
 root location on its dense output.  CVODE is the faster; Radau's global error is the smaller
-at tight tolerances (README, "What continuous monitoring shows").
+at tight tolerances (docs/model-exchange.md, "What continuous monitoring shows").
 """
 
 from __future__ import annotations

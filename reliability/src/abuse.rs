@@ -295,7 +295,7 @@ impl Harness {
     }
 
     /// fmi2ExitInitializationMode: in initialization mode, refused exactly when a parameter
-    /// rule is broken (README "Rejected values are never stored"), accepted otherwise.
+    /// rule is broken (docs/behaviour.md, "Rejected values are never stored"), accepted otherwise.
     fn exit_init(&mut self, i: usize, c: fmi2Component) {
         let s = unsafe { self.live[i].inst.lib.b.fmi2ExitInitializationMode(c) };
         let known = if self.live[i].shadow == Shadow::Init {
@@ -318,7 +318,7 @@ impl Harness {
 
     /// A getter: in initialization mode a calculated variable is calculated from the
     /// parameters set so far, so reading one is refused exactly when a parameter rule is
-    /// broken (README "Initial unknowns in initialization mode").
+    /// broken (docs/behaviour.md, "Initial unknowns in initialization mode").
     fn post_read(&mut self, i: usize, f: &'static str, s: fmi2Status, bad: bool, vrs: &[u32]) {
         let md = &self.live[i].inst.lib.md;
         let calculated = vrs

@@ -10,7 +10,7 @@
 //! saved state is bit-identical. The harness tracks the parameter values each instance holds
 //! and predicts with its own copy of the parameter rules (`param_rules`) exactly when the
 //! initial unknowns read in initialization mode and `fmi2ExitInitializationMode` must be
-//! refused (README, "Initial unknowns in initialization mode").
+//! refused (docs/behaviour.md, "Initial unknowns in initialization mode").
 
 use std::ptr;
 

@@ -1,4 +1,4 @@
-//! The parameter rules of both FMUs, written here from the README ("Rejected values are
+//! The parameter rules of both FMUs, written here from docs/behaviour.md ("Rejected values are
 //! never stored") and semantics section 1, independently of `src/controller/parameters.rs`
 //! and `src/plant/params.rs`: the abuse harnesses predict with them exactly when
 //! `fmi2ExitInitializationMode` and the initial unknowns read in initialization mode
@@ -98,7 +98,7 @@ fn controller(v: &Values) -> Option<String> {
     None
 }
 
-/// Model Exchange only (README "tauMin"): the dwell that makes a trigger non-Zeno.
+/// Model Exchange only (docs/model-exchange.md, "tauMin"): the dwell that makes a trigger non-Zeno.
 pub fn refused_dwell(v: &Values) -> Option<&'static str> {
     let trigger = v["trigger"];
     if (trigger == 3.0 || trigger == 4.0) && v["tauMin"] == 0.0 {

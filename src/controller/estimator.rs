@@ -52,7 +52,7 @@ impl fmt::Display for StepError {
 impl std::error::Error for StepError {}
 
 /// The work budget of one communication step: at most this many sub-steps (accepted and
-/// rejected) per call of [`integrate`]. Chosen from measurements (README, "Bounded steps"):
+/// rejected) per call of [`integrate`]. Chosen from measurements (docs/reliability.md, "The step budget"):
 /// a sub-step costs at most about 0.5 us, so a step gives up within about 50 ms, while the
 /// most demanding successful steps of the adversarial search need far fewer.
 pub const MAX_SUBSTEPS: u32 = 100_000;

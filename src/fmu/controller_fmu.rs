@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, Log, Model, ModelDescription, ModelExchange, ModelResult, Start,
-    StepFailure, VarType, Variability, Variable, VariableTable,
+    DefaultExperiment, Documentation, Log, Model, ModelDescription, ModelExchange, ModelResult,
+    Start, StepFailure, VarType, Variability, Variable, VariableTable,
 };
 
 use super::matrix_variables::{
@@ -128,7 +128,7 @@ fn trigger_codes() -> String {
 /// `trigger` is an Integer, not an FMI Enumeration: libcosim (Open Simulation Platform)
 /// drops Enumeration variables, and every FMI 2.0 importer handles an Integer. The names
 /// travel in the description (shown by fmpy, FMI Library-based tools and libcosim) and in
-/// the log message of the initialization (see the README, "trigger is an Integer").
+/// the log message of the initialization (docs/other-tools.md, "`trigger` is an Integer").
 fn trigger_variable(start: TriggerMode) -> Variable<ControllerSlot> {
     let items = TriggerMode::ALL.map(|m| format!("{} = {} ({})", m as i32, m.name(), rule(m)));
     Variable::parameter(
@@ -236,7 +236,7 @@ impl Model for ControllerFmu {
             "measured plant output",
         ));
         x_and_y.push(y);
-        // e, dhat and shat follow inputs set after a step (see README): direct feedthrough.
+        // e, dhat and shat follow inputs set after a step (docs/behaviour.md): direct feedthrough.
         let fed = |name: &str, slot, inputs: &[u32], d: &str| {
             Variable::output(name, slot, VarType::Real, inputs.to_vec(), d)
         };
@@ -342,6 +342,15 @@ impl Model for ControllerFmu {
             max_output_derivative_order: 1,
             model_exchange: true,
             event_indicators: 1,
+            documentation: Documentation {
+                model_html: include_str!("doc/etsmc.html"),
+                example: r#"from fmpy import simulate_fmu
+# standalone: the controller with the measured state held at x = [1, 0], y = 0.8
+result = simulate_fmu('etsmc.fmu', stop_time=1.0, output_interval=1e-3,
+                      start_values={'x[1]': 1.0, 'y': 0.8, 'trigger': 3},
+                      output=['u', 'shat', 'eventCount'])
+print(result['eventCount'][-1])"#,
+            },
             guid: String::new(),
         }
         .with_fingerprint()

@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, Log, Model, ModelDescription, ModelExchange, ModelResult, Start,
-    StepFailure, VarType, Variable, VariableTable,
+    DefaultExperiment, Documentation, Log, Model, ModelDescription, ModelExchange, ModelResult,
+    Start, StepFailure, VarType, Variable, VariableTable,
 };
 
 use super::matrix_variables::{
@@ -203,6 +203,14 @@ impl Model for PlantFmu {
             max_output_derivative_order: 1,
             model_exchange: true,
             event_indicators: 0,
+            documentation: Documentation {
+                model_html: include_str!("doc/lti_plant.html"),
+                example: r#"from fmpy import simulate_fmu
+# standalone: the plant with u = 0 (the disturbance still acts)
+result = simulate_fmu('lti_plant.fmu', stop_time=5.0, output_interval=1e-3,
+                      output=['x[1]', 'x[2]', 'y', 'd'])
+print(result['y'][-1])"#,
+            },
             guid: String::new(),
         }
         .with_fingerprint()
