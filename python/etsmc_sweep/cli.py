@@ -1,12 +1,12 @@
 """``scripts/sweep STUDY.toml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume]``
 
-Runs every point of a study (see :mod:`etsmc_sweep.study`) as one Dask task: by default on
-an embedded ``LocalCluster`` (worker processes, one thread each, one per core), or on an
+Runs the points of a study (see :mod:`etsmc_sweep.study`) as Dask tasks of a few points
+each (:mod:`etsmc_sweep.dispatch`): by default on an embedded ``LocalCluster`` (worker processes, one thread each, one per core), or on an
 existing cluster given by ``--scheduler tcp://HOST:PORT``.  Either way the workers need only
 the pinned third-party packages: the code and the FMU files travel with the sweep
 (:mod:`etsmc_sweep.shipping`).  Results are written to
-``DIR/results.csv`` as they arrive (``as_completed``), one fsync-ed row per point; an
-interrupted sweep continues with ``--resume``.  At the end: ``DIR/pareto.png`` (events
+``DIR/results.csv`` as they arrive (``as_completed``), each group of rows that arrived
+together in one fsync-ed write; an interrupted sweep continues with ``--resume``.  At the end: ``DIR/pareto.png`` (events
 against the integral of y^2 per trigger mode, Pareto fronts marked) and ``DIR/summary.txt``.
 
 Before any point is submitted, every start value is checked against both FMUs'
@@ -31,7 +31,7 @@ import time
 
 from etsmc_tools import master
 
-from . import report, runner, shipping
+from . import dispatch, report, runner, shipping
 from .identity import FolderError, file_sha256, make_record
 from .store import TAIL_COLUMNS, ResultStore, StoreError, read_table
 from .study import Study, StudyError
@@ -91,7 +91,11 @@ def _refuse(*messages) -> int:
     return EXIT_CANNOT_RUN
 
 
-def main(argv=None) -> int:
+def main(argv=None, timings: dict | None = None) -> int:
+    """The command; ``timings``, when given, gets the run's figures (for
+    :mod:`etsmc_sweep.efficiency`): workers, points run, cluster_s, points_s, wall_s, and
+    the CPU seconds of the workers and of this process (client and, on a LocalCluster, the
+    scheduler) while the points ran."""
     args = parse_args(argv)
     try:
         study = Study.load(args.study)
@@ -147,7 +151,6 @@ def main(argv=None) -> int:
     settings = dict(study.settings, **fmu_settings, reuse=args.reuse, engine=engine)
     old_term = signal.signal(signal.SIGTERM, _sigterm)
     cluster = client = None
-    futures = []
     interrupted = False
     setup_error = None
     t_start = time.perf_counter()
@@ -155,7 +158,7 @@ def main(argv=None) -> int:
     submitted = set()
     try:
         if todo:
-            from distributed import Client, LocalCluster, as_completed
+            from distributed import Client, LocalCluster
             if args.scheduler:
                 client = Client(args.scheduler)
             else:
@@ -177,36 +180,32 @@ def main(argv=None) -> int:
             t_cluster = time.perf_counter() - t_start
             print(f"cluster: {client.scheduler.address}, {nworkers} workers "
                   f"(ready in {t_cluster:.1f} s)", flush=True)
-            byid = {p["id"]: p for p in todo}
             t_run = time.perf_counter()
-            futures = [client.submit(shipping.run_task, {"id": p["id"], "overrides": p["overrides"]},
-                                     settings, key=f"etsmc-point-{p['id']}", pure=False)
-                       for p in todo]
             bar = None
             if not args.no_progress:
                 from tqdm import tqdm
                 bar = tqdm(total=len(points), initial=len(points) - len(todo), unit="pt",
                            dynamic_ncols=True, smoothing=0.05)
             n_err = 0
-            for fut in as_completed(futures):
-                pid = fut.key.rsplit("-", 1)[-1]
-                try:
-                    row = fut.result()
-                except Exception as exc:   # e.g. KilledWorker: the point crashed its worker
-                    row = {"id": pid, "status": "error", "wall": float("nan"),
-                           "cpu": float("nan"), "worker": "",
-                           "error": f"{type(exc).__name__}: {exc}"}
-                fut.release()
-                row.update(byid[pid]["params"])
-                store.append(row)
-                submitted.add(pid)
-                n_err += row["status"] != "ok"
+
+            def progress(rows):
+                nonlocal n_err
+                n_err += sum(r["status"] != "ok" for r in rows)
                 if bar is not None:
-                    bar.update(1)
+                    bar.update(len(rows))
                     bar.set_postfix(failed=n_err, refresh=False)
+
+            if timings is not None:   # CPU seconds of the workers and of this process
+                cpu0 = client.run(time.process_time), time.process_time()
+            dispatch.run_points(client, todo, settings, store, nworkers, submitted, progress)
             if bar is not None:
                 bar.close()
             t_sweep = time.perf_counter() - t_run
+            if timings is not None:
+                cpu1 = client.run(time.process_time), time.process_time()
+                timings.update(worker_cpu_s=sum(v - cpu0[0].get(k, 0.0)
+                                                for k, v in cpu1[0].items()),
+                               client_cpu_s=cpu1[1] - cpu0[1])
         else:
             t_sweep = 0.0
     except KeyboardInterrupt:
@@ -218,8 +217,6 @@ def main(argv=None) -> int:
         store.close()
         if client is not None:
             try:
-                if futures:
-                    client.cancel(futures)
                 client.close(timeout=10)
             except Exception:
                 pass
@@ -229,6 +226,9 @@ def main(argv=None) -> int:
             except Exception:
                 pass
     wall = time.perf_counter() - t_start
+    if timings is not None and todo and not interrupted and setup_error is None:
+        timings.update(workers=nworkers, points=len(todo), cluster_s=t_cluster,
+                       points_s=t_sweep, wall_s=wall)
     if setup_error is not None:
         return _refuse(setup_error)
     if interrupted:

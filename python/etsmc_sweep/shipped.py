@@ -21,8 +21,13 @@ def register(files: dict[str, str]) -> None:
     FILES.update(files)
 
 
+def run_points(points: list[dict], settings: dict) -> list[dict]:
+    """Task body: :func:`run_point` for each point (a batch, see etsmc_sweep.dispatch)."""
+    return [run_point(p, settings) for p in points]
+
+
 def run_point(point: dict, settings: dict) -> dict:
-    """Task body: :func:`etsmc_sweep.runner.run_point` on the shipped FMUs; never raises."""
+    """:func:`etsmc_sweep.runner.run_point` on the shipped FMUs; never raises."""
     missing = [settings[k] for k in ("ctrl_sha", "plant_sha") if settings[k] not in FILES]
     if missing:   # the plugin did not run on this worker: a row that says so
         row = {m: math.nan for m in runner.METRICS}

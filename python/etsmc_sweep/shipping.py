@@ -185,11 +185,11 @@ def plugins_for(ctrl_path, plant_path) -> tuple[ShipCodePlugin, ShipPlugin, dict
     settings = {"ctrl_sha": worker.fmus["ctrl"][2], "plant_sha": worker.fmus["plant"][2]}
     return ShipCodePlugin(code), worker, settings
 
-def run_task(point: dict, settings: dict) -> dict:
-    """The task a sweep submits: :func:`etsmc_sweep.shipped.run_point` of the shipped code."""
+def run_tasks(points: list[dict], settings: dict) -> list[dict]:
+    """The task a sweep submits: :func:`etsmc_sweep.shipped.run_points` of the shipped code."""
     from etsmc_sweep import shipped
 
-    return shipped.run_point(point, settings)
+    return shipped.run_points(points, settings)
 
 
 def engine_note() -> str:

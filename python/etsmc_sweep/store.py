@@ -1,9 +1,10 @@
 """The results table: an append-only CSV, one physical line per finished point.
 
-Crash safety: a row is formatted completely in memory and written with ONE ``os.write`` on
-an ``O_APPEND`` descriptor, then ``fsync``-ed, before the next result is taken; the error
-message is folded to one line, so every complete line is one complete row.  What a crash
-can leave is therefore at most a torn LAST line (no final newline).  Reading ignores it;
+Crash safety: the rows that arrived together (a group: see :meth:`ResultStore.append_rows`)
+are formatted completely in memory and written with ONE ``os.write`` on an ``O_APPEND``
+descriptor, then ``fsync``-ed, before the next results are taken; the error message is
+folded to one line, so every complete line is one complete row.  What a crash can leave is
+therefore at most a torn LAST line (no final newline).  Reading ignores it;
 opening for ``--resume`` cuts it off (so the point is run again, once).  A complete line
 that does not parse (wrong number of fields, no id) is ignored and reported as well.  Each
 point's id is a hash of everything that determines its result (``study.point_id``), so
@@ -121,18 +122,31 @@ class ResultStore:
         if os.fstat(self.fd).st_size == 0:
             self._write(self.columns)
 
-    def _write(self, values):
+    def _write(self, *lines):
         buf = io.StringIO()
-        csv.writer(buf, lineterminator="\n").writerow([_fmt(v) for v in values])
-        os.write(self.fd, buf.getvalue().encode("utf-8"))
+        writer = csv.writer(buf, lineterminator="\n")
+        for values in lines:
+            writer.writerow([_fmt(v) for v in values])
+        data = buf.getvalue().encode("utf-8")
+        while data:   # one write for a regular file; the loop only guards a short write
+            data = data[os.write(self.fd, data):]
         os.fsync(self.fd)
 
     def append(self, row: dict):
-        if row["id"] in self.done:        # never write a point twice
-            return False
-        self._write([row.get(c, "") for c in self.columns])
-        self.done[row["id"]] = {c: _fmt(row.get(c, "")) for c in self.columns}
-        return True
+        return self.append_rows([row]) == 1
+
+    def append_rows(self, rows: list[dict]) -> int:
+        """Commit a group of rows: one write, one fsync; a row whose id the table holds
+        already (or that the group repeats) is skipped.  Returns the number written."""
+        new = []
+        for row in rows:
+            if row["id"] in self.done:        # never write a point twice
+                continue
+            self.done[row["id"]] = {c: _fmt(row.get(c, "")) for c in self.columns}
+            new.append([row.get(c, "") for c in self.columns])
+        if new:
+            self._write(*new)
+        return len(new)
 
     def close(self):
         if getattr(self, "fd", None) is not None:

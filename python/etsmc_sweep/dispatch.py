@@ -1,0 +1,85 @@
+"""Points to tasks and results to rows: several points per Dask task, rows committed in groups.
+
+A point of the V-A example takes about 20 ms on the native runner, the same order as what
+one Dask task costs around it (scheduling, a round trip, the result's transfer) and as one
+``fsync`` of the table.  So the sweep sends the points in batches (:func:`batch_size`: a
+few per worker's share, so that the last tasks still spread over the workers) and commits
+every group of results that arrived together with one write and one ``fsync``
+(:meth:`etsmc_sweep.store.ResultStore.append_rows`).
+
+Crash safety is unchanged: a row reaches the table only once its point has finished, in
+one write with the other rows of its group, so a crash loses no point that is in the table;
+what a killed client loses are points computed but not yet written, which ``--resume``
+runs (once).  A batch whose task fails as a whole (a point that kills its worker: Dask's
+``KilledWorker``) is split into single-point tasks, so that only the point that crashes
+becomes an error row.
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import shipping
+
+MAX_BATCH = 16          # points per task at most (about 0.3 s of V-A work)
+TASKS_PER_WORKER = 8    # at least this many tasks per worker (load balance at the tail)
+
+
+def batch_size(n_points: int, n_workers: int) -> int:
+    return max(1, min(MAX_BATCH, n_points // (max(n_workers, 1) * TASKS_PER_WORKER)))
+
+
+def _task_point(p: dict) -> dict:
+    return {"id": p["id"], "overrides": p["overrides"]}
+
+
+def _failed_row(pid: str, exc: BaseException) -> dict:
+    return {"id": pid, "status": "error", "wall": math.nan, "cpu": math.nan, "worker": "",
+            "error": f"{type(exc).__name__}: {exc}"}
+
+
+def run_points(client, todo: list[dict], settings: dict, store, n_workers: int,
+               written: set, on_rows=None) -> None:
+    """Run ``todo`` on ``client``'s cluster into ``store``, adding the ids written to
+    ``written`` as they are committed; ``on_rows(rows)`` after each group (progress).
+    Interrupted, it cancels what it submitted."""
+    from distributed import as_completed
+
+    k = batch_size(len(todo), n_workers)
+    batches = {}
+    futures = []
+
+    def submit(chunk, key):
+        fut = client.submit(shipping.run_tasks, [_task_point(p) for p in chunk], settings,
+                            key=key, pure=False)
+        batches[fut.key] = chunk
+        futures.append(fut)
+        return fut
+
+    for i in range(0, len(todo), k):
+        submit(todo[i:i + k], f"etsmc-points-{todo[i]['id']}-{len(todo[i:i + k])}")
+    done = as_completed(list(futures))
+    try:
+        for group in done.batches():
+            rows = []
+            for fut in group:
+                chunk = batches.pop(fut.key)
+                try:
+                    results = fut.result()
+                except Exception as exc:   # e.g. KilledWorker: a point crashed its worker
+                    if len(chunk) > 1:     # find which: one task per point
+                        for p in chunk:
+                            done.add(submit([p], f"etsmc-point-{p['id']}"))
+                        fut.release()
+                        continue
+                    results = [_failed_row(chunk[0]["id"], exc)]
+                fut.release()
+                for p, row in zip(chunk, results):
+                    row.update(p["params"])
+                    rows.append(row)
+            store.append_rows(rows)
+            written.update(r["id"] for r in rows)
+            if on_rows is not None:
+                on_rows(rows)
+    finally:
+        client.cancel(futures)

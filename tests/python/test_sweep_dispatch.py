@@ -1,0 +1,137 @@
+"""Several points per task and rows committed in groups (python/etsmc_sweep/dispatch.py),
+without giving up crash safety: a worker killed mid-sweep loses no point, and a point that
+kills every worker it runs on costs only its own row, not its batch's.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import cloudpickle
+import dask
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "python"))
+
+from etsmc_sweep import cli, dispatch  # noqa: E402
+from etsmc_sweep.identity import file_sha256  # noqa: E402
+from etsmc_sweep.study import Study  # noqa: E402
+
+import distributed  # noqa: E402
+from distributed.diagnostics.plugin import WorkerPlugin  # noqa: E402
+
+cloudpickle.register_pickle_by_value(sys.modules[__name__])   # CrashOn travels by value
+
+
+def _rows(out):
+    with open(out / "results.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _study(path, T, gammas, modes=("outputSampling", "estimateSampling", "intermittent")):
+    path.write_text(f'[study]\nexample = "va"\nT = {T}\n[grid]\n"controller.gamma" = '
+                    f'{list(gammas)}\n"controller.trigger" = {list(modes)}\n'.replace("'", '"'))
+    return path
+
+
+def test_batch_size_keeps_every_worker_busy_to_the_end():
+    assert dispatch.batch_size(10, 2) == 1                       # small studies: one per task
+    assert dispatch.batch_size(1000, 1) == dispatch.MAX_BATCH
+    for n, w in ((200, 2), (1000, 2), (1000, 8), (50, 1)):
+        k = dispatch.batch_size(n, w)
+        assert 1 <= k <= dispatch.MAX_BATCH
+        assert -(-n // k) >= min(n, w * dispatch.TASKS_PER_WORKER)   # enough tasks to share
+
+
+class CrashOn(WorkerPlugin):
+    """Makes every worker (also one its nanny restarts) die when it runs point ``pid``."""
+
+    name = "test-crash-on"
+
+    def __init__(self, pid):
+        self.pid = pid
+
+    def setup(self, worker=None):
+        from etsmc_sweep import shipped
+
+        original, pid = shipped.run_point, self.pid
+
+        def run_point(point, settings):
+            if point["id"] == pid:
+                os._exit(13)
+            return original(point, settings)
+
+        shipped.run_point = run_point
+
+
+def test_a_point_that_kills_its_workers_fails_alone(tmp_path, etsmc_fmu, plant_fmu, monkeypatch):
+    study = _study(tmp_path / "crash.toml", 1.0, [0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0],
+                   ("outputSampling", "intermittent"))
+    fmus = {"controller": file_sha256(etsmc_fmu), "plant": file_sha256(plant_fmu)}
+    points = Study.load(study).points(fmus)
+    assert len(points) == 16
+    # 2 points per task, so that the crash hits a batch
+    monkeypatch.setattr(dispatch, "TASKS_PER_WORKER", 4)
+    assert dispatch.batch_size(len(points), 2) == 2
+    crashing = points[5]["id"]
+    out = tmp_path / "out"
+    # a task fails at its first worker's death (KilledWorker), and a worker holds only the
+    # task it runs, so that a death is charged to that task alone
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                          "distributed.scheduler.worker-saturation": 1.0}):
+        lc = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                      dashboard_address=None, host="127.0.0.1",
+                                      silence_logs=50)
+        try:
+            with distributed.Client(lc) as client:   # closed before the sweep's own client
+                client.register_plugin(CrashOn(crashing))
+            rc = cli.main([str(study), "--out", str(out), "--scheduler", lc.scheduler_address,
+                               "--dist", str(etsmc_fmu.parent), "--no-progress"])
+        finally:
+            lc.close()
+    assert rc == cli.EXIT_POINTS_FAILED
+    rows = _rows(out)
+    assert sorted(r["id"] for r in rows) == sorted(p["id"] for p in points)   # each once
+    bad = [r for r in rows if r["status"] != "ok"]
+    assert [r["id"] for r in bad] == [crashing], bad
+    assert "KilledWorker" in bad[0]["error"]
+
+
+def test_a_worker_killed_mid_sweep_loses_no_point(tmp_path, etsmc_fmu, plant_fmu):
+    study = _study(tmp_path / "long.toml", 60.0, [0.25 * 1.5 ** k for k in range(16)])
+    n = 48
+    assert dispatch.batch_size(n, 2) == 3
+    lc = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, host="127.0.0.1", silence_logs=50)
+    out = tmp_path / "out"
+    try:
+        with distributed.Client(lc) as client:
+            env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
+            proc = subprocess.Popen([sys.executable, "-m", "etsmc_sweep", str(study), "--out",
+                                     str(out), "--scheduler", lc.scheduler_address,
+                                     "--dist", str(etsmc_fmu.parent), "--no-progress"],
+                                    cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.PIPE, text=True)
+            res = out / "results.csv"
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and proc.poll() is None:
+                if res.exists() and res.read_bytes().count(b"\n") >= 1 + 3:
+                    break
+                time.sleep(0.02)
+            victim = sorted(client.run(os.getpid).values())[0]
+            os.kill(victim, signal.SIGKILL)        # its nanny starts a new one
+            killed_at = res.read_bytes().count(b"\n") - 1
+            _, err = proc.communicate(timeout=120)
+    finally:
+        lc.close()
+    assert 3 <= killed_at < n, "the worker was not killed mid-sweep"
+    assert proc.returncode == cli.EXIT_OK, err
+    rows = _rows(out)
+    assert len(rows) == n and len({r["id"] for r in rows}) == n
+    assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows]
