@@ -1,10 +1,10 @@
-"""fmpy-coupled Section V-A run (issue 6): how much of the wall time is spent in our FMUs.
+"""fmpy-coupled Section V-A run: how much of the wall time is spent in our FMUs.
 
 Usage: python fmpy_coupled.py DIR [--T 30] [--h 1e-3] [--native-ns NS]
 
-Couples DIR/etsmc.fmu and DIR/lti_plant.fmu with fmpy's FMU2Slave, semantics section 4 master
-(Gauss-Seidel, controller first, u ramp through fmi2SetRealInputDerivatives), defaults =
-Section V-A, 30 s at 1 ms. Runs it twice:
+Couples DIR/etsmc.fmu and DIR/lti_plant.fmu with fmpy's FMU2Slave through the semantics
+section 4 master of etsmc_tools.coupling (Gauss-Seidel, controller first, u ramp through
+fmi2SetRealInputDerivatives), defaults = Section V-A, 30 s at 1 ms. Runs it twice:
 
 1. plain: wall time of the stepping loop (what a user sees);
 2. instrumented: every ctypes FMI function of both slaves wrapped with time.perf_counter
@@ -21,12 +21,17 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import pathlib
 import shutil
+import sys
 import tempfile
 import time
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2Integer, fmi2Real, fmi2ValueReference
+from fmpy.fmi2 import FMU2Slave, fmi2Integer, fmi2ValueReference
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "python"))
+from etsmc_tools.coupling import Coupling  # noqa: E402
 
 
 class Acc:
@@ -114,16 +119,7 @@ def run(d, T, h, mode: str, null_lib: str | None = None):
         wrap_functions(plant, acc)
     n = sum(1 for k in cvr if k.startswith("x["))
     VR = fmi2ValueReference
-    names = [f"x[{i + 1}]" for i in range(n)] + ["y"]
-    c_in_vr = (VR * (n + 1))(*[cvr[k] for k in names])
-    p_out_vr = (VR * (n + 1))(*[pvr[k] for k in names])
-    buf = (fmi2Real * (n + 1))()
-    c_u = (VR * 1)(cvr["u"])
-    p_u = (VR * 1)(pvr["u"])
-    order = (fmi2Integer * 1)(1)
-    u0 = (fmi2Real * 1)()
-    u1 = (fmi2Real * 1)()
-    du = (fmi2Real * 1)()
+    loop = Coupling(ctrl, cvr, plant, pvr, n, coupling="derivative")
     N = int(round(T / h))
     stop = N * h
     plant.setupExperiment(startTime=0.0, stopTime=stop)
@@ -131,30 +127,19 @@ def run(d, T, h, mode: str, null_lib: str | None = None):
     plant.exitInitializationMode()
     ctrl.setupExperiment(startTime=0.0, stopTime=stop)
     ctrl.enterInitializationMode()
-    pc_, cc_ = plant.component, ctrl.component
-    plant.fmi2GetReal(pc_, p_out_vr, n + 1, buf)
-    ctrl.fmi2SetReal(cc_, c_in_vr, n + 1, buf)
+    loop.read_plant()
+    loop.feed()
     ctrl.exitInitializationMode()
     acc.t, acc.calls = 0.0, 0
     if mode == "null":
         nullify(ctrl, null_lib)
         nullify(plant, null_lib)
-    C, P = ctrl, plant
     w0 = time.perf_counter()
     for i in range(N):
-        t = i * h  # the communication grid t_i = i h (a running sum drifts past the stop time)
-        C.fmi2SetReal(cc_, c_in_vr, n + 1, buf)
-        C.fmi2GetReal(cc_, c_u, 1, u0)
-        C.fmi2DoStep(cc_, t, h, 1)
-        C.fmi2GetReal(cc_, c_u, 1, u1)
-        P.fmi2SetReal(pc_, p_u, 1, u0)
-        du[0] = (u1[0] - u0[0]) / h
-        P.fmi2SetRealInputDerivatives(pc_, p_u, 1, order, du)
-        P.fmi2DoStep(pc_, t, h, 1)
-        P.fmi2GetReal(pc_, p_out_vr, n + 1, buf)
+        loop.step(i * h, h)  # the communication grid t_i = i h (a running sum drifts past the stop time)
     wall = time.perf_counter() - w0
     ec = (fmi2Integer * 1)()
-    ctrl.fmi2GetInteger(cc_, (VR * 1)(cvr["eventCount"]), 1, ec)
+    ctrl.fmi2GetInteger(ctrl.component, (VR * 1)(cvr["eventCount"]), 1, ec)
     for s in (ctrl, plant):
         s.terminate()
         s.freeInstance()

@@ -11,12 +11,10 @@ imports, else "fmpy" (and :data:`ENGINE_NOTE` says why).  A point asked to run n
 where the module does not import (a worker it was not shipped to) runs on fmpy, counted in
 ``STATS["fallbacks"]`` and logged once per process.
 
-The fmpy master loop is the semantics section 4 reference master (Gauss-Seidel, controller first; with
-``coupling='derivative'`` the plant gets the controller's u ramp through
-``fmi2SetRealInputDerivatives``, with ``'hold'`` u is held), written here again only so that
-the FMU instances can be kept across points: :func:`etsmc_tools.master.run_coupled_params`
-creates and frees its two instances on every call and records every signal, which a sweep
-does not need.  ``tests/python/test_sweep.py`` checks that both give the same metrics.
+The fmpy engine steps through :class:`etsmc_tools.coupling.Coupling`, the semantics section 4
+master that :func:`etsmc_tools.master.run_coupled_params` uses too, on FMU instances kept
+across points, and records only what the metrics need.  ``tests/python/test_sweep.py``
+checks that both give the same metrics.
 
 Per worker process the FMUs are extracted and loaded once (``etsmc_tools.master.load``
 caches the unzip directory per file version, :data:`_CACHE` keeps the two ``Slave``
@@ -37,8 +35,8 @@ import socket
 import time
 
 import numpy as np
-from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference  # noqa: F401
 
+from etsmc_tools import coupling as coupling_loop
 from etsmc_tools import master, native
 from etsmc_tools.examples import example_params
 
@@ -181,65 +179,26 @@ def simulate(ctrl_params: dict, plant_params: dict, T: float, h: float, coupling
 
 
 def _loop(ctrl, plant, ctrl_params, plant_params, tgrid, h, N, coupling):
-    VR = fmi2ValueReference
     n = len(np.asarray(plant_params["x0"]).reshape(-1))
-    t0, stop = float(tgrid[0]), float(tgrid[-1])
-    plant.setup(t0, stop)
-    plant.set_params(plant_params)
-    plant.enter_init()
-    plant.exit_init()
-    ctrl.setup(t0, stop)
-    ctrl.set_params(ctrl_params)
-    ctrl.enter_init()
-
-    P, Cc, pc, cc = plant.fmu, ctrl.fmu, plant.c, ctrl.c
-    vr_p_out = (VR * (n + 1))(*[plant.vr[s] for s in plant.vec("x", n) + ["y"]])
-    p_out = (fmi2Real * (n + 1))()
-    vr_p_u = (VR * 1)(plant.vr["u"])
-    p_u = (fmi2Real * 1)()
-    order1 = (fmi2Integer * 1)(1)
-    p_du = (fmi2Real * 1)()
-    vr_c_in = (VR * (n + 1))(*[ctrl.vr[s] for s in ctrl.vec("x", n) + ["y"]])
-    vr_c_out = (VR * 2)(ctrl.vr["u"], ctrl.vr["yhat"])
-    c_out = (fmi2Real * 2)()
-    vr_ec = (VR * 1)(ctrl.vr["eventCount"])
-    ec = (fmi2Integer * 1)()
-
+    loop = coupling_loop.start(ctrl, plant, ctrl_params, plant_params, float(tgrid[0]),
+                               float(tgrid[-1]), coupling=coupling, after_real=["u", "yhat"],
+                               after_int=["eventCount"])
     # signals needed by the metrics: x, y, u, yhat at every communication point
     XY = np.empty((N + 1, n + 1))
     UY = np.empty((N + 1, 2))
     ev_steps = []
-
-    P.fmi2GetReal(pc, vr_p_out, n + 1, p_out)
-    Cc.fmi2SetReal(cc, vr_c_in, n + 1, p_out)
-    ctrl.exit_init()
-    Cc.fmi2GetReal(cc, vr_c_out, 2, c_out)
-    Cc.fmi2GetInteger(cc, vr_ec, 1, ec)
+    loop.read_ctrl()
+    c_out, ec = loop.reals, loop.ints
     count = ec[0]
-    derivative = coupling == "derivative"
-    c_set, c_get, c_geti, c_step = Cc.fmi2SetReal, Cc.fmi2GetReal, Cc.fmi2GetInteger, Cc.fmi2DoStep
-    p_set, p_get, p_der, p_step = P.fmi2SetReal, P.fmi2GetReal, P.fmi2SetRealInputDerivatives, P.fmi2DoStep
     for i in range(N + 1):
-        XY[i] = p_out
+        XY[i] = loop.xy
         UY[i] = c_out          # u, yhat at t_i (no direct feedthrough: the values after the step)
         if i == N:
             break
-        t = tgrid[i]
-        c_set(cc, vr_c_in, n + 1, p_out)
-        u0 = c_out[0]
-        c_step(cc, t, h, 1)
-        c_get(cc, vr_c_out, 2, c_out)
-        c_geti(cc, vr_ec, 1, ec)
+        loop.step(tgrid[i], h)
         if ec[0] != count:
             count = ec[0]
             ev_steps.append(i)
-        p_u[0] = u0
-        p_set(pc, vr_p_u, 1, p_u)
-        if derivative:
-            p_du[0] = (c_out[0] - u0) / h
-            p_der(pc, vr_p_u, 1, order1, p_du)
-        p_step(pc, t, h, 1)
-        p_get(pc, vr_p_out, n + 1, p_out)
 
     CB = float(ctrl.get("CB"))
     with np.errstate(over="ignore", invalid="ignore"):

@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from . import master
+from . import coupling, master
 from .examples import ALL_MODES, TRIGGER_MODES, example_params
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -123,8 +123,8 @@ def with_trigger_binding(out, mode: str, path=None) -> pathlib.Path:
 def run_zero_start_hold(mode: str = "estimateSampling", T: float = 30.0, h: float = 1e-3) -> dict:
     """The hold-u loop started as fmpy's SSP master starts it: both FMUs initialized with no
     inputs set (the controller sees x = 0, y = 0 at t0) and the first step taken with every
-    connection 0; afterwards the loop of :func:`master.run_coupled` with coupling 'hold'
-    (Jacobi and Gauss-Seidel agree here: u has no feedthrough).  Time advances as in
+    connection 0; afterwards the step of :class:`etsmc_tools.coupling.Coupling` with coupling
+    'hold' (Jacobi and Gauss-Seidel agree here: u has no feedthrough).  Time advances as in
     simulate_ssp (t += h while t < T).  Returns the final eventCount, the number of steps and
     the last step's start time."""
     ctrl_params, plant_params, _, _ = example_params("va", mode)
@@ -138,14 +138,18 @@ def run_zero_start_hold(mode: str = "estimateSampling", T: float = 30.0, h: floa
             s.set_params(p)
             s.enter_init()
             s.exit_init()
-        inputs, u = [0.0] * (n + 1), 0.0
-        t, steps, t_last = 0.0, 0, 0.0
+        if not 0.0 < T:
+            return {"eventCount": int(ctrl.get("eventCount")), "steps": 0, "t_last": 0.0}
+        # the first step with every connection 0, then the hold loop from the plant's outputs
+        ctrl.set(dict.fromkeys(xs, 0.0))
+        plant.set({"u": 0.0})
+        ctrl.do_step(0.0, h)
+        plant.do_step(0.0, h)
+        loop = coupling.Coupling(ctrl.fmu, ctrl.vr, plant.fmu, plant.vr, n, coupling="hold")
+        loop.read_plant()
+        t, steps, t_last = h, 1, 0.0
         while t < T:
-            ctrl.set(dict(zip(xs, inputs)))
-            plant.set({"u": u})
-            ctrl.do_step(t, h)
-            plant.do_step(t, h)
-            inputs, u = plant.get(xs), ctrl.get("u")
+            loop.step(t, h)
             t_last, steps = t, steps + 1
             t += h
         return {"eventCount": int(ctrl.get("eventCount")), "steps": steps, "t_last": t_last}

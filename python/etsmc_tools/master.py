@@ -6,8 +6,8 @@
 * :func:`run_coupled` -- the semantics section 4 master (``coupling='derivative'``: Gauss-Seidel,
   controller first, u ramp from u0 to u1 for the plant through
   ``fmi2SetRealInputDerivatives``) and the master that holds u0 over the step
-  (``coupling='hold'``).  Same signature and same recorded arrays as
-  :func:`etsmc_tools.reference.run_coupled`.
+  (``coupling='hold'``), stepping through :class:`etsmc_tools.coupling.Coupling`.  Same
+  signature and same recorded arrays as :func:`etsmc_tools.reference.run_coupled`.
 
 The FMUs are looked up in ``$ETSMC_DIST`` (default: ``dist/`` of this repository).
 
@@ -32,10 +32,10 @@ import time as _time
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real,
-                       fmi2Boolean, fmi2ValueReference)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
 from fmpy import calloc, free
 
+from . import coupling as coupling_loop
 from .examples import TRIGGER_MODES, example_params
 
 # The repository root is two levels above this package (python/etsmc_tools).
@@ -280,7 +280,7 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
     ``logging_on``: instantiate with loggingOn (the log is returned in meta['ctrl_log']).
     ``ctrl_derivatives``: also pass the plant's output derivatives x'(t), y'(t) (read after
     u(t) was set on the plant) to the controller with fmi2SetRealInputDerivatives."""
-    if coupling not in ("derivative", "hold"):
+    if coupling not in coupling_loop.COUPLINGS:
         raise ValueError("coupling must be 'derivative' or 'hold'")
     wall0 = _time.perf_counter()
     N = int(round(T / h))
@@ -290,41 +290,20 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
     try:
         n = len(np.asarray(plant_params["x0"]).reshape(-1))
         stop = tgrid[-1] if set_stop_time else None
-        # plant: parameters, initialization -> x(t0), y(t0)
-        plant.setup(t0, stop)
-        plant.set_params(plant_params)
-        plant.enter_init()
-        plant.exit_init()
-        ctrl.setup(t0, stop)
-        ctrl.set_params(ctrl_params)
-        ctrl.enter_init()
-
+        post_names = ["u", "omega", "interEventTime", "nextEventTime", "zenoBound"]
+        loop = coupling_loop.start(ctrl, plant, ctrl_params, plant_params, t0, stop,
+                                   coupling=coupling, ctrl_derivatives=ctrl_derivatives,
+                                   after_real=post_names, after_int=["eventCount"],
+                                   after_bool=["triggered"])
         P, Cc = plant.fmu, ctrl.fmu
         pc, cc = plant.c, ctrl.c
         VR = fmi2ValueReference
-        p_out_names = plant.vec("x", n) + ["y", "d"]
-        vr_p_out = (VR * (n + 2))(*[plant.vr[s] for s in p_out_names])
-        p_out = _carr(fmi2Real, n + 2)
-        vr_p_u = (VR * 1)(plant.vr["u"])
-        p_u = _carr(fmi2Real, 1)
-        order1 = (fmi2Integer * 1)(1)
-        p_du = _carr(fmi2Real, 1)
-        c_in_names = ctrl.vec("x", n) + ["y"]
-        vr_c_in = (VR * (n + 1))(*[ctrl.vr[s] for s in c_in_names])
-        c_in = _carr(fmi2Real, n + 1)
+        vr_p_d = (VR * 1)(plant.vr["d"])
+        p_d = _carr(fmi2Real, 1)
         pre_names = ["u", "yhat", "e", "dhat", "shat"]
         vr_pre = (VR * 5)(*[ctrl.vr[s] for s in pre_names])
         pre = _carr(fmi2Real, 5)
-        post_names = ["u", "omega", "interEventTime", "nextEventTime", "zenoBound"]
-        vr_post = (VR * 5)(*[ctrl.vr[s] for s in post_names])
-        post = _carr(fmi2Real, 5)
-        vr_ec = (VR * 1)(ctrl.vr["eventCount"])
-        ec = _carr(fmi2Integer, 1)
-        vr_tr = (VR * 1)(ctrl.vr["triggered"])
-        tr = _carr(fmi2Boolean, 1)
-        vr_p_der = (VR * (n + 1))(*[plant.vr[s] for s in p_out_names[: n + 1]])
-        order_n1 = (fmi2Integer * (n + 1))(*([1] * (n + 1)))
-        p_der = _carr(fmi2Real, n + 1)
+        post, ec, tr = loop.reals, loop.ints, loop.bools
 
         X = np.empty((N + 1, n))
         Y, U, D = np.empty(N + 1), np.empty(N + 1), np.empty(N + 1)
@@ -332,44 +311,21 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
         TRIG = np.zeros(N + 1, bool)
         EC = np.zeros(N + 1, np.int64)
 
-        P.fmi2GetReal(pc, vr_p_out, n + 2, p_out)
-        c_in[:] = list(p_out)[: n + 1]
-        Cc.fmi2SetReal(cc, vr_c_in, n + 1, c_in)
-        ctrl.exit_init()
-        derivative = coupling == "derivative"
         for i in range(N + 1):
-            vals = list(p_out)
+            vals = list(loop.xy)
+            P.fmi2GetReal(pc, vr_p_d, 1, p_d)
             X[i] = vals[:n]
             Y[i] = vals[n]
-            D[i] = vals[n + 1]
-            c_in[:] = vals[: n + 1]
-            Cc.fmi2SetReal(cc, vr_c_in, n + 1, c_in)
+            D[i] = p_d[0]
+            loop.feed()
             Cc.fmi2GetReal(cc, vr_pre, 5, pre)
             U[i], YH[i], E[i], DH[i], SH[i] = pre
             if i == N:
                 break
-            t = tgrid[i]
-            u0 = pre[0]
-            if ctrl_derivatives:
-                p_u[0] = u0
-                P.fmi2SetReal(pc, vr_p_u, 1, p_u)
-                P.fmi2GetRealOutputDerivatives(pc, vr_p_der, n + 1, order_n1, p_der)
-                Cc.fmi2SetRealInputDerivatives(cc, vr_c_in, n + 1, order_n1, p_der)
-            Cc.fmi2DoStep(cc, t, h, 1)
-            Cc.fmi2GetReal(cc, vr_post, 5, post)
-            Cc.fmi2GetInteger(cc, vr_ec, 1, ec)
-            Cc.fmi2GetBoolean(cc, vr_tr, 1, tr)
-            u1 = post[0]
+            loop.advance(tgrid[i], h)
             OM[i], IET[i], NET[i], ZB[i] = post[1], post[2], post[3], post[4]
             EC[i] = ec[0]
             TRIG[i] = bool(tr[0])
-            p_u[0] = u0
-            P.fmi2SetReal(pc, vr_p_u, 1, p_u)
-            if derivative:
-                p_du[0] = (u1 - u0) / h
-                P.fmi2SetRealInputDerivatives(pc, vr_p_u, 1, order1, p_du)
-            P.fmi2DoStep(pc, t, h, 1)
-            P.fmi2GetReal(pc, vr_p_out, n + 2, p_out)
             if progress is not None and i % 5000 == 0:
                 progress(i, N)
         TRIG[N] = False

@@ -1,8 +1,9 @@
 """A variable-step co-simulation master with error control on the plant's outputs (u held).
 
 What a user's error-controlled co-simulation master does with the two Co-Simulation FMUs:
-Gauss-Seidel, controller first, u held over each communication step (no input derivatives),
-the step size chosen by step doubling.  From a communication point t with step h:
+Gauss-Seidel, controller first, u held over each communication step (no input derivatives:
+the step of :class:`etsmc_tools.coupling.Coupling` with ``coupling='hold'``), the step size
+chosen by step doubling.  From a communication point t with step h:
 
 1. save both FMUs (fmi2GetFMUstate), take one step of h, note the plant's outputs x, y;
 2. restore both, take two steps of h/2 (the controller is monitored at t + h/2 as well);
@@ -29,6 +30,7 @@ from ctypes import byref
 import numpy as np
 from fmpy.fmi2 import fmi2FMUstate
 
+from . import coupling
 from .examples import example_params
 from .master import Slave, _sx, fmu_path
 
@@ -48,24 +50,13 @@ def run_variable_step_params(ctrl_params: dict, plant_params: dict, T: float, rt
     steps = rejected = 0
     h_used_min = np.inf
     try:
-        plant.setup(t0, t_end)
-        plant.set_params(plant_params)
-        plant.enter_init()
-        plant.exit_init()
-        ctrl.setup(t0, t_end)
-        ctrl.set_params(ctrl_params)
-        ctrl.enter_init()
+        loop = coupling.start(ctrl, plant, ctrl_params, plant_params, t0, t_end, coupling="hold")
         p_out = plant.vec("x", n) + ["y"]
-        c_in = ctrl.vec("x", n) + ["y"]
         vr_po = [plant.vr[s] for s in p_out]
-        vr_ci = [ctrl.vr[s] for s in c_in]
         vr_d = [plant.vr["d"]]
-        vr_pu = [plant.vr["u"]]
         vr_c = [ctrl.vr[s] for s in ("u", "yhat", "omega", "interEventTime", "nextEventTime", "zenoBound")]
         vr_ec, vr_tr = [ctrl.vr["eventCount"]], [ctrl.vr["triggered"]]
         P, C = plant.fmu, ctrl.fmu
-        ctrl.fmu.setReal(vr_ci, P.getReal(vr_po))
-        ctrl.exit_init()
 
         def record(t, first=False):
             xy = P.getReal(vr_po)
@@ -82,13 +73,10 @@ def run_variable_step_params(ctrl_params: dict, plant_params: dict, T: float, rt
             rows["triggered"].append(True if first else bool(C.getBoolean(vr_tr)[0]))
 
         def step(t, h):
-            """one Gauss-Seidel step with u held; returns the plant's outputs after it."""
-            C.setReal(vr_ci, P.getReal(vr_po))
-            u0 = C.getReal(vr_c[:1])
-            C.doStep(t, h, True)
-            P.setReal(vr_pu, u0)
-            P.doStep(t, h, True)
-            return np.asarray(P.getReal(vr_po))
+            """one step of the coupling loop with u held; returns the plant's outputs after it."""
+            loop.read_plant()
+            loop.step(t, h)
+            return np.asarray(loop.xy)
 
         sp, sc = fmi2FMUstate(), fmi2FMUstate()      # reused: fmi2GetFMUstate overwrites them
 

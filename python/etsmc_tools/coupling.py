@@ -1,0 +1,132 @@
+"""The one fmpy coupling loop: the semantics section 4 master's step over two Co-Simulation
+instances, the controller ``etsmc`` and a plant with outputs ``x[i]``, ``y`` and input ``u``.
+
+One step from t to t + h (Gauss-Seidel, controller first):
+
+    controller.set(x(t), y(t));  u0 = controller.get(u);  controller.doStep(t, h);  u1 = controller.get(u)
+    plant.set(u = u0);  [plant.setRealInputDerivatives(u, (u1 - u0) / h)];  plant.doStep(t, h)
+
+with the input derivative for ``coupling='derivative'`` and u held for ``'hold'``.
+``ctrl_derivatives`` also hands the controller the plant's output derivatives x'(t), y'(t)
+(read after u0 was set on the plant) through fmi2SetRealInputDerivatives.
+
+Every master of this package (etsmc_tools.master, etsmc_tools.variable_step,
+etsmc_tools.interop, etsmc_sweep.runner, bench/python/fmpy_coupled.py) steps through
+:class:`Coupling`; they differ only in what they record and how they choose t and h. The
+calls go through the raw fmi2 functions of ``fmpy.fmi2.FMU2Slave`` on preallocated ctypes
+arrays, looked up on the instance at each call, so that a benchmark may wrap them.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
+
+COUPLINGS = ("derivative", "hold")
+
+
+def _vrs(vr: dict, names) -> ctypes.Array:
+    names = list(names)
+    return (fmi2ValueReference * len(names))(*[vr[s] for s in names])
+
+
+class Coupling:
+    """The controller and the plant wired for the step of the module docstring.
+
+    ``ctrl``, ``plant``: fmpy.fmi2.FMU2Slave instances (instantiated); ``ctrl_vr``,
+    ``plant_vr``: their value references by variable name; ``n``: the state dimension.
+    ``after_real``, ``after_int``, ``after_bool``: controller outputs read after each
+    controller step into :attr:`reals`, :attr:`ints`, :attr:`bools` (``after_real`` starts with
+    ``u``, which is u1).
+
+    :attr:`xy` holds the plant's x, y as last read (:meth:`read_plant`, and after every step).
+    """
+
+    def __init__(self, ctrl, ctrl_vr: dict, plant, plant_vr: dict, n: int,
+                 coupling: str = "derivative", ctrl_derivatives: bool = False,
+                 after_real=("u",), after_int=(), after_bool=()):
+        if coupling not in COUPLINGS:
+            raise ValueError(f"coupling must be one of {COUPLINGS}, not {coupling!r}")
+        after_real = list(after_real)
+        if not after_real or after_real[0] != "u":
+            raise ValueError("after_real must start with 'u'")
+        self.ctrl, self.plant = ctrl, plant
+        self.n = n
+        self.derivative = coupling == "derivative"
+        self.ctrl_derivatives = ctrl_derivatives
+        xy_names = [f"x[{i + 1}]" for i in range(n)] + ["y"]
+        self.vr_plant_xy = _vrs(plant_vr, xy_names)
+        self.vr_ctrl_xy = _vrs(ctrl_vr, xy_names)
+        self.xy = (fmi2Real * (n + 1))()
+        self.vr_ctrl_u = _vrs(ctrl_vr, ["u"])
+        self.vr_plant_u = _vrs(plant_vr, ["u"])
+        self.u0 = (fmi2Real * 1)()
+        self.du = (fmi2Real * 1)()
+        self.order1 = (fmi2Integer * 1)(1)
+        self.order1_xy = (fmi2Integer * (n + 1))(*([1] * (n + 1)))
+        self.xy_der = (fmi2Real * (n + 1))()
+        self.vr_real, self.reals = _vrs(ctrl_vr, after_real), (fmi2Real * len(after_real))()
+        self.vr_int, self.ints = _vrs(ctrl_vr, after_int), (fmi2Integer * len(after_int))()
+        self.vr_bool, self.bools = _vrs(ctrl_vr, after_bool), (fmi2Boolean * len(after_bool))()
+
+    def read_plant(self) -> None:
+        """:attr:`xy` = the plant's x, y now."""
+        self.plant.fmi2GetReal(self.plant.component, self.vr_plant_xy, self.n + 1, self.xy)
+
+    def read_ctrl(self) -> None:
+        """:attr:`reals`, :attr:`ints`, :attr:`bools` = the controller's ``after_*`` outputs now."""
+        C, cc = self.ctrl, self.ctrl.component
+        C.fmi2GetReal(cc, self.vr_real, len(self.reals), self.reals)
+        if len(self.ints):
+            C.fmi2GetInteger(cc, self.vr_int, len(self.ints), self.ints)
+        if len(self.bools):
+            C.fmi2GetBoolean(cc, self.vr_bool, len(self.bools), self.bools)
+
+    def feed(self) -> None:
+        """The controller's inputs x, y = :attr:`xy`."""
+        self.ctrl.fmi2SetReal(self.ctrl.component, self.vr_ctrl_xy, self.n + 1, self.xy)
+
+    def advance(self, t: float, h: float) -> None:
+        """The step of the module docstring from t to t + h, the controller's inputs fed."""
+        C, P = self.ctrl, self.plant
+        cc, pc = C.component, P.component
+        C.fmi2GetReal(cc, self.vr_ctrl_u, 1, self.u0)
+        if self.ctrl_derivatives:
+            P.fmi2SetReal(pc, self.vr_plant_u, 1, self.u0)
+            P.fmi2GetRealOutputDerivatives(pc, self.vr_plant_xy, self.n + 1, self.order1_xy,
+                                           self.xy_der)
+            C.fmi2SetRealInputDerivatives(cc, self.vr_ctrl_xy, self.n + 1, self.order1_xy,
+                                          self.xy_der)
+        C.fmi2DoStep(cc, t, h, 1)
+        self.read_ctrl()
+        P.fmi2SetReal(pc, self.vr_plant_u, 1, self.u0)
+        if self.derivative:
+            self.du[0] = (self.reals[0] - self.u0[0]) / h
+            P.fmi2SetRealInputDerivatives(pc, self.vr_plant_u, 1, self.order1, self.du)
+        P.fmi2DoStep(pc, t, h, 1)
+        self.read_plant()
+
+    def step(self, t: float, h: float) -> None:
+        """:meth:`feed`, then :meth:`advance`."""
+        self.feed()
+        self.advance(t, h)
+
+
+def start(ctrl, plant, ctrl_params: dict, plant_params: dict, t0: float, stop, **kw) -> Coupling:
+    """Initialize two ``etsmc_tools.master.Slave`` instances as every master here does (the
+    plant first, so that the controller leaves initialization with x(t0), y(t0) set) and wire
+    them: :class:`Coupling` (keyword arguments ``kw``) with :attr:`Coupling.xy` = x(t0), y(t0)."""
+    plant.setup(t0, stop)
+    plant.set_params(plant_params)
+    plant.enter_init()
+    plant.exit_init()
+    ctrl.setup(t0, stop)
+    ctrl.set_params(ctrl_params)
+    ctrl.enter_init()
+    n = len(plant_params["x0"])
+    loop = Coupling(ctrl.fmu, ctrl.vr, plant.fmu, plant.vr, n, **kw)
+    loop.read_plant()
+    loop.feed()
+    ctrl.exit_init()
+    return loop
