@@ -76,7 +76,7 @@ def run_variable_step_params(ctrl_params: dict, plant_params: dict, T: float, rt
             """one step of the coupling loop with u held; returns the plant's outputs after it."""
             loop.read_plant()
             loop.step(t, h)
-            return np.asarray(loop.xy)
+            return np.array(loop.xy)   # a copy: loop.xy is overwritten by the next step
 
         sp, sc = fmi2FMUstate(), fmi2FMUstate()      # reused: fmi2GetFMUstate overwrites them
 
