@@ -44,7 +44,7 @@ fn drive(
         ctrl.step(t, h, &inputs).unwrap();
         let u1 = ctrl.outputs().u;
         plant.step(t, u0, (u1 - u0) / h);
-        trace.push(bits(ctrl.outputs()));
+        trace.push(bits(&ctrl.outputs()));
     }
     trace
 }
@@ -92,13 +92,13 @@ fn truncated_or_foreign_blobs_are_rejected_and_change_nothing() {
     let mut blob = Vec::new();
     ctrl.encode_state(&mut Writer::new(&mut blob));
     let mut other = Controller::new(params, 0.0, &[0.5, 0.5], 1.15).unwrap();
-    let before = *other.outputs();
+    let before = other.outputs();
     for cut in [0, 3, 8, blob.len() / 2, blob.len() - 1] {
         assert!(
             other.decode_state(&mut Reader::new(&blob[..cut])).is_err(),
             "cut {cut}"
         );
-        assert_eq!(*other.outputs(), before);
+        assert_eq!(other.outputs(), before);
     }
     let mut bad_magic = blob.clone();
     bad_magic[0] ^= 0xff;
@@ -109,7 +109,7 @@ fn truncated_or_foreign_blobs_are_rejected_and_change_nothing() {
     three.encode_state(&mut Writer::new(&mut blob3));
     let err = other.decode_state(&mut Reader::new(&blob3)).unwrap_err();
     assert!(err.0.contains("n = 3"), "{err}");
-    assert_eq!(*other.outputs(), before);
+    assert_eq!(other.outputs(), before);
 }
 
 /// The whole dynamic state, as serialized.

@@ -28,7 +28,7 @@ fn mode(trigger: TriggerMode) -> Parameters {
 #[test]
 fn initialization_takes_the_first_sample() {
     let ctrl = Controller::new(mode(TriggerMode::EstimateSampling), 0.0, &[1.0, 0.0], 0.8).unwrap();
-    let o = *ctrl.outputs();
+    let o = ctrl.outputs();
     let c = ctrl.constants();
     // e = 0, nu = 0, dhat = 0, shat = sx x0 + CB u0 = -6.5 with u0 = uStart = 0.
     assert_eq!((o.u, o.yhat, o.e, o.dhat), (0.0, 0.8, 0.0, 0.0));
@@ -82,7 +82,7 @@ fn omega_and_outputs_after_a_step() {
     let mut ctrl = Controller::new(p.clone(), 0.0, &[1.0, 0.0], 0.8).unwrap();
     let h = 0.01;
     ctrl.step(0.0, h, &held(&[1.0, 0.0], 0.8)).unwrap();
-    let before = *ctrl.outputs();
+    let before = ctrl.outputs();
     let (x, xd, y, yd) = ([0.9, -0.2], [-0.1, 1.0], 0.45, 0.3);
     let fired = ctrl
         .step(
@@ -97,7 +97,7 @@ fn omega_and_outputs_after_a_step() {
         )
         .unwrap();
     assert!(fired);
-    let o = *ctrl.outputs();
+    let o = ctrl.outputs();
     let c = ctrl.constants().clone();
     // omega_k at t = h from the sample: e = y - yhat(h), shat from eq. (9).
     let e_k = y - before.yhat;
@@ -316,9 +316,9 @@ fn zeno_bound_and_inter_event_time_at_events() {
 #[test]
 fn mismatched_inputs_are_a_step_error_and_change_nothing() {
     let mut ctrl = Controller::new(Parameters::section_va(2), 0.0, &[1.0, 0.0], 0.8).unwrap();
-    let before = *ctrl.outputs();
+    let before = ctrl.outputs();
     assert!(ctrl.step(0.0, 1e-3, &held(&[1.0], 0.8)).is_err());
-    assert_eq!(*ctrl.outputs(), before);
+    assert_eq!(ctrl.outputs(), before);
     assert!(Controller::new(Parameters::section_va(2), 0.0, &[1.0], 0.8).is_err());
     let err = Controller::new(
         Parameters {

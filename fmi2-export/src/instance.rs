@@ -4,7 +4,7 @@
 use crate::codec::{Reader, Writer};
 use crate::dispatch::{self, Entry, Phase};
 use crate::logger::{Categories, Log, Severity, Sink};
-use crate::model::{Model, StepFailure};
+use crate::model::{Model, ModelResult, StepFailure};
 use crate::state_machine::{Call, FmiState};
 use crate::state_machine_me::Interface;
 use crate::variables::{Access, Causality, ModelDescription, Variable};
@@ -174,6 +174,20 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn log(&self) -> Log<'_> {
         Log::new(&*self.sink, self.categories)
+    }
+
+    /// Applies `change` to the scratch copy of the model and keeps the result only on
+    /// success: on an error the model is as it was. `clone_from` reuses the scratch's
+    /// allocations, so the copy allocates nothing.
+    pub(crate) fn change_atomically<R>(
+        &mut self,
+        change: impl FnOnce(&mut M, &Log) -> ModelResult<R>,
+    ) -> ModelResult<R> {
+        self.scratch.clone_from(&self.model);
+        let log = Log::new(&*self.sink, self.categories);
+        let result = change(&mut self.scratch, &log)?;
+        std::mem::swap(&mut self.model, &mut self.scratch);
+        Ok(result)
     }
 
     pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> Status {

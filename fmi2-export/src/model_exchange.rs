@@ -97,18 +97,14 @@ impl<M: ModelExchange> Instance<M> {
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, Status> {
         const F: &str = "fmi2NewDiscreteStates";
         self.enter(Call::NewDiscreteStates, F)?;
-        let mut model = self.model.clone();
-        match model.update_discrete_states(&self.log()) {
-            Ok(next_event_time) => {
-                self.model = model;
-                Ok(EventInfo {
-                    new_discrete_states_needed: false,
-                    terminate_simulation: false,
-                    nominals_of_continuous_states_changed: false,
-                    values_of_continuous_states_changed: false,
-                    next_event_time,
-                })
-            }
+        match self.change_atomically(M::update_discrete_states) {
+            Ok(next_event_time) => Ok(EventInfo {
+                new_discrete_states_needed: false,
+                terminate_simulation: false,
+                nominals_of_continuous_states_changed: false,
+                values_of_continuous_states_changed: false,
+                next_event_time,
+            }),
             Err(message) => {
                 let t = self.time;
                 Err(self.fail(&format!("{F} at t = {t}: {message}")))

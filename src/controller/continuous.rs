@@ -4,14 +4,15 @@
 //! time events of the level rule with the dwell tauMin, and the event update, which
 //! samples and holds exactly as in Co-Simulation ([`super::instance`]'s `sample`).
 //!
-//! The level rule: t_{k+1} = min{ t >= t_k + tauMin : f(t) > 0 } with
+//! The level rule ([`trigger::level`], [`trigger::level_reached`]):
+//! t_{k+1} = min{ t >= t_k + tauMin : f(t) >= 0 } with
 //! f = g |y - y_k| - gamma (outputSampling) or g |y - yhat_k| - gamma (estimateSampling).
 //! During the dwell (t < t_k + tauMin) the event indicator is the positive constant gamma,
 //! and a time event at t_k + tauMin arms the rule; armed, the indicator is -f, whose
 //! downward zero crossing is the state event. The intermittent schedule and the periodic
 //! baseline are time events only (their indicator stays gamma).
 
-use super::instance::{Controller, sample};
+use super::instance::{Controller, Estimates, sample};
 use super::law;
 use super::parameters::{ParameterError, Parameters, TriggerMode};
 use super::trigger;
@@ -84,15 +85,10 @@ impl Controller {
         trigger::reached(t, self.state.t_k + self.params.tau_min, time_tolerance(t))
     }
 
-    /// f(t) of the level rule (outputSampling, estimateSampling), or `None` in the modes
-    /// that only have time events.
+    /// f(t) of the level rule (14) with the output y ([`trigger::level`]).
     fn level(&self, y: f64) -> Option<f64> {
-        let (p, c, s) = (&self.params, &self.consts, &self.state);
-        match p.trigger {
-            TriggerMode::OutputSampling => Some(c.g * (y - s.y_k).abs() - p.gamma),
-            TriggerMode::EstimateSampling => Some(c.g * (y - s.yhat_k).abs() - p.gamma),
-            TriggerMode::Periodic | TriggerMode::Intermittent => None,
-        }
+        let s = &self.state;
+        trigger::level(&self.params, &self.consts, y, s.y_k, s.yhat_k)
     }
 
     /// The event indicator at time t with the output y: -f(t) while the rule is armed,
@@ -110,7 +106,7 @@ impl Controller {
     pub fn next_time_event(&self, t: f64) -> Option<f64> {
         let (p, s) = (&self.params, &self.state);
         match p.trigger {
-            TriggerMode::Periodic => Some(s.t_k + p.sample_period.max(p.tau_min)),
+            TriggerMode::Periodic => Some(trigger::periodic_due(p, s.t_k)),
             TriggerMode::Intermittent => Some(s.t_next),
             TriggerMode::OutputSampling | TriggerMode::EstimateSampling => {
                 (!self.armed(t)).then_some(s.t_k + p.tau_min)
@@ -130,34 +126,25 @@ impl Controller {
         }
         let fire = match self.params.trigger {
             TriggerMode::Periodic => {
-                let p = &self.params;
-                trigger::reached(t, self.state.t_k + p.sample_period.max(p.tau_min), tol)
+                trigger::reached(t, trigger::periodic_due(&self.params, self.state.t_k), tol)
             }
             TriggerMode::Intermittent => trigger::reached(t, self.state.t_next, tol),
             TriggerMode::OutputSampling | TriggerMode::EstimateSampling => {
-                // A state event lands where the indicator -f reached zero: f >= 0 fires.
-                self.armed(t) && self.level(y).is_some_and(|f| f >= 0.0)
+                // A state event lands where the indicator -f reached zero.
+                self.armed(t) && self.level(y).is_some_and(trigger::level_reached)
             }
         };
         if fire {
             let shat = sample(&self.params, &self.consts, &mut self.state, t, x, y);
-            let (p, s) = (&self.params, &self.state);
             let (e, dhat, _) = self.estimates_for(x, y);
-            self.outputs = super::Outputs {
-                u: s.u,
-                omega: s.omega,
-                shat,
-                dhat,
-                yhat: s.yhat,
+            self.estimates = Estimates {
                 e,
+                dhat,
+                shat,
                 triggered: true,
-                event_count: s.event_count,
-                inter_event_time: s.inter_event_time,
-                next_event_time: trigger::next_event_time(p, s.t_k, s.t_next),
-                zeno_bound: s.zeno_bound,
             };
         } else {
-            self.outputs.triggered = false;
+            self.estimates.triggered = false;
         }
         fire
     }

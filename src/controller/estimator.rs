@@ -555,4 +555,59 @@ mod tests {
         let ratio = e1 / e2;
         assert!(ratio > 13.0 && ratio < 19.0, "global error ratio {ratio}");
     }
+
+    /// The estimator's own forms of nu (one division in `phi_and_dphi`, the closed-form
+    /// stage solution of `StageQuadratic`) against the law's nu of eq. (7): the injection
+    /// CB nu(e) + beta e agrees within rounding, and each closed-form stage value satisfies
+    /// its stage equation E + dt gamma (CB nu(E) + beta E) = R written with the law's nu.
+    #[test]
+    fn fast_nu_is_the_laws_nu() {
+        // (CB, rho, epsilon, beta): Section V-A's CB = 0.03 with rho = 50, and others.
+        let cases = [
+            (0.03, 50.0, 0.5, 0.1),
+            (0.03, 50.0, 1e-6, 0.0),
+            (2.0, 20.0, 1e-9, 2.0),
+        ];
+        let es = [0.0, 1e-12, -3e-7, 0.25, -0.5, 1.0, -7.5, 1e6, -1e-300];
+        for (cb, rho, epsilon, beta) in cases {
+            let cb_rho = cb * rho;
+            let law_phi_of = |e: f64| cb * law::nu(e, rho, epsilon) + beta * e;
+            let ode = ErrorOde {
+                p: 0.0,
+                q: 0.0,
+                cb_rho,
+                epsilon,
+                beta,
+            };
+            for e in es {
+                let law_phi = law_phi_of(e);
+                let (phi, dphi) = ode.phi_and_dphi(e);
+                let scale = law_phi.abs().max(f64::MIN_POSITIVE);
+                assert!(
+                    (phi - law_phi).abs() <= 8.0 * f64::EPSILON * scale,
+                    "phi({e}) = {phi}, the law's {law_phi}"
+                );
+                assert_eq!(
+                    ode.phi(e).to_bits(),
+                    law::estimator_injection(e, cb_rho, epsilon, beta).to_bits()
+                );
+                let dscale = dphi.abs().max(f64::MIN_POSITIVE);
+                assert!((dphi - ode.dphi(e)).abs() <= 4.0 * f64::EPSILON * dscale);
+                for dt in [1e-6, 1e-3, 1.0] {
+                    let dtg = dt * GAMMA;
+                    let big_r = e;
+                    let stage = StageQuadratic::new(&ode, dtg)
+                        .solve(big_r, scaled_root_of_sum_of_squares)
+                        .unwrap();
+                    let law_phi = law_phi_of(stage);
+                    let residual = stage + dtg * law_phi - big_r;
+                    let size = big_r.abs().max(stage.abs()).max(dtg * law_phi.abs());
+                    assert!(
+                        residual.abs() <= 16.0 * f64::EPSILON * size.max(f64::MIN_POSITIVE),
+                        "stage {stage} for R = {big_r}, dt = {dt}: residual {residual}"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -9,7 +9,8 @@ use super::law;
 use super::parameters::{ParameterError, Parameters, TriggerMode};
 use super::trigger::{self, Monitor, TIME_TOLERANCE};
 
-/// Everything the controller exposes (semantics section 5), at the end of the last step.
+/// Everything the controller exposes (semantics section 5), at the end of the last step:
+/// derived from the state and the estimates of the last step by [`Controller::outputs`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Outputs {
     /// Control u, eq. (13) integrated.
@@ -34,6 +35,17 @@ pub struct Outputs {
     pub next_event_time: f64,
     /// Tzeno_k, eq. (16), at the last event.
     pub zeno_bound: f64,
+}
+
+/// What the last step (or event) computed that the state does not hold: e (6), dhat (8) and
+/// shat (9) at its end with the inputs extrapolated over it (or held), and whether its
+/// start (or the event instant) triggered.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Estimates {
+    pub e: f64,
+    pub dhat: f64,
+    pub shat: f64,
+    pub triggered: bool,
 }
 
 /// The controller's inputs at a communication point t.
@@ -85,7 +97,7 @@ pub struct Controller {
     pub(super) params: Arc<Parameters>,
     pub(super) consts: Arc<Constants>,
     pub(crate) state: State,
-    pub(crate) outputs: Outputs,
+    pub(crate) estimates: Estimates,
 }
 
 impl Clone for Controller {
@@ -94,7 +106,7 @@ impl Clone for Controller {
             params: Arc::clone(&self.params),
             consts: Arc::clone(&self.consts),
             state: self.state,
-            outputs: self.outputs,
+            estimates: self.estimates,
         }
     }
 
@@ -103,12 +115,12 @@ impl Clone for Controller {
             params,
             consts,
             state,
-            outputs,
+            estimates,
         } = source;
         crate::share(&mut self.params, params);
         crate::share(&mut self.consts, consts);
         self.state = *state;
-        self.outputs = *outputs;
+        self.estimates = *estimates;
     }
 }
 
@@ -181,24 +193,16 @@ impl Controller {
             shat_k: 0.0,
         };
         let shat0 = sample(&params, &consts, &mut state, t0, x0, y0);
-        let outputs = Outputs {
-            u: u0,
-            omega: state.omega,
-            shat: shat0,
-            dhat: 0.0,
-            yhat: y0,
-            e: 0.0,
-            triggered: true,
-            event_count: state.event_count,
-            inter_event_time: 0.0,
-            next_event_time: trigger::next_event_time(&params, state.t_k, state.t_next),
-            zeno_bound: state.zeno_bound,
-        };
         Ok(Self {
             params: Arc::new(params),
             consts: Arc::new(consts),
             state,
-            outputs,
+            estimates: Estimates {
+                e: 0.0,
+                dhat: 0.0,
+                shat: shat0,
+                triggered: true,
+            },
         })
     }
 
@@ -225,8 +229,6 @@ impl Controller {
             ));
         }
         let consts = Constants::new(&params)?;
-        self.outputs.next_event_time =
-            trigger::next_event_time(&params, self.state.t_k, self.state.t_next);
         self.params = Arc::new(params);
         self.consts = Arc::new(consts);
         Ok(())
@@ -291,30 +293,36 @@ impl Controller {
         s.dt_sub = run.next_dt;
 
         // Outputs at t+h, with x(t+h) = x + h x' (or held).
-        let e1 = law::output_error(y1, s.yhat);
-        let nu1 = law::nu(e1, p.rho, p.epsilon);
-        let dhat1 = law::dhat(e1, p.beta, c.cb, nu1);
+        let (e1, dhat1) = error_and_dhat(p, c, y1, s.yhat);
         let sx_x1 = sx_x + h * sx_xd;
-        self.outputs = Outputs {
-            u: s.u,
-            omega: s.omega,
-            shat: law::shat(sx_x1, c.cb, s.u, dhat1),
-            dhat: dhat1,
-            yhat: s.yhat,
+        self.estimates = Estimates {
             e: e1,
+            dhat: dhat1,
+            shat: law::shat(sx_x1, c.cb, s.u, dhat1),
             triggered,
-            event_count: s.event_count,
-            inter_event_time: s.inter_event_time,
-            next_event_time: trigger::next_event_time(p, s.t_k, s.t_next),
-            zeno_bound: s.zeno_bound,
         };
         self.state = s;
         Ok(triggered)
     }
 
-    /// The outputs at the end of the last step (at t0 before the first).
-    pub fn outputs(&self) -> &Outputs {
-        &self.outputs
+    /// The outputs at the end of the last step (at t0 before the first; in Model Exchange,
+    /// the states as last set, the estimates of the last event).
+    #[inline]
+    pub fn outputs(&self) -> Outputs {
+        let (s, o) = (&self.state, &self.estimates);
+        Outputs {
+            u: s.u,
+            omega: s.omega,
+            shat: o.shat,
+            dhat: o.dhat,
+            yhat: s.yhat,
+            e: o.e,
+            triggered: o.triggered,
+            event_count: s.event_count,
+            inter_event_time: s.inter_event_time,
+            next_event_time: trigger::next_event_time(&self.params, s.t_k, s.t_next),
+            zeno_bound: s.zeno_bound,
+        }
     }
 
     /// The constants of semantics section 1.
@@ -326,9 +334,7 @@ impl Controller {
     /// taken then (the outputs use the inputs extrapolated over the step instead).
     pub fn estimates_for(&self, x: &[f64], y: f64) -> (f64, f64, f64) {
         let (p, c) = (&self.params, &self.consts);
-        let e = law::output_error(y, self.state.yhat);
-        let nu = law::nu(e, p.rho, p.epsilon);
-        let dhat = law::dhat(e, p.beta, c.cb, nu);
+        let (e, dhat) = error_and_dhat(p, c, y, self.state.yhat);
         (
             e,
             dhat,
@@ -357,6 +363,14 @@ impl Controller {
     }
 }
 
+/// e = y - yhat (6) and dhat = beta e / CB + nu(e) (7), (8) [I-2]: the estimates that
+/// the step's end, an event's sample and the importer's reads share.
+#[inline(always)]
+fn error_and_dhat(p: &Parameters, c: &Constants, y: f64, yhat: f64) -> (f64, f64) {
+    let e = law::output_error(y, yhat);
+    (e, law::dhat(e, p.beta, c.cb, law::nu(e, p.rho, p.epsilon)))
+}
+
 /// Samples and holds at the event t (semantics section 2, [I-3]): omega_k from eqs. (13)/(26) with
 /// shat(t_k) of eq. (9), y_k, yhat_k (11), T_k, Tzeno_k (16) and, in intermittent mode,
 /// t_{k+1} ([I-4]). Returns shat(t_k).
@@ -368,9 +382,7 @@ pub(super) fn sample(
     x: &[f64],
     y: f64,
 ) -> f64 {
-    let e = law::output_error(y, s.yhat);
-    let nu = law::nu(e, p.rho, p.epsilon);
-    let dhat = law::dhat(e, p.beta, c.cb, nu);
+    let (_, dhat) = error_and_dhat(p, c, y, s.yhat);
     let (sx_x, kx_x, norm_x) = law::dot2_and_norm(&c.sx, &c.kx, x);
     let shat = law::shat(sx_x, c.cb, s.u, dhat);
     s.omega = law::omega(kx_x, c.ku, s.u, p.k, shat);

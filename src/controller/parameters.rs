@@ -12,10 +12,10 @@ use super::constants::{induced_norm, relative_degree_gain};
 pub enum TriggerMode {
     /// Baseline: `t - t_k >= samplePeriod` (0: every monitoring instant).
     Periodic = 1,
-    /// Output sampling with continuous monitoring: `g |y(t) - y_k| > gamma`.
+    /// Output sampling with continuous monitoring: `g |y(t) - y_k| - gamma >= 0`.
     OutputSampling = 2,
     /// Output-estimate sampling with continuous monitoring, eqs. (12), (14):
-    /// `g |y(t) - yhat_k| > gamma`.
+    /// `g |y(t) - yhat_k| - gamma >= 0`.
     EstimateSampling = 3,
     /// Output-estimate sampling with intermittent monitoring, eqs. (17)-(19), as the
     /// self-trigger of semantics [I-4].

@@ -1,17 +1,17 @@
 //! Serialization of the controller's dynamic state (semantics section 7: FMU state round trips
 //! are exact). Layout (little-endian, via the `state-codec` crate): magic, version, n, the
-//! state's scalars, then the outputs.
+//! state's scalars, then the last step's estimates (the outputs are derived from both).
 
 use state_codec::{DecodeError, Reader, Writer};
 
-use super::instance::{Controller, Outputs, State};
+use super::instance::{Controller, Estimates, State};
 
 const MAGIC: u32 = 0x4354_5345; // "ESTC"
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 impl Controller {
     /// Writes every dynamic field (estimator state and remembered sub-step, samples, times,
-    /// counters, outputs) so that decode + continue is bit-identical.
+    /// counters, the last step's estimates) so that decode + continue is bit-identical.
     pub fn encode_state(&self, w: &mut Writer) {
         let s = &self.state;
         w.u32(MAGIC);
@@ -34,22 +34,11 @@ impl Controller {
             w.f64(v);
         }
         w.i32(s.event_count);
-        let o = &self.outputs;
-        for v in [
-            o.u,
-            o.omega,
-            o.shat,
-            o.dhat,
-            o.yhat,
-            o.e,
-            o.inter_event_time,
-            o.next_event_time,
-            o.zeno_bound,
-        ] {
+        let o = &self.estimates;
+        for v in [o.e, o.dhat, o.shat] {
             w.f64(v);
         }
         w.bool(o.triggered);
-        w.i32(o.event_count);
     }
 
     /// Restores a state written by [`Controller::encode_state`] of an instance built with the
@@ -79,15 +68,14 @@ impl Controller {
             *v = r.f64()?;
         }
         let event_count = r.i32()?;
-        let mut g = [0.0; 9];
+        let mut g = [0.0; 3];
         for v in g.iter_mut() {
             *v = r.f64()?;
         }
         let triggered = r.bool()?;
-        let out_count = r.i32()?;
-        if event_count < 1 || out_count != event_count {
+        if event_count < 1 {
             return Err(DecodeError(format!(
-                "serialized state is corrupted: event count {event_count} (outputs {out_count})"
+                "serialized state is corrupted: event count {event_count}"
             )));
         }
         self.state = State {
@@ -105,18 +93,11 @@ impl Controller {
             shat_k: f[11],
             event_count,
         };
-        self.outputs = Outputs {
-            u: g[0],
-            omega: g[1],
+        self.estimates = Estimates {
+            e: g[0],
+            dhat: g[1],
             shat: g[2],
-            dhat: g[3],
-            yhat: g[4],
-            e: g[5],
-            inter_event_time: g[6],
-            next_event_time: g[7],
-            zeno_bound: g[8],
             triggered,
-            event_count,
         };
         Ok(())
     }

@@ -32,6 +32,38 @@ pub struct Monitor {
     pub tol: f64,
 }
 
+/// f(t) of the level rule (14) for the mode's sampled reference: g |y - y_k| - gamma
+/// (outputSampling) or g |e(t)| - gamma with the sampled error e(t) = y - yhat_k of eq. (12)
+/// (estimateSampling); `None` in the modes that have no level (periodic, intermittent).
+/// The one expression of f: the Co-Simulation trigger ([`fires`]) and the Model Exchange
+/// event indicator and event update evaluate it.
+#[inline]
+pub fn level(p: &Parameters, c: &Constants, y: f64, y_k: f64, yhat_k: f64) -> Option<f64> {
+    let reference = match p.trigger {
+        TriggerMode::OutputSampling => y_k,
+        TriggerMode::EstimateSampling => yhat_k,
+        TriggerMode::Periodic | TriggerMode::Intermittent => return None,
+    };
+    Some(c.g * (y - reference).abs() - p.gamma)
+}
+
+/// Whether the level rule holds: t_{k+1} = min{ t >= t_k + tauMin : f(t) >= 0 } (semantics
+/// section 3). The paper's min{ t : f(t) > 0 } (Theorem 2) has no least element for a
+/// continuous f that crosses zero (the set is open); its infimum is the instant at which f
+/// reaches 0, and that is where an event happens under continuous monitoring: the Model
+/// Exchange indicator -f reaches 0 there (FMI 2.0 counts z <= 0 as crossed). At discrete
+/// monitoring instants the two readings differ only when f is exactly 0 there.
+#[inline]
+pub fn level_reached(f: f64) -> bool {
+    f >= 0.0
+}
+
+/// t_k + max(samplePeriod, tauMin): the periodic baseline's next event, honouring the dwell.
+#[inline]
+pub fn periodic_due(p: &Parameters, t_k: f64) -> f64 {
+    t_k + p.tau_min.max(p.sample_period)
+}
+
 /// Does the monitoring instant `m.t` trigger? (semantics section 3; tauMin honoured in every mode.)
 pub fn fires(p: &Parameters, c: &Constants, m: &Monitor) -> bool {
     let since = m.t - m.t_k;
@@ -40,12 +72,11 @@ pub fn fires(p: &Parameters, c: &Constants, m: &Monitor) -> bool {
     }
     match p.trigger {
         TriggerMode::Periodic => reached(since, p.sample_period, m.tol),
-        // g |y(t) - y_k| > gamma
-        TriggerMode::OutputSampling => c.g * (m.y - m.y_k).abs() > p.gamma,
-        // f(t) = g |e(t)| - gamma > 0 with the sampled error e(t) = y(t) - yhat_k, eqs. (12), (14)
-        TriggerMode::EstimateSampling => c.g * (m.y - m.yhat_k).abs() > p.gamma,
         // F(t) = ebar - Y(t_k) >= 0, eq. (17), i.e. t >= t_{k+1} (semantics [I-4])
         TriggerMode::Intermittent => reached(m.t, m.t_next, m.tol),
+        TriggerMode::OutputSampling | TriggerMode::EstimateSampling => {
+            level(p, c, m.y, m.y_k, m.yhat_k).is_some_and(level_reached)
+        }
     }
 }
 
@@ -73,7 +104,7 @@ pub fn zeno_bound(p: &Parameters, c: &Constants, norm_x_k: f64) -> f64 {
 pub fn next_event_time(p: &Parameters, t_k: f64, t_next: f64) -> f64 {
     match p.trigger {
         TriggerMode::Intermittent => t_next,
-        TriggerMode::Periodic => t_k + p.tau_min.max(p.sample_period),
+        TriggerMode::Periodic => periodic_due(p, t_k),
         TriggerMode::OutputSampling | TriggerMode::EstimateSampling => t_k + p.tau_min,
     }
 }

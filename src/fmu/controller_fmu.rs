@@ -372,7 +372,7 @@ print(result['eventCount'][-1])"#,
     fn get_real(&self, slot: ControllerSlot) -> f64 {
         use ControllerSlot as S;
         let p = &self.params;
-        let out = self.controller.as_ref().map(Controller::outputs);
+        let out = || self.controller.as_ref().map(Controller::outputs);
         match slot {
             S::Model(e) => get_element(&p.a, &p.b, &p.c, e),
             S::Lambda => p.lambda,
@@ -389,15 +389,15 @@ print(result['eventCount'][-1])"#,
             S::X(i) => self.x[i.get()],
             S::Y => self.y,
             S::U => self.states().map_or(p.u_start, |s| s[1]),
-            S::Omega => out.map_or(0.0, |o| o.omega),
+            S::Omega => out().map_or(0.0, |o| o.omega),
             S::E | S::Dhat | S::Shat => self.estimate(slot),
             S::Yhat => self.states().map_or(self.y, |s| s[0]),
             S::DerYhat | S::DerU => self.controller.as_ref().map_or(0.0, |c| {
                 c.derivatives(&self.x, self.y)[usize::from(slot == S::DerU)]
             }),
-            S::InterEventTime => out.map_or(0.0, |o| o.inter_event_time),
-            S::NextEventTime => out.map_or(0.0, |o| o.next_event_time),
-            S::ZenoBound => out.map_or(0.0, |o| o.zeno_bound),
+            S::InterEventTime => out().map_or(0.0, |o| o.inter_event_time),
+            S::NextEventTime => out().map_or(0.0, |o| o.next_event_time),
+            S::ZenoBound => out().map_or(0.0, |o| o.zeno_bound),
             S::Cb | S::G | S::SBand => self.calculated_parameter(slot),
             S::Trigger | S::StartOnSurface | S::Triggered | S::EventCount => {
                 unreachable!("not a Real variable")
