@@ -15,6 +15,16 @@ struct Forcing {
     k: f64,
 }
 
+/// u = 0.3 - 0.7 t and d = 0.5 sin(10 t + 0.4) + 0.25 (offset and dIn together).
+const RAMP_AND_SINE: Forcing = Forcing {
+    u0: 0.3,
+    ud: -0.7,
+    a: 0.5,
+    w: 10.0,
+    phi: 0.4,
+    k: 0.25,
+};
+
 impl Forcing {
     fn f(&self, s: f64) -> f64 {
         self.u0 + self.ud * s + self.a * (self.w * s + self.phi).sin() + self.k
@@ -184,14 +194,7 @@ fn scalar_closed_form_by_hand_matches_helper() {
     //        + A (I_s(t)) ],  I_s(t) = ∫0^t e^{a(t-s)} sin(w s + phi) ds
     //        = [ -a sin(w t + phi) - w cos(w t + phi) + e^{at} (a sin phi + w cos phi) ] / (a^2 + w^2).
     let p = scalar_params();
-    let f = Forcing {
-        u0: 0.3,
-        ud: -0.7,
-        a: 0.5,
-        w: 10.0,
-        phi: 0.4,
-        k: 0.25,
-    };
+    let f = RAMP_AND_SINE;
     let (a, b, x0) = (p.a[(0, 0)], p.b[0], p.x0[0]);
     for &t in &[0.001, 0.1, 1.0, 3.7, 10.0] {
         let eat = (a * t).exp();
@@ -220,40 +223,32 @@ fn scalar_constant_u() {
         k: 0.0,
     };
     let p = plant_params(scalar_params(), &f, 0.0);
-    for hs in [&[1e-3][..], &[0.1], &[0.013, 0.1, 0.0007, 0.05]] {
-        let e = run_against_closed_form(p.clone(), &f, 0.0, hs, 10.0);
-        assert!(e < TOL, "hs={hs:?}: rel err {e:e}");
-    }
+    assert_exact_on_grids(
+        &p,
+        &f,
+        0.0,
+        &[&[1e-3][..], &[0.1], &[0.013, 0.1, 0.0007, 0.05]],
+        10.0,
+    );
 }
 
 #[test]
 fn scalar_ramp_u_and_sinusoidal_d() {
     // d = 0.5 sin(10 t + 0.4) + 0.2 (offset) + 0.05 (dIn); u = 0.3 - 0.7 t.
-    let f = Forcing {
-        u0: 0.3,
-        ud: -0.7,
-        a: 0.5,
-        w: 10.0,
-        phi: 0.4,
-        k: 0.25,
-    };
+    let f = RAMP_AND_SINE;
     let p = plant_params(scalar_params(), &f, 0.2);
-    for hs in [&[1e-3][..], &[0.1], &[0.013, 0.1, 0.0007, 0.05]] {
-        let e = run_against_closed_form(p.clone(), &f, 0.05, hs, 10.0);
-        assert!(e < TOL, "hs={hs:?}: rel err {e:e}");
-    }
+    assert_exact_on_grids(
+        &p,
+        &f,
+        0.05,
+        &[&[1e-3][..], &[0.1], &[0.013, 0.1, 0.0007, 0.05]],
+        10.0,
+    );
 }
 
 #[test]
 fn scalar_against_fine_rk4() {
-    let f = Forcing {
-        u0: 0.3,
-        ud: -0.7,
-        a: 0.5,
-        w: 10.0,
-        phi: 0.4,
-        k: 0.25,
-    };
+    let f = RAMP_AND_SINE;
     let p = plant_params(scalar_params(), &f, 0.25);
     let mut plant = Plant::new(p.clone(), 0.0).unwrap();
     let h = 0.1;
@@ -265,6 +260,20 @@ fn scalar_against_fine_rk4() {
     let e = rel_err(plant.x(), &reference, 1e-3);
     println!("relative error vs RK4: {e:.2e}");
     assert!(e < TOL, "rel err {e:e}");
+}
+
+/// The step against the closed form on each grid of steps `grids` (each repeated up to `t_end`).
+fn assert_exact_on_grids(
+    p: &PlantParameters,
+    f: &Forcing,
+    d_in: f64,
+    grids: &[&[f64]],
+    t_end: f64,
+) {
+    for hs in grids {
+        let e = run_against_closed_form(p.clone(), f, d_in, hs, t_end);
+        assert!(e < TOL, "hs={hs:?}: rel err {e:e}");
+    }
 }
 
 fn va_forcing(u0: f64, ud: f64) -> Forcing {
@@ -289,19 +298,25 @@ fn va_params(f: &Forcing) -> PlantParameters {
 #[test]
 fn second_order_held_u() {
     let f = va_forcing(0.8, 0.0);
-    for hs in [&[1e-3][..], &[0.1], &[0.02, 0.1, 0.001, 0.037]] {
-        let e = run_against_closed_form(va_params(&f), &f, 0.0, hs, 30.0);
-        assert!(e < TOL, "hs={hs:?}: rel err {e:e}");
-    }
+    assert_exact_on_grids(
+        &va_params(&f),
+        &f,
+        0.0,
+        &[&[1e-3][..], &[0.1], &[0.02, 0.1, 0.001, 0.037]],
+        30.0,
+    );
 }
 
 #[test]
 fn second_order_ramp_u() {
     let f = va_forcing(-0.4, 0.15);
-    for hs in [&[1e-3][..], &[0.1], &[0.02, 0.1, 0.001, 0.037]] {
-        let e = run_against_closed_form(va_params(&f), &f, 0.0, hs, 30.0);
-        assert!(e < TOL, "hs={hs:?}: rel err {e:e}");
-    }
+    assert_exact_on_grids(
+        &va_params(&f),
+        &f,
+        0.0,
+        &[&[1e-3][..], &[0.1], &[0.02, 0.1, 0.001, 0.037]],
+        30.0,
+    );
 }
 
 #[test]
@@ -316,10 +331,7 @@ fn second_order_paper_defaults() {
         phi: 0.0,
         k: 0.0,
     };
-    for hs in [&[1e-3][..], &[0.1]] {
-        let e = run_against_closed_form(p.clone(), &f, 0.0, hs, 30.0);
-        assert!(e < TOL, "hs={hs:?}: rel err {e:e}");
-    }
+    assert_exact_on_grids(&p, &f, 0.0, &[&[1e-3][..], &[0.1]], 30.0);
 }
 
 #[test]
@@ -340,10 +352,13 @@ fn second_order_real_eigenvalues_with_offset_and_d_in() {
         x0: DVector::from_vec(vec![0.1, 0.0]),
         ..plant_params(PlantParameters::section_va(2), &f, 0.3)
     };
-    for hs in [&[1e-3][..], &[0.1], &[0.25, 0.003, 0.1]] {
-        let e = run_against_closed_form(p.clone(), &f, 0.1, hs, 20.0);
-        assert!(e < TOL, "hs={hs:?}: rel err {e:e}");
-    }
+    assert_exact_on_grids(
+        &p,
+        &f,
+        0.1,
+        &[&[1e-3][..], &[0.1], &[0.25, 0.003, 0.1]],
+        20.0,
+    );
 }
 
 #[test]

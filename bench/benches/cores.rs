@@ -205,10 +205,6 @@ impl Sink for Quiet {
     fn emit(&self, _: Severity, _: &str, _: &str) {}
 }
 
-fn vr<S>(d: &ModelDescription<S>, name: &str) -> u32 {
-    d.variables.iter().position(|v| v.name == name).unwrap() as u32
-}
-
 /// Real variables of a causality (value reference = index), as fmu-bench selects them.
 fn reals<S>(d: &ModelDescription<S>, causality: fmi2_export::Causality) -> Vec<u32> {
     d.variables
@@ -219,52 +215,38 @@ fn reals<S>(d: &ModelDescription<S>, causality: fmi2_export::Causality) -> Vec<u
         .collect()
 }
 
-fn instance_cycle(c: &mut Criterion) {
+/// The exchange cycle of one model through the safe Rust `Instance` (no C layer): set every
+/// Real input, step, get every Real output.
+fn bench_instance_cycle<M: Model>(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+) {
     use fmi2_export::Causality;
+    let d: &'static ModelDescription<_> = Box::leak(Box::new(M::describe(2)));
+    let mut i = Instance::<M>::new(d, Box::new(Quiet), false);
+    let ins = reals(d, Causality::Input);
+    let outs = reals(d, Causality::Output);
+    let vin = vec![0.0; ins.len()];
+    let mut vout = vec![0.0; outs.len()];
+    i.setup_experiment(0.0, None);
+    i.enter_initialization_mode();
+    i.exit_initialization_mode();
+    let mut t = 0.0;
+    g.bench_function(name, |b| {
+        b.iter(|| {
+            i.set_real(&ins, black_box(&vin));
+            i.do_step(t, H);
+            i.get_real(&outs, &mut vout);
+            black_box(&vout);
+            t += H;
+        })
+    });
+}
+
+fn instance_cycle(c: &mut Criterion) {
     let mut g = c.benchmark_group("instance_cycle");
-    {
-        let d: &'static ModelDescription<_> = Box::leak(Box::new(ControllerFmu::describe(2)));
-        let mut i = Instance::<ControllerFmu>::new(d, Box::new(Quiet), false);
-        let ins = reals(d, Causality::Input);
-        let outs = reals(d, Causality::Output);
-        let vin = vec![0.0; ins.len()];
-        let mut vout = vec![0.0; outs.len()];
-        i.setup_experiment(0.0, None);
-        i.enter_initialization_mode();
-        i.exit_initialization_mode();
-        let _ = vr(d, "u");
-        let mut t = 0.0;
-        g.bench_function("etsmc_n2", |b| {
-            b.iter(|| {
-                i.set_real(&ins, black_box(&vin));
-                i.do_step(t, H);
-                i.get_real(&outs, &mut vout);
-                black_box(&vout);
-                t += H;
-            })
-        });
-    }
-    {
-        let d: &'static ModelDescription<_> = Box::leak(Box::new(PlantFmu::describe(2)));
-        let mut i = Instance::<PlantFmu>::new(d, Box::new(Quiet), false);
-        let ins = reals(d, Causality::Input);
-        let outs = reals(d, Causality::Output);
-        let vin = vec![0.0; ins.len()];
-        let mut vout = vec![0.0; outs.len()];
-        i.setup_experiment(0.0, None);
-        i.enter_initialization_mode();
-        i.exit_initialization_mode();
-        let mut t = 0.0;
-        g.bench_function("lti_plant_n2", |b| {
-            b.iter(|| {
-                i.set_real(&ins, black_box(&vin));
-                i.do_step(t, H);
-                i.get_real(&outs, &mut vout);
-                black_box(&vout);
-                t += H;
-            })
-        });
-    }
+    bench_instance_cycle::<ControllerFmu>(&mut g, "etsmc_n2");
+    bench_instance_cycle::<PlantFmu>(&mut g, "lti_plant_n2");
     g.finish();
 }
 

@@ -326,6 +326,39 @@ fn print_timings(o: &Options, warmup: usize, t: &Timings) {
     );
 }
 
+/// Times `batch` with the plan of `o` and counts the heap allocations of the timed batches
+/// (when the LD_PRELOAD malloc counter is loaded).
+fn timed_counting_allocations(
+    o: &Options,
+    batch: impl FnMut() -> Result<(), Error>,
+) -> Result<(Timings, Option<u64>), Error> {
+    let counter = preloaded_malloc_counter();
+    // Touch the clock and the counter once first, so that lazy symbol binding on the host
+    // side happens before the baseline.
+    black_box((Instant::now(), thread_cpu_ns()));
+    if let Some(c) = counter {
+        black_box(c());
+    }
+    let mut timer = Timer::new(o.plan());
+    let before = counter.map(|c| c());
+    let timings = timer.run(batch)?;
+    Ok((timings, counter.map(|c| c() - before.unwrap_or(0))))
+}
+
+fn print_allocations(o: &Options, allocs: Option<u64>) {
+    let timed_cycles = o.plan().total() as f64;
+    match allocs {
+        Some(a) => println!(
+            "allocations    {a} in {timed_cycles} timed cycles = {:.4} per cycle (LD_PRELOAD malloc counter)",
+            a as f64 / timed_cycles
+        ),
+        None if !o.quiet => {
+            println!("allocations    not counted (run with LD_PRELOAD=.../libmalloc_count.so)")
+        }
+        None => {}
+    }
+}
+
 fn main() {
     if let Err(e) = run() {
         eprintln!("fmu-bench: {e}");
@@ -397,18 +430,8 @@ fn run() -> Result<(), Error> {
         row: 0,
     };
     exchange_cycles(&mut inst, &mut cy, warmup)?;
-    let counter = preloaded_malloc_counter();
-    // Touch the clock and the counter once first, so that lazy symbol binding on the host
-    // side happens before the baseline.
-    black_box((Instant::now(), thread_cpu_ns()));
-    if let Some(c) = counter {
-        black_box(c());
-    }
-    let mut timer = Timer::new(o.plan());
-    let allocs_before = counter.map(|c| c());
-    let timings = timer.run(|| exchange_cycles(&mut inst, &mut cy, o.steps))?;
-    let allocs = counter.map(|c| c() - allocs_before.unwrap_or(0));
-    let timed_cycles = o.plan().total() as f64;
+    let (timings, allocs) =
+        timed_counting_allocations(&o, || exchange_cycles(&mut inst, &mut cy, o.steps))?;
 
     if o.quiet {
         let tail = format!("workload {}", o.workload.name());
@@ -424,16 +447,7 @@ fn run() -> Result<(), Error> {
         );
         print_timings(&o, warmup, &timings);
     }
-    match allocs {
-        Some(a) => println!(
-            "allocations    {a} in {timed_cycles} timed cycles = {:.4} per cycle (LD_PRELOAD malloc counter)",
-            a as f64 / timed_cycles
-        ),
-        None if !o.quiet => {
-            println!("allocations    not counted (run with LD_PRELOAD=.../libmalloc_count.so)")
-        }
-        None => {}
-    }
+    print_allocations(&o, allocs);
 
     if o.breakdown {
         // set + get alone (allowed in stepComplete), then fmi2DoStep alone.
@@ -542,21 +556,12 @@ fn run_model_exchange(o: &Options) -> Result<(), Error> {
     for _ in 0..warmup {
         cycle!();
     }
-    let counter = preloaded_malloc_counter();
-    black_box((Instant::now(), thread_cpu_ns()));
-    if let Some(c) = counter {
-        black_box(c());
-    }
-    let mut timer = Timer::new(o.plan());
-    let allocs_before = counter.map(|c| c());
-    let timings = timer.run(|| {
+    let (timings, allocs) = timed_counting_allocations(o, || {
         for _ in 0..o.steps {
             cycle!();
         }
         Ok(())
     })?;
-    let allocs = counter.map(|c| c() - allocs_before.unwrap_or(0));
-    let timed_cycles = o.plan().total() as f64;
     if o.quiet {
         println!("{}", quiet_line(&id, "me_cycle_ns", &timings, ""));
     } else {
@@ -570,15 +575,6 @@ fn run_model_exchange(o: &Options) -> Result<(), Error> {
         );
         print_timings(o, warmup, &timings);
     }
-    match allocs {
-        Some(a) => println!(
-            "allocations    {a} in {timed_cycles} timed cycles = {:.4} per cycle (LD_PRELOAD malloc counter)",
-            a as f64 / timed_cycles
-        ),
-        None if !o.quiet => {
-            println!("allocations    not counted (run with LD_PRELOAD=.../libmalloc_count.so)")
-        }
-        None => {}
-    }
+    print_allocations(o, allocs);
     Ok(())
 }

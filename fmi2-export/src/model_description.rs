@@ -4,7 +4,7 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 
 use crate::logger::LOG_CATEGORIES;
-use crate::variables::{Causality, Initial, ModelDescription, Start, VarType, Variability};
+use crate::variables::{Causality, Initial, ModelDescription, Start, VarType};
 
 /// Formats a Real so that it reads back to the same bits and stays short.
 pub fn format_real(x: f64) -> String {
@@ -12,34 +12,6 @@ pub fn format_real(x: f64) -> String {
         format!("{x}")
     } else {
         format!("{x:e}")
-    }
-}
-
-fn causality(c: Causality) -> &'static str {
-    match c {
-        Causality::Parameter => "parameter",
-        Causality::CalculatedParameter => "calculatedParameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-    }
-}
-
-fn variability(v: Variability) -> &'static str {
-    match v {
-        Variability::Constant => "constant",
-        Variability::Fixed => "fixed",
-        Variability::Tunable => "tunable",
-        Variability::Discrete => "discrete",
-        Variability::Continuous => "continuous",
-    }
-}
-
-fn initial(i: Initial) -> &'static str {
-    match i {
-        Initial::Exact => "exact",
-        Initial::Approx => "approx",
-        Initial::Calculated => "calculated",
     }
 }
 
@@ -186,10 +158,10 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
         if !v.description.is_empty() {
             attrs.push(("description", &v.description));
         }
-        attrs.push(("causality", causality(v.causality)));
-        attrs.push(("variability", variability(v.variability)));
+        attrs.push(("causality", v.causality.name()));
+        attrs.push(("variability", v.variability.name()));
         if let Some(i) = v.initial {
-            attrs.push(("initial", initial(i)));
+            attrs.push(("initial", i.name()));
         }
         x.start("ScalarVariable", &attrs);
         let start = v.start.map(|s| match s {

@@ -11,6 +11,19 @@ pub enum Causality {
     Local,
 }
 
+impl Causality {
+    /// The `causality` attribute's value in modelDescription.xml.
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        }
+    }
+}
+
 /// FMI 2.0 variability of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Variability {
@@ -21,12 +34,36 @@ pub enum Variability {
     Continuous,
 }
 
+impl Variability {
+    /// The `variability` attribute's value in modelDescription.xml.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
 /// FMI 2.0 `initial` attribute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Initial {
     Exact,
     Approx,
     Calculated,
+}
+
+impl Initial {
+    /// The `initial` attribute's value in modelDescription.xml.
+    pub fn name(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Approx => "approx",
+            Initial::Calculated => "calculated",
+        }
+    }
 }
 
 /// The FMI type of a variable.

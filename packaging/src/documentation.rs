@@ -2,23 +2,13 @@
 //! generated from the same variable table as modelDescription.xml.
 
 use fmi2_export::model_description::format_real;
-use fmi2_export::{Causality, ModelDescription, Start};
+use fmi2_export::{ModelDescription, Start};
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
-}
-
-fn causality(c: Causality) -> &'static str {
-    match c {
-        Causality::Parameter => "parameter",
-        Causality::CalculatedParameter => "calculated parameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-    }
 }
 
 /// The interfaces the FMU offers, as the page names them.
@@ -42,7 +32,7 @@ pub fn index_html<S>(d: &ModelDescription<S>) -> String {
         rows.push_str(&format!(
             "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             escape(&v.name),
-            causality(v.causality),
+            v.causality.name(),
             escape(&start),
             escape(&v.description)
         ));
