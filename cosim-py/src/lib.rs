@@ -4,7 +4,8 @@
 //! ```python
 //! r = etsmc_cosim.Runner("dist/etsmc.fmu", "dist/lti_plant.fmu")
 //! out = r.run(json.dumps({"h": 1e-3, "steps": 30000, "connections": [...], "record": [...]}))
-//! # {"status": "ok" | "error", "error": str, "steps": int, "signals": {name: bytes}}
+//! # {"status": "ok" | "error", "error": str, "steps": int, "signals": {name: bytes},
+//! #  "summaries": {name: float}}
 //! ```
 //!
 //! A refused configuration raises ValueError; an FMU error during the run is a result with
@@ -60,6 +61,11 @@ impl Runner {
             signals.set_item(name, PyBytes::new(py, &bytes))?;
         }
         d.set_item("signals", signals)?;
+        let summaries = PyDict::new(py);
+        for (name, v) in &out.summaries {
+            summaries.set_item(name, *v)?;
+        }
+        d.set_item("summaries", summaries)?;
         Ok(d)
     }
 

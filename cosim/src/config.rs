@@ -5,6 +5,8 @@
 use serde::Deserialize;
 use serde_json::Value;
 
+use crate::summary::Summary;
+
 /// How the controller's outputs reach the plant over a step [t, t+h].
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
@@ -51,6 +53,11 @@ pub struct Experiment {
     /// master set the controller's inputs of t_i, a plant variable after it set the plant's.
     #[serde(default)]
     pub record: Vec<String>,
+    /// Figures folded from signals at every communication point (sampled as `record`
+    /// samples them), returned by name; a signal summarized but not in `record` is not
+    /// kept.
+    #[serde(default)]
+    pub summaries: Vec<Summary>,
 }
 
 fn yes() -> bool {

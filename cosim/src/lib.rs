@@ -24,6 +24,8 @@ pub mod fmu;
 pub mod log_capture;
 pub mod plan;
 pub mod runner;
+pub mod summary;
 
 pub use config::{Coupling, Experiment};
 pub use runner::{RunOutput, Runner, Stats};
+pub use summary::{Summary, SummaryOp};

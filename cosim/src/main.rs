@@ -1,7 +1,8 @@
 //! `cosim CONTROLLER.fmu PLANT.fmu RUN.json [--csv OUT.csv]`
 //!
 //! Runs the loop described by RUN.json (see `cosim::config::Experiment`: h, steps,
-//! connections, start, changes, record, coupling, ctrl_derivatives) and prints the outcome;
+//! connections, start, changes, record, summaries, coupling, ctrl_derivatives) and prints
+//! the outcome;
 //! `--csv` writes the recorded signals with a time column. Exit status: 0 when the run
 //! succeeded, 1 when an FMU failed during the run, 2 when the configuration was refused.
 
@@ -56,6 +57,9 @@ fn main() -> ExitCode {
         if let Some(last) = v.last() {
             println!("{name} at the last point: {last}");
         }
+    }
+    for (name, v) in &out.summaries {
+        println!("summary {name}: {v}");
     }
     if let Some(path) = csv
         && let Err(e) = write_csv(&path, &exp, &out)

@@ -69,7 +69,12 @@ pub struct Plan {
     pub ctrl_start: Vec<Setting>,
     pub plant_start: Vec<Setting>,
     pub changes: Vec<Change>,
+    /// The recorded signals (returned), then the signals only summarized (not kept).
     pub columns: Vec<String>,
+    /// How many of `columns` are recorded.
+    pub recorded: usize,
+    /// The column each of `exp.summaries` folds.
+    pub summary_columns: Vec<usize>,
     pub ctrl_probe: Probe,
     pub plant_probe: Probe,
 }
@@ -267,9 +272,21 @@ impl Plan {
             });
         }
         changes.sort_by(|a, b| a.t.total_cmp(&b.t));
+        let mut columns = exp.record.clone();
+        let mut summary_columns = Vec::new();
+        for s in &exp.summaries {
+            let col = match columns.iter().position(|c| *c == s.signal) {
+                Some(col) => col,
+                None => {
+                    columns.push(s.signal.clone());
+                    columns.len() - 1
+                }
+            };
+            summary_columns.push(col);
+        }
         let mut ctrl_probe = Probe::default();
         let mut plant_probe = Probe::default();
-        for (col, full) in exp.record.iter().enumerate() {
+        for (col, full) in columns.iter().enumerate() {
             let (role, var) = lookup(full)?;
             let probe = if role == Role::Controller {
                 &mut ctrl_probe
@@ -293,7 +310,9 @@ impl Plan {
             ctrl_start,
             plant_start,
             changes,
-            columns: exp.record.clone(),
+            recorded: exp.record.len(),
+            columns,
+            summary_columns,
             ctrl_probe,
             plant_probe,
         })

@@ -23,6 +23,7 @@ use crate::config::{Coupling, Experiment};
 use crate::fmu::{Fmu, Slave, is_fatal};
 use crate::log_capture;
 use crate::plan::{Links, Plan, Probe, Role, Setting};
+use crate::summary::Fold;
 
 /// The outcome of one run.
 #[derive(Debug)]
@@ -34,6 +35,8 @@ pub struct RunOutput {
     /// The recorded signals, in the order asked for, one value per communication point
     /// reached (all of the same length; Integer and Boolean values as f64).
     pub signals: Vec<(String, Vec<f64>)>,
+    /// The summaries asked for, by name, over the points reached.
+    pub summaries: Vec<(String, f64)>,
 }
 
 /// Instance counts, for tests and reports.
@@ -116,7 +119,7 @@ impl Runner {
         let plan = self.check(exp)?;
         log_capture::clear();
         self.stats.runs += 1;
-        let mut rec = Recording::new(&plan, exp.steps + 1);
+        let mut rec = Recording::new(&plan, exp, exp.steps + 1);
         let mut steps = 0;
         let error = self.simulate(&plan, exp, &mut rec, &mut steps).err();
         if let Some(msg) = &error
@@ -126,10 +129,17 @@ impl Runner {
             self.ctrl.slave = None;
             self.plant.slave = None;
         }
+        let summaries = exp
+            .summaries
+            .iter()
+            .zip(&rec.folds)
+            .map(|(s, f)| (s.name.clone(), f.finish()))
+            .collect();
         Ok(RunOutput {
             error,
             steps,
-            signals: rec.finish(&plan.columns),
+            signals: rec.finish(&plan.columns[..plan.recorded]),
+            summaries,
         })
     }
 
@@ -180,10 +190,10 @@ impl Runner {
             }
             y.set(c, to_c)?;
             u0.get(c, to_p)?;
-            rec.sample(c, &plan.ctrl_probe)?;
+            rec.sample(c, &plan.ctrl_probe, t)?;
             if i == n {
                 u0.set(p, to_p)?;
-                rec.sample(p, &plan.plant_probe)?;
+                rec.sample(p, &plan.plant_probe, t)?;
                 break;
             }
             if exp.ctrl_derivatives {
@@ -200,7 +210,7 @@ impl Runner {
                 }
                 p.set_input_derivatives(&to_p.real_dst, &ones_p, &du)?;
             }
-            rec.sample(p, &plan.plant_probe)?;
+            rec.sample(p, &plan.plant_probe, t)?;
             p.do_step(t, h)?;
             y.get(p, to_c)?;
             *steps = i + 1;
@@ -266,35 +276,59 @@ impl Values {
     }
 }
 
-/// The recorded columns and the read buffers of both probes.
+/// The recorded columns, the summaries' folds and the read buffers of both probes.
 struct Recording {
+    /// One per column of the plan; only the recorded ones grow.
     columns: Vec<Vec<f64>>,
+    recorded: usize,
+    folds: Vec<Fold>,
+    /// column -> the folds it feeds
+    folds_of: Vec<Vec<usize>>,
     real: Vec<f64>,
     int: Vec<i32>,
 }
 
 impl Recording {
-    fn new(plan: &Plan, points: usize) -> Self {
+    fn new(plan: &Plan, exp: &Experiment, points: usize) -> Self {
         let most = |f: fn(&Probe) -> usize| f(&plan.ctrl_probe).max(f(&plan.plant_probe));
+        let mut folds_of = vec![Vec::new(); plan.columns.len()];
+        for (k, &col) in plan.summary_columns.iter().enumerate() {
+            folds_of[col].push(k);
+        }
         Self {
             columns: (0..plan.columns.len())
-                .map(|_| Vec::with_capacity(points))
+                .map(|col| Vec::with_capacity(if col < plan.recorded { points } else { 0 }))
                 .collect(),
+            recorded: plan.recorded,
+            folds: exp.summaries.iter().map(Fold::new).collect(),
+            folds_of,
             real: vec![0.0; most(|p| p.real.len())],
             int: vec![0; most(|p| p.int.len().max(p.bool.len()))],
         }
     }
 
     #[inline]
-    fn sample(&mut self, s: &mut Slave, probe: &Probe) -> Result<(), String> {
+    fn put(&mut self, col: usize, t: f64, v: f64) {
+        if col < self.recorded {
+            self.columns[col].push(v);
+        }
+        for &k in &self.folds_of[col] {
+            self.folds[k].add(t, v);
+        }
+    }
+
+    /// Reads the probe's variables of s at t_i = t.
+    #[inline]
+    fn sample(&mut self, s: &mut Slave, probe: &Probe, t: f64) -> Result<(), String> {
         if probe.is_empty() {
             return Ok(());
         }
         if !probe.real.is_empty() {
-            let buf = &mut self.real[..probe.real.len()];
-            s.get_real(&probe.real, buf)?;
-            for (v, &col) in buf.iter().zip(&probe.real_col) {
-                self.columns[col].push(*v);
+            let n = probe.real.len();
+            s.get_real(&probe.real, &mut self.real[..n])?;
+            for (k, &col) in probe.real_col.iter().enumerate() {
+                let v = self.real[k];
+                self.put(col, t, v);
             }
         }
         for (vrs, cols, boolean) in [
@@ -304,27 +338,30 @@ impl Recording {
             if vrs.is_empty() {
                 continue;
             }
-            let buf = &mut self.int[..vrs.len()];
+            let n = vrs.len();
             if boolean {
-                s.get_boolean(vrs, buf)?;
+                s.get_boolean(vrs, &mut self.int[..n])?;
             } else {
-                s.get_integer(vrs, buf)?;
+                s.get_integer(vrs, &mut self.int[..n])?;
             }
-            for (v, &col) in buf.iter().zip(cols) {
-                self.columns[col].push(*v as f64);
+            for (k, &col) in cols.iter().enumerate() {
+                let v = f64::from(self.int[k]);
+                self.put(col, t, v);
             }
         }
         Ok(())
     }
 
-    /// The columns, cut to the points every column reached (a run that failed between the
-    /// controller's and the plant's sample of a point loses that point).
+    /// The recorded columns, cut to the points every one of them reached (a run that failed
+    /// between the controller's and the plant's sample of a point loses that point).
     fn finish(self, names: &[String]) -> Vec<(String, Vec<f64>)> {
-        let len = self.columns.iter().map(Vec::len).min().unwrap_or(0);
+        let mut columns = self.columns;
+        columns.truncate(self.recorded);
+        let len = columns.iter().map(Vec::len).min().unwrap_or(0);
         names
             .iter()
             .cloned()
-            .zip(self.columns)
+            .zip(columns)
             .map(|(n, mut v)| {
                 v.truncate(len);
                 (n, v)

@@ -293,3 +293,73 @@ fn tunable_change_applies_at_its_point() {
     assert_eq!(a[..=1001], b[..=1001]);
     assert_ne!(a[1001..], b[1001..]);
 }
+
+#[test]
+fn summaries_fold_the_signals_without_keeping_them() {
+    let d = dist(2);
+    let mut r = Runner::new(d.join("etsmc.fmu"), d.join("lti_plant.fmu")).unwrap();
+    let summaries = r#""summaries": [
+        {"name": "last", "signal": "controller.eventCount", "op": "last"},
+        {"name": "iy2", "signal": "plant.y", "op": "integral_of_square"},
+        {"name": "ymax", "signal": "plant.y", "op": "max_abs", "from": 2.5},
+        {"name": "shat", "signal": "controller.shat", "op": "max_abs"},
+        {"name": "mean", "signal": "controller.eventCount", "op": "change_interval_mean"},
+        {"name": "min", "signal": "controller.eventCount", "op": "change_interval_min"}],
+        "record""#;
+    let recorded = VA.replace(
+        r#""controller.triggered"]"#,
+        r#""controller.triggered", "controller.shat"]"#,
+    );
+    let a = r
+        .run(&exp(&recorded.replace(r#""record""#, summaries)))
+        .unwrap();
+    let only = VA.replace(
+        r#""record": ["plant.y", "controller.u", "controller.eventCount", "controller.triggered"]"#,
+        &format!("{}: []", summaries),
+    );
+    let b = r.run(&exp(&only)).unwrap();
+    assert!(a.error.is_none() && b.error.is_none());
+    assert!(b.signals.is_empty(), "summarized signals are not kept");
+    // the expectations, from the recorded signals (t_i = i h)
+    let (y, ec, shat) = (
+        signal(&a, "plant.y"),
+        signal(&a, "controller.eventCount"),
+        signal(&a, "controller.shat"),
+    );
+    let t = |i: usize| 0.001 * i as f64;
+    let mut iy2 = 0.0;
+    for i in 1..y.len() {
+        iy2 += 0.5 * (y[i - 1] * y[i - 1] + y[i] * y[i]) * (t(i) - t(i - 1));
+    }
+    let ymax = (0..y.len())
+        .filter(|&i| t(i) >= 2.5)
+        .map(|i| y[i].abs())
+        .fold(0.0, f64::max);
+    let shat_max = shat.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let mut instants = vec![0.0];
+    instants.extend((0..ec.len() - 1).filter(|&i| ec[i + 1] != ec[i]).map(t));
+    let intervals: Vec<f64> = instants.windows(2).map(|w| w[1] - w[0]).collect();
+    assert!(intervals.len() > 3);
+    let mean = intervals.iter().sum::<f64>() / intervals.len() as f64;
+    let min = intervals.iter().copied().fold(f64::INFINITY, f64::min);
+    let want = [
+        ("last", ec[ec.len() - 1]),
+        ("iy2", iy2),
+        ("ymax", ymax),
+        ("shat", shat_max),
+        ("mean", mean),
+        ("min", min),
+    ];
+    for out in [&a, &b] {
+        let got: Vec<(&str, f64)> = out
+            .summaries
+            .iter()
+            .map(|(n, v)| (n.as_str(), *v))
+            .collect();
+        for ((name, v), (want_name, w)) in got.iter().zip(&want) {
+            assert_eq!(name, want_name);
+            assert_eq!(v.to_bits(), w.to_bits(), "{name}: {v} != {w}");
+        }
+    }
+    assert_eq!(ec[ec.len() - 1] as usize, instants.len());
+}

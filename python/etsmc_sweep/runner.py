@@ -3,7 +3,8 @@
 Two engines run a point, with the same results (``tests/python/test_native.py``):
 
 * ``"native"`` (the default where it imports): the compiled runner of ``cosim/`` through
-  :mod:`etsmc_tools.native` (module ``etsmc_cosim``), about 15x faster per point;
+  :mod:`etsmc_tools.native` (module ``etsmc_cosim``), about 15x faster per point; it folds
+  the point's figures while it runs and records nothing;
 * ``"fmpy"``: the loop below, over fmpy, the reference.
 
 ``settings["engine"]`` picks one; :func:`default_engine` is "native" when ``etsmc_cosim``
@@ -13,8 +14,9 @@ where the module does not import (a worker it was not shipped to) runs on fmpy, 
 
 The fmpy engine steps through :class:`etsmc_tools.coupling.Coupling`, the semantics section 4
 master that :func:`etsmc_tools.master.run_coupled_params` uses too, on FMU instances kept
-across points, and records only what the metrics need.  ``tests/python/test_sweep.py``
-checks that both give the same metrics.
+across points, and folds the same figures from the same samples as the native runner
+(:mod:`etsmc_sweep.folds`).  ``tests/python/test_sweep.py`` checks the figures against
+:func:`etsmc_tools.master.run_coupled_params`' recorded signals.
 
 Per worker process the FMUs are extracted and loaded once (``etsmc_tools.master.load``
 caches the unzip directory per file version, :data:`_CACHE` keeps the two ``Slave``
@@ -40,12 +42,14 @@ from etsmc_tools import coupling as coupling_loop
 from etsmc_tools import master, native
 from etsmc_tools.examples import example_params
 
+from . import folds
+
 METRICS = ("events", "iet_mean", "iet_min", "iy2", "ymax_tail", "shat_max")
 
 # What a point computes, part of every point's id (etsmc_sweep.study.point_id): the coupling
 # loop (semantics section 4, both engines alike) and the definitions of METRICS.  A change
 # to either gives every point a new id, so no table mixes results of both.
-POINT_SEMANTICS = "semantics-4-master/controller-first; metrics/1"
+POINT_SEMANTICS = "semantics-4-master/controller-first; metrics/2 (etsmc_sweep.folds)"
 
 # (ctrl path, plant path, file versions) -> {"ctrl": Slave, "plant": Slave}
 _CACHE: dict[tuple, dict] = {}
@@ -179,49 +183,57 @@ def simulate(ctrl_params: dict, plant_params: dict, T: float, h: float, coupling
 
 
 def _loop(ctrl, plant, ctrl_params, plant_params, tgrid, h, N, coupling):
+    """The point on fmpy through :class:`etsmc_tools.coupling.Coupling`, folding the figures
+    of :func:`etsmc_sweep.folds.point_summaries` from the samples the native runner folds:
+    the controller's shat and eventCount after it got the inputs of t_i, the plant's y at
+    t_i."""
     n = len(np.asarray(plant_params["x0"]).reshape(-1))
-    loop = coupling_loop.start(ctrl, plant, ctrl_params, plant_params, float(tgrid[0]),
-                               float(tgrid[-1]), coupling=coupling, after_real=["u", "yhat"],
+    t0, stop = float(tgrid[0]), float(tgrid[-1])
+    loop = coupling_loop.start(ctrl, plant, ctrl_params, plant_params, t0, stop,
+                               coupling=coupling, after_real=["u", "shat"],
                                after_int=["eventCount"])
-    # signals needed by the metrics: x, y, u, yhat at every communication point
-    XY = np.empty((N + 1, n + 1))
-    UY = np.empty((N + 1, 2))
-    ev_steps = []
-    loop.read_ctrl()
-    c_out, ec = loop.reals, loop.ints
-    count = ec[0]
+    specs = folds.point_summaries(t0, N * h)
+    fold = {s["name"]: folds.Fold(s) for s in specs}
+    on_ec = [fold[s["name"]] for s in specs if s["signal"] == "controller.eventCount"]
+    on_shat = [fold[s["name"]] for s in specs if s["signal"] == "controller.shat"]
+    on_y = [fold[s["name"]] for s in specs if s["signal"] == "plant.y"]
     for i in range(N + 1):
-        XY[i] = loop.xy
-        UY[i] = c_out          # u, yhat at t_i (no direct feedthrough: the values after the step)
+        t = float(tgrid[i])
+        loop.feed()               # the inputs of t_i
+        loop.read_ctrl()          # u(t_i), shat(t_i), eventCount(t_i)
+        for f in on_ec:
+            f.add(t, float(loop.ints[0]))
+        for f in on_shat:
+            f.add(t, loop.reals[1])
+        for f in on_y:
+            f.add(t, loop.xy[n])
         if i == N:
             break
-        loop.step(tgrid[i], h)
-        if ec[0] != count:
-            count = ec[0]
-            ev_steps.append(i)
+        loop.advance(t, h)
+    return _figures(f.finish() for f in fold.values())
 
-    CB = float(ctrl.get("CB"))
-    with np.errstate(over="ignore", invalid="ignore"):
-        return metrics(tgrid, XY[:, :n], XY[:, n], UY[:, 0], UY[:, 1], ev_steps, int(count),
-                       ctrl_params, CB)
+
+def _figures(values) -> dict:
+    """METRICS from the folded values (in the order of point_summaries)."""
+    out = dict(zip(METRICS, values))
+    events = out["events"]
+    out["events"] = int(events) if math.isfinite(events) else events
+    return out
 
 
 def _native_point(ctrl_params, plant_params, tgrid, h, N, coupling, ctrl_path, plant_path,
                   reuse):
-    """The point through the native runner: it records x, y, u, yhat and eventCount at every
-    communication point (what the fmpy loop above keeps), and the same :func:`metrics`
-    reduce them."""
+    """The point through the native runner, which folds the figures while it runs
+    (:func:`etsmc_sweep.folds.point_summaries`) and records nothing."""
     if reuse == "instantiate":
         native.forget_runners()
     r = native.runner(ctrl_path, plant_path)
     before = r.stats()
-    n = len(np.asarray(plant_params["x0"]).reshape(-1))
-    record = [f"plant.x[{i + 1}]" for i in range(n)] + ["plant.y", "controller.u",
-                                                        "controller.yhat", "controller.eventCount",
-                                                        "controller.CB"]
+    t0 = float(tgrid[0])
+    specs = folds.point_summaries(t0, N * h)
     try:
-        sig = native.run(ctrl_params, plant_params, N * h, h, record, coupling, float(tgrid[0]),
-                         ctrl_path, plant_path)
+        got = native.run_summaries(ctrl_params, plant_params, N * h, h, specs, coupling, t0,
+                                   ctrl_path, plant_path)
     except native.NativeRunError as exc:
         exc.sweep_message = " ".join(str(exc).split())
         raise
@@ -229,55 +241,7 @@ def _native_point(ctrl_params, plant_params, tgrid, h, N, coupling, ctrl_path, p
         after = r.stats()
         STATS["instantiations"] += after["instantiations"] - before["instantiations"]
         STATS["resets"] += after["resets"] - before["resets"]
-    ec = sig["controller.eventCount"]
-    # eventCount recorded at t_{i+1} is the count after the step from t_i
-    ev_steps = np.flatnonzero(ec[1:] != ec[:-1])
-    x = np.column_stack([sig[k] for k in record[:n]])
-    with np.errstate(over="ignore", invalid="ignore"):
-        return metrics(tgrid, x, sig["plant.y"], sig["controller.u"], sig["controller.yhat"],
-                       ev_steps, int(ec[-1]), ctrl_params, float(sig["controller.CB"][-1]))
-
-
-def metrics(t, x, y, u, yhat, ev_steps, count, ctrl_params, CB) -> dict:
-    """The per-point figures of merit.
-
-    events     eventCount at the end (the sample at t0 counts, semantics section 5)
-    iet_mean, iet_min   mean and minimum inter-event time (events at t0 and at every
-               communication point whose trigger check raised eventCount); NaN with < 2 events
-    iy2        integral of y^2 over [t0, t0+T] (trapezoid on the communication grid)
-    ymax_tail  max |y| over the last 10 % of the horizon
-    shat_max   max |shat| for t >= t0 + 1 s, shat as the trigger check sees it: the paper's (6)-(9)
-               from the FMU's yhat and u and the inputs x, y at the communication point
-    """
-    T = t[-1] - t[0]
-    ev_t = np.concatenate([[t[0]], t[np.asarray(ev_steps, dtype=np.int64)]])
-    iet = np.diff(ev_t)
-    A, C = _matrix(ctrl_params, "A"), _matrix(ctrl_params, "C").reshape(-1)
-    sx = C @ A + float(ctrl_params["lambda"]) * C
-    rho, eps, beta = (float(ctrl_params[k]) for k in ("rho", "epsilon", "beta"))
-    e = y - yhat
-    shat = x @ sx + CB * (u + beta * e / CB + rho * e / (np.abs(e) + eps))
-    tail = t >= t[0] + 0.9 * T - 1e-9 * max(T, 1.0)
-    late = t >= t[0] + 1.0
-    y2 = y * y
-    return {
-        "events": count,
-        "iet_mean": float(iet.mean()) if iet.size else math.nan,
-        "iet_min": float(iet.min()) if iet.size else math.nan,
-        "iy2": float(np.sum(0.5 * (y2[1:] + y2[:-1]) * np.diff(t))),
-        "ymax_tail": float(np.max(np.abs(y[tail]))),
-        "shat_max": float(np.max(np.abs(shat[late]))) if late.any() else math.nan,
-    }
-
-
-def _matrix(params: dict, base: str) -> np.ndarray:
-    """params[base] with element overrides such as 'A[1,2]' applied (1-based indices)."""
-    M = np.array(params[base], dtype=float)
-    for k, v in params.items():
-        if k.startswith(base + "[") and k.endswith("]"):
-            idx = tuple(int(i) - 1 for i in k[len(base) + 1:-1].split(","))
-            M[idx if M.ndim == len(idx) else idx[-1]] = float(v)
-    return M
+    return _figures(got[s["name"]] for s in specs)
 
 
 def run_point(point: dict, settings: dict) -> dict:

@@ -95,13 +95,8 @@ def _starts(role: str, params: dict) -> list:
     return out
 
 
-def run(ctrl_params: dict, plant_params: dict, T: float, h: float, record: list,
-        coupling: str = "derivative", t0: float = 0.0, ctrl_path=None, plant_path=None,
-        set_stop_time: bool = True, ctrl_derivatives: bool = False, changes=()) -> dict:
-    """One native run of the loop; returns {name: float64 array} of the recorded signals
-    (``controller.NAME`` / ``plant.NAME``, one value per communication point).  Raises
-    :class:`NativeRunError` when an FMU call fails, ValueError when the configuration is
-    refused (unknown name, a value of the wrong type)."""
+def _config(ctrl_params, plant_params, T, h, coupling, t0, set_stop_time, ctrl_derivatives,
+            changes=(), record=(), summaries=()) -> str:
     if coupling not in ("derivative", "hold"):
         raise ValueError("coupling must be 'derivative' or 'hold'")
     n = len(np.asarray(plant_params["x0"]).reshape(-1))
@@ -111,13 +106,41 @@ def run(ctrl_params: dict, plant_params: dict, T: float, h: float, record: list,
            "connections": loop_connections(n),
            "start": _starts("plant", plant_params) + _starts("controller", ctrl_params),
            "changes": [[float(t), name, v] for t, name, v in changes],
-           "record": list(record)}
+           "record": list(record), "summaries": list(summaries)}
+    return json.dumps(cfg, allow_nan=False)
+
+
+def run(ctrl_params: dict, plant_params: dict, T: float, h: float, record: list,
+        coupling: str = "derivative", t0: float = 0.0, ctrl_path=None, plant_path=None,
+        set_stop_time: bool = True, ctrl_derivatives: bool = False, changes=()) -> dict:
+    """One native run of the loop; returns {name: float64 array} of the recorded signals
+    (``controller.NAME`` / ``plant.NAME``, one value per communication point).  Raises
+    :class:`NativeRunError` when an FMU call fails, ValueError when the configuration is
+    refused (unknown name, a value of the wrong type)."""
+    cfg = _config(ctrl_params, plant_params, T, h, coupling, t0, set_stop_time,
+                  ctrl_derivatives, changes, record=record)
     r = runner(ctrl_path or master.fmu_path("etsmc"), plant_path or master.fmu_path("lti_plant"))
-    out = r.run(json.dumps(cfg, allow_nan=False))
+    out = r.run(cfg)
     sig = {k: np.frombuffer(v, dtype=np.float64) for k, v in out["signals"].items()}
     if out["status"] != "ok":
         raise NativeRunError(out["error"], sig)
     return sig
+
+
+def run_summaries(ctrl_params: dict, plant_params: dict, T: float, h: float, summaries: list,
+                  coupling: str = "derivative", t0: float = 0.0, ctrl_path=None,
+                  plant_path=None) -> dict:
+    """One native run that records nothing and returns {name: float} of ``summaries``:
+    ``{"name", "signal", "op", "from"}`` dicts, folded by the runner while it runs (ops
+    ``last``, ``max_abs``, ``integral_of_square``, ``change_interval_mean``,
+    ``change_interval_min``: see cosim/src/summary.rs).  Raises as :func:`run` does."""
+    cfg = _config(ctrl_params, plant_params, T, h, coupling, t0, True, False,
+                  summaries=summaries)
+    r = runner(ctrl_path or master.fmu_path("etsmc"), plant_path or master.fmu_path("lti_plant"))
+    out = r.run(cfg)
+    if out["status"] != "ok":
+        raise NativeRunError(out["error"], {})
+    return dict(out["summaries"])
 
 
 CTRL_SIGNALS = ["u", "yhat", "e", "dhat", "shat", "omega", "interEventTime", "nextEventTime",
