@@ -224,7 +224,7 @@ def test_small_sweep_on_two_workers(tmp_path, cluster, etsmc_fmu, plant_fmu, cap
 KILL = """
 [study]
 example = "va"
-T = 6.0
+T = 60.0
 h = 1e-3
 [grid]
 "controller.gamma" = [0.5, 1.0, 2.0, 4.0]
