@@ -86,6 +86,7 @@ fn experiment(
         start,
         changes: Vec::new(),
         record: record.iter().map(|s| s.to_string()).collect(),
+        summaries: Vec::new(),
     }
 }
 
