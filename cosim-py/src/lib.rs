@@ -10,6 +10,16 @@
 //!
 //! A refused configuration raises ValueError; an FMU error during the run is a result with
 //! status "error". Signals are float64 arrays in native byte order (`numpy.frombuffer`).
+//!
+//! The Model Exchange loop (both FMUs integrated together by CVODE, `cosim::me_runner`):
+//!
+//! ```python
+//! r = etsmc_cosim.MeRunner("dist/etsmc.fmu", "dist/lti_plant.fmu")
+//! out = r.run(json.dumps({"stop_time": 30.0, "rtol": 1e-10, "output_interval": 1e-3,
+//!                         "connections": [...], "record": [...]}))
+//! # {"status", "error", "terminated": bool, "time": bytes (float64), "kind": bytes (uint8),
+//! #  "signals": {name: bytes}, "stats": {"steps", "rhs", "roots", "time_events", ...}}
+//! ```
 
 use std::sync::Mutex;
 
@@ -55,12 +65,7 @@ impl Runner {
         d.set_item("status", if out.error.is_none() { "ok" } else { "error" })?;
         d.set_item("error", out.error.unwrap_or_default())?;
         d.set_item("steps", out.steps)?;
-        let signals = PyDict::new(py);
-        for (name, v) in &out.signals {
-            let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_ne_bytes()).collect();
-            signals.set_item(name, PyBytes::new(py, &bytes))?;
-        }
-        d.set_item("signals", signals)?;
+        d.set_item("signals", signal_dict(py, &out.signals)?)?;
         let summaries = PyDict::new(py);
         for (name, v) in &out.summaries {
             summaries.set_item(name, *v)?;
@@ -80,8 +85,82 @@ impl Runner {
     }
 }
 
+/// The signals of a run as {name: bytes of float64}.
+fn signal_dict<'py>(
+    py: Python<'py>,
+    signals: &[(String, Vec<f64>)],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, v) in signals {
+        d.set_item(name, PyBytes::new(py, &f64_bytes(v)))?;
+    }
+    Ok(d)
+}
+
+fn f64_bytes(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_ne_bytes()).collect()
+}
+
+/// A controller FMU and a plant FMU imported for Model Exchange, run in one ODE by CVODE;
+/// instances are made on the first run and reused through fmi2Reset. Usable from any thread;
+/// concurrent runs on one MeRunner wait for each other.
+#[pyclass]
+struct MeRunner {
+    inner: Mutex<cosim::MeRunner>,
+}
+
+#[pymethods]
+impl MeRunner {
+    #[new]
+    fn new(controller_fmu: &str, plant_fmu: &str) -> PyResult<Self> {
+        cosim::MeRunner::new(controller_fmu, plant_fmu)
+            .map(|r| Self {
+                inner: Mutex::new(r),
+            })
+            .map_err(PyValueError::new_err)
+    }
+
+    /// Runs one configuration (a JSON string); see the module documentation. The GIL is
+    /// released while the loop runs.
+    fn run<'py>(&self, py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
+        let exp = cosim::MeExperiment::from_json(config).map_err(PyValueError::new_err)?;
+        let out = py
+            .detach(|| {
+                // every run resets or re-instantiates first (see Runner::lock)
+                self.inner
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .run(&exp)
+            })
+            .map_err(PyValueError::new_err)?;
+        let d = PyDict::new(py);
+        d.set_item("status", if out.error.is_none() { "ok" } else { "error" })?;
+        d.set_item("error", out.error.unwrap_or_default())?;
+        d.set_item("terminated", out.terminated)?;
+        d.set_item("time", PyBytes::new(py, &f64_bytes(&out.time)))?;
+        d.set_item("kind", PyBytes::new(py, &out.kind))?;
+        d.set_item("signals", signal_dict(py, &out.signals)?)?;
+        let s = out.stats;
+        let st = PyDict::new(py);
+        for (k, v) in [
+            ("steps", s.steps),
+            ("rhs", s.rhs),
+            ("roots", s.roots),
+            ("time_events", s.time_events),
+            ("state_events", s.state_events),
+            ("step_events", s.step_events),
+            ("max_iterations", s.max_iterations),
+        ] {
+            st.set_item(k, v)?;
+        }
+        d.set_item("stats", st)?;
+        Ok(d)
+    }
+}
+
 #[pymodule]
 fn etsmc_cosim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Runner>()?;
+    m.add_class::<MeRunner>()?;
     Ok(())
 }

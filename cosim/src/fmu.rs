@@ -1,7 +1,9 @@
-//! One FMI 2.0 Co-Simulation FMU: its modelDescription's variables by name, and instances
-//! driven through the raw C functions of its shared library.
+//! One FMI 2.0 FMU, imported for Co-Simulation or Model Exchange: its modelDescription's
+//! variables by name, and instances driven through the raw C functions of its shared library
+//! (the calls both interfaces share; the Model Exchange ones are in `me_calls`).
 //!
-//! All `unsafe` of this crate is here: the calls into the FMU's C API.
+//! The `unsafe` of this crate is the calls into the FMU's C API (here and in `me_calls`) and
+//! the calls into CVODE (`cvode`).
 
 use std::collections::HashMap;
 use std::ffi::CString;
@@ -33,29 +35,58 @@ pub struct Var {
     pub variability: Option<Variability>,
 }
 
-/// An imported (unzipped, parsed) Co-Simulation FMU.
+/// Which FMI 2.0 interface an FMU is imported for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+/// An imported (unzipped, parsed) FMU.
 pub struct Fmu {
     import: Fmi2Import,
     /// The role in the loop, used in messages ("controller", "plant").
     pub role: String,
     pub model_name: String,
+    pub interface: Interface,
     model_identifier: String,
     vars: HashMap<String, Var>,
+    /// Co-Simulation: canInterpolateInputs (false in Model Exchange).
     pub can_interpolate_inputs: bool,
+    /// Co-Simulation: maxOutputDerivativeOrder (0 in Model Exchange).
     pub max_output_derivative_order: u32,
+    /// Model Exchange: the number of continuous states (ModelStructure/Derivatives).
+    pub states: usize,
+    /// Model Exchange: numberOfEventIndicators.
+    pub event_indicators: usize,
 }
 
 impl Fmu {
-    /// Unzips and parses the FMU at `path`.
-    pub fn load(path: impl AsRef<Path>, role: &str) -> Result<Self, String> {
+    /// Unzips and parses the FMU at `path` for `interface`.
+    pub fn load(path: impl AsRef<Path>, role: &str, interface: Interface) -> Result<Self, String> {
         let path = path.as_ref();
         let import = fmi::import::from_path::<Fmi2Import>(path)
             .map_err(|e| format!("{role}: cannot import {}: {e}", path.display()))?;
         let md = import.model_description();
-        let cs = md
-            .co_simulation
-            .as_ref()
-            .ok_or_else(|| format!("{role}: {} does not support Co-Simulation", path.display()))?;
+        let (model_identifier, can_interpolate_inputs, max_output_derivative_order) =
+            match interface {
+                Interface::CoSimulation => {
+                    let cs = md.co_simulation.as_ref().ok_or_else(|| {
+                        format!("{role}: {} does not support Co-Simulation", path.display())
+                    })?;
+                    (
+                        cs.model_identifier.clone(),
+                        cs.can_interpolate_inputs.unwrap_or(false),
+                        cs.max_output_derivative_order.unwrap_or(0),
+                    )
+                }
+                Interface::ModelExchange => {
+                    let me = md.model_exchange.as_ref().ok_or_else(|| {
+                        format!("{role}: {} does not support Model Exchange", path.display())
+                    })?;
+                    (me.model_identifier.clone(), false, 0)
+                }
+            };
         let vars = md
             .get_model_variables()
             .map(|v| {
@@ -80,9 +111,12 @@ impl Fmu {
         Ok(Self {
             role: role.to_owned(),
             model_name: md.model_name.clone(),
-            model_identifier: cs.model_identifier.clone(),
-            can_interpolate_inputs: cs.can_interpolate_inputs.unwrap_or(false),
-            max_output_derivative_order: cs.max_output_derivative_order.unwrap_or(0),
+            interface,
+            model_identifier,
+            can_interpolate_inputs,
+            max_output_derivative_order,
+            states: md.num_states(),
+            event_indicators: md.num_event_indicators(),
             vars,
             import,
         })
@@ -98,8 +132,8 @@ impl Fmu {
         })
     }
 
-    /// A new instance named `instance_name`.
-    pub fn instantiate(&self, instance_name: &str) -> Result<Slave, String> {
+    /// A new instance named `instance_name`, of the interface the FMU was imported for.
+    pub fn instantiate(&self, instance_name: &str) -> Result<Instance, String> {
         log_capture::install();
         let lib = self
             .import
@@ -111,12 +145,16 @@ impl Fmu {
             .map_err(|e| e.to_string())?;
         let resources = CString::new(self.import.canonical_resource_path_string())
             .map_err(|e| e.to_string())?;
+        let fmu_type = match self.interface {
+            Interface::CoSimulation => binding::fmi2Type_fmi2CoSimulation,
+            Interface::ModelExchange => binding::fmi2Type_fmi2ModelExchange,
+        };
         // SAFETY: NUL-terminated strings that outlive the call, and a callbacks struct that
-        // lives as long as the instance (boxed, moved into the Slave, freed after it).
+        // lives as long as the instance (boxed, moved into the Instance, freed after it).
         let c = unsafe {
             lib.fmi2Instantiate(
                 name.as_ptr(),
-                binding::fmi2Type_fmi2CoSimulation,
+                fmu_type,
                 guid.as_ptr(),
                 resources.as_ptr(),
                 &*callbacks as *const _ as *const binding::fmi2CallbackFunctions,
@@ -131,7 +169,7 @@ impl Fmu {
                 "fmi2Instantiate returned NULL".into(),
             ));
         }
-        Ok(Slave {
+        Ok(Instance {
             lib,
             c,
             role: self.role.clone(),
@@ -151,20 +189,21 @@ fn failure(role: &str, instance: &str, what: String) -> String {
     }
 }
 
-/// A Co-Simulation instance. Every call returns `Err` with a sentence (the call, its status
-/// and the FMU's logged messages) unless the status is fmi2OK or fmi2Warning.
-pub struct Slave {
-    lib: Fmi2Binding,
-    c: binding::fmi2Component,
+/// An instance (a Co-Simulation slave or a Model Exchange model). Every call returns `Err`
+/// with a sentence (the call, its status and the FMU's logged messages) unless the status is
+/// fmi2OK or fmi2Warning.
+pub struct Instance {
+    pub(crate) lib: Fmi2Binding,
+    pub(crate) c: binding::fmi2Component,
     role: String,
     name: String,
     _callbacks: Box<fmi::fmi2::CallbackFunctions>,
 }
 
-// SAFETY: FMI 2.0 requires only that calls on one instance are not concurrent; a Slave is
+// SAFETY: FMI 2.0 requires only that calls on one instance are not concurrent; an Instance is
 // called through `&mut self` alone, so moving it to another thread between calls is sound
 // (importers such as fmpy do the same). Its callbacks struct has no thread affinity.
-unsafe impl Send for Slave {}
+unsafe impl Send for Instance {}
 
 const STATUS: [&str; 6] = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"];
 
@@ -174,9 +213,9 @@ pub fn is_fatal(message: &str) -> bool {
     message.contains("returned Fatal")
 }
 
-impl Slave {
+impl Instance {
     #[inline]
-    fn check(
+    pub(crate) fn check(
         &self,
         status: binding::fmi2Status,
         what: impl FnOnce() -> String,
@@ -196,13 +235,20 @@ impl Slave {
         }
     }
 
-    pub fn setup_experiment(&mut self, t0: f64, stop: Option<f64>) -> Result<(), String> {
+    /// fmi2SetupExperiment with the start time, an optional stop time and an optional
+    /// tolerance (Model Exchange: the importer's relative tolerance).
+    pub fn setup_experiment(
+        &mut self,
+        t0: f64,
+        stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Result<(), String> {
         // SAFETY: a live component of this library.
         let s = unsafe {
             self.lib.fmi2SetupExperiment(
                 self.c,
-                0,
-                0.0,
+                tolerance.is_some() as i32,
+                tolerance.unwrap_or(0.0),
                 t0,
                 stop.is_some() as i32,
                 stop.unwrap_or(0.0),
@@ -357,7 +403,7 @@ impl Slave {
     }
 }
 
-impl Drop for Slave {
+impl Drop for Instance {
     fn drop(&mut self) {
         // SAFETY: the component came from fmi2Instantiate of this library and is freed once.
         // fmi2Terminate may refuse (e.g. not initialized, or after an error): that is fine,

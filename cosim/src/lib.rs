@@ -20,12 +20,23 @@
 //! ```
 
 pub mod config;
+pub mod cvode;
+mod exchange;
 pub mod fmu;
 pub mod log_capture;
+pub mod me_calls;
+pub mod me_config;
+pub mod me_plan;
+pub mod me_runner;
+mod model;
 pub mod plan;
+mod recording;
 pub mod runner;
 pub mod summary;
 
 pub use config::{Coupling, Experiment};
-pub use runner::{RunOutput, Runner, Stats};
+pub use me_config::MeExperiment;
+pub use me_runner::{MeRunOutput, MeRunner, MeStats, RowKind};
+pub use model::Stats;
+pub use runner::{RunOutput, Runner};
 pub use summary::{Summary, SummaryOp};

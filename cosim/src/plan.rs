@@ -128,6 +128,134 @@ fn setting(full: &str, var: &Var, value: &Value) -> Result<Setting, String> {
     })
 }
 
+/// The variable `full` (`controller.NAME` or `plant.NAME`) and its FMU's role.
+fn lookup<'a>(ctrl: &'a Fmu, plant: &'a Fmu, full: &str) -> Result<(Role, &'a Var), String> {
+    let (role, name) = role_of(full)?;
+    let fmu = if role == Role::Controller {
+        ctrl
+    } else {
+        plant
+    };
+    Ok((role, fmu.var(name)?))
+}
+
+/// The connections resolved to value references: (plant -> controller, controller -> plant).
+/// Each joins an output to an input of the other FMU, of the same type, every input at most once.
+pub fn links(
+    ctrl: &Fmu,
+    plant: &Fmu,
+    connections: &[(String, String)],
+) -> Result<(Links, Links), String> {
+    let mut to_ctrl = Links::default();
+    let mut to_plant = Links::default();
+    for (from, to) in connections {
+        let (rf, vf) = lookup(ctrl, plant, from)?;
+        let (rt, vt) = lookup(ctrl, plant, to)?;
+        if rf == rt {
+            return Err(format!(
+                "connection {from} -> {to}: both ends are in the same FMU"
+            ));
+        }
+        if vf.causality != Causality::Output {
+            return Err(format!(
+                "connection {from} -> {to}: {from} is not an output (causality {:?})",
+                vf.causality
+            ));
+        }
+        if vt.causality != Causality::Input {
+            return Err(format!(
+                "connection {from} -> {to}: {to} is not an input (causality {:?})",
+                vt.causality
+            ));
+        }
+        if vf.ty != vt.ty {
+            return Err(format!(
+                "connection {from} -> {to}: types differ ({} -> {})",
+                type_name(vf.ty),
+                type_name(vt.ty)
+            ));
+        }
+        let links = if rt == Role::Controller {
+            &mut to_ctrl
+        } else {
+            &mut to_plant
+        };
+        let (src, dst) = match vf.ty {
+            VarType::Real => (&mut links.real_src, &mut links.real_dst),
+            VarType::Integer => (&mut links.int_src, &mut links.int_dst),
+            VarType::Boolean => (&mut links.bool_src, &mut links.bool_dst),
+            VarType::String => {
+                return Err(format!(
+                    "connection {from} -> {to}: String connections are not supported"
+                ));
+            }
+        };
+        if dst.contains(&vt.vr) {
+            return Err(format!(
+                "connection {from} -> {to}: {to} is already connected"
+            ));
+        }
+        src.push(vf.vr);
+        dst.push(vt.vr);
+    }
+    Ok((to_ctrl, to_plant))
+}
+
+/// Start values resolved to settings of their type: (controller's, plant's), in order. Only
+/// parameters and inputs that are not constants take one.
+pub fn starts(
+    ctrl: &Fmu,
+    plant: &Fmu,
+    start: &[(String, Value)],
+) -> Result<(Vec<Setting>, Vec<Setting>), String> {
+    let mut ctrl_start = Vec::new();
+    let mut plant_start = Vec::new();
+    for (full, value) in start {
+        let (role, var) = lookup(ctrl, plant, full)?;
+        if !matches!(var.causality, Causality::Parameter | Causality::Input)
+            || var.variability == Some(Variability::Constant)
+        {
+            return Err(format!(
+                "{full} takes no start value: only parameters and inputs do (it is {:?}, {:?})",
+                var.causality, var.variability
+            ));
+        }
+        let s = setting(full, var, value)?;
+        if role == Role::Controller {
+            &mut ctrl_start
+        } else {
+            &mut plant_start
+        }
+        .push(s);
+    }
+    Ok((ctrl_start, plant_start))
+}
+
+/// The probes of the recorded signals: (controller's, plant's); column k is `record[k]`.
+pub fn probes(ctrl: &Fmu, plant: &Fmu, record: &[String]) -> Result<(Probe, Probe), String> {
+    let mut ctrl_probe = Probe::default();
+    let mut plant_probe = Probe::default();
+    for (col, full) in record.iter().enumerate() {
+        let (role, var) = lookup(ctrl, plant, full)?;
+        let probe = if role == Role::Controller {
+            &mut ctrl_probe
+        } else {
+            &mut plant_probe
+        };
+        let (vrs, cols) = match var.ty {
+            VarType::Real => (&mut probe.real, &mut probe.real_col),
+            VarType::Integer => (&mut probe.int, &mut probe.int_col),
+            VarType::Boolean => (&mut probe.bool, &mut probe.bool_col),
+            VarType::String => {
+                return Err(format!("{full}: String variables are not recorded"));
+            }
+        };
+        vrs.push(var.vr);
+        cols.push(col);
+    }
+    Ok((ctrl_probe, plant_probe))
+}
+
 impl Plan {
     /// Checks `exp` against the controller and plant FMUs.
     pub fn new(ctrl: &Fmu, plant: &Fmu, exp: &Experiment) -> Result<Self, String> {
@@ -143,67 +271,7 @@ impl Plan {
         if exp.steps == 0 {
             return Err("the run needs at least one communication step".into());
         }
-        let lookup = |full: &str| -> Result<(Role, &Var), String> {
-            let (role, name) = role_of(full)?;
-            let fmu = if role == Role::Controller {
-                ctrl
-            } else {
-                plant
-            };
-            Ok((role, fmu.var(name)?))
-        };
-        let mut to_ctrl = Links::default();
-        let mut to_plant = Links::default();
-        for (from, to) in &exp.connections {
-            let (rf, vf) = lookup(from)?;
-            let (rt, vt) = lookup(to)?;
-            if rf == rt {
-                return Err(format!(
-                    "connection {from} -> {to}: both ends are in the same FMU"
-                ));
-            }
-            if vf.causality != Causality::Output {
-                return Err(format!(
-                    "connection {from} -> {to}: {from} is not an output (causality {:?})",
-                    vf.causality
-                ));
-            }
-            if vt.causality != Causality::Input {
-                return Err(format!(
-                    "connection {from} -> {to}: {to} is not an input (causality {:?})",
-                    vt.causality
-                ));
-            }
-            if vf.ty != vt.ty {
-                return Err(format!(
-                    "connection {from} -> {to}: types differ ({} -> {})",
-                    type_name(vf.ty),
-                    type_name(vt.ty)
-                ));
-            }
-            let links = if rt == Role::Controller {
-                &mut to_ctrl
-            } else {
-                &mut to_plant
-            };
-            let (src, dst) = match vf.ty {
-                VarType::Real => (&mut links.real_src, &mut links.real_dst),
-                VarType::Integer => (&mut links.int_src, &mut links.int_dst),
-                VarType::Boolean => (&mut links.bool_src, &mut links.bool_dst),
-                VarType::String => {
-                    return Err(format!(
-                        "connection {from} -> {to}: String connections are not supported"
-                    ));
-                }
-            };
-            if dst.contains(&vt.vr) {
-                return Err(format!(
-                    "connection {from} -> {to}: {to} is already connected"
-                ));
-            }
-            src.push(vf.vr);
-            dst.push(vt.vr);
-        }
+        let (to_ctrl, to_plant) = links(ctrl, plant, &exp.connections)?;
         if exp.coupling == Coupling::Derivative
             && !to_plant.real_src.is_empty()
             && !plant.can_interpolate_inputs
@@ -230,29 +298,10 @@ impl Plan {
                 ));
             }
         }
-        let mut ctrl_start = Vec::new();
-        let mut plant_start = Vec::new();
-        for (full, value) in &exp.start {
-            let (role, var) = lookup(full)?;
-            if !matches!(var.causality, Causality::Parameter | Causality::Input)
-                || var.variability == Some(Variability::Constant)
-            {
-                return Err(format!(
-                    "{full} takes no start value: only parameters and inputs do (it is {:?}, {:?})",
-                    var.causality, var.variability
-                ));
-            }
-            let s = setting(full, var, value)?;
-            if role == Role::Controller {
-                &mut ctrl_start
-            } else {
-                &mut plant_start
-            }
-            .push(s);
-        }
+        let (ctrl_start, plant_start) = starts(ctrl, plant, &exp.start)?;
         let mut changes = Vec::new();
         for (t, full, value) in &exp.changes {
-            let (role, var) = lookup(full)?;
+            let (role, var) = lookup(ctrl, plant, full)?;
             let tunable = var.causality == Causality::Parameter
                 && var.variability == Some(Variability::Tunable);
             if !(var.causality == Causality::Input || tunable) {
@@ -284,26 +333,7 @@ impl Plan {
             };
             summary_columns.push(col);
         }
-        let mut ctrl_probe = Probe::default();
-        let mut plant_probe = Probe::default();
-        for (col, full) in columns.iter().enumerate() {
-            let (role, var) = lookup(full)?;
-            let probe = if role == Role::Controller {
-                &mut ctrl_probe
-            } else {
-                &mut plant_probe
-            };
-            let (vrs, cols) = match var.ty {
-                VarType::Real => (&mut probe.real, &mut probe.real_col),
-                VarType::Integer => (&mut probe.int, &mut probe.int_col),
-                VarType::Boolean => (&mut probe.bool, &mut probe.bool_col),
-                VarType::String => {
-                    return Err(format!("{full}: String variables are not recorded"));
-                }
-            };
-            vrs.push(var.vr);
-            cols.push(col);
-        }
+        let (ctrl_probe, plant_probe) = probes(ctrl, plant, &columns)?;
         Ok(Self {
             to_ctrl,
             to_plant,

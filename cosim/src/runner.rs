@@ -20,9 +20,11 @@
 use std::path::Path;
 
 use crate::config::{Coupling, Experiment};
-use crate::fmu::{Fmu, Slave, is_fatal};
+use crate::exchange::{Values, apply};
+use crate::fmu::{Fmu, Instance, Interface, is_fatal};
 use crate::log_capture;
-use crate::plan::{Links, Plan, Probe, Role, Setting};
+use crate::model::{Model, Stats};
+use crate::plan::{Plan, Probe, Role};
 use crate::summary::Fold;
 
 /// The outcome of one run.
@@ -39,43 +41,6 @@ pub struct RunOutput {
     pub summaries: Vec<(String, f64)>,
 }
 
-/// Instance counts, for tests and reports.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Stats {
-    pub instantiations: u64,
-    pub resets: u64,
-    pub runs: u64,
-}
-
-struct Model {
-    fmu: Fmu,
-    instance_name: &'static str,
-    slave: Option<Slave>,
-    /// Instantiated and not used since: the next run needs no reset.
-    fresh: bool,
-}
-
-impl Model {
-    /// An instance in the instantiated state: the kept one after fmi2Reset, or a new one
-    /// when there is none or its reset fails (e.g. after fmi2Fatal).
-    fn ready(&mut self, stats: &mut Stats) -> Result<&mut Slave, String> {
-        if let Some(s) = self.slave.as_mut()
-            && !self.fresh
-        {
-            match s.reset() {
-                Ok(()) => stats.resets += 1,
-                Err(_) => self.slave = None,
-            }
-        }
-        if self.slave.is_none() {
-            self.slave = Some(self.fmu.instantiate(self.instance_name)?);
-            stats.instantiations += 1;
-        }
-        self.fresh = false;
-        Ok(self.slave.as_mut().expect("instantiated above"))
-    }
-}
-
 /// A controller and a plant FMU, loaded once, run as often as asked.
 pub struct Runner {
     ctrl: Model,
@@ -87,18 +52,14 @@ impl Runner {
     /// Imports (unzips and parses) both FMUs. Instances are made on the first run.
     pub fn new(ctrl_fmu: impl AsRef<Path>, plant_fmu: impl AsRef<Path>) -> Result<Self, String> {
         Ok(Self {
-            ctrl: Model {
-                fmu: Fmu::load(ctrl_fmu, "controller")?,
-                instance_name: "controller",
-                slave: None,
-                fresh: false,
-            },
-            plant: Model {
-                fmu: Fmu::load(plant_fmu, "plant")?,
-                instance_name: "plant",
-                slave: None,
-                fresh: false,
-            },
+            ctrl: Model::new(
+                Fmu::load(ctrl_fmu, "controller", Interface::CoSimulation)?,
+                "controller",
+            ),
+            plant: Model::new(
+                Fmu::load(plant_fmu, "plant", Interface::CoSimulation)?,
+                "plant",
+            ),
             stats: Stats::default(),
         })
     }
@@ -126,8 +87,8 @@ impl Runner {
             && is_fatal(msg)
         {
             // only fmi2FreeInstance is allowed after fmi2Fatal
-            self.ctrl.slave = None;
-            self.plant.slave = None;
+            self.ctrl.instance = None;
+            self.plant.instance = None;
         }
         let summaries = exp
             .summaries
@@ -156,11 +117,11 @@ impl Runner {
         let stop = exp.set_stop_time.then_some(t0 + h * n as f64);
         let (to_c, to_p) = (&plan.to_ctrl, &plan.to_plant);
 
-        p.setup_experiment(t0, stop)?;
+        p.setup_experiment(t0, stop, None)?;
         apply(p, &plan.plant_start)?;
         p.enter_initialization_mode()?;
         p.exit_initialization_mode()?;
-        c.setup_experiment(t0, stop)?;
+        c.setup_experiment(t0, stop, None)?;
         apply(c, &plan.ctrl_start)?;
         c.enter_initialization_mode()?;
 
@@ -218,64 +179,6 @@ impl Runner {
         Ok(())
     }
 }
-
-fn apply(s: &mut Slave, settings: &[Setting]) -> Result<(), String> {
-    for set in settings {
-        match set {
-            Setting::Real(vr, v) => s.set_real(&[*vr], &[*v])?,
-            Setting::Integer(vr, v) => s.set_integer(&[*vr], &[*v])?,
-            Setting::Boolean(vr, v) => s.set_boolean(&[*vr], &[*v as i32])?,
-            Setting::String(vr, v) => s.set_string(*vr, v)?,
-        }
-    }
-    Ok(())
-}
-
-/// The values carried by the connections of one direction.
-struct Values {
-    real: Vec<f64>,
-    int: Vec<i32>,
-    boolean: Vec<i32>,
-}
-
-impl Values {
-    fn new(l: &Links) -> Self {
-        Self {
-            real: vec![0.0; l.real_src.len()],
-            int: vec![0; l.int_src.len()],
-            boolean: vec![0; l.bool_src.len()],
-        }
-    }
-
-    #[inline]
-    fn get(&mut self, from: &mut Slave, l: &Links) -> Result<(), String> {
-        if !self.real.is_empty() {
-            from.get_real(&l.real_src, &mut self.real)?;
-        }
-        if !self.int.is_empty() {
-            from.get_integer(&l.int_src, &mut self.int)?;
-        }
-        if !self.boolean.is_empty() {
-            from.get_boolean(&l.bool_src, &mut self.boolean)?;
-        }
-        Ok(())
-    }
-
-    #[inline]
-    fn set(&self, to: &mut Slave, l: &Links) -> Result<(), String> {
-        if !self.real.is_empty() {
-            to.set_real(&l.real_dst, &self.real)?;
-        }
-        if !self.int.is_empty() {
-            to.set_integer(&l.int_dst, &self.int)?;
-        }
-        if !self.boolean.is_empty() {
-            to.set_boolean(&l.bool_dst, &self.boolean)?;
-        }
-        Ok(())
-    }
-}
-
 /// The recorded columns, the summaries' folds and the read buffers of both probes.
 struct Recording {
     /// One per column of the plan; only the recorded ones grow.
@@ -319,7 +222,7 @@ impl Recording {
 
     /// Reads the probe's variables of s at t_i = t.
     #[inline]
-    fn sample(&mut self, s: &mut Slave, probe: &Probe, t: f64) -> Result<(), String> {
+    fn sample(&mut self, s: &mut Instance, probe: &Probe, t: f64) -> Result<(), String> {
         if probe.is_empty() {
             return Ok(());
         }
