@@ -55,6 +55,10 @@ struct Call<'s> {
     error: Option<String>,
 }
 
+/// The text of CVODE's last message.
+#[derive(Default)]
+struct LastMessage(String);
+
 /// A CVODE integrator of n states with m root functions.
 pub struct Cvode {
     ctx: SUNContext,
@@ -66,8 +70,9 @@ pub struct Cvode {
     solver: SUNLinearSolver,
     n: usize,
     nroots: usize,
-    /// CVODE's last error message (its error handler writes here).
-    message: Box<String>,
+    /// CVODE's last error message (its error handler writes here: boxed, so that its
+    /// address stays put when the integrator moves).
+    message: Box<LastMessage>,
     /// Right-hand sides counted before the last restart (CVodeReInit resets the counter).
     rhs_before: u64,
     /// The current time (the end of the last step, or the restart time).
@@ -122,7 +127,7 @@ unsafe extern "C" fn error_handler(
     msg: *mut c_char,
     data: *mut c_void,
 ) {
-    // SAFETY: `data` is the Cvode's message box; the strings are CVODE's NUL-terminated ones.
+    // SAFETY: `data` is the Cvode's LastMessage; the strings are CVODE's NUL-terminated ones.
     unsafe {
         let text = |p: *const c_char| {
             if p.is_null() {
@@ -131,7 +136,8 @@ unsafe extern "C" fn error_handler(
                 CStr::from_ptr(p).to_string_lossy().into_owned()
             }
         };
-        *(data as *mut String) = format!("{} {}: {}", text(module), text(function), text(msg));
+        (*(data as *mut LastMessage)).0 =
+            format!("{} {}: {}", text(module), text(function), text(msg));
     }
 }
 
@@ -181,7 +187,7 @@ impl Cvode {
             if me.mem.is_null() {
                 return Err("CVODE: CVodeCreate failed".into());
             }
-            let msg = &mut *me.message as *mut String as *mut c_void;
+            let msg = &mut *me.message as *mut LastMessage as *mut c_void;
             me.flag(
                 CVodeSetErrHandlerFn(me.mem, Some(error_handler), msg),
                 "CVodeSetErrHandlerFn",
@@ -232,7 +238,7 @@ impl Cvode {
         if flag < 0 {
             Err(format!(
                 "CVODE: {what} failed with flag {flag}: {}",
-                self.message
+                self.message.0
             ))
         } else {
             Ok(())
