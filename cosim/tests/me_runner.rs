@@ -60,13 +60,20 @@ fn event_rows(out: &cosim::MeRunOutput) -> Vec<usize> {
 fn periodic_sampling_fires_at_every_period() {
     let mut r = runner();
     let out = r
-        .run(&va(r#", ["controller.trigger", 1], ["controller.samplePeriod", 0.05]"#, 1.0))
+        .run(&va(
+            r#", ["controller.trigger", 1], ["controller.samplePeriod", 0.05]"#,
+            1.0,
+        ))
         .unwrap();
     assert!(out.error.is_none(), "{:?}", out.error);
     let ev = event_rows(&out);
     assert_eq!(ev.len(), 20);
     for (k, &i) in ev.iter().enumerate() {
-        assert!((out.time[i] - 0.05 * k as f64).abs() < 1e-12, "{k}: {}", out.time[i]);
+        assert!(
+            (out.time[i] - 0.05 * k as f64).abs() < 1e-12,
+            "{k}: {}",
+            out.time[i]
+        );
     }
     assert_eq!(out.stats.time_events, 19);
     assert_eq!(out.stats.state_events, 0);
@@ -76,7 +83,11 @@ fn periodic_sampling_fires_at_every_period() {
         .map(|i| out.time[i])
         .collect();
     assert_eq!(grid.len(), 100);
-    assert!(grid.iter().enumerate().all(|(k, t)| (t - 0.01 * (k + 1) as f64).abs() < 1e-12));
+    assert!(
+        grid.iter()
+            .enumerate()
+            .all(|(k, t)| (t - 0.01 * (k + 1) as f64).abs() < 1e-12)
+    );
 }
 
 #[test]
@@ -103,7 +114,11 @@ fn output_sampling_fires_where_the_rule_first_holds() {
             assert!(f.abs() < 1e-6 * gamma, "f = {f} at {}", out.time[b]);
             on_level += 1;
         } else {
-            assert!(f >= -1e-6 * gamma, "f = {f} at the dwell end {}", out.time[b]);
+            assert!(
+                f >= -1e-6 * gamma,
+                "f = {f} at the dwell end {}",
+                out.time[b]
+            );
         }
         // between the two events the rule did not hold at the grid rows
         for i in a + 1..b {
@@ -124,10 +139,18 @@ fn reset_reuse_equals_fresh_instances() {
     assert_ne!(signal(&a, "plant.y"), signal(&b, "plant.y"));
     let c = r.run(&va("", 1.0)).unwrap();
     assert_eq!(a.time.len(), c.time.len());
-    assert!(a.time.iter().zip(&c.time).all(|(p, q)| p.to_bits() == q.to_bits()));
+    assert!(
+        a.time
+            .iter()
+            .zip(&c.time)
+            .all(|(p, q)| p.to_bits() == q.to_bits())
+    );
     for (name, v) in &a.signals {
         let w = signal(&c, name);
-        assert!(v.iter().zip(w).all(|(p, q)| p.to_bits() == q.to_bits()), "{name}");
+        assert!(
+            v.iter().zip(w).all(|(p, q)| p.to_bits() == q.to_bits()),
+            "{name}"
+        );
     }
     assert_eq!(a.stats, c.stats);
     assert_eq!(r.stats.instantiations, 2);
@@ -139,7 +162,12 @@ fn reset_reuse_equals_fresh_instances() {
 fn refusals_name_the_problem() {
     let d = dist();
     let not_an_fmu = MeRunner::new(d.join("etsmc.fmu"), d.join("closed_loop.ssp"));
-    assert!(not_an_fmu.err().unwrap().starts_with("plant: cannot import"));
+    assert!(
+        not_an_fmu
+            .err()
+            .unwrap()
+            .starts_with("plant: cannot import")
+    );
     let r = runner();
     let bad = |json_change: &str, expect: &str| {
         let mut e = va("", 1.0);
@@ -169,7 +197,10 @@ fn an_fmu_error_ends_the_run_with_its_message() {
     // estimateSampling with tauMin = 0 is Zeno under continuous monitoring: refused
     let out = r.run(&va(r#", ["controller.tauMin", 0.0]"#, 1.0)).unwrap();
     let e = out.error.expect("the run must fail");
-    assert!(e.contains("fmi2ExitInitializationMode") && e.contains("tauMin"), "{e}");
+    assert!(
+        e.contains("fmi2ExitInitializationMode") && e.contains("tauMin"),
+        "{e}"
+    );
     let ok = r.run(&va("", 1.0)).unwrap();
     assert!(ok.error.is_none(), "{:?}", ok.error);
 }
