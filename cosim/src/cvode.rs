@@ -234,12 +234,13 @@ impl Cvode {
         unsafe { std::slice::from_raw_parts_mut(N_VGetArrayPointer(v), self.n) }
     }
 
+    fn failure(&self, flag: c_int, what: &str) -> String {
+        format!("CVODE: {what} failed with flag {flag}: {}", self.message.0)
+    }
+
     fn flag(&self, flag: c_int, what: &str) -> Result<(), String> {
         if flag < 0 {
-            Err(format!(
-                "CVODE: {what} failed with flag {flag}: {}",
-                self.message.0
-            ))
+            Err(self.failure(flag, what))
         } else {
             Ok(())
         }
@@ -281,7 +282,9 @@ impl Cvode {
         if let Some(e) = error {
             return Err(e);
         }
-        self.flag(flag, &format!("CVode at t = {}", self.t))?;
+        if flag < 0 {
+            return Err(self.failure(flag, &format!("CVode at t = {}", self.t)));
+        }
         self.t = tret;
         let end = match flag {
             f if f == CV_ROOT_RETURN as c_int => StepEnd::Root,
