@@ -1,10 +1,13 @@
 """Continuous monitoring studies: ``python -m etsmc_tools.continuous_study --out docs/results``.
 
 Writes ``continuous_monitoring.md`` and ``continuous_monitoring.json`` (the committed copy is
-under docs/results).  Every run is cached in ``--cache`` (default ``out/continuous_cache``) by
-its parameters, so the report can be rebuilt and the study resumed.
+under docs/results, made with ``--full``).  Every run is cached in ``--cache`` (default
+``out/continuous_cache``) by its parameters, so the report can be rebuilt and the study
+resumed.  Without ``--full`` the study leaves out section 3's independent references and the
+h = 1e-7 co-simulation (see :func:`long_run`); their cells come from the cache or are '-'.
 
-1. **Tolerance**: the closed-loop Model Exchange master (:mod:`etsmc_tools.me_master`) on both
+1. **Tolerance**: the closed-loop Model Exchange loop (natively, :mod:`etsmc_tools.native_me`,
+   when it is built; else the fmpy master :mod:`etsmc_tools.me_master`) on both
    examples over their full horizons, all four modes, tauMin = 1e-3 and 1e-4 (and 0 for
    outputSampling; periodic with samplePeriod = 10 ms), at
    CVODE tolerances 1e-6, 1e-8, 1e-10 (V-B also 1e-12): the event counts.
@@ -97,17 +100,23 @@ def job(spec: dict) -> dict:
     ex, mode, T = spec["example"], spec["mode"], spec["T"]
     over = dict(spec["over"])
     if kind == "me":
-        from .me_master import run_me
-        r = run_me(ex, mode, T=T, overrides=over, rtol=spec["rtol"], atol=spec.get("atol"),
-                   solver=spec.get("solver", "cvode"), max_step=spec.get("max_step", math.inf))
+        kw = dict(T=T, overrides=over, rtol=spec["rtol"], atol=spec.get("atol"),
+                  max_step=spec.get("max_step", math.inf))
+        solver = spec.get("solver", "cvode")
+        if solver == "cvode" and _native_me_available():
+            from .native_me import run_me
+            r = run_me(ex, mode, **kw)
+        else:
+            from .me_master import run_me
+            r = run_me(ex, mode, solver=solver, **kw)
     elif kind == "ref":
         from .continuous import run_continuous
         r = run_continuous(ex, mode, T=T, overrides=over, rtol=spec["rtol"], atol=spec["atol"])
     else:
         r = _cs_events(ex, mode, T, spec["h"], over)
     s = _summary(r, kind, **{k: v for k, v in spec.items() if k != "kind"})
-    if kind == "cs":
-        s["engine"] = r["meta"]["engine"]
+    if kind in ("cs", "me"):
+        s["engine"] = r["meta"].get("engine", "fmpy")
     return {"summary": s, "event_times": np.asarray(r["event_times"]).tolist()}
 
 
@@ -134,6 +143,14 @@ def _cs_events(example, mode, T, h, over) -> dict:
         engine = "fmpy"
     return {"event_times": et, "event_index": np.arange(len(et)),
             "meta": {"wall": time.perf_counter() - t0, "engine": engine}}
+
+
+def long_run(spec: dict) -> bool:
+    """The runs that ``--full`` adds: section 3's independent references (etsmc_tools.continuous
+    and the Radau Model Exchange runs: scipy, 10-210 s each) and the h = 1e-7 co-simulation
+    (5e8 steps)."""
+    return (spec["kind"] == "ref" or spec.get("solver") == "radau"
+            or (spec["kind"] == "cs" and spec["h"] < 1e-6))
 
 
 def specs(quick: bool = False) -> dict[str, list[dict]]:
@@ -172,6 +189,15 @@ def specs(quick: bool = False) -> dict[str, list[dict]]:
                 out["zeno"].append({"kind": "cs", "example": ex, "mode": mode, "T": T,
                                     "over": {"tauMin": 0.0}, "h": h})
     return out
+
+
+def _native_me_available() -> bool:
+    """Whether the native Model Exchange runner (etsmc_tools.native_me) is built."""
+    try:
+        from . import native_me
+    except ImportError:
+        return False
+    return native_me.available()
 
 
 def _native_available() -> bool:
@@ -246,8 +272,11 @@ def _provenance(results: dict) -> str:
             guids.append(f"{name} {read_model_description(str(fmu_path(name))).guid}")
         except Exception:
             guids.append(f"{name} (not found)")
-    engines = sorted({r["summary"].get("engine", "fmpy") for r in results.values() if r["summary"]["kind"] == "cs"})
-    return (f"FMUs: {', '.join(guids)}. Co-Simulation runs through: {', '.join(engines) or '-'}. "
+    def engines(kind):
+        return ", ".join(sorted({r["summary"].get("engine", "fmpy") for r in results.values()
+                                 if r["summary"]["kind"] == kind})) or "-"
+    return (f"FMUs: {', '.join(guids)}. Model Exchange runs through: {engines('me')}; "
+            f"Co-Simulation runs through: {engines('cs')}. "
             f"Runs done: {len(results)}.")
 
 
@@ -259,7 +288,8 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
     lines = ["# Continuous monitoring: the closed loop in Model Exchange", "",
              "Output of `scripts/study-continuous` (`python -m etsmc_tools.continuous_study`). Both FMUs in",
              "Model Exchange, integrated together by CVODE (BDF; section 3 also scipy's Radau) with root finding through",
-             "`etsmc_tools.me_master`; events counted with the one at t0. V-A: 30 s, V-B: 50 s",
+             "the native runner (`etsmc_tools.native_me`; `etsmc_tools.me_master`, fmpy, where it is not built, and",
+             "for Radau); events counted with the one at t0. V-A: 30 s, V-B: 50 s",
              "(semantics section 8).", "", _provenance(results) + (" " + note if note else ""), ""]
     js: dict = {"tolerance": [], "cs": [], "reference": [], "zeno": []}
 
@@ -393,6 +423,9 @@ def main(argv=None) -> int:
     ap.add_argument("--parts", default="tolerance,cs,reference,zeno")
     ap.add_argument("--kinds", default="me,ref,cs", help="which runs: me (Model Exchange), ref, cs")
     ap.add_argument("--quick", action="store_true", help="2 s horizons (a smoke test of the study)")
+    ap.add_argument("--full", action="store_true",
+                    help="also the independent references of section 3 and the h = 1e-7 co-simulation "
+                         "(about 15 CPU minutes more; without it their cells come from the cache or are '-')")
     ap.add_argument("--note", default="", help="a sentence for the report's header (provenance)")
     ap.add_argument("--report-only", action="store_true", help="rebuild the report from the cache, run nothing")
     a = ap.parse_args(argv)
@@ -401,7 +434,8 @@ def main(argv=None) -> int:
     allp = specs(a.quick)
     wanted = a.parts.split(",")
     kinds = [] if a.report_only else a.kinds.split(",")
-    results = run_all({p: ([s for s in allp[p] if s["kind"] in kinds] if p in wanted else []) for p in allp},
+    results = run_all({p: ([s for s in allp[p] if s["kind"] in kinds and (a.full or not long_run(s))]
+                           if p in wanted else []) for p in allp},
                       pathlib.Path(a.cache), a.jobs)
     # the report shows every part; runs not done (yet) are '-'
     report(allp, {**_cached(pathlib.Path(a.cache)), **results}, out, a.note)

@@ -11,10 +11,13 @@ baseline: an event at every 1 ms communication point) with
   estimator),
 
 over the FMUs (``--engine native``, the compiled runner of cosim/, default when it is built;
-``--engine fmu``, the fmpy masters of etsmc_tools.master) and, for the first two, with the
-independent reference.py (``--no-reference`` skips it; those runs use ``--jobs`` processes).
-With the native engine every run is also made with the fmpy master and compared bit for bit
-(native_vs_fmpy.md).
+``--engine fmu``, the fmpy masters of etsmc_tools.master).  Table I's columns of the
+independent reference.py (the first two masters) come from its counts cached by content
+(:mod:`etsmc_tools.reference_counts`; the test command checks them against the FMUs); where
+the cache does not match the code, and with ``--run-reference``, the reference runs here
+(``--jobs`` processes) and its event times are compared with the FMUs'; ``--no-reference``
+leaves the columns out.  ``--check-fmpy`` also makes every native run with the fmpy master and
+compares them bit for bit (native_vs_fmpy.md; the test command does this too).
 
 Writes to OUTDIR: fig01-04 (V-A: states, shat, u, inter-event times) + fig05 (V-A d against
 dhat), fig06-13 (V-B as the paper's captions) + fig14 (V-B d against dhat), table_I.md,
@@ -23,7 +26,8 @@ table_I.csv, theorems.md, summary.json.  Ends by printing Table I and OUTDIR.
 Continuous monitoring (:mod:`etsmc_tools.paper_continuous`, skipped by --no-model-exchange):
 Table I's Model Exchange columns, fig15 (event instants of Model Exchange and Co-Simulation,
 V-B output sampling) and the theorem report's section on Theorem 3 under continuous
-monitoring; its runs are cached in OUTDIR/continuous_cache.
+monitoring, through the native Model Exchange runner (:mod:`etsmc_tools.native_me`) when it
+is built; its runs are cached in OUTDIR/continuous_cache.
 """
 
 from __future__ import annotations
@@ -290,7 +294,8 @@ def native_vs_fmpy(runs, out: pathlib.Path) -> dict:
 
 
 def table_I(runs, refs, out: pathlib.Path, extra_cols=(), extra_note=()):
-    """``extra_cols``: [(column name, {mode: count})] appended (the Model Exchange columns)."""
+    """``refs``: {run key: reference.py's event count}; ``extra_cols``: [(column name,
+    {mode: count})] appended (the Model Exchange columns)."""
     cols = ["Table I row", "paper (V-B)"]
     keys = []
     for ex in ("vb", "va"):
@@ -305,9 +310,12 @@ def table_I(runs, refs, out: pathlib.Path, extra_cols=(), extra_note=()):
     for mode, label in TABLE_ROWS:
         row = [label, str(PAPER_TABLE_I.get(mode, "-"))]
         for src, ex, cpl, cd in keys:
-            store = runs if src == "fmu" else refs
-            r = store.get((ex, mode, cpl, cd))
-            row.append(str(int(r["eventCount"][-1])) if r is not None else "-")
+            if src == "fmu":
+                r = runs.get((ex, mode, cpl, cd))
+                n = None if r is None else int(r["eventCount"][-1])
+            else:
+                n = refs.get((ex, mode, cpl, cd))
+            row.append("-" if n is None else str(n))
         for _, counts in extra_cols:
             row.append("-" if counts.get(mode) is None else str(counts[mode]))
         rows.append(row)
@@ -488,7 +496,11 @@ def main(argv=None):
     ap.add_argument("--engine", choices=["native", "fmu", "reference"], default=None,
                     help="what produces the figures (default: native if dist/*.fmu exist and the "
                          "native runner is built, else fmu, the fmpy master)")
-    ap.add_argument("--no-reference", action="store_true", help="skip the reference.py columns")
+    ap.add_argument("--no-reference", action="store_true", help="leave out the reference.py columns")
+    ap.add_argument("--run-reference", action="store_true",
+                    help="run reference.py here (and compare event times) instead of its cached counts")
+    ap.add_argument("--check-fmpy", action="store_true",
+                    help="native engine: also run every run with the fmpy master and compare (native_vs_fmpy.md)")
     ap.add_argument("--jobs", type=int, default=max(1, os.cpu_count() or 1))
     ap.add_argument("--no-model-exchange", action="store_true",
                     help="skip the continuous-monitoring runs (Model Exchange columns, fig15, Theorem 3 section)")
@@ -509,6 +521,16 @@ def main(argv=None):
     wall0 = time.perf_counter()
     jobs = [(ex, m) + v for ex in ("va", "vb") for v in VARIANTS for m in ALL_MODES]
     ref_jobs = [] if a.no_reference else [(ex, m) + v for ex in ("va", "vb") for v in VARIANTS[:2] for m in ALL_MODES]
+    ref_counts = {}
+    if ref_jobs and engine in FMU_ENGINES and not a.run_reference:
+        from . import reference_counts
+        cached = reference_counts.load()
+        if cached is None:
+            print("reference.py's cached counts do not match its code: running it "
+                  "(python -m etsmc_tools.reference_counts --refresh updates the cache)", flush=True)
+        else:
+            ref_counts = {k: cached[reference_counts.run_name(*k[:3])] for k in ref_jobs}
+            ref_jobs = []
     total = len(jobs) + (len(ref_jobs) if engine in FMU_ENGINES else 0)
     done = 0
     runs, refs = {}, {}
@@ -541,7 +563,7 @@ def main(argv=None):
     if pool:
         pool.shutdown()
 
-    native_check = native_vs_fmpy(runs, out) if engine == "native" else None
+    native_check = native_vs_fmpy(runs, out) if engine == "native" and a.check_fmpy else None
     src = "FMU" if engine in FMU_ENGINES else "reference.py"
     files = make_figures(runs, out, src)
     me_cols, me_lines, me_note = (), (), ()
@@ -552,7 +574,8 @@ def main(argv=None):
         me = pc.run(out, a.jobs)
         me_cols, me_lines, me_note = pc.table_columns(me), pc.theorem_section(me), pc.TABLE_NOTE
         files.append(pc.figure(me, runs[("vb", "outputSampling", "derivative", False)], out))
-    cols, rows = table_I(runs, refs if not a.no_reference or engine == "reference" else {}, out,
+    ref_table = {k: int(r["eventCount"][-1]) for k, r in refs.items()} | ref_counts
+    cols, rows = table_I(runs, ref_table if not a.no_reference or engine == "reference" else {}, out,
                          me_cols, me_note)
     summary = theorems(runs, out, src, me_lines)
     # FMU vs reference agreement (event counts and largest state deviation)
@@ -567,9 +590,12 @@ def main(argv=None):
                 "max_abs_dy": float(np.abs(f["y"] - r["y"]).max()),
                 "max_abs_du": float(np.abs(f["u"] - r["u"]).max()),
                 "max_abs_dyhat": float(np.abs(f["yhat"] - r["yhat"]).max())}
+    count_check = {"/".join(map(str, k)): {"events_fmu": int(runs[k]["eventCount"][-1]), "events_ref": n}
+                   for k, n in ref_counts.items()}
     with open(out / "summary.json", "w") as fh:
         json.dump({"engine": engine, "figures": files, "table_I": {"columns": cols, "rows": rows},
                    "theorems": summary, "fmu_vs_reference": agree,
+                   "fmu_vs_reference_counts": count_check,
                    "native_vs_fmpy": native_check,
                    "wall_s": time.perf_counter() - wall0}, fh, indent=1, default=float)
     print()
@@ -577,6 +603,9 @@ def main(argv=None):
     if agree:
         same = sum(v["same_event_times"] for v in agree.values())
         print(f"FMU vs reference.py: identical event times in {same} of {len(agree)} runs")
+    if count_check:
+        same = sum(v["events_fmu"] == v["events_ref"] for v in count_check.values())
+        print(f"FMU vs reference.py's cached counts: equal in {same} of {len(count_check)} runs")
     if native_check:
         same = sum(v["identical"] for v in native_check.values())
         print(f"native runner vs fmpy master: the same event times and bit-identical x, y, u in "

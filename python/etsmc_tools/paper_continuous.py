@@ -1,7 +1,8 @@
 """The main job's continuous-monitoring part (called by :mod:`etsmc_tools.paper`).
 
-* Table I's Model Exchange columns: both FMUs in Model Exchange through
-  :mod:`etsmc_tools.me_master` (CVODE, rtol 1e-10), tauMin = 1e-3, V-A and V-B, the three
+* Table I's Model Exchange columns: both FMUs in Model Exchange through the native runner
+  :mod:`etsmc_tools.native_me` (or the fmpy master :mod:`etsmc_tools.me_master` where it is
+  not built; CVODE, rtol 1e-10), tauMin = 1e-3, V-A and V-B, the three
   event-triggered rows (periodic sampling gives T / samplePeriod by construction).
 * fig15: event instants of Model Exchange and Co-Simulation (h = 1 ms) for V-B output sampling.
 * The theorem report's section on Theorem 3 under continuous monitoring: estimate sampling and
@@ -66,7 +67,8 @@ def table_columns(results: dict) -> list[tuple[str, dict]]:
 
 
 TABLE_NOTE = ["", "'Model Exchange' = both FMUs in Model Exchange, integrated together by CVODE with root",
-              "finding (etsmc_tools.me_master, rtol 1e-10): the paper's continuous monitoring, events at",
+              "finding (rtol 1e-10; the native runner etsmc_tools.native_me, or the fmpy master",
+              "etsmc_tools.me_master where it is not built): the paper's continuous monitoring, events at",
               "the instant the rule holds; tauMin = 1 ms.  Periodic sampling in Model Exchange fires every",
               "samplePeriod (> 0 required), T / samplePeriod events by construction, so it is not run here",
               "(docs/results/continuous_monitoring.md checks it at 10 ms)."]

@@ -1,7 +1,8 @@
 """The native runner (cosim/, module etsmc_cosim, wrapper etsmc_tools.native) against the
 fmpy masters: the same calls on the same FMUs, so the same event times and bit-identical
-signals (x, y, u and every other recorded array), over the paper's runs (shortened here; the
-main job compares the full 16 runs) and a seeded set of random sweep points; a point whose
+signals (x, y, u and every other recorded array), over the main job's 24 runs at their full
+horizons (the main job takes them from the native runner alone) and a seeded set of random
+sweep points; a point whose
 FMU fails mid-run is a failed row while the sweep goes on.
 """
 
@@ -43,9 +44,8 @@ def _identical(a: dict, b: dict):
 @pytest.mark.parametrize("coupling,ctrl_der", [("derivative", False), ("hold", False),
                                                ("derivative", True)])
 def test_paper_runs_identical(etsmc_fmu, plant_fmu, example, mode, coupling, ctrl_der):
-    T = 3.0
-    a = native.run_coupled(example, mode, coupling, T=T, ctrl_derivatives=ctrl_der)
-    b = master.run_coupled(example, mode, coupling, T=T, ctrl_derivatives=ctrl_der)
+    a = native.run_coupled(example, mode, coupling, ctrl_derivatives=ctrl_der)
+    b = master.run_coupled(example, mode, coupling, ctrl_derivatives=ctrl_der)
     assert a["meta"]["engine"] == "native" and b["meta"]["engine"] == "fmpy"
     assert a["event_times"].size > 1
     _identical(a, b)
