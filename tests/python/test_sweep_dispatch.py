@@ -70,29 +70,28 @@ class CrashOn(WorkerPlugin):
         shipped.run_point = run_point
 
 
-def test_a_point_that_kills_its_workers_fails_alone(tmp_path, etsmc_fmu, plant_fmu, monkeypatch):
+def test_a_point_that_kills_its_workers_fails_alone(tmp_path, etsmc_fmu, plant_fmu):
     study = _study(tmp_path / "crash.toml", 1.0, [0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0],
                    ("outputSampling", "intermittent"))
     fmus = {"controller": file_sha256(etsmc_fmu), "plant": file_sha256(plant_fmu)}
     points = Study.load(study).points(fmus)
     assert len(points) == 16
-    # 2 points per task, so that the crash hits a batch
-    monkeypatch.setattr(dispatch, "TASKS_PER_WORKER", 4)
-    assert dispatch.batch_size(len(points), 2) == 2
+    assert dispatch.batch_size(len(points), 1) == 2   # the crash hits a batch
     crashing = points[5]["id"]
     out = tmp_path / "out"
-    # a task fails at its first worker's death (KilledWorker), and a worker holds only the
-    # task it runs, so that a death is charged to that task alone
+    # a task fails at its worker's first death (KilledWorker); one worker that holds only the
+    # task it runs and steals none, so that a death is charged to that task alone
     with dask.config.set({"distributed.scheduler.allowed-failures": 0,
-                          "distributed.scheduler.worker-saturation": 1.0}):
-        lc = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                          "distributed.scheduler.worker-saturation": 1.0,
+                          "distributed.scheduler.work-stealing": False}):
+        lc = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                       dashboard_address=None, host="127.0.0.1",
                                       silence_logs=50)
         try:
             with distributed.Client(lc) as client:   # closed before the sweep's own client
                 client.register_plugin(CrashOn(crashing))
             rc = cli.main([str(study), "--out", str(out), "--scheduler", lc.scheduler_address,
-                               "--dist", str(etsmc_fmu.parent), "--no-progress"])
+                           "--dist", str(etsmc_fmu.parent), "--no-progress"])
         finally:
             lc.close()
     assert rc == cli.EXIT_POINTS_FAILED
