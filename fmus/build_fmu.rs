@@ -8,11 +8,16 @@ fn main() {
         Ok(n) if n >= 1 => println!("cargo:rustc-env=FMU_STATE_DIM={n}"),
         _ => panic!("FMU_STATE_DIM = {n:?} must be an integer >= 1"),
     }
-    let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
-    let map = std::path::Path::new(&manifest).join("../exports.map");
-    println!("cargo:rerun-if-changed={}", map.display());
-    println!(
-        "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
-        map.display()
-    );
+    // The version script is a GNU-style ELF linker's (lld: rustup's host linker, and the
+    // aarch64 cross build's, see scripts/build-cross). On Windows rustc's own .def file
+    // already lists the exports.
+    if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
+        let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+        let map = std::path::Path::new(&manifest).join("../exports.map");
+        println!("cargo:rerun-if-changed={}", map.display());
+        println!(
+            "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
+            map.display()
+        );
+    }
 }

@@ -1,31 +1,65 @@
 //! Writes the .fmu archive (a zip) with the zip crate.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use zip::write::SimpleFileOptions;
 
-/// Writes `path` holding modelDescription.xml, binaries/linux64/<id>.so and
+/// The shared-library file names of the platforms cargo builds for: (prefix, suffix).
+const LIBRARY_NAMING: [(&str, &str); 3] = [("lib", ".so"), ("", ".dll"), ("lib", ".dylib")];
+
+/// The shared library of the package library `name` in `dir`, in whichever platform's
+/// naming it has (exactly one must be there).
+pub fn find_library(dir: &Path, name: &str) -> Result<PathBuf, String> {
+    let found: Vec<PathBuf> = LIBRARY_NAMING
+        .iter()
+        .map(|(prefix, suffix)| dir.join(format!("{prefix}{name}{suffix}")))
+        .filter(|path| path.is_file())
+        .collect();
+    match found.as_slice() {
+        [one] => Ok(one.clone()),
+        [] => Err(format!(
+            "{}: no shared library of {name} (lib{name}.so, {name}.dll or lib{name}.dylib)",
+            dir.display()
+        )),
+        _ => Err(format!(
+            "{}: more than one shared library of {name}: {found:?}",
+            dir.display()
+        )),
+    }
+}
+
+/// Writes `path` holding modelDescription.xml, `binaries/<platform>/<identifier>.<suffix>`
+/// for each (platform, library file) of `libraries` (the suffix is the library's own) and
 /// documentation/index.html.
 pub fn write_fmu(
     path: &Path,
     identifier: &str,
     xml: &str,
     html: &str,
-    library: &Path,
+    libraries: &[(String, PathBuf)],
 ) -> Result<(), String> {
-    let binary = std::fs::read(library).map_err(|e| format!("{}: {e}", library.display()))?;
+    let mut entries: Vec<(String, Vec<u8>)> = vec![
+        ("modelDescription.xml".to_string(), xml.as_bytes().to_vec()),
+        (
+            "documentation/index.html".to_string(),
+            html.as_bytes().to_vec(),
+        ),
+    ];
+    for (platform, library) in libraries {
+        let binary = std::fs::read(library).map_err(|e| format!("{}: {e}", library.display()))?;
+        let suffix = library
+            .extension()
+            .and_then(|e| e.to_str())
+            .ok_or(format!("{}: no file suffix", library.display()))?;
+        entries.push((format!("binaries/{platform}/{identifier}.{suffix}"), binary));
+    }
     let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let entries: [(String, &[u8]); 3] = [
-        ("modelDescription.xml".to_string(), xml.as_bytes()),
-        (format!("binaries/linux64/{identifier}.so"), &binary),
-        ("documentation/index.html".to_string(), html.as_bytes()),
-    ];
     for (name, data) in entries {
         zip.start_file(name.as_str(), options)
-            .and_then(|()| zip.write_all(data).map_err(Into::into))
+            .and_then(|()| zip.write_all(&data).map_err(Into::into))
             .map_err(|e| format!("{}: {name}: {e}", path.display()))?;
     }
     zip.finish()

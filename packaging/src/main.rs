@@ -1,7 +1,14 @@
-//! `cargo run -p packaging -- [--n N] [--out DIR] [--model-descriptions DIR]`
+//! `cargo run -p packaging -- [--n N] [--out DIR] [--binaries PLATFORM=LIBDIR]...
+//! [--model-descriptions DIR] [--interface FILE]`
 //!
 //! Builds the release shared libraries of `etsmc` and `lti_plant` for state dimension N
-//! (default 2) and writes `DIR/etsmc.fmu` and `DIR/lti_plant.fmu` (default `dist`).
+//! (default 2) and writes `DIR/etsmc.fmu` and `DIR/lti_plant.fmu` (default `dist`), with the
+//! host's libraries as `binaries/linux64`. Each `--binaries PLATFORM=LIBDIR` adds (or, for
+//! `linux64`, replaces) the directory `binaries/PLATFORM` with the libraries found in LIBDIR
+//! (a cargo output directory of another target, e.g. from `scripts/build-cross`, built for
+//! the same N): PLATFORM is the directory name the FMI version defines, and each FMU's
+//! library is found by its crate's library name in any platform's naming (`lib*.so`, `*.dll`,
+//! `lib*.dylib`), so nothing here depends on a platform or model list.
 //! It also writes `DIR/closed_loop.ssp`, the SSP archive of the loop of both FMUs (for
 //! N = 2 the paper's Section V-A example). `--model-descriptions DIR` only writes the two
 //! modelDescription.xml files (the committed copies under `modelDescription/` are made this
@@ -23,6 +30,7 @@ use fmi2_export::model_description::write_model_description;
 /// One FMU to build: its cargo package and the generated files.
 struct Fmu {
     package: &'static str,
+    /// The package's library name (the file name without platform prefix and suffix).
     library: &'static str,
     identifier: &'static str,
     xml: String,
@@ -43,16 +51,21 @@ fn fmus(n: usize) -> Vec<Fmu> {
         }
     }
     vec![
-        make::<ControllerFmu>("etsmc-fmu", "libetsmc_fmu.so", n),
-        make::<PlantFmu>("lti-plant-fmu", "liblti_plant_fmu.so", n),
+        make::<ControllerFmu>("etsmc-fmu", "etsmc_fmu", n),
+        make::<PlantFmu>("lti-plant-fmu", "lti_plant_fmu", n),
     ]
 }
+
+/// The host's platform directory (FMI 2.0), filled from target/release.
+const HOST_PLATFORM: &str = "linux64";
 
 struct Options {
     n: usize,
     out: PathBuf,
     model_descriptions_only: bool,
     interface_of: Option<PathBuf>,
+    /// (binaries/ directory name, directory holding the libraries), besides the host's.
+    binaries: Vec<(String, PathBuf)>,
 }
 
 fn parse_args() -> Result<Options, String> {
@@ -61,6 +74,7 @@ fn parse_args() -> Result<Options, String> {
         out: PathBuf::from("dist"),
         model_descriptions_only: false,
         interface_of: None,
+        binaries: Vec::new(),
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -74,6 +88,17 @@ fn parse_args() -> Result<Options, String> {
                     .ok_or("--n takes an integer >= 1")?
             }
             "--out" => options.out = PathBuf::from(value()?),
+            "--binaries" => {
+                let spec = value()?;
+                let (platform, dir) = spec
+                    .split_once('=')
+                    .filter(|(p, d)| !p.is_empty() && !p.contains('/') && !d.is_empty())
+                    .ok_or(format!("--binaries takes PLATFORM=LIBDIR, not {spec:?}"))?;
+                options.binaries.retain(|(p, _)| p != platform);
+                options
+                    .binaries
+                    .push((platform.to_string(), PathBuf::from(dir)));
+            }
             "--model-descriptions" => {
                 options.out = PathBuf::from(value()?);
                 options.model_descriptions_only = true;
@@ -81,7 +106,8 @@ fn parse_args() -> Result<Options, String> {
             "--interface" => options.interface_of = Some(PathBuf::from(value()?)),
             "-h" | "--help" => {
                 println!(
-                    "usage: packaging [--n N] [--out DIR] [--model-descriptions DIR] [--interface FILE]"
+                    "usage: packaging [--n N] [--out DIR] [--binaries PLATFORM=LIBDIR]... \
+                     [--model-descriptions DIR] [--interface FILE]"
                 );
                 std::process::exit(0);
             }
@@ -157,10 +183,26 @@ fn run(options: &Options) -> Result<(), String> {
             println!("wrote {}", path.display());
             continue;
         }
-        let library = target_dir().join("release").join(fmu.library);
+        let mut binaries = vec![(HOST_PLATFORM.to_string(), target_dir().join("release"))];
+        for (platform, dir) in &options.binaries {
+            binaries.retain(|(p, _)| p != platform);
+            binaries.push((platform.clone(), dir.clone()));
+        }
+        let libraries = binaries
+            .iter()
+            .map(|(platform, dir)| {
+                archive::find_library(dir, fmu.library).map(|file| (platform.clone(), file))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let path = options.out.join(format!("{}.fmu", fmu.identifier));
-        archive::write_fmu(&path, fmu.identifier, &fmu.xml, &fmu.html, &library)?;
-        println!("wrote {} (n = {})", path.display(), options.n);
+        archive::write_fmu(&path, fmu.identifier, &fmu.xml, &fmu.html, &libraries)?;
+        let platforms: Vec<&str> = libraries.iter().map(|(p, _)| p.as_str()).collect();
+        println!(
+            "wrote {} (n = {}; {})",
+            path.display(),
+            options.n,
+            platforms.join(", ")
+        );
     }
     if !options.model_descriptions_only {
         let path = options.out.join("closed_loop.ssp");

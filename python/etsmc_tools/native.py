@@ -112,15 +112,23 @@ def _config(ctrl_params, plant_params, T, h, coupling, t0, set_stop_time, ctrl_d
 
 def run(ctrl_params: dict, plant_params: dict, T: float, h: float, record: list,
         coupling: str = "derivative", t0: float = 0.0, ctrl_path=None, plant_path=None,
-        set_stop_time: bool = True, ctrl_derivatives: bool = False, changes=()) -> dict:
+        set_stop_time: bool = True, ctrl_derivatives: bool = False, changes=(),
+        engine=None) -> dict:
     """One native run of the loop; returns {name: float64 array} of the recorded signals
     (``controller.NAME`` / ``plant.NAME``, one value per communication point).  Raises
     :class:`NativeRunError` when an FMU call fails, ValueError when the configuration is
-    refused (unknown name, a value of the wrong type)."""
+    refused (unknown name, a value of the wrong type).  ``engine`` runs the configuration
+    instead of this process's Runner: an object whose ``run(cfg_json, ctrl_path, plant_path)``
+    returns what ``etsmc_cosim.Runner.run`` does (the C master on another platform,
+    :mod:`etsmc_tools.cross_master`)."""
     cfg = _config(ctrl_params, plant_params, T, h, coupling, t0, set_stop_time,
                   ctrl_derivatives, changes, record=record)
-    r = runner(ctrl_path or master.fmu_path("etsmc"), plant_path or master.fmu_path("lti_plant"))
-    out = r.run(cfg)
+    ctrl_path = ctrl_path or master.fmu_path("etsmc")
+    plant_path = plant_path or master.fmu_path("lti_plant")
+    if engine is None:
+        out = runner(ctrl_path, plant_path).run(cfg)
+    else:
+        out = engine.run(cfg, ctrl_path, plant_path)
     sig = {k: np.frombuffer(v, dtype=np.float64) for k, v in out["signals"].items()}
     if out["status"] != "ok":
         raise NativeRunError(out["error"], sig)
@@ -150,10 +158,12 @@ CTRL_SIGNALS = ["u", "yhat", "e", "dhat", "shat", "omega", "interEventTime", "ne
 def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float,
                        coupling: str = "derivative", t0: float = 0.0, ctrl_path=None,
                        plant_path=None, progress=None, set_stop_time: bool = True,
-                       ctrl_derivatives: bool = False, logging_on: bool = False) -> dict:
+                       ctrl_derivatives: bool = False, logging_on: bool = False,
+                       engine=None) -> dict:
     """:func:`etsmc_tools.master.run_coupled_params`, natively: the same arguments and the
     same returned arrays.  ``logging_on`` (the FMUs' event log) goes to the fmpy master,
-    since the native runner returns no log; ``progress`` is ignored (a run takes ms)."""
+    since the native runner returns no log; ``progress`` is ignored (a run takes ms);
+    ``engine`` as for :func:`run`."""
     if logging_on:
         return master.run_coupled_params(ctrl_params, plant_params, T, h, coupling, t0, ctrl_path,
                                          plant_path, progress, set_stop_time, ctrl_derivatives,
@@ -165,7 +175,7 @@ def run_coupled_params(ctrl_params: dict, plant_params: dict, T: float, h: float
     p_names = [f"plant.x[{i + 1}]" for i in range(n)] + ["plant.y", "plant.d"]
     c_names = [f"controller.{k}" for k in CTRL_SIGNALS]
     sig = run(ctrl_params, plant_params, T, h, p_names + c_names, coupling, t0, ctrl_path,
-              plant_path, set_stop_time, ctrl_derivatives)
+              plant_path, set_stop_time, ctrl_derivatives, engine=engine)
     c = {k: sig[f"controller.{k}"] for k in CTRL_SIGNALS}
     X = np.column_stack([sig[k] for k in p_names[:n]])
 

@@ -29,6 +29,9 @@ pub struct Report {
     pub discarded_steps: u64,
     /// Calls made with a freed or double-freed component (all must return fmi2Error).
     pub freed_component_calls: u64,
+    /// Judged calls with an invalid argument, e.g. an unknown value reference (all must
+    /// return fmi2Error).
+    pub invalid_argument_calls: u64,
     pub messages_logged: u64,
 }
 
@@ -59,6 +62,10 @@ impl Report {
             "calls on freed or double-freed components: {}",
             self.freed_component_calls
         );
+        println!(
+            "calls with an invalid argument (e.g. an unknown value reference): {}",
+            self.invalid_argument_calls
+        );
         println!("crashes: 0");
     }
 
@@ -78,6 +85,7 @@ impl Report {
         self.violation_count += other.violation_count;
         self.fatal += other.fatal;
         self.discarded_steps += other.discarded_steps;
+        self.invalid_argument_calls += other.invalid_argument_calls;
         self.freed_component_calls += other.freed_component_calls;
         self.messages_logged += other.messages_logged;
     }
@@ -158,6 +166,9 @@ impl Recorder {
             state,
             text,
         } = j;
+        if bad {
+            self.report.invalid_argument_calls += 1;
+        }
         match rule {
             Rule::Forbidden if s != ERROR => self.violation(format!(
                 "{f} in {} returned {} (must be Error)",

@@ -4,7 +4,8 @@
 //! table read from the FMU's modelDescription.xml.
 //!
 //! Where the libraries are: `ETSMC_LIB_DIR` (default `<workspace>/target/release`) holds
-//! `libetsmc_fmu.so` and `liblti_plant_fmu.so`; `ETSMC_FMU_DIR` (default
+//! `libetsmc_fmu.so` and `liblti_plant_fmu.so` (`etsmc_fmu.dll`, `lti_plant_fmu.dll` on
+//! Windows); `ETSMC_FMU_DIR` (default
 //! `<workspace>/dist`) holds `etsmc.fmu` and `lti_plant.fmu`, whose modelDescription.xml
 //! gives the GUID and value references. Build them with
 //! `cargo run --release -p packaging -- --out dist`.
@@ -23,6 +24,7 @@ pub mod param_rules;
 pub mod shadow;
 pub mod sim;
 
+use std::env::consts::{DLL_PREFIX, DLL_SUFFIX};
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::path::PathBuf;
 use std::ptr;
@@ -67,11 +69,14 @@ impl Which {
             Which::Plant => "lti_plant",
         }
     }
-    pub fn lib_file(self) -> &'static str {
-        match self {
-            Which::Etsmc => "libetsmc_fmu.so",
-            Which::Plant => "liblti_plant_fmu.so",
-        }
+    /// The shared library's file name in cargo's output directory, on the platform this
+    /// harness is built for (`libetsmc_fmu.so`, `etsmc_fmu.dll`).
+    pub fn lib_file(self) -> String {
+        let name = match self {
+            Which::Etsmc => "etsmc_fmu",
+            Which::Plant => "lti_plant_fmu",
+        };
+        format!("{DLL_PREFIX}{name}{DLL_SUFFIX}")
     }
     pub fn other(self) -> Which {
         match self {
@@ -80,6 +85,10 @@ impl Which {
         }
     }
 }
+
+/// The FMU's binaries directory for the platform this harness is built for (FMI 2.0 names;
+/// on Linux aarch64 importers look in linux64 too: docs/platforms.md).
+const FMI2_PLATFORM: &str = if cfg!(windows) { "win64" } else { "linux64" };
 
 pub fn workspace_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -122,8 +131,11 @@ fn extract_binary(which: Which) -> PathBuf {
     let file = std::fs::File::open(&fmu).unwrap_or_else(|e| panic!("{}: {e}", fmu.display()));
     let mut zip = zip::ZipArchive::new(file).unwrap();
     let mut entry = zip
-        .by_name(&format!("binaries/linux64/{}.so", which.identifier()))
-        .unwrap_or_else(|e| panic!("{}: no linux64 binary: {e}", fmu.display()));
+        .by_name(&format!(
+            "binaries/{FMI2_PLATFORM}/{}{DLL_SUFFIX}",
+            which.identifier()
+        ))
+        .unwrap_or_else(|e| panic!("{}: no {FMI2_PLATFORM} binary: {e}", fmu.display()));
     let mut bytes = Vec::new();
     entry.read_to_end(&mut bytes).unwrap();
     let tmp = dir.join(format!("{}.tmp", which.lib_file()));

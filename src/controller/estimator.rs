@@ -231,7 +231,7 @@ fn root_of_sum_of_squares(b: f64, c: f64) -> Option<f64> {
 /// sqrt(b^2 + c) for c >= 0 (within about an ulp) for any b, c: [`root_of_sum_of_squares`]
 /// where it applies, else `hypot`, which scales.
 fn scaled_root_of_sum_of_squares(b: f64, c: f64) -> Option<f64> {
-    Some(root_of_sum_of_squares(b, c).unwrap_or_else(|| b.hypot(c.sqrt())))
+    Some(root_of_sum_of_squares(b, c).unwrap_or_else(|| libm::hypot(b, c.sqrt())))
 }
 
 /// The larger of two numbers (either of two equal ones), `a` if `b` is NaN: f64::max for an
@@ -412,7 +412,7 @@ fn step_factor(err: f64, tol: f64, across_kink: bool) -> f64 {
     if err <= 0.0 {
         FAC_MAX
     } else if across_kink {
-        SAFETY * (tol / err).cbrt()
+        SAFETY * libm::cbrt(tol / err)
     } else {
         SAFETY * (tol / err).sqrt().sqrt()
     }

@@ -96,7 +96,7 @@ pub fn next_scheduled(p: &Parameters, c: &Constants, t_k: f64, y_k: f64, yhat_k:
 /// Tzeno_k = (1/||A||) ln(1 + gamma / ((||A|| + |lambda|) (rho1(||x_k||) + beta1))), eq. (16).
 pub fn zeno_bound(p: &Parameters, c: &Constants, norm_x_k: f64) -> f64 {
     let denom = (c.norm_a + p.lambda.abs()) * (c.rho1_gain * norm_x_k + c.beta1);
-    (p.gamma / denom).ln_1p() / c.norm_a
+    libm::log1p(p.gamma / denom) / c.norm_a
 }
 
 /// The output `nextEventTime`: t_{k+1} in intermittent mode, else the earliest allowed next

@@ -445,7 +445,7 @@ impl PlantFmu {
             Some(plant) => plant.disturbance(self.time, self.d_in_now),
             None => {
                 let p = &self.params;
-                p.d_amplitude * (p.d_frequency * self.time + p.d_phase).sin()
+                p.d_amplitude * libm::sin(p.d_frequency * self.time + p.d_phase)
                     + p.d_offset
                     + self.d_in
             }

@@ -66,7 +66,7 @@ fn bounded_exp(m: DMatrix<f64>) -> Option<DMatrix<f64>> {
         return None;
     }
     let squarings = if norm > EXP_NORM_LIMIT {
-        (norm / EXP_NORM_LIMIT).log2().ceil() as i32
+        libm::log2(norm / EXP_NORM_LIMIT).ceil() as i32
     } else {
         0
     };

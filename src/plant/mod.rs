@@ -123,8 +123,8 @@ impl Plant {
         let v: [f64; EXO] = [
             u0,
             u_dot,
-            p.d_amplitude * arg.sin(),
-            p.d_amplitude * arg.cos(),
+            p.d_amplitude * libm::sin(arg),
+            p.d_amplitude * libm::cos(arg),
             p.d_offset + d_in,
         ];
         let n = self.x.len();
@@ -159,7 +159,7 @@ impl Plant {
     /// The disturbance actually applied at time t: `a sin(w t + phi) + offset + d_in`.
     pub fn disturbance(&self, t: f64, d_in: f64) -> f64 {
         let p = &self.params;
-        p.d_amplitude * (p.d_frequency * t + p.d_phase).sin() + p.d_offset + d_in
+        p.d_amplitude * libm::sin(p.d_frequency * t + p.d_phase) + p.d_offset + d_in
     }
 
     /// `x' = A x + B (u + d(t))` at the current state, written to `out` (length n).
