@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="etsmc" guid="{76c0062f-ce4d-d581-ac87-ef1e49372df6}" description="Event-triggered sliding mode controller (Kong &amp; Wang) with an output estimator and four triggering rules" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="1">
+<fmiModelDescription fmiVersion="2.0" modelName="etsmc" guid="{27fe9df1-f6d2-8607-24b1-eeaa7fb42624}" description="Event-triggered sliding mode controller (Kong &amp; Wang) with an output estimator and four triggering rules" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="3">
   <ModelExchange modelIdentifier="etsmc" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="etsmc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
@@ -60,7 +60,7 @@
     <ScalarVariable name="theta" valueReference="14" description="intermittent rule (19)" causality="parameter" variability="tunable" initial="exact">
       <Real start="0.5"/>
     </ScalarVariable>
-    <ScalarVariable name="trigger" valueReference="15" description="triggering rule, semantics section 3: 1 = periodic (every samplePeriod, 0: every communication point); 2 = outputSampling (g |y - y_k| &gt; gamma); 3 = estimateSampling (g |y - yhat_k| &gt; gamma, eqs. (12), (14)); 4 = intermittent (self-triggered schedule of eqs. (17)-(19))" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="trigger" valueReference="15" description="triggering rule, semantics section 3: 1 = periodic (every samplePeriod, 0: every communication point); 2 = outputSampling (g |y - y_k| - gamma &gt;= 0); 3 = estimateSampling (g |y - yhat_k| - gamma &gt;= 0, eqs. (12), (14)); 4 = intermittent (self-triggered schedule of eqs. (17)-(19))" causality="parameter" variability="tunable" initial="exact">
       <Integer min="1" max="4" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="samplePeriod" valueReference="16" description="periodic mode: period (0: every communication point)" causality="parameter" variability="tunable" initial="exact">
@@ -132,8 +132,17 @@
     <ScalarVariable name="der(yhat)" valueReference="38" description="yhat&apos; = CA x + CB (u + nu) + beta e, eq. (7)" causality="local" variability="continuous" initial="calculated">
       <Real derivative="29"/>
     </ScalarVariable>
-    <ScalarVariable name="der(u)" valueReference="39" description="u&apos; = omega / CB, eq. (13)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(u)" valueReference="39" description="u&apos; = omega / CB, eq. (13); 0 while saturated" causality="local" variability="continuous" initial="calculated">
       <Real derivative="25"/>
+    </ScalarVariable>
+    <ScalarVariable name="uMin" valueReference="40" description="lower actuator limit of u (-inf: none), &lt; uMax; conditional integration" causality="parameter" variability="tunable" initial="exact">
+      <Real start="-inf"/>
+    </ScalarVariable>
+    <ScalarVariable name="uMax" valueReference="41" description="upper actuator limit of u (+inf: none), &gt; uMin; conditional integration" causality="parameter" variability="tunable" initial="exact">
+      <Real start="inf"/>
+    </ScalarVariable>
+    <ScalarVariable name="saturated" valueReference="42" description="u sits at uMin or uMax and the law drives it outward: u&apos; = 0" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -149,6 +158,7 @@
       <Unknown index="33" dependencies=""/>
       <Unknown index="34" dependencies=""/>
       <Unknown index="35" dependencies=""/>
+      <Unknown index="43" dependencies=""/>
     </Outputs>
     <Derivatives>
       <Unknown index="39"/>
@@ -171,6 +181,7 @@
       <Unknown index="38"/>
       <Unknown index="39"/>
       <Unknown index="40"/>
+      <Unknown index="43"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

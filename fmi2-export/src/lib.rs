@@ -28,7 +28,7 @@ pub use fmi_sys;
 pub use instance::{Instance, Status};
 pub use logger::Log;
 pub use model::{Model, ModelResult, StepFailure};
-pub use model_exchange::{EventInfo, ModelExchange};
+pub use model_exchange::{DiscreteUpdate, EventInfo, ModelExchange};
 /// The byte codec of serialized FMU states (its own crate, so that model cores use it
 /// without the FMI layer).
 pub use state_codec as codec;

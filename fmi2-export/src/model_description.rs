@@ -6,9 +6,12 @@ use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use crate::logger::LOG_CATEGORIES;
 use crate::variables::{Causality, Initial, ModelDescription, Start, VarType};
 
-/// Formats a Real so that it reads back to the same bits and stays short.
+/// Formats a Real so that it reads back to the same bits and stays short; infinities as
+/// XML Schema's `INF` and `-INF` (the lexical forms of xs:double).
 pub fn format_real(x: f64) -> String {
-    if x == 0.0 || (1e-4..1e15).contains(&x.abs()) {
+    if x.is_infinite() {
+        (if x > 0.0 { "INF" } else { "-INF" }).to_string()
+    } else if x == 0.0 || (1e-4..1e15).contains(&x.abs()) {
         format!("{x}")
     } else {
         format!("{x:e}")

@@ -43,9 +43,20 @@ pub trait ModelExchange: Model {
     fn nominals(&self, out: &mut [f64]);
 
     /// `fmi2NewDiscreteStates` at the current time: handles whatever event is due now, in
-    /// one call (the model has no event iteration loops: its states never jump). Returns the
-    /// next time event, if there is one.
-    fn update_discrete_states(&mut self, log: &Log) -> ModelResult<Option<f64>>;
+    /// one call (the model has no event iteration loops). Returns the next time event, if
+    /// there is one, and whether the continuous states changed. On an error the layer
+    /// drops what the call changed.
+    fn update_discrete_states(&mut self, log: &Log) -> ModelResult<DiscreteUpdate>;
+}
+
+/// What [`ModelExchange::update_discrete_states`] reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiscreteUpdate {
+    /// The next time event, if there is one.
+    pub next_event_time: Option<f64>,
+    /// Whether the event moved a continuous state (fmi2EventInfo's
+    /// valuesOfContinuousStatesChanged: the importer must read the states again).
+    pub states_changed: bool,
 }
 
 /// What `fmi2NewDiscreteStates` reports (fmi2EventInfo).
@@ -98,12 +109,12 @@ impl<M: ModelExchange> Instance<M> {
         const F: &str = "fmi2NewDiscreteStates";
         self.enter(Call::NewDiscreteStates, F)?;
         match self.change_atomically(M::update_discrete_states) {
-            Ok(next_event_time) => Ok(EventInfo {
+            Ok(update) => Ok(EventInfo {
                 new_discrete_states_needed: false,
                 terminate_simulation: false,
                 nominals_of_continuous_states_changed: false,
-                values_of_continuous_states_changed: false,
-                next_event_time,
+                values_of_continuous_states_changed: update.states_changed,
+                next_event_time: update.next_event_time,
             }),
             Err(message) => {
                 let t = self.time;

@@ -13,7 +13,9 @@
 //! N = 2 the paper's Section V-A example). `--model-descriptions DIR` only writes the two
 //! modelDescription.xml files (the committed copies under `modelDescription/` are made this
 //! way, for N = 2). `--interface FILE` only rewrites the generated interface tables in FILE
-//! (the README's "interface at a glance", for N = 2).
+//! (the README's "interface at a glance", for N = 2). `--pendulum DIR` only builds
+//! `DIR/pendulum.fmu`, the nonlinear test plant of the actuator limits (`fmus/pendulum`; the
+//! test command builds it, dist/ does not ship it: docs/actuator-limits.md).
 
 mod archive;
 mod documentation;
@@ -26,6 +28,7 @@ use std::process::Command;
 use etsmc::fmu::{ControllerFmu, PlantFmu};
 use fmi2_export::Model;
 use fmi2_export::model_description::write_model_description;
+use pendulum_fmu::PendulumFmu;
 
 /// One FMU to build: its cargo package and the generated files.
 struct Fmu {
@@ -38,18 +41,19 @@ struct Fmu {
     interface: String,
 }
 
-fn fmus(n: usize) -> Vec<Fmu> {
-    fn make<M: Model>(package: &'static str, library: &'static str, n: usize) -> Fmu {
-        let d = M::describe(n);
-        Fmu {
-            package,
-            library,
-            identifier: d.model_identifier,
-            xml: write_model_description(&d),
-            html: documentation::index_html(&d),
-            interface: interface::markdown_table(&d),
-        }
+fn make<M: Model>(package: &'static str, library: &'static str, n: usize) -> Fmu {
+    let d = M::describe(n);
+    Fmu {
+        package,
+        library,
+        identifier: d.model_identifier,
+        xml: write_model_description(&d),
+        html: documentation::index_html(&d),
+        interface: interface::markdown_table(&d),
     }
+}
+
+fn fmus(n: usize) -> Vec<Fmu> {
     vec![
         make::<ControllerFmu>("etsmc-fmu", "etsmc_fmu", n),
         make::<PlantFmu>("lti-plant-fmu", "lti_plant_fmu", n),
@@ -66,6 +70,7 @@ struct Options {
     interface_of: Option<PathBuf>,
     /// (binaries/ directory name, directory holding the libraries), besides the host's.
     binaries: Vec<(String, PathBuf)>,
+    pendulum_out: Option<PathBuf>,
 }
 
 fn parse_args() -> Result<Options, String> {
@@ -75,6 +80,7 @@ fn parse_args() -> Result<Options, String> {
         model_descriptions_only: false,
         interface_of: None,
         binaries: Vec::new(),
+        pendulum_out: None,
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -104,10 +110,11 @@ fn parse_args() -> Result<Options, String> {
                 options.model_descriptions_only = true;
             }
             "--interface" => options.interface_of = Some(PathBuf::from(value()?)),
+            "--pendulum" => options.pendulum_out = Some(PathBuf::from(value()?)),
             "-h" | "--help" => {
                 println!(
                     "usage: packaging [--n N] [--out DIR] [--binaries PLATFORM=LIBDIR]... \
-                     [--model-descriptions DIR] [--interface FILE]"
+                     [--model-descriptions DIR] [--interface FILE] [--pendulum DIR]"
                 );
                 std::process::exit(0);
             }
@@ -166,9 +173,26 @@ fn write_interface(path: &Path, n: usize) -> Result<(), String> {
     Ok(())
 }
 
+/// Builds `dir/pendulum.fmu`.
+fn write_pendulum(dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let fmu = make::<PendulumFmu>("pendulum-fmu", "pendulum_fmu", 2);
+    build_libraries(&[fmu.package], 2)?;
+    let release = target_dir().join("release");
+    let library = archive::find_library(&release, fmu.library)?;
+    let path = dir.join(format!("{}.fmu", fmu.identifier));
+    let libraries = [(HOST_PLATFORM.to_string(), library)];
+    archive::write_fmu(&path, fmu.identifier, &fmu.xml, &fmu.html, &libraries)?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
 fn run(options: &Options) -> Result<(), String> {
     if let Some(path) = &options.interface_of {
         return write_interface(path, options.n);
+    }
+    if let Some(dir) = &options.pendulum_out {
+        return write_pendulum(dir);
     }
     std::fs::create_dir_all(&options.out).map_err(|e| format!("{}: {e}", options.out.display()))?;
     let fmus = fmus(options.n);

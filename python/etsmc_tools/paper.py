@@ -350,6 +350,28 @@ def _f(v, fmt="{:.3g}"):
     return fmt.format(v)
 
 
+#: Which of the theorems hold while the actuator limits hold u (semantics section 11; the
+#: paper's runs above have no limits, so this part is the same for every run).
+SATURATED_LINES = [
+    "",
+    "## While the actuator limits hold u (uMin, uMax; output saturated)",
+    "",
+    "The paper's runs above use no limits (uMin = -inf, uMax = +inf: the paper's law, bit for bit). "
+    "With limits, while `saturated` is true the law's integration is stopped (u' = 0, conditional "
+    "integration, docs/semantics.md section 11):",
+    "",
+    "* **Theorem 1** (estimator, |e| < n1): holds. Its proof involves the plant and the estimator "
+    "with the input the plant receives; the estimator gets the limited u, which is that input when "
+    "the actuator's limits are the controller's (looser controller limits add the difference to d).",
+    "* **Theorem 2** (reaching |s| < gamma/||A||): does not hold while saturated: its Lyapunov "
+    "argument needs CB u' = omega_k (13), and with u' = 0 nothing steers s. It applies again from "
+    "the first event after u leaves the limit, with |s| as it is then.",
+    "* **Theorem 3** (T_k >= Tzeno_k, eq. (16)): holds; its bound on the sampled error's growth "
+    "does not use u'. zenoBound is computed as without limits.",
+    "* The intermittent schedule (17)-(19) depends on y_k and yhat_k only and is unchanged.",
+]
+
+
 def theorems(runs, out: pathlib.Path, src: str, extra_lines=()):
     lines = ["# The paper's Theorems 1-3 on the simulations", "",
              f"Source: the {src} runs (Section V-A: 30 s, V-B: 50 s, h = 1 ms).  All quantities are",
@@ -484,6 +506,7 @@ def theorems(runs, out: pathlib.Path, src: str, extra_lines=()):
                      f"{c['worst_ratio']:.3g} | {c['worst_at_t']:.3f} s | {c['min_T']:.3g} | {c['max_zeno']:.3g} | "
                      f"{c['zeno_above_h']} |")
     lines += list(extra_lines)
+    lines += SATURATED_LINES
     (out / "theorems.md").write_text("\n".join(lines) + "\n")
     return {f"{k[0]}/{k[1]}/{VARIANT_LABEL[k[2:]]}": {"theorem1": v[0], "theorem2": v[1], "theorem3": v[2]}
             for k, v in res.items()}

@@ -45,10 +45,18 @@ fn plant(v: &Values) -> Option<String> {
 fn controller(v: &Values) -> Option<String> {
     let n = dimension(v);
     let real = |k: &str| v[k];
+    // The actuator limits may be infinite (none), not NaN (docs/semantics.md section 11).
+    let is_limit = |k: &str| k == "uMin" || k == "uMax";
     if let Some((k, x)) = v
         .iter()
         .filter(|(k, _)| k.as_str() != "trigger" && k.as_str() != "startOnSurface")
-        .find(|(_, x)| !x.is_finite())
+        .find(|(k, x)| {
+            if is_limit(k) {
+                x.is_nan()
+            } else {
+                !x.is_finite()
+            }
+        })
     {
         return Some(format!("{k} = {x} must be finite"));
     }
@@ -72,6 +80,9 @@ fn controller(v: &Values) -> Option<String> {
         if real(k) < 0.0 {
             return Some(format!("{k} must be >= 0"));
         }
+    }
+    if real("uMin") >= real("uMax") {
+        return Some("uMin must be < uMax".into());
     }
     // The constants of semantics section 1 must be finite.
     let ca = a.tr_mul(&c);

@@ -69,8 +69,11 @@ fn three_runs(which: Which, change: Change) -> [Vec<Vec<u64>>; 3] {
 
 #[test]
 fn a_change_mid_run_equals_a_restart_from_the_saved_state() {
-    let cases: [(Which, Change); 8] = [
+    let cases: [(Which, Change); 10] = [
         (Which::Etsmc, (&[("K", 20.0)], &[])),
+        // limits that leave u outside them: u moves to the nearest at the next step
+        (Which::Etsmc, (&[("uMin", -2.0), ("uMax", 2.0)], &[])),
+        (Which::Etsmc, (&[("uMax", 50.0)], &[("trigger", 2)])),
         (Which::Etsmc, (&[("gamma", 0.3), ("tauMin", 2e-3)], &[])),
         (Which::Etsmc, (&[("samplePeriod", 5e-3)], &[("trigger", 1)])),
         (Which::Etsmc, (&[("theta", 0.2)], &[("trigger", 4)])),
@@ -134,8 +137,10 @@ fn a_tuned_plant_equals_a_fresh_plant_started_there() {
 fn a_refused_value_changes_nothing() {
     /// (FMU, the values of one fmi2SetReal call, the parameter the refusal names)
     type Refused<'a> = (Which, &'a [(&'a str, f64)], &'a str);
-    let cases: [Refused; 5] = [
+    let cases: [Refused; 7] = [
         (Which::Etsmc, &[("gamma", 0.5), ("K", -1.0)], "K"),
+        (Which::Etsmc, &[("uMin", 1.0), ("uMax", 1.0)], "uMin"),
+        (Which::Etsmc, &[("uMax", f64::NAN)], "uMax"),
         (Which::Etsmc, &[("tauMin", f64::NAN)], "tauMin"),
         (
             Which::Etsmc,

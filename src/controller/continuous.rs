@@ -14,6 +14,7 @@
 
 use super::instance::{Controller, Estimates, sample};
 use super::law;
+use super::limits::{self, Saturation};
 use super::parameters::{ParameterError, Parameters, TriggerMode};
 use super::trigger;
 
@@ -23,6 +24,18 @@ const TIME_ULPS: f64 = 1e-12;
 
 fn time_tolerance(t: f64) -> f64 {
     TIME_ULPS * t.abs().max(1.0)
+}
+
+/// Relative distance from a limit at which an event holds u at it: the importer locates
+/// the crossing of a limit indicator to within its own tolerance, on either side.
+const LIMIT_TOLERANCE: f64 = 1e-10;
+
+/// What an event update did: whether the rule fired (a sample), and whether u moved (to a
+/// limit: the importer must take the new continuous state).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EventUpdate {
+    pub fired: bool,
+    pub u_moved: bool,
 }
 
 impl Parameters {
@@ -72,12 +85,12 @@ impl Controller {
     }
 
     /// (yhat', u') with the measurements x, y: yhat' of eq. (7) ([`law::yhat_dot`]) and
-    /// u' = omega_k / CB of eq. (13).
+    /// u' = omega_k / CB of eq. (13), 0 while saturated (semantics section 11).
     pub fn derivatives(&self, x: &[f64], y: f64) -> [f64; 2] {
         let (p, c, s) = (&self.params, &self.consts, &self.state);
         let e = law::output_error(y, s.yhat);
         let yhat_dot = law::yhat_dot(law::dot(&c.ca, x), c.cb, s.u, e, p.rho, p.epsilon, p.beta);
-        [yhat_dot, s.omega / c.cb]
+        [yhat_dot, limits::rate(s.saturation, s.omega / c.cb)]
     }
 
     /// Whether the dwell tauMin since t_k is over at t.
@@ -101,6 +114,25 @@ impl Controller {
         }
     }
 
+    /// The indicators of the actuator limits (semantics section 11), [upper, lower]. Free:
+    /// uMax - u and u - uMin, which reach zero from above when u reaches the limit (1 for
+    /// an infinite limit). Saturated at a limit: its indicator is minus the law's outward
+    /// rate, negative while the law drives u outward; it turns when an event resamples
+    /// omega_k (the rate is held in between), where the event update lets u leave.
+    pub fn limit_indicators(&self) -> [f64; 2] {
+        let (p, s) = (&self.params, &self.state);
+        let law_rate = s.omega / self.consts.cb;
+        let distance = |limit: f64, d: f64| if limit.is_finite() { d } else { 1.0 };
+        match s.saturation {
+            Saturation::Upper => [-law_rate, distance(p.u_min, s.u - p.u_min)],
+            Saturation::Lower => [distance(p.u_max, p.u_max - s.u), law_rate],
+            Saturation::Free | Saturation::Outside => [
+                distance(p.u_max, p.u_max - s.u),
+                distance(p.u_min, s.u - p.u_min),
+            ],
+        }
+    }
+
     /// The next time event after the event state at t: t_k + max(samplePeriod, tauMin)
     /// (periodic), t_{k+1} (intermittent), or the end of the dwell while it lasts.
     pub fn next_time_event(&self, t: f64) -> Option<f64> {
@@ -118,8 +150,31 @@ impl Controller {
     /// t, sample and hold as in section 2 ((13), (26), [I-3]) and update the event outputs.
     /// One call settles it: right after a sample the rule cannot hold again at t (the dwell,
     /// or f = -gamma in output sampling). Never fires twice at the same instant, so the
-    /// initial event iteration at t0 does not repeat event 1. Returns whether it fired.
-    pub fn event_update(&mut self, t: f64, x: &[f64], y: f64) -> bool {
+    /// initial event iteration at t0 does not repeat event 1. Around the sample the limits
+    /// settle u ([`limits::settle`]): a u left outside by a change of the limits moves to the
+    /// nearest one first, and after the sample u is held at a limit it has reached (within
+    /// the importer's location of the crossing) while the law drives it outward, or leaves it.
+    pub fn event_update(&mut self, t: f64, x: &[f64], y: f64) -> EventUpdate {
+        let u_before = self.state.u;
+        self.settle_limits();
+        let fired = self.sample_if_due(t, x, y);
+        self.settle_limits();
+        EventUpdate {
+            fired,
+            u_moved: self.state.u.to_bits() != u_before.to_bits(),
+        }
+    }
+
+    /// [`limits::settle`] at an event, with a tolerance for where the importer located the
+    /// crossing of a limit (relative 1e-10 of the limit).
+    fn settle_limits(&mut self) {
+        let (p, s) = (&self.params, &mut self.state);
+        let tol = LIMIT_TOLERANCE * s.u.abs().max(1.0);
+        (s.u, s.saturation) = limits::settle(s.u, s.omega / self.consts.cb, p.u_min, p.u_max, tol);
+    }
+
+    /// The trigger part of [`Controller::event_update`]: samples if the rule holds at t.
+    fn sample_if_due(&mut self, t: f64, x: &[f64], y: f64) -> bool {
         let tol = time_tolerance(t);
         if t <= self.state.t_k + tol {
             return false;

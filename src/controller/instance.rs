@@ -6,6 +6,7 @@ use std::sync::Arc;
 use super::constants::Constants;
 use super::estimator::{self, ErrorOde, MAX_SUBSTEPS, StepError};
 use super::law;
+use super::limits::{self, Saturation};
 use super::parameters::{ParameterError, Parameters, TriggerMode};
 use super::trigger::{self, Monitor, TIME_TOLERANCE};
 
@@ -86,6 +87,8 @@ pub(crate) struct State {
     pub zeno_bound: f64,
     /// shat(t_k), the value whose sign the law (13) holds.
     pub shat_k: f64,
+    /// u with respect to the actuator limits (semantics section 11).
+    pub saturation: Saturation,
 }
 
 /// The event-triggered sliding mode controller of Kong & Wang (semantics sections 1-4).
@@ -172,11 +175,7 @@ impl Controller {
                 format!("t0 = {t0} must be finite"),
             ));
         }
-        let u0 = if params.start_on_surface {
-            -law::dot(&consts.sx, x0) / consts.cb
-        } else {
-            params.u_start
-        };
+        let u0 = requested_start(&params, &consts, x0).clamp(params.u_min, params.u_max);
         let mut state = State {
             yhat: y0,
             u: u0,
@@ -191,8 +190,16 @@ impl Controller {
             inter_event_time: 0.0,
             zeno_bound: 0.0,
             shat_k: 0.0,
+            saturation: Saturation::Free,
         };
         let shat0 = sample(&params, &consts, &mut state, t0, x0, y0);
+        (state.u, state.saturation) = limits::settle(
+            state.u,
+            state.omega / consts.cb,
+            params.u_min,
+            params.u_max,
+            0.0,
+        );
         Ok(Self {
             params: Arc::new(params),
             consts: Arc::new(consts),
@@ -206,12 +213,14 @@ impl Controller {
         })
     }
 
-    /// Changes the tunable parameters (K, gamma, theta, tauMin, samplePeriod, trigger and
-    /// estimatorTolerance) between steps, effective from the next step: the held samples
-    /// (omega_k, t_k, y_k, yhat_k, a scheduled t_{k+1}) stay until the next event, the
-    /// constants that depend on them (beta1, the band gamma / ||A||) are recomputed, and the
-    /// outputs that describe the rule (nextEventTime) follow. The plant model, lambda, beta,
-    /// rho, epsilon and the start values must stay as they are. Nothing changes on error.
+    /// Changes the tunable parameters (K, gamma, theta, tauMin, samplePeriod, trigger,
+    /// estimatorTolerance, uMin and uMax) between steps, effective from the next step: the
+    /// held samples (omega_k, t_k, y_k, yhat_k, a scheduled t_{k+1}) stay until the next
+    /// event, the constants that depend on them (beta1, the band gamma / ||A||) are
+    /// recomputed, and the outputs that describe the rule (nextEventTime) follow. Limits that
+    /// leave u outside them mark it [`Saturation::Outside`]: u moves to the nearest limit at
+    /// the next step or event. The plant model, lambda, beta, rho, epsilon and the start
+    /// values must stay as they are. Nothing changes on error.
     pub fn retune(&mut self, params: Parameters) -> Result<(), ParameterError> {
         let fixed = |p: &Parameters| {
             (
@@ -225,10 +234,19 @@ impl Controller {
         if fixed(&params) != fixed(&self.params) {
             return Err(ParameterError::new(
                 "parameters",
-                "only K, gamma, theta, tauMin, samplePeriod, trigger and estimatorTolerance can change after initialization".to_string(),
+                "only K, gamma, theta, tauMin, samplePeriod, trigger, estimatorTolerance, uMin and uMax can change after initialization".to_string(),
             ));
         }
         let consts = Constants::new(&params)?;
+        let s = &mut self.state;
+        if !(params.u_min..=params.u_max).contains(&s.u) {
+            s.saturation = Saturation::Outside;
+        } else if s.saturation == Saturation::Outside
+            || (params.u_min, params.u_max) != (self.params.u_min, self.params.u_max)
+        {
+            // Inside the new limits: the next step or event decides at which it sits.
+            s.saturation = Saturation::Free;
+        }
         self.params = Arc::new(params);
         self.consts = Arc::new(consts);
         Ok(())
@@ -250,6 +268,11 @@ impl Controller {
         let (x, y) = (inputs.x, inputs.y);
         let tol_t = TIME_TOLERANCE * h;
         let mut s = self.state;
+        if s.saturation == Saturation::Outside {
+            // Limits changed since the last step left u outside: to the nearest limit first.
+            s.u = s.u.clamp(p.u_min, p.u_max);
+            s.saturation = Saturation::Free;
+        }
 
         // Trigger rule at t (semantics section 3), once per instant.
         let triggered = if t > s.last_eval + tol_t {
@@ -278,19 +301,27 @@ impl Controller {
             Some(xd) => law::dot2_of_two(&c.ca, &c.sx, x, xd),
             None => (law::dot2(&c.ca, &c.sx, x), (0.0, 0.0)),
         };
-        let ode = ErrorOde {
-            p: y_dot - ca_x - c.cb * s.u,
-            q: -ca_xd - s.omega,
-            cb_rho: c.cb * p.rho,
-            epsilon: p.epsilon,
-            beta: p.beta,
-        };
         let e0 = law::output_error(y, s.yhat);
-        let run = estimator::integrate(&ode, e0, h, p.estimator_tolerance, s.dt_sub, MAX_SUBSTEPS)?;
+        let u_end = s.u + h * (s.omega / c.cb);
+        let e_end = if s.saturation == Saturation::Free && u_end >= p.u_min && u_end <= p.u_max {
+            // u stays inside the limits over the step (always, without limits).
+            let ode = ErrorOde {
+                p: y_dot - ca_x - c.cb * s.u,
+                q: -ca_xd - s.omega,
+                cb_rho: c.cb * p.rho,
+                epsilon: p.epsilon,
+                beta: p.beta,
+            };
+            let run =
+                estimator::integrate(&ode, e0, h, p.estimator_tolerance, s.dt_sub, MAX_SUBSTEPS)?;
+            s.u = u_end;
+            s.dt_sub = run.next_dt;
+            run.e
+        } else {
+            integrate_at_limits(p, c, &mut s, h, y_dot - ca_x, ca_xd, e0)?
+        };
         let y1 = y + h * y_dot;
-        s.yhat = y1 - run.e;
-        s.u += h * (s.omega / c.cb);
-        s.dt_sub = run.next_dt;
+        s.yhat = y1 - e_end;
 
         // Outputs at t+h, with x(t+h) = x + h x' (or held).
         let (e1, dhat1) = error_and_dhat(p, c, y1, s.yhat);
@@ -352,14 +383,99 @@ impl Controller {
         &self.params
     }
 
-    /// u' = omega / CB, eq. (13): the first output derivative of u.
+    /// u' = omega / CB, eq. (13), or 0 while saturated: the first output derivative of u.
     pub fn u_derivative(&self) -> f64 {
-        self.state.omega / self.consts.cb
+        limits::rate(self.state.saturation, self.state.omega / self.consts.cb)
+    }
+
+    /// Whether u sits at an actuator limit with the law's integration stopped (the output
+    /// `saturated`, semantics section 11).
+    pub fn saturated(&self) -> bool {
+        self.state.saturation.is_saturated()
+    }
+
+    /// u(t0) as the parameters ask for it with the measured x(t0) = `x0`, before the
+    /// actuator limits (u(t0) itself is the nearest value inside them).
+    pub fn requested_start_for(&self, x0: &[f64]) -> f64 {
+        requested_start(&self.params, &self.consts, x0)
+    }
+
+    /// Whether a change of the limits left u outside them (it moves to the nearest limit at
+    /// the next step or event).
+    pub fn u_outside_limits(&self) -> bool {
+        self.state.saturation == Saturation::Outside
     }
 
     /// t_k, the last event.
     pub fn last_event_time(&self) -> f64 {
         self.state.t_k
+    }
+}
+
+/// u(t0) as the parameters ask for it, before the actuator limits: uStart, or -sx x0 / CB
+/// with startOnSurface, so that shat(t0) = 0 by eq. (9) with e = 0.
+pub(crate) fn requested_start(p: &Parameters, c: &Constants, x0: &[f64]) -> f64 {
+    if p.start_on_surface {
+        -law::dot(&c.sx, x0) / c.cb
+    } else {
+        p.u_start
+    }
+}
+
+/// The step's integration where the limits act (semantics section 11), apart from the free
+/// step's path: at t, u settles ([`limits::settle`]; held at a limit while the law drives it
+/// outward); a free u that reaches a limit at tau < h within the step is held there from
+/// tau on, so the estimator's forcing p + q tau (with the affine part `forcing` = y' - CA x
+/// and CA x' = `ca_xd`) loses the ramp -CB u' = -omega_k at tau, and the estimator is
+/// integrated over [0, tau] and [tau, h] apart. Returns e(t+h); u, its saturation and the
+/// remembered sub-step are updated in `s`.
+#[cold]
+#[inline(never)]
+fn integrate_at_limits(
+    p: &Parameters,
+    c: &Constants,
+    s: &mut State,
+    h: f64,
+    forcing: f64,
+    ca_xd: f64,
+    e0: f64,
+) -> Result<f64, StepError> {
+    let law_rate = s.omega / c.cb;
+    (s.u, s.saturation) = limits::settle(s.u, law_rate, p.u_min, p.u_max, 0.0);
+    let ode = ErrorOde {
+        p: forcing - c.cb * s.u,
+        q: if s.saturation.is_saturated() {
+            -ca_xd
+        } else {
+            -ca_xd - s.omega
+        },
+        cb_rho: c.cb * p.rho,
+        epsilon: p.epsilon,
+        beta: p.beta,
+    };
+    let tol = p.estimator_tolerance;
+    let (tau, limit) = if s.saturation.is_saturated() {
+        (f64::INFINITY, s.u)
+    } else {
+        limits::time_to_limit(s.u, law_rate, p.u_min, p.u_max)
+    };
+    if tau < h {
+        let first = estimator::integrate(&ode, e0, tau, tol, s.dt_sub, MAX_SUBSTEPS)?;
+        let held = ErrorOde {
+            p: ode.p + ode.q * tau,
+            q: -ca_xd,
+            ..ode
+        };
+        let rest = estimator::integrate(&held, first.e, h - tau, tol, first.next_dt, MAX_SUBSTEPS)?;
+        (s.u, s.saturation) = limits::settle(limit, law_rate, p.u_min, p.u_max, 0.0);
+        s.dt_sub = rest.next_dt;
+        Ok(rest.e)
+    } else {
+        let run = estimator::integrate(&ode, e0, h, tol, s.dt_sub, MAX_SUBSTEPS)?;
+        // tau >= h: the ramp ends inside the limits (clamped against rounding).
+        s.u = (s.u + h * limits::rate(s.saturation, law_rate)).clamp(p.u_min, p.u_max);
+        s.dt_sub = run.next_dt;
+        Ok(run.e)
     }
 }
 

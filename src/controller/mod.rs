@@ -15,11 +15,13 @@ mod continuous;
 pub mod estimator;
 mod instance;
 pub mod law;
+pub mod limits;
 pub mod parameters;
 mod snapshot;
 pub mod trigger;
 
 pub use constants::Constants;
+pub use continuous::EventUpdate;
 pub use estimator::StepError;
 pub use instance::{Controller, Inputs, Outputs};
 pub use parameters::{ParameterError, Parameters, TriggerMode};

@@ -83,6 +83,10 @@ pub struct Parameters {
     pub start_on_surface: bool,
     /// `estimatorTolerance`: absolute local error bound (units of y) of the estimator's integration.
     pub estimator_tolerance: f64,
+    /// `uMin`, `uMax`: actuator limits, u kept in [uMin, uMax] with conditional integration
+    /// of the law (semantics section 11; default -inf, +inf: the paper's law).
+    pub u_min: f64,
+    pub u_max: f64,
 }
 
 /// A parameter breaks a rule; `parameter` is its name, `message` a sentence naming both.
@@ -161,6 +165,8 @@ impl Parameters {
             u_start: 0.0,
             start_on_surface: false,
             estimator_tolerance: 1e-10,
+            u_min: f64::NEG_INFINITY,
+            u_max: f64::INFINITY,
         }
     }
 
@@ -190,7 +196,8 @@ impl Parameters {
 
     /// Checks every rule of semantics sections 1, 3 and 5: dimensions consistent (n >= 1), all
     /// values finite, CB != 0, ||A|| > 0, epsilon, rho, gamma, theta, estimatorTolerance > 0,
-    /// beta, K, samplePeriod, tauMin >= 0. The first broken rule is reported.
+    /// beta, K, samplePeriod, tauMin >= 0, uMin < uMax (infinite allowed, NaN not). The first
+    /// broken rule is reported.
     pub fn validate(&self) -> Result<(), ParameterError> {
         let n = self.a.nrows();
         if n == 0 {
@@ -314,6 +321,29 @@ impl Parameters {
                     format!("{name} = {v} must be >= 0"),
                 ));
             }
+        }
+        self.validate_limits()
+    }
+
+    /// uMin < uMax, neither NaN (semantics section 11): an empty or undefined range of the
+    /// control is refused.
+    pub fn validate_limits(&self) -> Result<(), ParameterError> {
+        for (name, v) in [("uMin", self.u_min), ("uMax", self.u_max)] {
+            if v.is_nan() {
+                return Err(ParameterError::new(
+                    name,
+                    format!("{name} = NaN: an actuator limit must be a number (+-inf for none)"),
+                ));
+            }
+        }
+        if self.u_min >= self.u_max {
+            return Err(ParameterError::new(
+                "uMin",
+                format!(
+                    "uMin = {} must be < uMax = {}: the control's range [uMin, uMax] would be empty or a point",
+                    self.u_min, self.u_max
+                ),
+            ));
         }
         Ok(())
     }

@@ -5,9 +5,10 @@
 use state_codec::{DecodeError, Reader, Writer};
 
 use super::instance::{Controller, Estimates, State};
+use super::limits::Saturation;
 
 const MAGIC: u32 = 0x4354_5345; // "ESTC"
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 impl Controller {
     /// Writes every dynamic field (estimator state and remembered sub-step, samples, times,
@@ -34,6 +35,7 @@ impl Controller {
             w.f64(v);
         }
         w.i32(s.event_count);
+        w.u32(u32::from(s.saturation.code()));
         let o = &self.estimates;
         for v in [o.e, o.dhat, o.shat] {
             w.f64(v);
@@ -68,6 +70,15 @@ impl Controller {
             *v = r.f64()?;
         }
         let event_count = r.i32()?;
+        let code = r.u32()?;
+        let saturation = u8::try_from(code)
+            .ok()
+            .and_then(Saturation::from_code)
+            .ok_or_else(|| {
+                DecodeError(format!(
+                    "serialized state is corrupted: saturation code {code}"
+                ))
+            })?;
         let mut g = [0.0; 3];
         for v in g.iter_mut() {
             *v = r.f64()?;
@@ -92,6 +103,7 @@ impl Controller {
             zeno_bound: f[10],
             shat_k: f[11],
             event_count,
+            saturation,
         };
         self.estimates = Estimates {
             e: g[0],

@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, Documentation, Log, Model, ModelDescription, ModelExchange, ModelResult,
-    Start, StepFailure, VarType, Variability, Variable, VariableTable,
+    DefaultExperiment, DiscreteUpdate, Documentation, Log, Model, ModelDescription, ModelExchange,
+    ModelResult, Start, StepFailure, VarType, Variability, Variable, VariableTable,
 };
 
 use super::matrix_variables::{
@@ -50,6 +50,9 @@ pub enum ControllerSlot {
     SBand,
     DerYhat,
     DerU,
+    UMin,
+    UMax,
+    Saturated,
 }
 
 /// The controller FMU: parameters and inputs as set by the master, the core once its
@@ -112,8 +115,8 @@ const NO_FEEDTHROUGH: Vec<u32> = Vec::new();
 fn rule(mode: TriggerMode) -> &'static str {
     match mode {
         TriggerMode::Periodic => "every samplePeriod, 0: every communication point",
-        TriggerMode::OutputSampling => "g |y - y_k| > gamma",
-        TriggerMode::EstimateSampling => "g |y - yhat_k| > gamma, eqs. (12), (14)",
+        TriggerMode::OutputSampling => "g |y - y_k| - gamma >= 0",
+        TriggerMode::EstimateSampling => "g |y - yhat_k| - gamma >= 0, eqs. (12), (14)",
         TriggerMode::Intermittent => "self-triggered schedule of eqs. (17)-(19)",
     }
 }
@@ -324,7 +327,34 @@ impl Model for ControllerFmu {
             "der(u)",
             S::DerU,
             u,
-            "u' = omega / CB, eq. (13)",
+            "u' = omega / CB, eq. (13); 0 while saturated",
+        ));
+        // The actuator limits (semantics section 11), after every earlier variable so that
+        // their value references keep theirs.
+        t.add(
+            real(
+                "uMin",
+                S::UMin,
+                p.u_min,
+                "lower actuator limit of u (-inf: none), < uMax; conditional integration",
+            )
+            .tunable(),
+        );
+        t.add(
+            real(
+                "uMax",
+                S::UMax,
+                p.u_max,
+                "upper actuator limit of u (+inf: none), > uMin; conditional integration",
+            )
+            .tunable(),
+        );
+        t.add(Variable::output(
+            "saturated",
+            S::Saturated,
+            VarType::Boolean,
+            NO_FEEDTHROUGH,
+            "u sits at uMin or uMax and the law drives it outward: u' = 0",
         ));
         ModelDescription {
             model_name: "etsmc",
@@ -341,7 +371,8 @@ impl Model for ControllerFmu {
             can_interpolate_inputs: true,
             max_output_derivative_order: 1,
             model_exchange: true,
-            event_indicators: 1,
+            // the level rule (14), the upper and the lower actuator limit
+            event_indicators: 3,
             documentation: Documentation {
                 model_html: include_str!("doc/etsmc.html"),
                 example: r#"from fmpy import simulate_fmu
@@ -386,6 +417,8 @@ print(result['eventCount'][-1])"#,
             S::TauMin => p.tau_min,
             S::UStart => p.u_start,
             S::EstimatorTolerance => p.estimator_tolerance,
+            S::UMin => p.u_min,
+            S::UMax => p.u_max,
             S::X(i) => self.x[i.get()],
             S::Y => self.y,
             S::U => self.states().map_or(p.u_start, |s| s[1]),
@@ -399,7 +432,7 @@ print(result['eventCount'][-1])"#,
             S::NextEventTime => out().map_or(0.0, |o| o.next_event_time),
             S::ZenoBound => out().map_or(0.0, |o| o.zeno_bound),
             S::Cb | S::G | S::SBand => self.calculated_parameter(slot),
-            S::Trigger | S::StartOnSurface | S::Triggered | S::EventCount => {
+            S::Trigger | S::StartOnSurface | S::Triggered | S::EventCount | S::Saturated => {
                 unreachable!("not a Real variable")
             }
         }
@@ -450,6 +483,9 @@ print(result['eventCount'][-1])"#,
                 .controller
                 .as_ref()
                 .is_some_and(|c| c.outputs().triggered),
+            ControllerSlot::Saturated => {
+                self.controller.as_ref().is_some_and(Controller::saturated)
+            }
             _ => unreachable!("not a Boolean variable"),
         }
     }
@@ -472,6 +508,14 @@ print(result['eventCount'][-1])"#,
         if let Some(controller) = &self.controller {
             let mode = self.params.trigger;
             log.event(|| format!("triggering rule {} = {}", mode as i32, mode.name()));
+            let requested = controller.requested_start_for(&self.x);
+            let u0 = controller.outputs().u;
+            if requested != u0 {
+                log.warning(&format!(
+                    "u(t0) = {requested} is outside [uMin, uMax] = [{}, {}]: u starts at the nearest limit, {u0}",
+                    self.params.u_min, self.params.u_max
+                ));
+            }
             log_event(log, controller, start_time);
         }
         Ok(())
@@ -511,6 +555,9 @@ print(result['eventCount'][-1])"#,
             y_dot: Some(y_dot[0]),
         };
         let events_before = controller.outputs().event_count;
+        if controller.u_outside_limits() {
+            log_moved_to_limit(log, controller, t);
+        }
         controller.step(t, h, &inputs).map_err(|e| match e {
             StepError::OverBudget(m) => StepFailure::Discard(m),
             StepError::Failed(m) => StepFailure::Error(m),
@@ -552,6 +599,8 @@ print(result['eventCount'][-1])"#,
             p.tau_min,
             p.u_start,
             p.estimator_tolerance,
+            p.u_min,
+            p.u_max,
         ] {
             w.f64(v);
         }
@@ -584,6 +633,8 @@ print(result['eventCount'][-1])"#,
             &mut p.tau_min,
             &mut p.u_start,
             &mut p.estimator_tolerance,
+            &mut p.u_min,
+            &mut p.u_max,
         ] {
             *v = r.f64()?;
         }
@@ -650,10 +701,13 @@ impl ModelExchange for ControllerFmu {
     }
 
     fn event_indicators(&self, out: &mut [f64]) {
-        out[0] = match &self.controller {
-            Some(c) => c.event_indicator(self.time, self.y),
-            None => self.params.gamma,
-        };
+        match &self.controller {
+            Some(c) => {
+                out[0] = c.event_indicator(self.time, self.y);
+                out[1..].copy_from_slice(&c.limit_indicators());
+            }
+            None => out.fill(self.params.gamma),
+        }
     }
 
     /// yhat on the scale the estimator and the trigger resolve y (the boundary layer
@@ -670,16 +724,23 @@ impl ModelExchange for ControllerFmu {
         out[1] = 1.0;
     }
 
-    fn update_discrete_states(&mut self, log: &Log) -> ModelResult<Option<f64>> {
+    fn update_discrete_states(&mut self, log: &Log) -> ModelResult<DiscreteUpdate> {
         let t = self.time;
         let controller = self
             .controller
             .as_mut()
             .ok_or("the controller is not initialized")?;
-        if controller.event_update(t, &self.x, self.y) {
+        if controller.u_outside_limits() {
+            log_moved_to_limit(log, controller, t);
+        }
+        let update = controller.event_update(t, &self.x, self.y);
+        if update.fired {
             log_event(log, controller, t);
         }
-        Ok(controller.next_time_event(t))
+        Ok(DiscreteUpdate {
+            next_event_time: controller.next_time_event(t),
+            states_changed: update.u_moved,
+        })
     }
 }
 
@@ -710,6 +771,8 @@ impl ControllerFmu {
             S::TauMin => p.tau_min = value,
             S::UStart => p.u_start = value,
             S::EstimatorTolerance => p.estimator_tolerance = value,
+            S::UMin => p.u_min = value,
+            S::UMax => p.u_max = value,
             _ => unreachable!("the layer only sets parameters and inputs"),
         }
     }
@@ -759,4 +822,15 @@ fn log_event(log: &Log, controller: &Controller, t: f64) {
             o.inter_event_time
         )
     });
+}
+
+/// The warning when a change of the limits left u outside them (semantics section 11).
+fn log_moved_to_limit(log: &Log, controller: &Controller, t: f64) {
+    let p = controller.params();
+    let u = controller.outputs().u;
+    let limit = u.clamp(p.u_min, p.u_max);
+    log.warning(&format!(
+        "at t = {t}: u = {u} is outside the limits [uMin, uMax] = [{}, {}] set since: u moves to the nearest limit, {limit}",
+        p.u_min, p.u_max
+    ));
 }

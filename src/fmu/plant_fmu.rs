@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, Documentation, Log, Model, ModelDescription, ModelExchange, ModelResult,
-    Start, StepFailure, VarType, Variable, VariableTable,
+    DefaultExperiment, DiscreteUpdate, Documentation, Log, Model, ModelDescription, ModelExchange,
+    ModelResult, Start, StepFailure, VarType, Variable, VariableTable,
 };
 
 use super::matrix_variables::{
@@ -433,8 +433,11 @@ impl ModelExchange for PlantFmu {
         out.fill(1.0);
     }
 
-    fn update_discrete_states(&mut self, _log: &Log) -> ModelResult<Option<f64>> {
-        Ok(None)
+    fn update_discrete_states(&mut self, _log: &Log) -> ModelResult<DiscreteUpdate> {
+        Ok(DiscreteUpdate {
+            next_event_time: None,
+            states_changed: false,
+        })
     }
 }
 
