@@ -136,10 +136,10 @@
       <Real derivative="25"/>
     </ScalarVariable>
     <ScalarVariable name="uMin" valueReference="40" description="lower actuator limit of u (-inf: none), &lt; uMax; conditional integration" causality="parameter" variability="tunable" initial="exact">
-      <Real start="-inf"/>
+      <Real start="-INF"/>
     </ScalarVariable>
     <ScalarVariable name="uMax" valueReference="41" description="upper actuator limit of u (+inf: none), &gt; uMin; conditional integration" causality="parameter" variability="tunable" initial="exact">
-      <Real start="inf"/>
+      <Real start="INF"/>
     </ScalarVariable>
     <ScalarVariable name="saturated" valueReference="42" description="u sits at uMin or uMax and the law drives it outward: u&apos; = 0" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
