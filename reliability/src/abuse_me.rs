@@ -65,7 +65,8 @@ fn dimensions(inst: &Inst) -> (usize, usize) {
         .iter()
         .filter(|v| v.name.starts_with("der("))
         .count();
-    let nz = usize::from(inst.lib.which == Which::Etsmc);
+    // etsmc: the level rule (14) and the two actuator limits (semantics sections 10, 11)
+    let nz = if inst.lib.which == Which::Etsmc { 3 } else { 0 };
     (nx, nz)
 }
 

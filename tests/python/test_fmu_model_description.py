@@ -51,7 +51,7 @@ def test_controller_interface(etsmc_fmu):
     cs = md.coSimulation
     assert cs is not None and md.modelExchange is not None   # both interfaces, one binary
     assert md.modelExchange.modelIdentifier == cs.modelIdentifier
-    assert md.numberOfEventIndicators == 1
+    assert md.numberOfEventIndicators == 3   # the level rule (14), the upper and the lower limit
     assert [(d.variable.name, d.variable.derivative.name) for d in md.derivatives] == [
         ("der(yhat)", "yhat"), ("der(u)", "u")]
     assert cs.canInterpolateInputs and cs.maxOutputDerivativeOrder >= 1
