@@ -82,6 +82,9 @@ fn component<S, T>(
         .iter()
         .filter(|v| v.causality == Causality::Parameter)
         .filter_map(|v| v.start.map(|s| (v.name.clone(), s)))
+        // An infinite start (uMin, uMax: no actuator limit) is left to the FMU's default:
+        // libcosim's SSP reader refuses INF as a value.
+        .filter(|(_, s)| !matches!(s, Start::Real(v) if v.is_infinite()))
         .collect();
     Component {
         name,

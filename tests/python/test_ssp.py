@@ -11,6 +11,8 @@ The full 30 s comparison is ``python -m etsmc_tools.interop`` (docs/results/inte
 
 from __future__ import annotations
 
+import math
+
 import pathlib
 import zipfile
 
@@ -61,10 +63,12 @@ def test_connections_and_parameter_values(ssp, etsmc_fmu, plant_fmu):
              for c in system.connections}
     assert links == {("plant", "x[1]", "controller", "x[1]"), ("plant", "x[2]", "controller", "x[2]"),
                      ("plant", "y", "controller", "y"), ("controller", "u", "plant", "u")}
-    # every parameter of each FMU is bound to its start value (the Section V-A example)
+    # every parameter of each FMU is bound to its start value (the Section V-A example), but
+    # the infinite actuator limits (no limit: libcosim refuses INF in an SSP; the FMU's default)
     for name, fmu in [("controller", etsmc_fmu), ("plant", plant_fmu)]:
         md = read_model_description(str(fmu))
-        params = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
+        params = {v.name: v for v in md.modelVariables if v.causality == "parameter"
+                  and not (v.type == "Real" and math.isinf(float(v.start)))}
         (binding,) = comps[name].parameterBindings
         (pset,) = binding.parameterValues
         bound = {p.name: p for p in pset.parameters}
