@@ -167,11 +167,12 @@ impl Harness {
     }
 
     fn check_event_info(&mut self, info: &fmi2EventInfo) {
+        // valuesOfContinuousStatesChanged may be set: etsmc moves u onto an actuator limit
+        // at an event (semantics section 11); the event still settles in one call.
         let flags = [
             info.newDiscreteStatesNeeded,
             info.terminateSimulation,
             info.nominalsOfContinuousStatesChanged,
-            info.valuesOfContinuousStatesChanged,
         ];
         if flags.iter().any(|&f| f != 0) {
             self.recorder.violation(format!(
