@@ -15,6 +15,10 @@ struct Forcing {
     k: f64,
 }
 
+/// Step patterns (each cycled to the end time): one small step, one large, a mixed cycle.
+const SCALAR_GRIDS: &[&[f64]] = &[&[1e-3], &[0.1], &[0.013, 0.1, 0.0007, 0.05]];
+const VA_GRIDS: &[&[f64]] = &[&[1e-3], &[0.1], &[0.02, 0.1, 0.001, 0.037]];
+
 /// u = 0.3 - 0.7 t and d = 0.5 sin(10 t + 0.4) + 0.25 (offset and dIn together).
 const RAMP_AND_SINE: Forcing = Forcing {
     u0: 0.3,
@@ -223,13 +227,7 @@ fn scalar_constant_u() {
         k: 0.0,
     };
     let p = plant_params(scalar_params(), &f, 0.0);
-    assert_exact_on_grids(
-        &p,
-        &f,
-        0.0,
-        &[&[1e-3][..], &[0.1], &[0.013, 0.1, 0.0007, 0.05]],
-        10.0,
-    );
+    assert_exact_on_grids(&p, &f, 0.0, SCALAR_GRIDS, 10.0);
 }
 
 #[test]
@@ -237,13 +235,7 @@ fn scalar_ramp_u_and_sinusoidal_d() {
     // d = 0.5 sin(10 t + 0.4) + 0.2 (offset) + 0.05 (dIn); u = 0.3 - 0.7 t.
     let f = RAMP_AND_SINE;
     let p = plant_params(scalar_params(), &f, 0.2);
-    assert_exact_on_grids(
-        &p,
-        &f,
-        0.05,
-        &[&[1e-3][..], &[0.1], &[0.013, 0.1, 0.0007, 0.05]],
-        10.0,
-    );
+    assert_exact_on_grids(&p, &f, 0.05, SCALAR_GRIDS, 10.0);
 }
 
 #[test]
@@ -298,25 +290,13 @@ fn va_params(f: &Forcing) -> PlantParameters {
 #[test]
 fn second_order_held_u() {
     let f = va_forcing(0.8, 0.0);
-    assert_exact_on_grids(
-        &va_params(&f),
-        &f,
-        0.0,
-        &[&[1e-3][..], &[0.1], &[0.02, 0.1, 0.001, 0.037]],
-        30.0,
-    );
+    assert_exact_on_grids(&va_params(&f), &f, 0.0, VA_GRIDS, 30.0);
 }
 
 #[test]
 fn second_order_ramp_u() {
     let f = va_forcing(-0.4, 0.15);
-    assert_exact_on_grids(
-        &va_params(&f),
-        &f,
-        0.0,
-        &[&[1e-3][..], &[0.1], &[0.02, 0.1, 0.001, 0.037]],
-        30.0,
-    );
+    assert_exact_on_grids(&va_params(&f), &f, 0.0, VA_GRIDS, 30.0);
 }
 
 #[test]

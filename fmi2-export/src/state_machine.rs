@@ -88,6 +88,16 @@ const ALIVE: u16 = mask(&[
 ]);
 /// Every live state but a step in progress.
 const NOT_STEPPING: u16 = ALIVE & !(StepInProgress as u16);
+/// Where the standard lets a master read values (fmi2GetReal etc.,
+/// fmi2GetDirectionalDerivative): from initialization mode on, but not while stepping.
+const READABLE: u16 = mask(&[
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    StepCanceled,
+    Terminated,
+    Error,
+]);
 
 /// The entry points whose calls are checked against the state machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -127,14 +137,7 @@ impl Call {
             Call::ExitInitializationMode => mask(&[InitializationMode]),
             Call::Terminate => mask(&[StepComplete, StepFailed]),
             Call::Reset | Call::FmuState => NOT_STEPPING,
-            Call::GetVariable => mask(&[
-                InitializationMode,
-                StepComplete,
-                StepFailed,
-                StepCanceled,
-                Terminated,
-                Error,
-            ]),
+            Call::GetVariable => READABLE,
             Call::SetVariable => mask(&[Instantiated, InitializationMode, StepComplete]),
             Call::SetRealInputDerivatives => {
                 mask(&[Instantiated, InitializationMode, StepComplete])
@@ -145,14 +148,7 @@ impl Call {
             Call::DoStep => mask(&[StepComplete]),
             // fmi2DoStep is synchronous: a step is never in progress when the master can call.
             Call::CancelStep => mask(&[StepInProgress]),
-            Call::GetDirectionalDerivative => mask(&[
-                InitializationMode,
-                StepComplete,
-                StepFailed,
-                StepCanceled,
-                Terminated,
-                Error,
-            ]),
+            Call::GetDirectionalDerivative => READABLE,
             Call::GetStatus => mask(&[
                 StepComplete,
                 StepInProgress,

@@ -251,8 +251,8 @@ impl<S> Variable<S> {
         name: String,
         slot: S,
         ty: VarType,
-        causality: Causality,
-        variability: Variability,
+        (causality, variability): (Causality, Variability),
+        description: String,
     ) -> Self {
         Self {
             name,
@@ -262,7 +262,7 @@ impl<S> Variable<S> {
             variability,
             initial: None,
             start: None,
-            description: String::new(),
+            description,
             unit: None,
             range: None,
             output_dependencies: None,
@@ -286,12 +286,11 @@ impl<S> Variable<S> {
             name.into(),
             slot,
             ty,
-            Causality::Parameter,
-            Variability::Fixed,
+            (Causality::Parameter, Variability::Fixed),
+            description.into(),
         );
         v.initial = Some(Initial::Exact);
         v.start = Some(start);
-        v.description = description.into();
         v
     }
 
@@ -305,11 +304,10 @@ impl<S> Variable<S> {
             name.into(),
             slot,
             VarType::Real,
-            Causality::CalculatedParameter,
-            Variability::Fixed,
+            (Causality::CalculatedParameter, Variability::Fixed),
+            description.into(),
         );
         v.initial = Some(Initial::Calculated);
-        v.description = description.into();
         v
     }
 
@@ -325,9 +323,14 @@ impl<S> Variable<S> {
             Start::Integer(_) => (VarType::Integer, Variability::Discrete),
             Start::Boolean(_) => (VarType::Boolean, Variability::Discrete),
         };
-        let mut v = Self::base(name.into(), slot, ty, Causality::Input, variability);
+        let mut v = Self::base(
+            name.into(),
+            slot,
+            ty,
+            (Causality::Input, variability),
+            description.into(),
+        );
         v.start = Some(start);
-        v.description = description.into();
         v
     }
 
@@ -344,9 +347,14 @@ impl<S> Variable<S> {
         } else {
             Variability::Discrete
         };
-        let mut v = Self::base(name.into(), slot, ty, Causality::Output, variability);
+        let mut v = Self::base(
+            name.into(),
+            slot,
+            ty,
+            (Causality::Output, variability),
+            description.into(),
+        );
         v.initial = Some(Initial::Calculated);
-        v.description = description.into();
         v.output_dependencies = Some(depends_on);
         v
     }
@@ -363,11 +371,10 @@ impl<S> Variable<S> {
             name.into(),
             slot,
             VarType::Real,
-            Causality::Local,
-            Variability::Continuous,
+            (Causality::Local, Variability::Continuous),
+            description.into(),
         );
         v.initial = Some(Initial::Calculated);
-        v.description = description.into();
         v.derivative_of = Some(state);
         v
     }
