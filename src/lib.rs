@@ -1,11 +1,10 @@
 //! Event-triggered sliding mode control after Kong & Wang, and the LTI plant it is
-//! demonstrated on, as pure Rust models. No FFI lives here: the FMI 2.0 layer is the
-//! `fmi2-export` crate, and `fmus/*` turn these models into shared libraries.
+//! demonstrated on, as pure Rust cores. No FFI and no FMI live here: the FMI 2.0 layer is the
+//! `fmi2-export` crate, and each FMU's model crate (`fmus/<id>/model`) and shared library
+//! (`fmus/<id>`) build on these cores.
 #![forbid(unsafe_code)]
 
 pub mod controller;
-#[cfg(feature = "fmi")]
-pub mod fmu;
 pub mod plant;
 
 use std::sync::Arc;
@@ -13,7 +12,7 @@ use std::sync::Arc;
 /// Makes `dst` share `src`'s value. When both already share it (the steady state of repeated
 /// copies of a model, as the FMI layer's scratch copy) nothing is done, not even a reference
 /// count.
-pub(crate) fn share<T>(dst: &mut Arc<T>, src: &Arc<T>) {
+pub fn share<T>(dst: &mut Arc<T>, src: &Arc<T>) {
     if !Arc::ptr_eq(dst, src) {
         *dst = Arc::clone(src);
     }

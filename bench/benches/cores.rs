@@ -17,10 +17,11 @@ use std::time::{Duration, Instant};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use etsmc::controller::estimator::{self, ErrorOde, MAX_SUBSTEPS};
 use etsmc::controller::{Controller, Inputs, Parameters};
-use etsmc::fmu::{ControllerFmu, PlantFmu};
 use etsmc::plant::{Plant, PlantParameters};
+use etsmc_model::ControllerFmu;
 use fmi2_export::logger::{Severity, Sink};
 use fmi2_export::{Instance, Model, ModelDescription};
+use lti_plant_model::PlantFmu;
 
 const H: f64 = 1e-3;
 const T_END: f64 = 30.0;

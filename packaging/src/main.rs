@@ -1,63 +1,44 @@
 //! `cargo run -p packaging -- [--n N] [--out DIR] [--binaries PLATFORM=LIBDIR]...
 //! [--model-descriptions DIR] [--interface FILE]`
 //!
-//! Builds the release shared libraries of `etsmc` and `lti_plant` for state dimension N
-//! (default 2) and writes `DIR/etsmc.fmu` and `DIR/lti_plant.fmu` (default `dist`), with the
-//! host's libraries as `binaries/linux64`. Each `--binaries PLATFORM=LIBDIR` adds (or, for
+//! Builds the release shared libraries of the shipped FMUs of the list (`src/fmus.rs`) for
+//! state dimension N (default 2) and writes `DIR/<modelIdentifier>.fmu` (default `dist`),
+//! with the host's libraries as `binaries/linux64`. Each `--binaries PLATFORM=LIBDIR` adds (or, for
 //! `linux64`, replaces) the directory `binaries/PLATFORM` with the libraries found in LIBDIR
 //! (a cargo output directory of another target, e.g. from `scripts/build-cross`, built for
 //! the same N): PLATFORM is the directory name the FMI version defines, and each FMU's
 //! library is found by its crate's library name in any platform's naming (`lib*.so`, `*.dll`,
 //! `lib*.dylib`), so nothing here depends on a platform or model list.
-//! It also writes `DIR/closed_loop.ssp`, the SSP archive of the loop of both FMUs (for
-//! N = 2 the paper's Section V-A example). `--model-descriptions DIR` only writes the two
+//! It also writes `DIR/closed_loop.ssp`, the SSP archive of the loop of the shipped FMUs
+//! (for N = 2 the paper's Section V-A example). `--model-descriptions DIR` only writes their
 //! modelDescription.xml files (the committed copies under `modelDescription/` are made this
 //! way, for N = 2). `--interface FILE` only rewrites the generated interface tables in FILE
-//! (the README's "interface at a glance", for N = 2). `--pendulum DIR` only builds
-//! `DIR/pendulum.fmu`, the nonlinear test plant of the actuator limits (`fmus/pendulum`; the
-//! test command builds it, dist/ does not ship it: docs/actuator-limits.md).
-
-mod archive;
-mod documentation;
-mod interface;
-mod ssp;
+//! (the README's "interface at a glance", for N = 2). `--test-fmus DIR` only builds the
+//! FMUs of the list that the tests use and dist/ does not ship (for N = 2).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use etsmc::fmu::{ControllerFmu, PlantFmu};
-use fmi2_export::Model;
 use fmi2_export::model_description::write_model_description;
-use pendulum_fmu::PendulumFmu;
+use packaging::fmus::{self, Fmu};
+use packaging::{archive, documentation, interface, ssp};
 
-/// One FMU to build: its cargo package and the generated files.
-struct Fmu {
-    package: &'static str,
-    /// The package's library name (the file name without platform prefix and suffix).
-    library: &'static str,
+/// One FMU to archive: its entry in the list and the generated files.
+struct Generated {
+    fmu: &'static Fmu,
     identifier: &'static str,
     xml: String,
     html: String,
-    interface: String,
 }
 
-fn make<M: Model>(package: &'static str, library: &'static str, n: usize) -> Fmu {
-    let d = M::describe(n);
-    Fmu {
-        package,
-        library,
+fn generate(fmu: &'static Fmu, n: usize) -> Generated {
+    let d = (fmu.describe)(n);
+    Generated {
+        fmu,
         identifier: d.model_identifier,
         xml: write_model_description(&d),
         html: documentation::index_html(&d),
-        interface: interface::markdown_table(&d),
     }
-}
-
-fn fmus(n: usize) -> Vec<Fmu> {
-    vec![
-        make::<ControllerFmu>("etsmc-fmu", "etsmc_fmu", n),
-        make::<PlantFmu>("lti-plant-fmu", "lti_plant_fmu", n),
-    ]
 }
 
 /// The host's platform directory (FMI 2.0), filled from target/release.
@@ -70,7 +51,7 @@ struct Options {
     interface_of: Option<PathBuf>,
     /// (binaries/ directory name, directory holding the libraries), besides the host's.
     binaries: Vec<(String, PathBuf)>,
-    pendulum_out: Option<PathBuf>,
+    test_fmus_out: Option<PathBuf>,
 }
 
 fn parse_args() -> Result<Options, String> {
@@ -80,7 +61,7 @@ fn parse_args() -> Result<Options, String> {
         model_descriptions_only: false,
         interface_of: None,
         binaries: Vec::new(),
-        pendulum_out: None,
+        test_fmus_out: None,
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -110,11 +91,11 @@ fn parse_args() -> Result<Options, String> {
                 options.model_descriptions_only = true;
             }
             "--interface" => options.interface_of = Some(PathBuf::from(value()?)),
-            "--pendulum" => options.pendulum_out = Some(PathBuf::from(value()?)),
+            "--test-fmus" => options.test_fmus_out = Some(PathBuf::from(value()?)),
             "-h" | "--help" => {
                 println!(
                     "usage: packaging [--n N] [--out DIR] [--binaries PLATFORM=LIBDIR]... \
-                     [--model-descriptions DIR] [--interface FILE] [--pendulum DIR]"
+                     [--model-descriptions DIR] [--interface FILE] [--test-fmus DIR]"
                 );
                 std::process::exit(0);
             }
@@ -158,9 +139,11 @@ fn build_libraries(packages: &[&str], n: usize) -> Result<(), String> {
     }
 }
 
-/// The generated interface tables of every FMU, as they stand between the markers.
+/// The generated interface tables of the shipped FMUs, as they stand between the markers.
 fn interface_tables(n: usize) -> String {
-    let tables: Vec<String> = fmus(n).into_iter().map(|fmu| fmu.interface).collect();
+    let tables: Vec<String> = fmus::shipped()
+        .map(|(_, fmu)| interface::markdown_table(&(fmu.describe)(n)))
+        .collect();
     tables.join("\n")
 }
 
@@ -173,17 +156,20 @@ fn write_interface(path: &Path, n: usize) -> Result<(), String> {
     Ok(())
 }
 
-/// Builds `dir/pendulum.fmu`.
-fn write_pendulum(dir: &Path) -> Result<(), String> {
+/// Builds `dir/<modelIdentifier>.fmu` of each test-only FMU, for dimension `n`.
+fn write_test_fmus(dir: &Path, n: usize) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let fmu = make::<PendulumFmu>("pendulum-fmu", "pendulum_fmu", 2);
-    build_libraries(&[fmu.package], 2)?;
+    let generated: Vec<Generated> = fmus::test_only().map(|fmu| generate(fmu, n)).collect();
+    let packages: Vec<&str> = generated.iter().map(|g| g.fmu.package).collect();
+    build_libraries(&packages, n)?;
     let release = target_dir().join("release");
-    let library = archive::find_library(&release, fmu.library)?;
-    let path = dir.join(format!("{}.fmu", fmu.identifier));
-    let libraries = [(HOST_PLATFORM.to_string(), library)];
-    archive::write_fmu(&path, fmu.identifier, &fmu.xml, &fmu.html, &libraries)?;
-    println!("wrote {}", path.display());
+    for g in generated {
+        let library = archive::find_library(&release, g.fmu.library)?;
+        let path = dir.join(format!("{}.fmu", g.identifier));
+        let libraries = [(HOST_PLATFORM.to_string(), library)];
+        archive::write_fmu(&path, g.identifier, &g.xml, &g.html, &libraries)?;
+        println!("wrote {}", path.display());
+    }
     Ok(())
 }
 
@@ -191,19 +177,21 @@ fn run(options: &Options) -> Result<(), String> {
     if let Some(path) = &options.interface_of {
         return write_interface(path, options.n);
     }
-    if let Some(dir) = &options.pendulum_out {
-        return write_pendulum(dir);
+    if let Some(dir) = &options.test_fmus_out {
+        return write_test_fmus(dir, options.n);
     }
     std::fs::create_dir_all(&options.out).map_err(|e| format!("{}: {e}", options.out.display()))?;
-    let fmus = fmus(options.n);
+    let generated: Vec<Generated> = fmus::shipped()
+        .map(|(_, fmu)| generate(fmu, options.n))
+        .collect();
     if !options.model_descriptions_only {
-        let packages: Vec<&str> = fmus.iter().map(|fmu| fmu.package).collect();
+        let packages: Vec<&str> = generated.iter().map(|g| g.fmu.package).collect();
         build_libraries(&packages, options.n)?;
     }
-    for fmu in fmus {
+    for g in generated {
         if options.model_descriptions_only {
-            let path = options.out.join(format!("{}.xml", fmu.identifier));
-            std::fs::write(&path, &fmu.xml).map_err(|e| format!("{}: {e}", path.display()))?;
+            let path = options.out.join(format!("{}.xml", g.identifier));
+            std::fs::write(&path, &g.xml).map_err(|e| format!("{}: {e}", path.display()))?;
             println!("wrote {}", path.display());
             continue;
         }
@@ -215,11 +203,11 @@ fn run(options: &Options) -> Result<(), String> {
         let libraries = binaries
             .iter()
             .map(|(platform, dir)| {
-                archive::find_library(dir, fmu.library).map(|file| (platform.clone(), file))
+                archive::find_library(dir, g.fmu.library).map(|file| (platform.clone(), file))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let path = options.out.join(format!("{}.fmu", fmu.identifier));
-        archive::write_fmu(&path, fmu.identifier, &fmu.xml, &fmu.html, &libraries)?;
+        let path = options.out.join(format!("{}.fmu", g.identifier));
+        archive::write_fmu(&path, g.identifier, &g.xml, &g.html, &libraries)?;
         let platforms: Vec<&str> = libraries.iter().map(|(p, _)| p.as_str()).collect();
         println!(
             "wrote {} (n = {}; {})",

@@ -1,27 +1,25 @@
-//! Writes the SSP 1.0 archive of the closed loop: `SystemStructure.ssd` with the controller
-//! and the plant as components, their connections, the parameter values of both as inline
-//! ParameterBindings, and the two FMUs under `resources/`. For n = 2 the loop is the paper's
-//! Section V-A example (semantics section 8): every parameter value is the FMUs' default.
+//! Writes the SSP 1.0 archive of the closed loop: `SystemStructure.ssd` with the shipped
+//! FMUs of the list (`fmus.rs`) as components, their connections, the parameter values of
+//! each as inline ParameterBindings, and the FMUs under `resources/`. For n = 2 the loop is
+//! the paper's Section V-A example (semantics section 8): every parameter value is the FMUs'
+//! default.
 
 use std::io::Write;
 use std::path::Path;
 
-use etsmc::fmu::{ControllerFmu, PlantFmu};
 use fmi2_export::model_description::format_real;
-use fmi2_export::{Causality, Model, ModelDescription, Start, VarType};
+use fmi2_export::{Causality, ModelDescription, Start, VarType};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use zip::write::SimpleFileOptions;
+
+use crate::fmus;
 
 const SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 const SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
 /// The Open Simulation Platform's annotations, which libcosim reads for its algorithm.
 const OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
-
-/// Instance names of the two components (also their names in the connections).
-const CONTROLLER: &str = "controller";
-const PLANT: &str = "plant";
 
 /// One connector of a component: a variable of its FMU.
 struct Connector {
@@ -47,19 +45,21 @@ fn type_name(ty: VarType) -> &'static str {
     }
 }
 
-/// A component: every output is a connector; an input is one only when `other` has an
-/// output of the same name to feed it (fmpy's SSP master requires every input connector to
-/// be connected); every parameter is bound to its start value.
-fn component<S, T>(
+/// A component: every output is a connector; an input is one only when one of the `others`
+/// has an output of the same name to feed it (fmpy's SSP master requires every input
+/// connector to be connected); every parameter is bound to its start value.
+fn component(
     name: &'static str,
-    md: &ModelDescription<S>,
-    other: &ModelDescription<T>,
+    md: &ModelDescription<()>,
+    others: &[&ModelDescription<()>],
 ) -> Component {
     let fed = |input: &str| {
-        other
-            .variables
-            .iter()
-            .any(|o| o.causality == Causality::Output && o.name == input)
+        others.iter().any(|other| {
+            other
+                .variables
+                .iter()
+                .any(|o| o.causality == Causality::Output && o.name == input)
+        })
     };
     let connectors = md
         .variables
@@ -196,13 +196,25 @@ fn write_component(x: &mut Xml, c: &Component) {
 }
 
 /// SystemStructure.ssd of the loop for state dimension `n`, and its components.
-fn system_structure(n: usize) -> (String, [Component; 2]) {
-    let controller = ControllerFmu::describe(n);
-    let plant = PlantFmu::describe(n);
-    let components = [
-        component(CONTROLLER, &controller, &plant),
-        component(PLANT, &plant, &controller),
-    ];
+fn system_structure(n: usize) -> (String, Vec<Component>) {
+    let members: Vec<(&'static str, ModelDescription<()>)> = fmus::shipped()
+        .map(|(name, fmu)| (name, (fmu.describe)(n)))
+        .collect();
+    let components: Vec<Component> = members
+        .iter()
+        .enumerate()
+        .map(|(i, (name, md))| {
+            let others: Vec<&ModelDescription<()>> = members
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, (_, other))| other)
+                .collect();
+            component(name, md, &others)
+        })
+        .collect();
+    // The loop's clock: the first component's default experiment (the controller's).
+    let e = members[0].1.default_experiment;
     let mut x = Xml {
         w: Writer::new_with_indent(Vec::new(), b' ', 2),
     };
@@ -222,11 +234,7 @@ fn system_structure(n: usize) -> (String, [Component; 2]) {
             ),
         ],
     );
-    let description = format!(
-        "etsmc controlling lti_plant (n = {n}), the loop of semantics section 4 \
-         (communication step {} s); for n = 2 the Section V-A example of semantics section 8",
-        format_real(controller.default_experiment.step_size)
-    );
+    let description = fmus::closed_loop_description(n, &format_real(e.step_size));
     x.start(
         "ssd:System",
         &[("name", "closedLoop"), ("description", &description)],
@@ -251,7 +259,6 @@ fn system_structure(n: usize) -> (String, [Component; 2]) {
     x.end("ssd:Connections");
     x.end("ssd:System");
     // SSP 1.0 has no step size: libcosim takes its fixed-step algorithm from this annotation.
-    let e = controller.default_experiment;
     x.start(
         "ssd:DefaultExperiment",
         &[

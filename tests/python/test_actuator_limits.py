@@ -27,7 +27,7 @@ def pendulum():
     path = S.pendulum_fmu()
     if not path.is_file():
         pytest.fail(f"{path} is missing: the test command builds it with "
-                    f"`cargo run --release -p packaging -- --pendulum target/test-fmus`", pytrace=False)
+                    f"`cargo run --release -p packaging -- --test-fmus target/test-fmus`", pytrace=False)
     return path
 
 

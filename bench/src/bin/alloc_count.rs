@@ -11,9 +11,10 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use etsmc::fmu::{ControllerFmu, PlantFmu};
+use etsmc_model::ControllerFmu;
 use fmi2_export::logger::{Severity, Sink};
 use fmi2_export::{Instance, Model, ModelDescription, Status};
+use lti_plant_model::PlantFmu;
 
 struct Counting;
 static ALLOCS: AtomicU64 = AtomicU64::new(0);

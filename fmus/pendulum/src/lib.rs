@@ -1,13 +1,4 @@
-//! `pendulum`: a damped pendulum whose actuator saturates, as an FMI 2.0 Co-Simulation slave
-//! and Model Exchange model (docs/actuator-limits.md). It is the nonlinear plant of the
-//! actuator-limit tests: the controller is given only its linearization at rest.
-//!
-//! - [`dynamics`]: the equations and their integration over a communication step;
-//! - [`PendulumFmu`]: the FMI variables and calls ([`model`]).
+//! The `pendulum` shared library: the FMI 2.0 entry points for
+//! [`pendulum_model::PendulumFmu`] (its dimension is 2 whatever `FMU_STATE_DIM` says).
 
-pub mod dynamics;
-pub mod model;
-
-pub use model::PendulumFmu;
-
-fmi2_export::export_fmu!(PendulumFmu, 2);
+fmi2_export::export_fmu!(pendulum_model::PendulumFmu, 2);

@@ -9,11 +9,11 @@ use fmi2_export::{
     ModelResult, Start, StepFailure, VarType, Variable, VariableTable,
 };
 
-use super::matrix_variables::{
+use etsmc::plant::{Plant, PlantParameters};
+use model_glue::matrix_variables::{
     Index, MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model,
     finite_input, get_element, set_element,
 };
-use crate::plant::{Plant, PlantParameters};
 
 /// The variables of `lti_plant`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -71,7 +71,7 @@ impl Clone for PlantFmu {
             d_in_now,
             plant,
         } = source;
-        crate::share(&mut self.params, params);
+        etsmc::share(&mut self.params, params);
         (self.u, self.d_in, self.time) = (*u, *d_in, *time);
         (self.u_now, self.d_in_now) = (*u_now, *d_in_now);
         self.plant.clone_from(plant);
@@ -203,8 +203,9 @@ impl Model for PlantFmu {
             max_output_derivative_order: 1,
             model_exchange: true,
             event_indicators: 0,
+            log_events: "Controller events and other discrete changes",
             documentation: Documentation {
-                model_html: include_str!("doc/lti_plant.html"),
+                model_html: include_str!("../doc.html"),
                 example: r#"from fmpy import simulate_fmu
 # standalone: the plant with u = 0 (the disturbance still acts)
 result = simulate_fmu('lti_plant.fmu', stop_time=5.0, output_interval=1e-3,

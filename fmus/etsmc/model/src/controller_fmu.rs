@@ -9,11 +9,11 @@ use fmi2_export::{
     ModelResult, Start, StepFailure, VarType, Variability, Variable, VariableTable,
 };
 
-use super::matrix_variables::{
+use etsmc::controller::{Constants, Controller, Inputs, Parameters, StepError, TriggerMode};
+use model_glue::matrix_variables::{
     Index, MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model,
     finite_input, get_element, set_element,
 };
-use crate::controller::{Constants, Controller, Inputs, Parameters, StepError, TriggerMode};
 
 /// The variables of `etsmc`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -99,7 +99,7 @@ impl Clone for ControllerFmu {
             time,
             controller,
         } = source;
-        crate::share(&mut self.params, params);
+        etsmc::share(&mut self.params, params);
         self.x.clone_from(x);
         self.y = *y;
         self.inputs_fresh = *inputs_fresh;
@@ -373,8 +373,9 @@ impl Model for ControllerFmu {
             model_exchange: true,
             // the level rule (14), the upper and the lower actuator limit
             event_indicators: 3,
+            log_events: "Controller events and other discrete changes",
             documentation: Documentation {
-                model_html: include_str!("doc/etsmc.html"),
+                model_html: include_str!("../doc.html"),
                 example: r#"from fmpy import simulate_fmu
 # standalone: the controller with the measured state held at x = [1, 0], y = 0.8
 result = simulate_fmu('etsmc.fmu', stop_time=1.0, output_interval=1e-3,

@@ -3,26 +3,24 @@
 //! `cargo run -p packaging -- --model-descriptions modelDescription`), and the generated
 //! XML must be well formed with value references equal to positions.
 
-use etsmc::fmu::{ControllerFmu, PlantFmu};
-use fmi2_export::Model;
 use fmi2_export::model_description::write_model_description;
+use packaging::fmus::{FMUS, shipped};
 use quick_xml::Reader;
 use quick_xml::events::Event;
 
 fn committed(name: &str) -> String {
-    let path = format!("{}/modelDescription/{name}.xml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../modelDescription/{name}.xml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
 #[test]
 fn committed_model_descriptions_are_up_to_date() {
-    for (name, xml) in [
-        (
-            "etsmc",
-            write_model_description(&ControllerFmu::describe(2)),
-        ),
-        ("lti_plant", write_model_description(&PlantFmu::describe(2))),
-    ] {
+    for (_, fmu) in shipped() {
+        let d = (fmu.describe)(2);
+        let (name, xml) = (d.model_identifier, write_model_description(&d));
         assert!(
             committed(name) == xml,
             "modelDescription/{name}.xml is out of date: run `cargo run -p packaging -- --model-descriptions modelDescription`"
@@ -59,10 +57,8 @@ fn scalar_variables(xml: &str) -> Vec<(String, u32)> {
 #[test]
 fn value_references_are_positions_and_names_are_unique_for_any_n() {
     for n in [1, 2, 3, 6] {
-        for xml in [
-            write_model_description(&ControllerFmu::describe(n)),
-            write_model_description(&PlantFmu::describe(n)),
-        ] {
+        for (_, fmu) in shipped() {
+            let xml = write_model_description(&(fmu.describe)(n));
             let vars = scalar_variables(&xml);
             for (i, (_, vr)) in vars.iter().enumerate() {
                 assert_eq!(*vr as usize, i);
@@ -78,8 +74,13 @@ fn value_references_are_positions_and_names_are_unique_for_any_n() {
 
 #[test]
 fn guid_changes_with_the_interface() {
-    let g2 = ControllerFmu::describe(2).guid;
-    assert_eq!(g2, ControllerFmu::describe(2).guid, "deterministic");
-    assert_ne!(g2, ControllerFmu::describe(3).guid);
-    assert_ne!(g2, PlantFmu::describe(2).guid);
+    for fmu in FMUS {
+        let g2 = (fmu.describe)(2).guid;
+        assert_eq!(g2, (fmu.describe)(2).guid, "deterministic");
+        for other in FMUS.iter().filter(|other| other.package != fmu.package) {
+            assert_ne!(g2, (other.describe)(2).guid);
+        }
+    }
+    let (_, first) = shipped().next().expect("a shipped FMU");
+    assert_ne!((first.describe)(2).guid, (first.describe)(3).guid);
 }

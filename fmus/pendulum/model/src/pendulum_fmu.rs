@@ -163,14 +163,9 @@ impl Model for PendulumFmu {
             max_output_derivative_order: 1,
             model_exchange: true,
             event_indicators: 0,
+            log_events: "Events and other discrete changes",
             documentation: Documentation {
-                model_html: "<p>A damped pendulum whose actuator saturates: phi' = w, \
-                    w' = -gravity sin(phi) - damping w + gain sat(u) with \
-                    sat(u) = min(max(u, -uLimit), uLimit), measured output \
-                    y = phi + rateWeight w. Co-Simulation: classical Runge-Kutta on equal \
-                    sub-steps of at most 0.1 ms, u held or a ramp given its derivative. \
-                    Model Exchange: states x[1] = phi, x[2] = w, no events. The output d is \
-                    what the linearization at rest misses, as a matched input.</p>",
+                model_html: include_str!("../doc.html"),
                 example: r#"from fmpy import simulate_fmu
 # released from 2.5 rad without input: it swings down and settles at rest
 result = simulate_fmu('pendulum.fmu', stop_time=10.0, output_interval=1e-2,
