@@ -2,16 +2,21 @@
 
 use std::ffi::CString;
 
-/// Log categories declared in modelDescription.xml, in declaration order.
-pub const LOG_CATEGORIES: [(&str, &str); 4] = [
-    ("logEvents", "Controller events and other discrete changes"),
-    (
-        "logStatusWarning",
-        "Calls that return fmi2Warning or fmi2Discard",
-    ),
-    ("logStatusError", "Calls that return fmi2Error or fmi2Fatal"),
-    ("logAll", "Everything"),
-];
+/// Log categories declared in modelDescription.xml, in declaration order; `events` is the
+/// model's own description of what it logs in logEvents ([`ModelDescription::log_events`]).
+///
+/// [`ModelDescription::log_events`]: crate::variables::ModelDescription::log_events
+pub fn log_categories(events: &str) -> [(&str, &str); 4] {
+    [
+        ("logEvents", events),
+        (
+            "logStatusWarning",
+            "Calls that return fmi2Warning or fmi2Discard",
+        ),
+        ("logStatusError", "Calls that return fmi2Error or fmi2Fatal"),
+        ("logAll", "Everything"),
+    ]
+}
 
 /// Which categories are on. Warnings and errors are reported unless a master switches
 /// their category off by name; events only when debug logging asks for them.

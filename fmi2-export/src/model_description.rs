@@ -3,7 +3,7 @@
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 
-use crate::logger::LOG_CATEGORIES;
+use crate::logger::log_categories;
 use crate::variables::{Causality, Initial, ModelDescription, Start, VarType};
 
 /// Formats a Real so that it reads back to the same bits and stays short; infinities as
@@ -139,7 +139,7 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
     }
 
     x.start("LogCategories", &[]);
-    for (name, description) in LOG_CATEGORIES {
+    for (name, description) in log_categories(d.log_events) {
         x.empty("Category", &[("name", name), ("description", description)]);
     }
     x.end("LogCategories");

@@ -193,6 +193,9 @@ pub struct ModelDescription<S> {
     pub model_exchange: bool,
     /// `numberOfEventIndicators` (Model Exchange).
     pub event_indicators: usize,
+    /// What the model logs in the category logEvents (its description in
+    /// modelDescription.xml).
+    pub log_events: &'static str,
     /// The model's own pages of its `documentation/index.html` (not part of the GUID).
     pub documentation: Documentation,
     /// Computed from the rest with [`crate::guid::fingerprint`].
