@@ -20,9 +20,14 @@ use crate::state_machine_me::Interface;
 /// event held: calling them in any order, or repeatedly, changes nothing.
 pub trait ModelExchange: Model {
     /// Leaves initialization mode at `start_time` in Model Exchange: as
-    /// [`Model::exit_initialization`], plus the rules continuous monitoring adds.
-    fn exit_initialization_model_exchange(&mut self, start_time: f64, log: &Log)
-    -> ModelResult<()>;
+    /// [`Model::exit_initialization`] (the default), plus the rules continuous monitoring adds.
+    fn exit_initialization_model_exchange(
+        &mut self,
+        start_time: f64,
+        log: &Log,
+    ) -> ModelResult<()> {
+        self.exit_initialization(start_time, log)
+    }
 
     /// The time of the next evaluations (`fmi2SetTime`, finite: checked by the layer).
     fn set_time(&mut self, time: f64);
@@ -36,17 +41,24 @@ pub trait ModelExchange: Model {
     /// Writes the derivatives of the continuous states.
     fn derivatives(&self, out: &mut [f64]);
 
-    /// Writes the event indicators (`out.len()` is their number).
-    fn event_indicators(&self, out: &mut [f64]);
+    /// Writes the event indicators (`out.len()` is their number; the default: none).
+    fn event_indicators(&self, _out: &mut [f64]) {}
 
-    /// Writes the nominal values of the continuous states (positive).
-    fn nominals(&self, out: &mut [f64]);
+    /// Writes the nominal values of the continuous states (positive; the default: 1).
+    fn nominals(&self, out: &mut [f64]) {
+        out.fill(1.0);
+    }
 
     /// `fmi2NewDiscreteStates` at the current time: handles whatever event is due now, in
     /// one call (the model has no event iteration loops). Returns the next time event, if
     /// there is one, and whether the continuous states changed. On an error the layer
-    /// drops what the call changed.
-    fn update_discrete_states(&mut self, log: &Log) -> ModelResult<DiscreteUpdate>;
+    /// drops what the call changed. The default: a model without events.
+    fn update_discrete_states(&mut self, _log: &Log) -> ModelResult<DiscreteUpdate> {
+        Ok(DiscreteUpdate {
+            next_event_time: None,
+            states_changed: false,
+        })
+    }
 }
 
 /// What [`ModelExchange::update_discrete_states`] reports.
