@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, DiscreteUpdate, Documentation, Log, Model, ModelDescription, ModelExchange,
-    ModelResult, Start, StepFailure, VarType, Variable, VariableTable,
+    DefaultExperiment, Documentation, Log, Model, ModelDescription, ModelExchange, ModelResult,
+    Start, StepFailure, VarType, Variable, VariableTable,
 };
 
 use etsmc::plant::{Plant, PlantParameters};
@@ -395,14 +395,6 @@ print(result['y'][-1])"#,
 }
 
 impl ModelExchange for PlantFmu {
-    fn exit_initialization_model_exchange(
-        &mut self,
-        start_time: f64,
-        log: &Log,
-    ) -> ModelResult<()> {
-        self.exit_initialization(start_time, log)
-    }
-
     fn set_time(&mut self, time: f64) {
         self.time = time;
     }
@@ -426,19 +418,6 @@ impl ModelExchange for PlantFmu {
             Some(plant) => plant.x_dot_into(self.time, self.u_now, self.d_in_now, out),
             None => out.fill(0.0),
         }
-    }
-
-    fn event_indicators(&self, _out: &mut [f64]) {}
-
-    fn nominals(&self, out: &mut [f64]) {
-        out.fill(1.0);
-    }
-
-    fn update_discrete_states(&mut self, _log: &Log) -> ModelResult<DiscreteUpdate> {
-        Ok(DiscreteUpdate {
-            next_event_time: None,
-            states_changed: false,
-        })
     }
 }
 

@@ -3,8 +3,8 @@
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, DiscreteUpdate, Documentation, Log, Model, ModelDescription, ModelExchange,
-    ModelResult, Start, StepFailure, VarType, Variable, VariableTable,
+    DefaultExperiment, Documentation, Log, Model, ModelDescription, ModelExchange, ModelResult,
+    Start, StepFailure, VarType, Variable, VariableTable,
 };
 
 use crate::dynamics::PendulumParameters;
@@ -323,14 +323,6 @@ print(result['x[1]'][-1])"#,
 }
 
 impl ModelExchange for PendulumFmu {
-    fn exit_initialization_model_exchange(
-        &mut self,
-        start_time: f64,
-        log: &Log,
-    ) -> ModelResult<()> {
-        self.exit_initialization(start_time, log)
-    }
-
     fn set_time(&mut self, time: f64) {
         self.time = time;
     }
@@ -348,18 +340,5 @@ impl ModelExchange for PendulumFmu {
     fn derivatives(&self, out: &mut [f64]) {
         let x = self.x.unwrap_or(self.params.x0);
         out.copy_from_slice(&self.params.derivatives(x, self.u_now));
-    }
-
-    fn event_indicators(&self, _out: &mut [f64]) {}
-
-    fn nominals(&self, out: &mut [f64]) {
-        out.fill(1.0);
-    }
-
-    fn update_discrete_states(&mut self, _log: &Log) -> ModelResult<DiscreteUpdate> {
-        Ok(DiscreteUpdate {
-            next_event_time: None,
-            states_changed: false,
-        })
     }
 }
