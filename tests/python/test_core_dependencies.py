@@ -1,19 +1,29 @@
 """The cores (`src/controller`, `src/plant`) import nothing from the FMI layer: the `etsmc`
-crate without its default feature `fmi` depends on neither fmi2-export nor fmi-sys (whose
-bindgen build needs libclang); the byte codec of serialized states is its own crate."""
+crate has no FMI feature and depends, even for its tests, on neither the export layer nor
+fmi-sys (whose bindgen build needs libclang); the byte codec of serialized states is its own
+crate. The FMUs' model crates (`fmus/<id>/model`) are where the layer comes in."""
 import pathlib
 import subprocess
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
+def _tree(package: str) -> set[str]:
+    out = subprocess.run(["cargo", "tree", "-p", package, "-e", "normal,build,dev",
+                          "--prefix", "none", "--offline"],
+                         cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    return {line.split()[0] for line in out.splitlines() if line.strip()}
+
+
 def test_core_builds_without_the_fmi_layer():
-    def tree(*features):
-        out = subprocess.run(["cargo", "tree", "-p", "etsmc", *features, "-e", "normal,build",
-                              "--prefix", "none", "--offline"],
-                             cwd=ROOT, check=True, capture_output=True, text=True).stdout
-        return {line.split()[0] for line in out.splitlines() if line.strip()}
-    core = tree("--no-default-features")
+    core = _tree("etsmc")
     assert "state-codec" in core
-    assert not core & {"fmi2-export", "fmi-sys", "bindgen", "clang-sys"}, core
-    assert {"fmi2-export", "fmi-sys"} <= tree()
+    assert not {name for name in core if name.startswith("fmi")}, core
+    assert not core & {"bindgen", "clang-sys"}, core
+    assert "fmi-sys" in _tree("etsmc-model")
+
+
+def test_core_has_no_features():
+    manifest = (ROOT / "Cargo.toml").read_text()
+    package = manifest.split("[package]", 1)[1]
+    assert "[features]" not in package
