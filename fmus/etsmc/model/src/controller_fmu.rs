@@ -5,54 +5,113 @@ use std::sync::Arc;
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
 use fmi2_export::{
-    DefaultExperiment, DiscreteUpdate, Documentation, Log, Model, ModelDescription, ModelExchange,
-    ModelResult, Start, StepFailure, VarType, Variability, Variable, VariableTable,
+    DiscreteUpdate, Documentation, Log, Model, ModelExchange, ModelResult, StepFailure, Variability,
+};
+use model_glue::about::About;
+use model_glue::inputs::finite_input;
+
+use etsmc::controller::{
+    Constants, Controller, Inputs, Outputs, Parameters, StepError, TriggerMode,
 };
 
-use etsmc::controller::{Constants, Controller, Inputs, Parameters, StepError, TriggerMode};
-use model_glue::matrix_variables::{
-    Index, MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model,
-    finite_input, get_element, set_element,
-};
-
-/// The variables of `etsmc`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ControllerSlot {
-    Model(MatrixElement),
-    Lambda,
-    K,
-    Beta,
-    Rho,
-    Epsilon,
-    Gamma,
-    Theta,
-    Trigger,
-    SamplePeriod,
-    TauMin,
-    UStart,
-    StartOnSurface,
-    EstimatorTolerance,
-    X(Index),
-    Y,
-    U,
-    Omega,
-    Shat,
-    Dhat,
-    Yhat,
-    E,
-    Triggered,
-    EventCount,
-    InterEventTime,
-    NextEventTime,
-    ZenoBound,
-    Cb,
-    G,
-    SBand,
-    DerYhat,
-    DerU,
-    UMin,
-    UMax,
-    Saturated,
+model_glue::with_plant_model! {
+    /// The variables of `etsmc`, in value-reference order after the plant model (semantics
+    /// section 5).
+    pub enum ControllerSlot for ControllerFmu(self, n = self.x.len()) {
+        Lambda: parameter Real "lambda" = self.params.lambda,
+            set |v| self.params_mut().lambda = v;
+            "sliding variable s = y' + lambda y, eq. (9)";
+        K: parameter Real "K" .tunable() = self.params.k, set |v| self.params_mut().k = v;
+            "switching gain of the law (13)";
+        Beta: parameter Real "beta" = self.params.beta, set |v| self.params_mut().beta = v;
+            "estimator gain of (7)";
+        Rho: parameter Real "rho" = self.params.rho, set |v| self.params_mut().rho = v;
+            "estimator gain of nu (7)";
+        Epsilon: parameter Real "epsilon" = self.params.epsilon,
+            set |v| self.params_mut().epsilon = v;
+            "boundary layer of nu (7), > 0";
+        Gamma: parameter Real "gamma" .tunable() = self.params.gamma,
+            set |v| self.params_mut().gamma = v;
+            "triggering threshold of (14)";
+        Theta: parameter Real "theta" .tunable() = self.params.theta,
+            set |v| self.params_mut().theta = v;
+            "intermittent rule (19)";
+        Trigger: parameter Integer "trigger" .with_range(TRIGGER_CODES.0, TRIGGER_CODES.1)
+            .tunable() = self.params.trigger as i32,
+            set |v| self.params_mut().trigger = trigger_mode(v)?;
+            trigger_description();
+        SamplePeriod: parameter Real "samplePeriod" .with_unit("s") .tunable()
+            = self.params.sample_period, set |v| self.params_mut().sample_period = v;
+            "periodic mode: period (0: every communication point)";
+        TauMin: parameter Real "tauMin" .with_unit("s") .tunable() = self.params.tau_min,
+            set |v| self.params_mut().tau_min = v;
+            "minimum inter-event time, every mode";
+        UStart: parameter Real "uStart" = self.params.u_start,
+            set |v| self.params_mut().u_start = v;
+            "u(t0) unless startOnSurface";
+        StartOnSurface: parameter Boolean "startOnSurface" = self.params.start_on_surface,
+            set |v| self.params_mut().start_on_surface = v;
+            "start with u(t0) = -sx x(t0) / CB, so that shat(t0) = 0";
+        EstimatorTolerance: parameter Real "estimatorTolerance" .tunable()
+            = self.params.estimator_tolerance,
+            set |v| self.params_mut().estimator_tolerance = v;
+            "local error bound of the estimator's integration, in units of y";
+        X(i < n): input Real "x" = self.x[i],
+            set |v| (self.x[i], self.inputs_fresh) = (finite_input(v)?, true);
+            "measured plant state";
+        Y: input Real "y" = self.y,
+            set |v| (self.y, self.inputs_fresh) = (finite_input(v)?, true);
+            "measured plant output";
+        U: output Real "u" = self.states().map_or(self.params.u_start, |s| s[1]);
+            "control to the plant (integral of omega / CB, (13))";
+        Omega: output Real "omega" .with_variability(Variability::Discrete)
+            = self.outputs().map_or(0.0, |o| o.omega);
+            "held rate of the law (13) [I-3]";
+        // e, dhat and shat follow inputs set after a step (docs/behaviour.md): direct feedthrough.
+        Shat: output(X, Y) Real "shat" = self.estimates().2;
+            "estimated sliding variable (9)";
+        Dhat: output(Y) Real "dhat" = self.estimates().1;
+            "disturbance estimate (8) [I-2]";
+        Yhat: output Real "yhat" = self.states().map_or(self.y, |s| s[0]);
+            "output estimate (7)";
+        E: output(Y) Real "e" = self.estimates().0;
+            "estimation error y - yhat (6)";
+        Triggered: output Boolean "triggered" = self.outputs().is_some_and(|o| o.triggered);
+            "did the last communication point trigger";
+        EventCount: output Integer "eventCount" = self.outputs().map_or(0, |o| o.event_count);
+            "events so far (t0 counts)";
+        InterEventTime: output Real "interEventTime" .with_variability(Variability::Discrete)
+            .with_unit("s") = self.outputs().map_or(0.0, |o| o.inter_event_time);
+            "last inter-event time T_k";
+        NextEventTime: output Real "nextEventTime" .with_variability(Variability::Discrete)
+            .with_unit("s") = self.outputs().map_or(0.0, |o| o.next_event_time);
+            "scheduled t_{k+1} (intermittent) or earliest allowed next event";
+        ZenoBound: output Real "zenoBound" .with_variability(Variability::Discrete)
+            .with_unit("s") = self.outputs().map_or(0.0, |o| o.zeno_bound);
+            "Tzeno_k of Theorem 3 (16)";
+        Cb: calculated Real "CB" = self.constant(|c| c.cb);
+            "C B (relative degree one: non-zero)";
+        G: calculated Real "g" = self.constant(|c| c.g);
+            "trigger gain ||A||^2 + |lambda| ||A|| of (14)";
+        SBand: calculated Real "sBand" = self.constant(|c| c.s_band);
+            "Theorem 2 band gamma / ||A||";
+        // The continuous states of Model Exchange (semantics section 10): yhat and u.
+        DerYhat: der(Yhat) Real "der(yhat)" = self.state_derivatives()[0];
+            "yhat' = CA x + CB (u + nu) + beta e, eq. (7)";
+        DerU: der(U) Real "der(u)" = self.state_derivatives()[1];
+            "u' = omega / CB, eq. (13); 0 while saturated";
+        // The actuator limits (semantics section 11), after every earlier variable so that
+        // their value references keep theirs.
+        UMin: parameter Real "uMin" .tunable() = self.params.u_min,
+            set |v| self.params_mut().u_min = v;
+            "lower actuator limit of u (-inf: none), < uMax; conditional integration";
+        UMax: parameter Real "uMax" .tunable() = self.params.u_max,
+            set |v| self.params_mut().u_max = v;
+            "upper actuator limit of u (+inf: none), > uMin; conditional integration";
+        Saturated: output Boolean "saturated"
+            = self.controller.as_ref().is_some_and(Controller::saturated);
+            "u sits at uMin or uMax and the law drives it outward: u' = 0";
+    }
 }
 
 /// The controller FMU: parameters and inputs as set by the master, the core once its
@@ -90,26 +149,13 @@ impl Clone for ControllerFmu {
     }
 
     fn clone_from(&mut self, source: &Self) {
-        let Self {
-            params,
-            x,
-            y,
-            inputs_fresh,
-            model_exchange,
-            time,
-            controller,
-        } = source;
-        etsmc::share(&mut self.params, params);
-        self.x.clone_from(x);
-        self.y = *y;
-        self.inputs_fresh = *inputs_fresh;
-        self.model_exchange = *model_exchange;
-        self.time = *time;
-        self.controller.clone_from(controller);
+        etsmc::share(&mut self.params, &source.params);
+        self.x.clone_from(&source.x);
+        self.controller.clone_from(&source.controller);
+        (self.y, self.time) = (source.y, source.time);
+        (self.inputs_fresh, self.model_exchange) = (source.inputs_fresh, source.model_exchange);
     }
 }
-
-const NO_FEEDTHROUGH: Vec<u32> = Vec::new();
 
 /// What each triggering rule fires on (semantics section 3).
 fn rule(mode: TriggerMode) -> &'static str {
@@ -128,265 +174,56 @@ fn trigger_codes() -> String {
         .join(", ")
 }
 
+/// The range of the codes of `trigger`.
+const TRIGGER_CODES: (i32, i32) = (
+    TriggerMode::ALL[0] as i32,
+    TriggerMode::ALL[TriggerMode::ALL.len() - 1] as i32,
+);
+
 /// `trigger` is an Integer, not an FMI Enumeration: libcosim (Open Simulation Platform)
 /// drops Enumeration variables, and every FMI 2.0 importer handles an Integer. The names
 /// travel in the description (shown by fmpy, FMI Library-based tools and libcosim) and in
 /// the log message of the initialization (docs/other-tools.md, "`trigger` is an Integer").
-fn trigger_variable(start: TriggerMode) -> Variable<ControllerSlot> {
+fn trigger_description() -> String {
     let items = TriggerMode::ALL.map(|m| format!("{} = {} ({})", m as i32, m.name(), rule(m)));
-    Variable::parameter(
-        "trigger",
-        ControllerSlot::Trigger,
-        Start::Integer(start as i32),
-        format!("triggering rule, semantics section 3: {}", items.join("; ")),
-    )
-    .with_range(
-        TriggerMode::ALL[0] as i32,
-        TriggerMode::ALL[TriggerMode::ALL.len() - 1] as i32,
-    )
+    format!("triggering rule, semantics section 3: {}", items.join("; "))
 }
 
-impl Model for ControllerFmu {
-    type Slot = ControllerSlot;
-    /// Nothing to save: a failed step changes nothing. The core's step works on a copy of
-    /// its plain state and commits it only on success (`Controller::step`: "on error nothing
-    /// changes"), and `do_step` below changes `inputs_fresh` only after it succeeded.
-    type Checkpoint = ();
+/// The triggering rule of a code, or the refusal that lists the codes.
+fn trigger_mode(code: i32) -> ModelResult<TriggerMode> {
+    TriggerMode::from_i32(code).ok_or_else(|| {
+        format!(
+            "trigger = {code} is not a triggering rule ({})",
+            trigger_codes()
+        )
+    })
+}
 
-    fn checkpoint(&self) {}
-
-    fn rollback(&mut self, _checkpoint: ()) {}
-
-    fn describe(n: usize) -> ModelDescription<ControllerSlot> {
-        use ControllerSlot as S;
-        let p = Parameters::section_va(n);
-        let mut t = VariableTable::default();
-        declare_plant_model(&mut t, &p.a, &p.b, &p.c, S::Model);
-        let real =
-            |name: &str, slot, v: f64, d: &str| Variable::parameter(name, slot, Start::Real(v), d);
-        t.add(real(
-            "lambda",
-            S::Lambda,
-            p.lambda,
-            "sliding variable s = y' + lambda y, eq. (9)",
-        ));
-        t.add(real("K", S::K, p.k, "switching gain of the law (13)").tunable());
-        t.add(real("beta", S::Beta, p.beta, "estimator gain of (7)"));
-        t.add(real("rho", S::Rho, p.rho, "estimator gain of nu (7)"));
-        t.add(real(
-            "epsilon",
-            S::Epsilon,
-            p.epsilon,
-            "boundary layer of nu (7), > 0",
-        ));
-        t.add(real("gamma", S::Gamma, p.gamma, "triggering threshold of (14)").tunable());
-        t.add(real("theta", S::Theta, p.theta, "intermittent rule (19)").tunable());
-        t.add(trigger_variable(p.trigger).tunable());
-        t.add(
-            real(
-                "samplePeriod",
-                S::SamplePeriod,
-                p.sample_period,
-                "periodic mode: period (0: every communication point)",
-            )
-            .with_unit("s")
-            .tunable(),
-        );
-        t.add(
-            real(
-                "tauMin",
-                S::TauMin,
-                p.tau_min,
-                "minimum inter-event time, every mode",
-            )
-            .with_unit("s")
-            .tunable(),
-        );
-        t.add(real(
-            "uStart",
-            S::UStart,
-            p.u_start,
-            "u(t0) unless startOnSurface",
-        ));
-        t.add(Variable::parameter(
-            "startOnSurface",
-            S::StartOnSurface,
-            Start::Boolean(p.start_on_surface),
-            "start with u(t0) = -sx x(t0) / CB, so that shat(t0) = 0",
-        ));
-        t.add(
-            real(
-                "estimatorTolerance",
-                S::EstimatorTolerance,
-                p.estimator_tolerance,
-                "local error bound of the estimator's integration, in units of y",
-            )
-            .tunable(),
-        );
-        let mut x_and_y = Vec::with_capacity(n + 1);
-        for i in 0..n {
-            x_and_y.push(t.add(Variable::input(
-                format!("x[{}]", i + 1),
-                S::X(Index::new(i)),
-                Start::Real(0.0),
-                "measured plant state",
-            )));
-        }
-        let y = t.add(Variable::input(
-            "y",
-            S::Y,
-            Start::Real(0.0),
-            "measured plant output",
-        ));
-        x_and_y.push(y);
-        // e, dhat and shat follow inputs set after a step (docs/behaviour.md): direct feedthrough.
-        let fed = |name: &str, slot, inputs: &[u32], d: &str| {
-            Variable::output(name, slot, VarType::Real, inputs.to_vec(), d)
-        };
-        let out = |name: &str, slot, d: &str| {
-            Variable::output(name, slot, VarType::Real, NO_FEEDTHROUGH, d)
-        };
-        let u = t.add(out(
-            "u",
-            S::U,
-            "control to the plant (integral of omega / CB, (13))",
-        ));
-        t.add(
-            out("omega", S::Omega, "held rate of the law (13) [I-3]")
-                .with_variability(Variability::Discrete),
-        );
-        t.add(fed(
-            "shat",
-            S::Shat,
-            &x_and_y,
-            "estimated sliding variable (9)",
-        ));
-        t.add(fed("dhat", S::Dhat, &[y], "disturbance estimate (8) [I-2]"));
-        let yhat = t.add(out("yhat", S::Yhat, "output estimate (7)"));
-        t.add(fed("e", S::E, &[y], "estimation error y - yhat (6)"));
-        t.add(Variable::output(
-            "triggered",
-            S::Triggered,
-            VarType::Boolean,
-            NO_FEEDTHROUGH,
-            "did the last communication point trigger",
-        ));
-        t.add(Variable::output(
-            "eventCount",
-            S::EventCount,
-            VarType::Integer,
-            NO_FEEDTHROUGH,
-            "events so far (t0 counts)",
-        ));
-        t.add(
-            out(
-                "interEventTime",
-                S::InterEventTime,
-                "last inter-event time T_k",
-            )
-            .with_variability(Variability::Discrete)
-            .with_unit("s"),
-        );
-        t.add(
-            out(
-                "nextEventTime",
-                S::NextEventTime,
-                "scheduled t_{k+1} (intermittent) or earliest allowed next event",
-            )
-            .with_variability(Variability::Discrete)
-            .with_unit("s"),
-        );
-        t.add(
-            out("zenoBound", S::ZenoBound, "Tzeno_k of Theorem 3 (16)")
-                .with_variability(Variability::Discrete)
-                .with_unit("s"),
-        );
-        t.add(Variable::calculated_parameter(
-            "CB",
-            S::Cb,
-            "C B (relative degree one: non-zero)",
-        ));
-        t.add(Variable::calculated_parameter(
-            "g",
-            S::G,
-            "trigger gain ||A||^2 + |lambda| ||A|| of (14)",
-        ));
-        t.add(Variable::calculated_parameter(
-            "sBand",
-            S::SBand,
-            "Theorem 2 band gamma / ||A||",
-        ));
-        // The continuous states of Model Exchange (semantics section 10): yhat and u.
-        t.add(Variable::derivative(
-            "der(yhat)",
-            S::DerYhat,
-            yhat,
-            "yhat' = CA x + CB (u + nu) + beta e, eq. (7)",
-        ));
-        t.add(Variable::derivative(
-            "der(u)",
-            S::DerU,
-            u,
-            "u' = omega / CB, eq. (13); 0 while saturated",
-        ));
-        // The actuator limits (semantics section 11), after every earlier variable so that
-        // their value references keep theirs.
-        t.add(
-            real(
-                "uMin",
-                S::UMin,
-                p.u_min,
-                "lower actuator limit of u (-inf: none), < uMax; conditional integration",
-            )
-            .tunable(),
-        );
-        t.add(
-            real(
-                "uMax",
-                S::UMax,
-                p.u_max,
-                "upper actuator limit of u (+inf: none), > uMin; conditional integration",
-            )
-            .tunable(),
-        );
-        t.add(Variable::output(
-            "saturated",
-            S::Saturated,
-            VarType::Boolean,
-            NO_FEEDTHROUGH,
-            "u sits at uMin or uMax and the law drives it outward: u' = 0",
-        ));
-        ModelDescription {
-            model_name: "etsmc",
-            model_identifier: "etsmc",
-            description: "Event-triggered sliding mode controller (Kong & Wang) with an output estimator and four triggering rules",
-            version: env!("CARGO_PKG_VERSION"),
-            dimension: n,
-            variables: t.into_variables(),
-            default_experiment: DefaultExperiment {
-                start_time: 0.0,
-                stop_time: 30.0,
-                step_size: 1e-3,
-            },
-            can_interpolate_inputs: true,
-            max_output_derivative_order: 1,
-            model_exchange: true,
-            // the level rule (14), the upper and the lower actuator limit
-            event_indicators: 3,
-            log_events: "Controller events and other discrete changes",
-            documentation: Documentation {
-                model_html: include_str!("../doc.html"),
-                example: r#"from fmpy import simulate_fmu
+/// `etsmc` besides its variables.
+const ABOUT: About = About {
+    identifier: "etsmc",
+    description: "Event-triggered sliding mode controller (Kong & Wang) with an output estimator and four triggering rules",
+    stop_time: 30.0,
+    // the level rule (14), the upper and the lower actuator limit
+    event_indicators: 3,
+    log_events: "Controller events and other discrete changes",
+    documentation: Documentation {
+        model_html: include_str!("../doc.html"),
+        example: r#"from fmpy import simulate_fmu
 # standalone: the controller with the measured state held at x = [1, 0], y = 0.8
 result = simulate_fmu('etsmc.fmu', stop_time=1.0, output_interval=1e-3,
                       start_values={'x[1]': 1.0, 'y': 0.8, 'trigger': 3},
                       output=['u', 'shat', 'eventCount'])
 print(result['eventCount'][-1])"#,
-            },
-            guid: String::new(),
-        }
-        .with_fingerprint()
-    }
+    },
+};
+
+impl Model for ControllerFmu {
+    // Nothing to save: a failed step changes nothing. The core's step works on a copy of
+    // its plain state and commits it only on success (`Controller::step`: "on error nothing
+    // changes"), and `do_step` below changes `inputs_fresh` only after it succeeded.
+    model_glue::no_checkpoint!();
+    model_glue::declared_items!(ControllerSlot, ABOUT);
 
     fn new(n: usize) -> Self {
         Self {
@@ -398,103 +235,6 @@ print(result['eventCount'][-1])"#,
             time: 0.0,
             controller: None,
         }
-    }
-
-    #[inline]
-    fn get_real(&self, slot: ControllerSlot) -> f64 {
-        use ControllerSlot as S;
-        let p = &self.params;
-        let out = || self.controller.as_ref().map(Controller::outputs);
-        match slot {
-            S::Model(e) => get_element(&p.a, &p.b, &p.c, e),
-            S::Lambda => p.lambda,
-            S::K => p.k,
-            S::Beta => p.beta,
-            S::Rho => p.rho,
-            S::Epsilon => p.epsilon,
-            S::Gamma => p.gamma,
-            S::Theta => p.theta,
-            S::SamplePeriod => p.sample_period,
-            S::TauMin => p.tau_min,
-            S::UStart => p.u_start,
-            S::EstimatorTolerance => p.estimator_tolerance,
-            S::UMin => p.u_min,
-            S::UMax => p.u_max,
-            S::X(i) => self.x[i.get()],
-            S::Y => self.y,
-            S::U => self.states().map_or(p.u_start, |s| s[1]),
-            S::Omega => out().map_or(0.0, |o| o.omega),
-            S::E | S::Dhat | S::Shat => self.estimate(slot),
-            S::Yhat => self.states().map_or(self.y, |s| s[0]),
-            S::DerYhat | S::DerU => self.controller.as_ref().map_or(0.0, |c| {
-                c.derivatives(&self.x, self.y)[usize::from(slot == S::DerU)]
-            }),
-            S::InterEventTime => out().map_or(0.0, |o| o.inter_event_time),
-            S::NextEventTime => out().map_or(0.0, |o| o.next_event_time),
-            S::ZenoBound => out().map_or(0.0, |o| o.zeno_bound),
-            S::Cb | S::G | S::SBand => self.calculated_parameter(slot),
-            S::Trigger | S::StartOnSurface | S::Triggered | S::EventCount | S::Saturated => {
-                unreachable!("not a Real variable")
-            }
-        }
-    }
-
-    #[inline]
-    fn set_real(&mut self, slot: ControllerSlot, value: f64) -> ModelResult<()> {
-        use ControllerSlot as S;
-        match slot {
-            S::X(i) => self.x[i.get()] = finite_input(value)?,
-            S::Y => self.y = finite_input(value)?,
-            _ => {
-                self.set_parameter(slot, value);
-                return Ok(());
-            }
-        }
-        self.inputs_fresh = true;
-        Ok(())
-    }
-
-    fn get_integer(&self, slot: ControllerSlot) -> i32 {
-        match slot {
-            ControllerSlot::Trigger => self.params.trigger as i32,
-            ControllerSlot::EventCount => self
-                .controller
-                .as_ref()
-                .map_or(0, |c| c.outputs().event_count),
-            _ => unreachable!("not an Integer variable"),
-        }
-    }
-
-    fn set_integer(&mut self, slot: ControllerSlot, value: i32) -> ModelResult<()> {
-        debug_assert_eq!(slot, ControllerSlot::Trigger);
-        Arc::make_mut(&mut self.params).trigger =
-            TriggerMode::from_i32(value).ok_or_else(|| {
-                format!(
-                    "trigger = {value} is not a triggering rule ({})",
-                    trigger_codes()
-                )
-            })?;
-        Ok(())
-    }
-
-    fn get_boolean(&self, slot: ControllerSlot) -> bool {
-        match slot {
-            ControllerSlot::StartOnSurface => self.params.start_on_surface,
-            ControllerSlot::Triggered => self
-                .controller
-                .as_ref()
-                .is_some_and(|c| c.outputs().triggered),
-            ControllerSlot::Saturated => {
-                self.controller.as_ref().is_some_and(Controller::saturated)
-            }
-            _ => unreachable!("not a Boolean variable"),
-        }
-    }
-
-    fn set_boolean(&mut self, slot: ControllerSlot, value: bool) -> ModelResult<()> {
-        debug_assert_eq!(slot, ControllerSlot::StartOnSurface);
-        Arc::make_mut(&mut self.params).start_on_surface = value;
-        Ok(())
     }
 
     fn calculate_initial_values(&mut self, start_time: f64) -> ModelResult<()> {
@@ -586,29 +326,7 @@ print(result['eventCount'][-1])"#,
     }
 
     fn encode(&self, w: &mut Writer) {
-        let p = &self.params;
-        encode_plant_model(w, &p.a, &p.b, &p.c);
-        for v in [
-            p.lambda,
-            p.k,
-            p.beta,
-            p.rho,
-            p.epsilon,
-            p.gamma,
-            p.theta,
-            p.sample_period,
-            p.tau_min,
-            p.u_start,
-            p.estimator_tolerance,
-            p.u_min,
-            p.u_max,
-        ] {
-            w.f64(v);
-        }
-        w.i32(p.trigger as i32);
-        w.bool(p.start_on_surface);
-        w.f64s(&self.x);
-        w.f64(self.y);
+        self.encode_declared(w);
         w.bool(self.inputs_fresh);
         w.bool(self.model_exchange);
         w.f64(self.time);
@@ -620,34 +338,7 @@ print(result['eventCount'][-1])"#,
     }
 
     fn decode(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
-        let p = Arc::make_mut(&mut self.params);
-        decode_plant_model(r, &mut p.a, &mut p.b, &mut p.c)?;
-        for v in [
-            &mut p.lambda,
-            &mut p.k,
-            &mut p.beta,
-            &mut p.rho,
-            &mut p.epsilon,
-            &mut p.gamma,
-            &mut p.theta,
-            &mut p.sample_period,
-            &mut p.tau_min,
-            &mut p.u_start,
-            &mut p.estimator_tolerance,
-            &mut p.u_min,
-            &mut p.u_max,
-        ] {
-            *v = r.f64()?;
-        }
-        let trigger = r.i32()?;
-        p.trigger = TriggerMode::from_i32(trigger).ok_or_else(|| {
-            DecodeError(format!(
-                "serialized state is corrupted: trigger = {trigger}"
-            ))
-        })?;
-        p.start_on_surface = r.bool()?;
-        r.f64s_into(&mut self.x)?;
-        self.y = r.f64()?;
+        self.decode_declared(r)?;
         self.inputs_fresh = r.bool()?;
         self.model_exchange = r.bool()?;
         self.time = r.f64()?;
@@ -715,7 +406,7 @@ impl ModelExchange for ControllerFmu {
     /// epsilon, the trigger's gamma / g, at most 1); u on 1.
     fn nominals(&self, out: &mut [f64]) {
         let p = &self.params;
-        let g = self.calculated_parameter(ControllerSlot::G);
+        let g = self.constant(|c| c.g);
         let resolution = (p.gamma / g).min(p.epsilon).min(1.0);
         out[0] = if resolution.is_finite() && resolution > 0.0 {
             resolution
@@ -746,64 +437,49 @@ impl ModelExchange for ControllerFmu {
 }
 
 impl ControllerFmu {
+    /// The parameters, to be written (shared copies are left as they are).
+    fn params_mut(&mut self) -> &mut Parameters {
+        Arc::make_mut(&mut self.params)
+    }
+
+    /// The core's outputs once initialized.
+    #[inline]
+    fn outputs(&self) -> Option<Outputs> {
+        self.controller.as_ref().map(Controller::outputs)
+    }
+
     /// The continuous states (yhat, u) once initialized: the estimator's and the law's
     /// state after the last step (Co-Simulation) or as the importer set them (Model Exchange).
     fn states(&self) -> Option<[f64; 2]> {
         self.controller.as_ref().map(Controller::continuous_states)
     }
 
-    /// e, dhat or shat: with the inputs as last set when they were set after the last step
-    /// (direct feedthrough), else the step's own values at its end (inputs extrapolated or held).
-    /// The parameter part of `set_real`, out of the inputs' hot path.
-    #[inline(never)]
-    fn set_parameter(&mut self, slot: ControllerSlot, value: f64) {
-        use ControllerSlot as S;
-        let p = Arc::make_mut(&mut self.params);
-        match slot {
-            S::Model(e) => set_element(&mut p.a, &mut p.b, &mut p.c, e, value),
-            S::Lambda => p.lambda = value,
-            S::K => p.k = value,
-            S::Beta => p.beta = value,
-            S::Rho => p.rho = value,
-            S::Epsilon => p.epsilon = value,
-            S::Gamma => p.gamma = value,
-            S::Theta => p.theta = value,
-            S::SamplePeriod => p.sample_period = value,
-            S::TauMin => p.tau_min = value,
-            S::UStart => p.u_start = value,
-            S::EstimatorTolerance => p.estimator_tolerance = value,
-            S::UMin => p.u_min = value,
-            S::UMax => p.u_max = value,
-            _ => unreachable!("the layer only sets parameters and inputs"),
-        }
+    /// (yhat', u') once initialized (Model Exchange), else 0.
+    fn state_derivatives(&self) -> [f64; 2] {
+        self.controller
+            .as_ref()
+            .map_or([0.0; 2], |c| c.derivatives(&self.x, self.y))
     }
 
+    /// (e, dhat, shat): with the inputs as last set when they were set after the last step
+    /// (direct feedthrough), else the step's own values at its end (inputs extrapolated or
+    /// held); 0 before initialization.
     #[inline]
-    fn estimate(&self, slot: ControllerSlot) -> f64 {
+    fn estimates(&self) -> (f64, f64, f64) {
         let Some(controller) = &self.controller else {
-            return 0.0;
+            return (0.0, 0.0, 0.0);
         };
-        let (e, dhat, shat) = if self.inputs_fresh || self.model_exchange {
+        if self.inputs_fresh || self.model_exchange {
             controller.estimates_for(&self.x, self.y)
         } else {
             let o = controller.outputs();
             (o.e, o.dhat, o.shat)
-        };
-        match slot {
-            ControllerSlot::E => e,
-            ControllerSlot::Dhat => dhat,
-            _ => shat,
         }
     }
 
-    /// CB, g and sBand: from the core once initialized, computed from the current
+    /// CB, g or sBand: from the core once initialized, computed from the current
     /// parameters before (NaN while they are invalid).
-    fn calculated_parameter(&self, slot: ControllerSlot) -> f64 {
-        let pick = |c: &Constants| match slot {
-            ControllerSlot::Cb => c.cb,
-            ControllerSlot::G => c.g,
-            _ => c.s_band,
-        };
+    fn constant(&self, pick: impl Fn(&Constants) -> f64) -> f64 {
         match &self.controller {
             Some(controller) => pick(controller.constants()),
             None => Constants::new(&self.params).map_or(f64::NAN, |c| pick(&c)),
@@ -811,7 +487,7 @@ impl ControllerFmu {
     }
 }
 
-/// The logEvents message of issue 3: time, shat, interval since the last event.
+/// The logEvents message of an event: time, shat, interval since the last event.
 fn log_event(log: &Log, controller: &Controller, t: f64) {
     log.event(|| {
         let o = controller.outputs();

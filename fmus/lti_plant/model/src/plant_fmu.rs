@@ -4,33 +4,70 @@
 use std::sync::Arc;
 
 use fmi2_export::codec::{DecodeError, Reader, Writer};
-use fmi2_export::{
-    DefaultExperiment, Documentation, Log, Model, ModelDescription, ModelExchange, ModelResult,
-    Start, StepFailure, VarType, Variable, VariableTable,
-};
+use fmi2_export::{Documentation, Log, Model, ModelExchange, ModelResult, StepFailure};
+use model_glue::about::About;
+use model_glue::inputs::finite_input;
 
 use etsmc::plant::{Plant, PlantParameters};
-use model_glue::matrix_variables::{
-    Index, MatrixElement, declare_plant_model, decode_plant_model, encode_plant_model,
-    finite_input, get_element, set_element,
-};
 
-/// The variables of `lti_plant`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PlantSlot {
-    Model(MatrixElement),
-    X0(Index),
-    DAmplitude,
-    DFrequency,
-    DPhase,
-    DOffset,
-    U,
-    DIn,
-    X(Index),
-    Y,
-    D,
-    DerX(Index),
+/// The disturbance, as its parameters describe it.
+const DISTURBANCE: &str = "d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn";
+
+model_glue::with_plant_model! {
+    /// The variables of `lti_plant`, in value-reference order after the plant model
+    /// (semantics section 6).
+    pub enum PlantSlot for PlantFmu(self, n = self.params.x0.len()) {
+        X0(i < n): parameter Real "x0" = self.params.x0[i],
+            set |v| self.params_mut().x0[i] = v;
+            "initial state";
+        DAmplitude: parameter Real "dAmplitude" .tunable() = self.params.d_amplitude,
+            set |v| self.params_mut().d_amplitude = v;
+            DISTURBANCE;
+        DFrequency: parameter Real "dFrequency" .with_unit("1/s") .tunable()
+            = self.params.d_frequency, set |v| self.params_mut().d_frequency = v;
+            DISTURBANCE;
+        DPhase: parameter Real "dPhase" .tunable() = self.params.d_phase,
+            set |v| self.params_mut().d_phase = v;
+            DISTURBANCE;
+        DOffset: parameter Real "dOffset" .tunable() = self.params.d_offset,
+            set |v| self.params_mut().d_offset = v;
+            DISTURBANCE;
+        U: input Real "u" = self.u, set |v| (self.u, self.u_now) = (finite_input(v)?, v);
+            "control (held, or a ramp given its derivative)";
+        DIn: input Real "dIn" = self.d_in,
+            set |v| (self.d_in, self.d_in_now) = (finite_input(v)?, v);
+            "extra external disturbance (held, or a ramp given its derivative)";
+        X(i < n): output Real "x"
+            = self.plant.as_ref().map_or(self.params.x0[i], |pl| pl.x()[i]);
+            "state";
+        Y: output Real "y"
+            = self.plant.as_ref().map_or_else(|| self.params.c.dot(&self.params.x0), Plant::y);
+            "output y = C x";
+        D: output(DIn) Real "d" = self.disturbance(); "disturbance actually applied";
+        // The continuous states of Model Exchange: x.
+        DerX(i < n): der(X) Real "der(x)" = self.plant.as_ref().map_or(0.0, |pl| {
+                pl.x_dot_component(self.time, self.u_now, self.d_in_now, i)
+            });
+            "x' = A x + B (u + d)";
+    }
 }
+
+/// `lti_plant` besides its variables.
+const ABOUT: About = About {
+    identifier: "lti_plant",
+    description: "LTI plant x' = A x + B (u + d), y = C x with a sinusoidal matched disturbance, integrated exactly for held or ramp inputs",
+    stop_time: 30.0,
+    event_indicators: 0,
+    log_events: "Controller events and other discrete changes",
+    documentation: Documentation {
+        model_html: include_str!("../doc.html"),
+        example: r#"from fmpy import simulate_fmu
+# standalone: the plant with u = 0 (the disturbance still acts)
+result = simulate_fmu('lti_plant.fmu', stop_time=5.0, output_interval=1e-3,
+                      output=['x[1]', 'x[2]', 'y', 'd'])
+print(result['y'][-1])"#,
+    },
+};
 
 /// The plant FMU: parameters and inputs as set by the master, and the core once its
 /// initial values are calculated. (The layer holds the input derivatives.)
@@ -62,160 +99,20 @@ impl Clone for PlantFmu {
     }
 
     fn clone_from(&mut self, source: &Self) {
-        let Self {
-            params,
-            u,
-            d_in,
-            time,
-            u_now,
-            d_in_now,
-            plant,
-        } = source;
-        etsmc::share(&mut self.params, params);
-        (self.u, self.d_in, self.time) = (*u, *d_in, *time);
-        (self.u_now, self.d_in_now) = (*u_now, *d_in_now);
-        self.plant.clone_from(plant);
+        etsmc::share(&mut self.params, &source.params);
+        self.plant.clone_from(&source.plant);
+        (self.u, self.d_in, self.time) = (source.u, source.d_in, source.time);
+        (self.u_now, self.d_in_now) = (source.u_now, source.d_in_now);
     }
 }
 
-const VR_NONE: Vec<u32> = Vec::new();
-
 impl Model for PlantFmu {
-    type Slot = PlantSlot;
-    /// Nothing to save: a step fails only before it changes anything. It fails with no
-    /// plant yet, with a wrong number of input derivatives, or when the core's exact
-    /// discretization is not finite; the core then changes nothing, and `do_step` below
-    /// changes its own fields only after the core's step.
-    type Checkpoint = ();
-
-    fn checkpoint(&self) {}
-
-    fn rollback(&mut self, _checkpoint: ()) {}
-
-    fn describe(n: usize) -> ModelDescription<PlantSlot> {
-        let p = PlantParameters::section_va(n);
-        let mut t = VariableTable::default();
-        declare_plant_model(&mut t, &p.a, &p.b, &p.c, PlantSlot::Model);
-        for i in 0..n {
-            t.add(Variable::parameter(
-                format!("x0[{}]", i + 1),
-                PlantSlot::X0(Index::new(i)),
-                Start::Real(p.x0[i]),
-                "initial state",
-            ));
-        }
-        let disturbance = "d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn";
-        t.add(
-            Variable::parameter(
-                "dAmplitude",
-                PlantSlot::DAmplitude,
-                Start::Real(p.d_amplitude),
-                disturbance,
-            )
-            .tunable(),
-        );
-        t.add(
-            Variable::parameter(
-                "dFrequency",
-                PlantSlot::DFrequency,
-                Start::Real(p.d_frequency),
-                disturbance,
-            )
-            .with_unit("1/s")
-            .tunable(),
-        );
-        t.add(
-            Variable::parameter(
-                "dPhase",
-                PlantSlot::DPhase,
-                Start::Real(p.d_phase),
-                disturbance,
-            )
-            .tunable(),
-        );
-        t.add(
-            Variable::parameter(
-                "dOffset",
-                PlantSlot::DOffset,
-                Start::Real(p.d_offset),
-                disturbance,
-            )
-            .tunable(),
-        );
-        t.add(Variable::input(
-            "u",
-            PlantSlot::U,
-            Start::Real(0.0),
-            "control (held, or a ramp given its derivative)",
-        ));
-        let d_in = t.add(Variable::input(
-            "dIn",
-            PlantSlot::DIn,
-            Start::Real(0.0),
-            "extra external disturbance (held, or a ramp given its derivative)",
-        ));
-        let mut states = Vec::with_capacity(n);
-        for i in 0..n {
-            states.push(t.add(Variable::output(
-                format!("x[{}]", i + 1),
-                PlantSlot::X(Index::new(i)),
-                VarType::Real,
-                VR_NONE,
-                "state",
-            )));
-        }
-        t.add(Variable::output(
-            "y",
-            PlantSlot::Y,
-            VarType::Real,
-            VR_NONE,
-            "output y = C x",
-        ));
-        t.add(Variable::output(
-            "d",
-            PlantSlot::D,
-            VarType::Real,
-            vec![d_in],
-            "disturbance actually applied",
-        ));
-        // The continuous states of Model Exchange: x.
-        for (i, state) in states.into_iter().enumerate() {
-            t.add(Variable::derivative(
-                format!("der(x[{}])", i + 1),
-                PlantSlot::DerX(Index::new(i)),
-                state,
-                "x' = A x + B (u + d)",
-            ));
-        }
-        ModelDescription {
-            model_name: "lti_plant",
-            model_identifier: "lti_plant",
-            description: "LTI plant x' = A x + B (u + d), y = C x with a sinusoidal matched disturbance, integrated exactly for held or ramp inputs",
-            version: env!("CARGO_PKG_VERSION"),
-            dimension: n,
-            variables: t.into_variables(),
-            default_experiment: DefaultExperiment {
-                start_time: 0.0,
-                stop_time: 30.0,
-                step_size: 1e-3,
-            },
-            can_interpolate_inputs: true,
-            max_output_derivative_order: 1,
-            model_exchange: true,
-            event_indicators: 0,
-            log_events: "Controller events and other discrete changes",
-            documentation: Documentation {
-                model_html: include_str!("../doc.html"),
-                example: r#"from fmpy import simulate_fmu
-# standalone: the plant with u = 0 (the disturbance still acts)
-result = simulate_fmu('lti_plant.fmu', stop_time=5.0, output_interval=1e-3,
-                      output=['x[1]', 'x[2]', 'y', 'd'])
-print(result['y'][-1])"#,
-            },
-            guid: String::new(),
-        }
-        .with_fingerprint()
-    }
+    // Nothing to save: a step fails only before it changes anything. It fails with no
+    // plant yet, with a wrong number of input derivatives, or when the core's exact
+    // discretization is not finite; the core then changes nothing, and `do_step` below
+    // changes its own fields only after the core's step.
+    model_glue::no_checkpoint!();
+    model_glue::declared_items!(PlantSlot, ABOUT);
 
     fn new(n: usize) -> Self {
         Self {
@@ -227,63 +124,6 @@ print(result['y'][-1])"#,
             d_in_now: 0.0,
             plant: None,
         }
-    }
-
-    fn get_real(&self, slot: PlantSlot) -> f64 {
-        let p = &self.params;
-        match slot {
-            PlantSlot::Model(e) => get_element(&p.a, &p.b, &p.c, e),
-            PlantSlot::X0(i) => p.x0[i.get()],
-            PlantSlot::DAmplitude => p.d_amplitude,
-            PlantSlot::DFrequency => p.d_frequency,
-            PlantSlot::DPhase => p.d_phase,
-            PlantSlot::DOffset => p.d_offset,
-            PlantSlot::U => self.u,
-            PlantSlot::DIn => self.d_in,
-            PlantSlot::X(i) => self
-                .plant
-                .as_ref()
-                .map_or(p.x0[i.get()], |pl| pl.x()[i.get()]),
-            PlantSlot::Y => self.plant.as_ref().map_or_else(|| p.c.dot(&p.x0), Plant::y),
-            PlantSlot::D => self.disturbance(),
-            PlantSlot::DerX(i) => self.plant.as_ref().map_or(0.0, |pl| {
-                pl.x_dot_component(self.time, self.u_now, self.d_in_now, i.get())
-            }),
-        }
-    }
-
-    fn set_real(&mut self, slot: PlantSlot, value: f64) -> ModelResult<()> {
-        match slot {
-            PlantSlot::U => {
-                self.u = finite_input(value)?;
-                self.u_now = self.u;
-                return Ok(());
-            }
-            PlantSlot::DIn => {
-                self.d_in = finite_input(value)?;
-                self.d_in_now = self.d_in;
-                return Ok(());
-            }
-            _ => {}
-        }
-        let p = Arc::make_mut(&mut self.params);
-        match slot {
-            PlantSlot::Model(e) => set_element(&mut p.a, &mut p.b, &mut p.c, e, value),
-            PlantSlot::X0(i) => p.x0[i.get()] = value,
-            PlantSlot::DAmplitude => p.d_amplitude = value,
-            PlantSlot::DFrequency => p.d_frequency = value,
-            PlantSlot::DPhase => p.d_phase = value,
-            PlantSlot::DOffset => p.d_offset = value,
-            PlantSlot::U
-            | PlantSlot::DIn
-            | PlantSlot::X(_)
-            | PlantSlot::Y
-            | PlantSlot::D
-            | PlantSlot::DerX(_) => {
-                unreachable!("inputs are set above, outputs are not settable")
-            }
-        }
-        Ok(())
     }
 
     fn calculate_initial_values(&mut self, start_time: f64) -> ModelResult<()> {
@@ -344,13 +184,8 @@ print(result['y'][-1])"#,
     }
 
     fn encode(&self, w: &mut Writer) {
-        let p = &self.params;
-        encode_plant_model(w, &p.a, &p.b, &p.c);
-        w.f64s(p.x0.as_slice());
-        for v in [p.d_amplitude, p.d_frequency, p.d_phase, p.d_offset] {
-            w.f64(v);
-        }
-        for v in [self.u, self.d_in, self.time, self.u_now, self.d_in_now] {
+        self.encode_declared(w);
+        for v in [self.time, self.u_now, self.d_in_now] {
             w.f64(v);
         }
         w.bool(self.plant.is_some());
@@ -361,35 +196,21 @@ print(result['y'][-1])"#,
     }
 
     fn decode(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
-        let p = Arc::make_mut(&mut self.params);
-        decode_plant_model(r, &mut p.a, &mut p.b, &mut p.c)?;
-        r.f64s_into(p.x0.as_mut_slice())?;
-        for v in [
-            &mut p.d_amplitude,
-            &mut p.d_frequency,
-            &mut p.d_phase,
-            &mut p.d_offset,
-        ] {
+        self.decode_declared(r)?;
+        for v in [&mut self.time, &mut self.u_now, &mut self.d_in_now] {
             *v = r.f64()?;
         }
-        for v in [
-            &mut self.u,
-            &mut self.d_in,
-            &mut self.time,
-            &mut self.u_now,
-            &mut self.d_in_now,
-        ] {
-            *v = r.f64()?;
-        }
-        self.plant = None;
-        if r.bool()? {
-            let t = r.f64()?;
-            let mut plant = Plant::new((*self.params).clone(), t).map_err(|e| {
-                DecodeError(format!("serialized state holds invalid parameters: {e}"))
-            })?;
-            plant.decode_state(r)?;
-            self.plant = Some(plant);
-        }
+        self.plant = match r.bool()? {
+            false => None,
+            true => {
+                let t = r.f64()?;
+                let mut plant = Plant::new((*self.params).clone(), t).map_err(|e| {
+                    DecodeError(format!("serialized state holds invalid parameters: {e}"))
+                })?;
+                plant.decode_state(r)?;
+                Some(plant)
+            }
+        };
         Ok(())
     }
 }
@@ -422,6 +243,11 @@ impl ModelExchange for PlantFmu {
 }
 
 impl PlantFmu {
+    /// The parameters, to be written (shared copies are left as they are).
+    fn params_mut(&mut self) -> &mut PlantParameters {
+        Arc::make_mut(&mut self.params)
+    }
+
     /// d at the output time, with dIn as set (or extrapolated along its ramp).
     fn disturbance(&self) -> f64 {
         match &self.plant {

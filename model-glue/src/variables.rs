@@ -1,0 +1,505 @@
+//! One declaration per variable: [`variables!`](crate::variables) turns a model's table of
+//! rows (name, slot, array dimensions, kind and causality, type, modifiers, accessor,
+//! description) into the slot enum, the variable table (value references in row order,
+//! arrays element by element), typed get and set, and the serialized state of the
+//! parameters and inputs. The layer then derives modelDescription.xml, the GUID and the
+//! dispatch from the table, and packaging the documentation pages and interface tables.
+
+use fmi2_export::codec::{DecodeError, Reader, Writer};
+use fmi2_export::{Start, Variable};
+
+/// The value of one variable, of its FMI type (the variants are named as the row types).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+impl Value {
+    /// The value of a Real variable (the layer has checked the type).
+    #[inline]
+    pub fn real(self) -> f64 {
+        match self {
+            Value::Real(v) => v,
+            _ => not_of_type("Real"),
+        }
+    }
+
+    /// The value of an Integer variable (the layer has checked the type).
+    #[inline]
+    pub fn integer(self) -> i32 {
+        match self {
+            Value::Integer(v) => v,
+            _ => not_of_type("Integer"),
+        }
+    }
+
+    /// The value of a Boolean variable (the layer has checked the type).
+    #[inline]
+    pub fn boolean(self) -> bool {
+        match self {
+            Value::Boolean(v) => v,
+            _ => not_of_type("Boolean"),
+        }
+    }
+
+    /// The value as a start value.
+    pub fn start(self) -> Start {
+        match self {
+            Value::Real(v) => Start::Real(v),
+            Value::Integer(v) => Start::Integer(v),
+            Value::Boolean(v) => Start::Boolean(v),
+        }
+    }
+
+    /// Writes the value into a serialized state.
+    pub fn encode(self, w: &mut Writer) {
+        match self {
+            Value::Real(v) => w.f64(v),
+            Value::Integer(v) => w.i32(v),
+            Value::Boolean(v) => w.bool(v),
+        }
+    }
+
+    /// Reads a value of the same type as `self` from a serialized state.
+    pub fn decode_like(self, r: &mut Reader) -> Result<Value, DecodeError> {
+        Ok(match self {
+            Value::Real(_) => Value::Real(r.f64()?),
+            Value::Integer(_) => Value::Integer(r.i32()?),
+            Value::Boolean(_) => Value::Boolean(r.bool()?),
+        })
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn not_of_type(ty: &str) -> ! {
+    unreachable!("the layer passes only {ty} variables here")
+}
+
+/// The Rust value of a row type (`Real`: f64, `Integer`: i32, `Boolean`: bool).
+pub trait FromValue {
+    fn from_value(value: Value) -> Self;
+}
+
+impl FromValue for f64 {
+    #[inline]
+    fn from_value(value: Value) -> Self {
+        value.real()
+    }
+}
+
+impl FromValue for i32 {
+    #[inline]
+    fn from_value(value: Value) -> Self {
+        value.integer()
+    }
+}
+
+impl FromValue for bool {
+    #[inline]
+    fn from_value(value: Value) -> Self {
+        value.boolean()
+    }
+}
+
+/// The structured name of an array element (1-based indices): `x` -> `x[1]`, `A` -> `A[1,2]`,
+/// `der(x)` -> `der(x[1])`; a scalar keeps its name.
+pub fn element_name(name: &str, indices: &[usize]) -> String {
+    if indices.is_empty() {
+        return name.to_string();
+    }
+    let list: Vec<String> = indices.iter().map(|i| (i + 1).to_string()).collect();
+    let subscript = format!("[{}]", list.join(","));
+    match name.strip_suffix(')') {
+        Some(inner) => format!("{inner}{subscript})"),
+        None => format!("{name}{subscript}"),
+    }
+}
+
+/// The variable table while [`variables!`](crate::variables) builds it: the variables in
+/// value-reference order and, per row, the value references of its elements (for the
+/// dependencies of outputs and the states of derivatives, which name rows).
+pub struct TableBuilder<S> {
+    variables: Vec<Variable<S>>,
+    rows: Vec<(&'static str, Vec<u32>)>,
+}
+
+impl<S> Default for TableBuilder<S> {
+    fn default() -> Self {
+        Self {
+            variables: Vec::new(),
+            rows: Vec::new(),
+        }
+    }
+}
+
+impl<S> TableBuilder<S> {
+    /// Adds the next element of `row`; returns its value reference.
+    pub fn add(&mut self, row: &'static str, variable: Variable<S>) -> u32 {
+        let vr = u32::try_from(self.variables.len()).expect("fewer than 2^32 variables");
+        self.variables.push(variable);
+        match self.rows.last_mut() {
+            Some((name, vrs)) if *name == row => vrs.push(vr),
+            _ => self.rows.push((row, vec![vr])),
+        }
+        vr
+    }
+
+    /// The value references of the elements of an earlier row.
+    pub fn row(&self, row: &str) -> &[u32] {
+        self.rows
+            .iter()
+            .find(|(name, _)| *name == row)
+            .map(|(_, vrs)| vrs.as_slice())
+            .unwrap_or_else(|| panic!("row {row} is not declared before it is named"))
+    }
+
+    /// The number of elements `row` has so far (the index of its next element).
+    pub fn elements(&self, row: &str) -> usize {
+        match self.rows.last() {
+            Some((name, vrs)) if *name == row => vrs.len(),
+            _ => 0,
+        }
+    }
+
+    pub fn into_variables(self) -> Vec<Variable<S>> {
+        self.variables
+    }
+}
+
+/// Declares a model's variables in one table, one row per variable (or array):
+///
+/// ```text
+/// model_glue::variables! {
+///     /// The variables of `m`.
+///     pub enum MSlot for MFmu(self, n = self.x.len()) {
+///         // slot (array indices)  kind (rows it names)  type  name  modifiers = get, set |v| ...; description
+///         Gain: parameter Real "gain" .tunable() = self.gain, set |v| self.gain = v;
+///             "gain of the law";
+///         X(i < n): input Real "x" = self.x[i], set |v| self.x[i] = finite_input(v)?;
+///             "measured state";
+///         Y: output(X) Real "y" .with_unit("m") = self.gain * self.x[0]; "output";
+///         DerX(i < n): der(X) Real "der(x)" = self.rate(i); "x' = ...";
+///     }
+/// }
+/// ```
+///
+/// - kinds: `parameter` (fixed, exact start), `input`, `output(ROWS)` (with the inputs it
+///   depends on directly; `output` alone: none), `calculated` (calculated parameter),
+///   `der(ROW)` (the derivative of that row's continuous states, element by element);
+/// - modifiers: the builder methods of `fmi2_export::Variable` (`.tunable()`,
+///   `.with_unit("s")`, `.with_range(1, 4)`, `.with_variability(...)`);
+/// - the accessor: `= GET` (an expression of the receiver and the indices) and, for the
+///   variables a master may set, `, set |v| SET` (`?` returns the refusal);
+/// - the start value of parameters and inputs is what GET gives on a fresh instance
+///   (`Model::new(n)`), so that it is written once, where the instance is made;
+/// - dimensions are expressions of `n`, the receiver's state dimension; indices are
+///   0-based in the accessor, 1-based in the names (`x[1]`, `A[1,2]`, `der(x[1])`).
+///
+/// It generates the enum and, on the model type, `declared_variables(n)` (the table),
+/// `declared_value(slot)` and `set_declared(slot, value)` (get and set of every row), and
+/// `encode_declared` / `decode_declared` (the parameters and inputs, in table order, for
+/// the serialized state). [`declared_items!`](crate::declared_items) writes the `Model`
+/// items that only forward to them.
+#[macro_export]
+macro_rules! variables {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $slot_ty:ident for $model:ident ($this:tt, $n:ident = $n_of:expr) {
+            $(
+                $slot:ident $( ( $( $idx:ident < $dim:expr ),+ ) )? :
+                $kind:ident $( ( $( $kind_arg:ident ),* ) )? $ty:ident $name:literal
+                $( . $modifier:ident ( $( $modifier_arg:expr ),* ) )*
+                = $get:expr $( , set | $v:ident | $set:expr )? ;
+                $desc:expr ;
+            )*
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        $vis enum $slot_ty {
+            $( $slot $( ( $( $crate::__index_type!($idx) ),+ ) )? , )*
+        }
+
+        impl $model {
+            /// The variable table for state dimension `n` (value references in row order).
+            fn declared_variables($n: usize) -> ::std::vec::Vec<$crate::Variable<$slot_ty>> {
+                let fresh = <$model as $crate::Model>::new($n);
+                let mut table = $crate::variables::TableBuilder::default();
+                $(
+                    $crate::__each!([$( $( $idx < $dim ),+ )?] $slot_ty::$slot, |slot, indices| {
+                        let row = stringify!($slot);
+                        let element = table.elements(row);
+                        let variable = $crate::__variable!(
+                            $kind $( ( $( $kind_arg ),* ) )?,
+                            table, fresh, slot, element, $ty,
+                            $crate::variables::element_name($name, indices),
+                            $desc
+                        ) $( . $modifier ( $( $modifier_arg ),* ) )*;
+                        let _ = element;
+                        table.add(row, variable);
+                    });
+                )*
+                table.into_variables()
+            }
+
+            /// The value of a variable.
+            #[inline]
+            fn declared_value(&$this, slot: $slot_ty) -> $crate::variables::Value {
+                match slot {
+                    $(
+                        $slot_ty::$slot $( ( $( $idx ),+ ) )? => {
+                            $( $( let $idx = $idx.get(); )+ )?
+                            $crate::variables::Value::$ty($get)
+                        }
+                    )*
+                }
+            }
+
+            /// Sets a parameter or an input (the layer has checked that it may).
+            #[inline]
+            fn set_declared(
+                &mut $this,
+                slot: $slot_ty,
+                value: $crate::variables::Value,
+            ) -> $crate::ModelResult<()> {
+                match slot {
+                    $(
+                        $slot_ty::$slot $( ( $( $idx ),+ ) )? => $crate::__set!(
+                            value, $ty, [$( $( $idx ),+ )?] $( , | $v | $set )?
+                        ),
+                    )*
+                }
+            }
+
+            /// Writes the parameters and inputs, in table order.
+            fn encode_declared(&$this, w: &mut $crate::codec::Writer) {
+                let $n = $n_of;
+                $(
+                    $crate::__if_state!($kind, {
+                        $crate::__each!([$( $( $idx < $dim ),+ )?] $slot_ty::$slot, |slot, indices| {
+                            let _ = indices;
+                            $this.declared_value(slot).encode(w);
+                        });
+                    });
+                )*
+            }
+
+            /// Reads what [`Self::encode_declared`] wrote, through the setters (which check
+            /// each value as a set would).
+            fn decode_declared(
+                &mut $this,
+                r: &mut $crate::codec::Reader,
+            ) -> ::std::result::Result<(), $crate::codec::DecodeError> {
+                let $n = $n_of;
+                $(
+                    $crate::__if_state!($kind, {
+                        $crate::__each!([$( $( $idx < $dim ),+ )?] $slot_ty::$slot, |slot, indices| {
+                            let _ = indices;
+                            let value = $this.declared_value(slot).decode_like(r)?;
+                            $this.set_declared(slot, value).map_err(|e| {
+                                $crate::codec::DecodeError(format!(
+                                    "serialized state is corrupted: {}: {e}",
+                                    stringify!($slot)
+                                ))
+                            })?;
+                        });
+                    });
+                )*
+                Ok(())
+            }
+        }
+    };
+}
+
+/// The `Model` items of a model declared with [`variables!`](crate::variables), inside its
+/// `impl Model` block: the slot type, typed get and set forwarded to the declaration, and
+/// `describe` from the table and the model's [`About`](crate::about::About) (for the state
+/// dimension the layer asks for, or a fixed one: `dimension = 2`).
+#[macro_export]
+macro_rules! declared_items {
+    ($slot_ty:ident, $about:expr) => {
+        fn describe(n: usize) -> $crate::ModelDescription<$slot_ty> {
+            $about.describe(n, Self::declared_variables(n))
+        }
+
+        $crate::declared_items!(@accessors $slot_ty);
+    };
+    ($slot_ty:ident, $about:expr, dimension = $dim:expr) => {
+        fn describe(_n: usize) -> $crate::ModelDescription<$slot_ty> {
+            $about.describe($dim, Self::declared_variables($dim))
+        }
+
+        $crate::declared_items!(@accessors $slot_ty);
+    };
+    (@accessors $slot_ty:ident) => {
+        type Slot = $slot_ty;
+
+        #[inline]
+        fn get_real(&self, slot: $slot_ty) -> f64 {
+            self.declared_value(slot).real()
+        }
+
+        #[inline]
+        fn set_real(&mut self, slot: $slot_ty, value: f64) -> $crate::ModelResult<()> {
+            self.set_declared(slot, $crate::variables::Value::Real(value))
+        }
+
+        fn get_integer(&self, slot: $slot_ty) -> i32 {
+            self.declared_value(slot).integer()
+        }
+
+        fn set_integer(&mut self, slot: $slot_ty, value: i32) -> $crate::ModelResult<()> {
+            self.set_declared(slot, $crate::variables::Value::Integer(value))
+        }
+
+        fn get_boolean(&self, slot: $slot_ty) -> bool {
+            self.declared_value(slot).boolean()
+        }
+
+        fn set_boolean(&mut self, slot: $slot_ty, value: bool) -> $crate::ModelResult<()> {
+            self.set_declared(slot, $crate::variables::Value::Boolean(value))
+        }
+    };
+}
+
+/// The checkpoint items of a model whose failed step changes nothing (it fails before any
+/// change, or commits its changes only on success): nothing to save or restore.
+#[macro_export]
+macro_rules! no_checkpoint {
+    () => {
+        type Checkpoint = ();
+
+        fn checkpoint(&self) {}
+
+        fn rollback(&mut self, _checkpoint: ()) {}
+    };
+}
+
+/// The type of one array index in a slot.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __index_type {
+    ($idx:ident) => {
+        $crate::Index
+    };
+}
+
+/// Runs `body` for each element of a row (0, 1 or 2 dimensions, row-major), with the
+/// element's slot and its 0-based indices.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __each {
+    ([] $slot:path, |$s:ident, $ix:ident| $body:block) => {{
+        let $s = $slot;
+        let $ix: &[usize] = &[];
+        $body
+    }};
+    ([$i:ident < $di:expr] $slot:path, |$s:ident, $ix:ident| $body:block) => {
+        for $i in 0..$di {
+            let $s = $slot($crate::Index::new($i));
+            let $ix: &[usize] = &[$i];
+            $body
+        }
+    };
+    ([$i:ident < $di:expr, $j:ident < $dj:expr] $slot:path, |$s:ident, $ix:ident| $body:block) => {
+        for $i in 0..$di {
+            for $j in 0..$dj {
+                let $s = $slot($crate::Index::new($i), $crate::Index::new($j));
+                let $ix: &[usize] = &[$i, $j];
+                $body
+            }
+        }
+    };
+}
+
+/// The variable of one row element, by the row's kind.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variable {
+    (parameter, $t:ident, $fresh:ident, $slot:ident, $k:ident, $ty:ident, $name:expr, $desc:expr) => {
+        $crate::Variable::parameter($name, $slot, $fresh.declared_value($slot).start(), $desc)
+    };
+    (input, $t:ident, $fresh:ident, $slot:ident, $k:ident, $ty:ident, $name:expr, $desc:expr) => {
+        $crate::Variable::input($name, $slot, $fresh.declared_value($slot).start(), $desc)
+    };
+    (output $( ( $( $dep:ident ),* ) )?, $t:ident, $fresh:ident, $slot:ident, $k:ident, $ty:ident, $name:expr, $desc:expr) => {
+        $crate::Variable::output(
+            $name,
+            $slot,
+            $crate::VarType::$ty,
+            {
+                let mut inputs: ::std::vec::Vec<u32> = ::std::vec::Vec::new();
+                $( $( inputs.extend_from_slice($t.row(stringify!($dep))); )* )?
+                inputs
+            },
+            $desc,
+        )
+    };
+    (calculated, $t:ident, $fresh:ident, $slot:ident, $k:ident, Real, $name:expr, $desc:expr) => {
+        $crate::Variable::calculated_parameter($name, $slot, $desc)
+    };
+    (der($state:ident), $t:ident, $fresh:ident, $slot:ident, $k:ident, Real, $name:expr, $desc:expr) => {
+        $crate::Variable::derivative($name, $slot, $t.row(stringify!($state))[$k], $desc)
+    };
+}
+
+/// The setter arm of one row: the row's own, or none (outputs, calculated values).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __set {
+    ($value:ident, $ty:ident, [$( $idx:ident ),*], | $v:ident | $set:expr) => {{
+        $( let $idx = $idx.get(); )*
+        let $v = $crate::variables::FromValue::from_value($value);
+        $crate::__typed!($ty, $v);
+        $set;
+        Ok(())
+    }};
+    ($value:ident, $ty:ident, [$( $idx:ident ),*]) => {{
+        $( let _ = $idx; )*
+        unreachable!("the layer sets only parameters and inputs")
+    }};
+}
+
+/// Fixes the Rust type of a setter's value to the row's type.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __typed {
+    (Real, $v:ident) => {
+        let _: f64 = $v;
+    };
+    (Integer, $v:ident) => {
+        let _: i32 = $v;
+    };
+    (Boolean, $v:ident) => {
+        let _: bool = $v;
+    };
+}
+
+/// The block, for the rows that are part of the serialized state (parameters and inputs).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __if_state {
+    (parameter, $body:block) => {
+        $body
+    };
+    (input, $body:block) => {
+        $body
+    };
+    ($other:ident, $body:block) => {};
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn element_names_are_structured() {
+        assert_eq!(element_name("gamma", &[]), "gamma");
+        assert_eq!(element_name("x", &[0]), "x[1]");
+        assert_eq!(element_name("A", &[0, 1]), "A[1,2]");
+        assert_eq!(element_name("der(x)", &[2]), "der(x[3])");
+    }
+}
