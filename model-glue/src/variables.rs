@@ -246,7 +246,7 @@ macro_rules! variables {
             }
 
             /// The value of a variable.
-            #[inline]
+            #[inline(always)]
             fn declared_value(&$this, slot: $slot_ty) -> $crate::variables::Value {
                 match slot {
                     $(
@@ -258,8 +258,9 @@ macro_rules! variables {
                 }
             }
 
-            /// Sets a parameter or an input (the layer has checked that it may).
-            #[inline]
+            /// Sets a parameter or an input (the layer has checked that it may): the inputs
+            /// here, on the path of every exchange, the parameters out of it.
+            #[inline(always)]
             fn set_declared(
                 &mut $this,
                 slot: $slot_ty,
@@ -267,8 +268,24 @@ macro_rules! variables {
             ) -> $crate::ModelResult<()> {
                 match slot {
                     $(
-                        $slot_ty::$slot $( ( $( $idx ),+ ) )? => $crate::__set!(
-                            value, $ty, [$( $( $idx ),+ )?] $( , | $v | $set )?
+                        $slot_ty::$slot $( ( $( $idx ),+ ) )? => $crate::__set_input!(
+                            $kind, $this, slot, value, $ty, [$( $( $idx ),+ )?] $( , | $v | $set )?
+                        ),
+                    )*
+                }
+            }
+
+            /// Sets a parameter.
+            #[inline(never)]
+            fn set_declared_parameter(
+                &mut $this,
+                slot: $slot_ty,
+                value: $crate::variables::Value,
+            ) -> $crate::ModelResult<()> {
+                match slot {
+                    $(
+                        $slot_ty::$slot $( ( $( $idx ),+ ) )? => $crate::__set_parameter!(
+                            $kind, value, $ty, [$( $( $idx ),+ )?] $( , | $v | $set )?
                         ),
                     )*
                 }
@@ -461,6 +478,35 @@ macro_rules! __set {
         $( let _ = $idx; )*
         unreachable!("the layer sets only parameters and inputs")
     }};
+}
+
+/// The arm of `set_declared`: an input's setter, a parameter's call of
+/// `set_declared_parameter`, or none.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __set_input {
+    (input, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], | $v:ident | $set:expr) => {
+        $crate::__set!($value, $ty, [$( $idx ),*], | $v | $set)
+    };
+    (parameter, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], | $v:ident | $set:expr) => {{
+        $( let _ = $idx; )*
+        $this.set_declared_parameter($slot, $value)
+    }};
+    ($kind:ident, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*]) => {
+        $crate::__set!($value, $ty, [$( $idx ),*])
+    };
+}
+
+/// The arm of `set_declared_parameter`: a parameter's setter, or none.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __set_parameter {
+    (parameter, $value:ident, $ty:ident, [$( $idx:ident ),*], | $v:ident | $set:expr) => {
+        $crate::__set!($value, $ty, [$( $idx ),*], | $v | $set)
+    };
+    ($kind:ident, $value:ident, $ty:ident, [$( $idx:ident ),*] $( , | $v:ident | $set:expr )?) => {
+        $crate::__set!($value, $ty, [$( $idx ),*])
+    };
 }
 
 /// Fixes the Rust type of a setter's value to the row's type.
