@@ -8,6 +8,8 @@ pub mod about;
 pub mod index;
 pub mod inputs;
 pub mod plant_model;
+pub mod table;
+pub mod value;
 pub mod variables;
 
 // What the macros' expansions name, through `$crate`.

@@ -4,170 +4,8 @@
 //! arrays element by element), typed get and set, and the serialized state of the
 //! parameters and inputs. The layer then derives modelDescription.xml, the GUID and the
 //! dispatch from the table, and packaging the documentation pages and interface tables.
-
-use fmi2_export::codec::{DecodeError, Reader, Writer};
-use fmi2_export::{Start, Variable};
-
-/// The value of one variable, of its FMI type (the variants are named as the row types).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Value {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-}
-
-impl Value {
-    /// The value of a Real variable (the layer has checked the type).
-    #[inline]
-    pub fn real(self) -> f64 {
-        match self {
-            Value::Real(v) => v,
-            _ => not_of_type("Real"),
-        }
-    }
-
-    /// The value of an Integer variable (the layer has checked the type).
-    #[inline]
-    pub fn integer(self) -> i32 {
-        match self {
-            Value::Integer(v) => v,
-            _ => not_of_type("Integer"),
-        }
-    }
-
-    /// The value of a Boolean variable (the layer has checked the type).
-    #[inline]
-    pub fn boolean(self) -> bool {
-        match self {
-            Value::Boolean(v) => v,
-            _ => not_of_type("Boolean"),
-        }
-    }
-
-    /// The value as a start value.
-    pub fn start(self) -> Start {
-        match self {
-            Value::Real(v) => Start::Real(v),
-            Value::Integer(v) => Start::Integer(v),
-            Value::Boolean(v) => Start::Boolean(v),
-        }
-    }
-
-    /// Writes the value into a serialized state.
-    pub fn encode(self, w: &mut Writer) {
-        match self {
-            Value::Real(v) => w.f64(v),
-            Value::Integer(v) => w.i32(v),
-            Value::Boolean(v) => w.bool(v),
-        }
-    }
-
-    /// Reads a value of the same type as `self` from a serialized state.
-    pub fn decode_like(self, r: &mut Reader) -> Result<Value, DecodeError> {
-        Ok(match self {
-            Value::Real(_) => Value::Real(r.f64()?),
-            Value::Integer(_) => Value::Integer(r.i32()?),
-            Value::Boolean(_) => Value::Boolean(r.bool()?),
-        })
-    }
-}
-
-#[cold]
-#[inline(never)]
-fn not_of_type(ty: &str) -> ! {
-    unreachable!("the layer passes only {ty} variables here")
-}
-
-/// The Rust value of a row type (`Real`: f64, `Integer`: i32, `Boolean`: bool).
-pub trait FromValue {
-    fn from_value(value: Value) -> Self;
-}
-
-impl FromValue for f64 {
-    #[inline]
-    fn from_value(value: Value) -> Self {
-        value.real()
-    }
-}
-
-impl FromValue for i32 {
-    #[inline]
-    fn from_value(value: Value) -> Self {
-        value.integer()
-    }
-}
-
-impl FromValue for bool {
-    #[inline]
-    fn from_value(value: Value) -> Self {
-        value.boolean()
-    }
-}
-
-/// The structured name of an array element (1-based indices): `x` -> `x[1]`, `A` -> `A[1,2]`,
-/// `der(x)` -> `der(x[1])`; a scalar keeps its name.
-pub fn element_name(name: &str, indices: &[usize]) -> String {
-    if indices.is_empty() {
-        return name.to_string();
-    }
-    let list: Vec<String> = indices.iter().map(|i| (i + 1).to_string()).collect();
-    let subscript = format!("[{}]", list.join(","));
-    match name.strip_suffix(')') {
-        Some(inner) => format!("{inner}{subscript})"),
-        None => format!("{name}{subscript}"),
-    }
-}
-
-/// The variable table while [`variables!`](crate::variables) builds it: the variables in
-/// value-reference order and, per row, the value references of its elements (for the
-/// dependencies of outputs and the states of derivatives, which name rows).
-pub struct TableBuilder<S> {
-    variables: Vec<Variable<S>>,
-    rows: Vec<(&'static str, Vec<u32>)>,
-}
-
-impl<S> Default for TableBuilder<S> {
-    fn default() -> Self {
-        Self {
-            variables: Vec::new(),
-            rows: Vec::new(),
-        }
-    }
-}
-
-impl<S> TableBuilder<S> {
-    /// Adds the next element of `row`; returns its value reference.
-    pub fn add(&mut self, row: &'static str, variable: Variable<S>) -> u32 {
-        let vr = u32::try_from(self.variables.len()).expect("fewer than 2^32 variables");
-        self.variables.push(variable);
-        match self.rows.last_mut() {
-            Some((name, vrs)) if *name == row => vrs.push(vr),
-            _ => self.rows.push((row, vec![vr])),
-        }
-        vr
-    }
-
-    /// The value references of the elements of an earlier row.
-    pub fn row(&self, row: &str) -> &[u32] {
-        self.rows
-            .iter()
-            .find(|(name, _)| *name == row)
-            .map(|(_, vrs)| vrs.as_slice())
-            .unwrap_or_else(|| panic!("row {row} is not declared before it is named"))
-    }
-
-    /// The number of elements `row` has so far (the index of its next element).
-    pub fn elements(&self, row: &str) -> usize {
-        match self.rows.last() {
-            Some((name, vrs)) if *name == row => vrs.len(),
-            _ => 0,
-        }
-    }
-
-    pub fn into_variables(self) -> Vec<Variable<S>> {
-        self.variables
-    }
-}
+//! The values the expansion passes around are [`crate::value`], the table it builds
+//! [`crate::table`].
 
 /// Declares a model's variables in one table, one row per variable (or array):
 ///
@@ -227,7 +65,7 @@ macro_rules! variables {
             /// The variable table for state dimension `n` (value references in row order).
             fn declared_variables($n: usize) -> ::std::vec::Vec<$crate::Variable<$slot_ty>> {
                 let fresh = <$model as $crate::Model>::new($n);
-                let mut table = $crate::variables::TableBuilder::default();
+                let mut table = $crate::table::TableBuilder::default();
                 $(
                     $crate::__each!([$( $( $idx < $dim ),+ )?] $slot_ty::$slot, |slot, indices| {
                         let row = stringify!($slot);
@@ -235,7 +73,7 @@ macro_rules! variables {
                         let variable = $crate::__variable!(
                             $kind $( ( $( $kind_arg ),* ) )?,
                             table, fresh, slot, element, $ty,
-                            $crate::variables::element_name($name, indices),
+                            $crate::table::element_name($name, indices),
                             $desc
                         ) $( . $modifier ( $( $modifier_arg ),* ) )*;
                         let _ = element;
@@ -247,12 +85,12 @@ macro_rules! variables {
 
             /// The value of a variable.
             #[inline(always)]
-            fn declared_value(&$this, slot: $slot_ty) -> $crate::variables::Value {
+            fn declared_value(&$this, slot: $slot_ty) -> $crate::value::Value {
                 match slot {
                     $(
                         $slot_ty::$slot $( ( $( $idx ),+ ) )? => {
                             $( $( let $idx = $idx.get(); )+ )?
-                            $crate::variables::Value::$ty($get)
+                            $crate::value::Value::$ty($get)
                         }
                     )*
                 }
@@ -264,7 +102,7 @@ macro_rules! variables {
             fn set_declared(
                 &mut $this,
                 slot: $slot_ty,
-                value: $crate::variables::Value,
+                value: $crate::value::Value,
             ) -> $crate::ModelResult<()> {
                 match slot {
                     $(
@@ -280,7 +118,7 @@ macro_rules! variables {
             fn set_declared_parameter(
                 &mut $this,
                 slot: $slot_ty,
-                value: $crate::variables::Value,
+                value: $crate::value::Value,
             ) -> $crate::ModelResult<()> {
                 match slot {
                     $(
@@ -361,7 +199,7 @@ macro_rules! declared_items {
 
         #[inline]
         fn set_real(&mut self, slot: $slot_ty, value: f64) -> $crate::ModelResult<()> {
-            self.set_declared(slot, $crate::variables::Value::Real(value))
+            self.set_declared(slot, $crate::value::Value::Real(value))
         }
 
         fn get_integer(&self, slot: $slot_ty) -> i32 {
@@ -369,7 +207,7 @@ macro_rules! declared_items {
         }
 
         fn set_integer(&mut self, slot: $slot_ty, value: i32) -> $crate::ModelResult<()> {
-            self.set_declared(slot, $crate::variables::Value::Integer(value))
+            self.set_declared(slot, $crate::value::Value::Integer(value))
         }
 
         fn get_boolean(&self, slot: $slot_ty) -> bool {
@@ -377,7 +215,7 @@ macro_rules! declared_items {
         }
 
         fn set_boolean(&mut self, slot: $slot_ty, value: bool) -> $crate::ModelResult<()> {
-            self.set_declared(slot, $crate::variables::Value::Boolean(value))
+            self.set_declared(slot, $crate::value::Value::Boolean(value))
         }
     };
 }
@@ -469,7 +307,7 @@ macro_rules! __variable {
 macro_rules! __set {
     ($value:ident, $ty:ident, [$( $idx:ident ),*], | $v:ident | $set:expr) => {{
         $( let $idx = $idx.get(); )*
-        let $v = $crate::variables::FromValue::from_value($value);
+        let $v = $crate::value::FromValue::from_value($value);
         $crate::__typed!($ty, $v);
         $set;
         Ok(())
@@ -535,17 +373,4 @@ macro_rules! __if_state {
         $body
     };
     ($other:ident, $body:block) => {};
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn element_names_are_structured() {
-        assert_eq!(element_name("gamma", &[]), "gamma");
-        assert_eq!(element_name("x", &[0]), "x[1]");
-        assert_eq!(element_name("A", &[0, 1]), "A[1,2]");
-        assert_eq!(element_name("der(x)", &[2]), "der(x[3])");
-    }
 }
