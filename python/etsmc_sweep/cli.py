@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import os
 import pathlib
+import resource
 import shutil
 import signal
 import sys
@@ -31,7 +32,7 @@ import time
 
 from etsmc_tools import master
 
-from . import dispatch, report, runner, shipping
+from . import dispatch, me_points, report, runner, shipping
 from .identity import FolderError, file_sha256, make_record
 from .store import TAIL_COLUMNS, ResultStore, StoreError, read_table
 from .study import Study, StudyError
@@ -91,11 +92,17 @@ def _refuse(*messages) -> int:
     return EXIT_CANNOT_RUN
 
 
+def peak_rss_kb() -> int:
+    """The peak resident memory of this process (kB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
 def main(argv=None, timings: dict | None = None) -> int:
     """The command; ``timings``, when given, gets the run's figures (for
-    :mod:`etsmc_sweep.efficiency`): workers, points run, cluster_s, points_s, wall_s, and
-    the CPU seconds of the workers and of this process (client and, on a LocalCluster, the
-    scheduler) while the points ran."""
+    :mod:`etsmc_sweep.efficiency`): workers, points run, cluster_s, points_s, wall_s, the
+    CPU seconds of the workers and of this process (client and, on a LocalCluster, the
+    scheduler) while the points ran, and the peak resident memory of each worker and of this
+    process."""
     args = parse_args(argv)
     try:
         study = Study.load(args.study)
@@ -143,9 +150,12 @@ def main(argv=None, timings: dict | None = None) -> int:
     engine = args.engine or runner.default_engine()
     if engine == "fmpy" and args.engine is None and runner.ENGINE_NOTE:
         print(f"sweep: {runner.ENGINE_NOTE}", file=sys.stderr)
+    continuous = me_points.CONTINUOUS in study.couplings
+    if engine == "native" and continuous and me_points.ENGINE_NOTE:
+        print(f"sweep: continuous points: {me_points.ENGINE_NOTE}", file=sys.stderr)
     print(f"sweep {study.name}: {len(points)} points ({len(points) - len(todo)} already in "
           f"{store.path}), example {study.example}, T = {study.T:g} s, h = {study.h:g} s, "
-          f"coupling {study.coupling}, engine {engine}", flush=True)
+          f"coupling {' and '.join(study.couplings)}, engine {engine}", flush=True)
 
     code_plugin, fmu_plugin, fmu_settings = shipping.plugins_for(ctrl_path, plant_path)
     settings = dict(study.settings, **fmu_settings, reuse=args.reuse, engine=engine)
@@ -174,7 +184,8 @@ def main(argv=None, timings: dict | None = None) -> int:
                 raise WorkerSetupError(client.scheduler.address, exc) from exc
             nworkers = len(client.scheduler_info(n_workers=-1)["workers"])
             if engine == "native":   # a worker where etsmc_cosim does not import uses fmpy
-                for address, note in sorted(client.run(shipping.engine_note).items()):
+                notes = client.run(shipping.engine_note, continuous)
+                for address, note in sorted(notes.items()):
                     if note:
                         print(f"sweep: worker {address}: {note}", file=sys.stderr)
             t_cluster = time.perf_counter() - t_start
@@ -205,7 +216,9 @@ def main(argv=None, timings: dict | None = None) -> int:
                 cpu1 = client.run(time.process_time), time.process_time()
                 timings.update(worker_cpu_s=sum(v - cpu0[0].get(k, 0.0)
                                                 for k, v in cpu1[0].items()),
-                               client_cpu_s=cpu1[1] - cpu0[1])
+                               client_cpu_s=cpu1[1] - cpu0[1],
+                               worker_peak_rss_kb=sorted(client.run(peak_rss_kb).values()),
+                               client_peak_rss_kb=peak_rss_kb())
         else:
             t_sweep = 0.0
     except KeyboardInterrupt:
@@ -241,7 +254,8 @@ def main(argv=None, timings: dict | None = None) -> int:
     png = out / "pareto.png"
     made = report.pareto_png([r for r in rows if r["id"] in ids], png,
                              f"{study.name}: example {study.example}, T = {study.T:g} s, "
-                             f"h = {study.h:g} s, {study.coupling} coupling", default_mode)
+                             f"h = {study.h:g} s, {' and '.join(study.couplings)} coupling",
+                             default_mode)
     for extra in args.png:
         if made:
             pathlib.Path(extra).parent.mkdir(parents=True, exist_ok=True)

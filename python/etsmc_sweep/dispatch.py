@@ -13,13 +13,18 @@ what a killed client loses are points computed but not yet written, which ``--re
 runs (once).  A batch whose task fails as a whole (a point that kills its worker: Dask's
 ``KilledWorker``) is split into single-point tasks, so that only the point that crashes
 becomes an error row.
+
+A continuous-monitoring point (both FMUs in Model Exchange) takes about a second, far more
+than a task's overhead: each is a task of its own (:func:`chunks`), and its tasks are
+interleaved with the batches of the Co-Simulation points so that both kinds spread over the
+workers to the end.
 """
 
 from __future__ import annotations
 
 import math
 
-from . import shipping
+from . import me_points, shipping
 
 MAX_BATCH = 16          # points per task at most (about 0.3 s of V-A work)
 TASKS_PER_WORKER = 8    # at least this many tasks per worker (load balance at the tail)
@@ -29,8 +34,21 @@ def batch_size(n_points: int, n_workers: int) -> int:
     return max(1, min(MAX_BATCH, n_points // (max(n_workers, 1) * TASKS_PER_WORKER)))
 
 
+def chunks(todo: list[dict], n_workers: int) -> list[list[dict]]:
+    """The tasks' points: the Co-Simulation points in batches of :func:`batch_size`, every
+    continuous point alone, the two kinds interleaved."""
+    cs = [p for p in todo if p.get("coupling") != me_points.CONTINUOUS]
+    me = [[p] for p in todo if p.get("coupling") == me_points.CONTINUOUS]
+    k = batch_size(len(cs), n_workers)
+    batches = [cs[i:i + k] for i in range(0, len(cs), k)]
+    out = []
+    for i in range(max(len(batches), len(me))):
+        out.extend(kind[i] for kind in (me, batches) if i < len(kind))
+    return out
+
+
 def _task_point(p: dict) -> dict:
-    return {"id": p["id"], "overrides": p["overrides"]}
+    return {"id": p["id"], "coupling": p.get("coupling"), "overrides": p["overrides"]}
 
 
 def _failed_row(pid: str, exc: BaseException) -> dict:
@@ -45,7 +63,6 @@ def run_points(client, todo: list[dict], settings: dict, store, n_workers: int,
     Interrupted, it cancels what it submitted."""
     from distributed import as_completed
 
-    k = batch_size(len(todo), n_workers)
     batches = {}
     futures = []
 
@@ -56,8 +73,8 @@ def run_points(client, todo: list[dict], settings: dict, store, n_workers: int,
         futures.append(fut)
         return fut
 
-    for i in range(0, len(todo), k):
-        submit(todo[i:i + k], f"etsmc-points-{todo[i]['id']}-{len(todo[i:i + k])}")
+    for chunk in chunks(todo, n_workers):
+        submit(chunk, f"etsmc-points-{chunk[0]['id']}-{len(chunk)}")
     done = as_completed(list(futures))
     try:
         for group in done.batches():

@@ -1,13 +1,26 @@
-"""``python -m etsmc_sweep.efficiency [--study FILE] [--workers 1,2] [--raw-every K]``
+"""``scripts/sweep benchmark`` (``python -m etsmc_sweep.efficiency [--study FILE]
+[--workers 1,2] [--raw-every K] [--large FILE] [--write FILE]``)
 
-How much of the native runner's speed a sweep keeps.  The raw throughput is the runner
-stepping the study's points in this process with nothing recorded and nothing else done
-(the stepping work of a point and no more), over every K-th point, measured before and
-after the sweeps (the machine may be shared: its load drifts).  Then the study runs as a
-whole with ``scripts/sweep --workers W`` for each W on a ``LocalCluster``, into a
-temporary folder.  Printed: the raw time per point, each sweep's time for its points
-(without the cluster's start) and whole, its throughput per worker, its efficiency (that
-throughput over the raw one) and the speedup from the first to the last worker count.
+How much of the native runner's speed a sweep keeps, and what a large study costs.
+
+* The raw throughput is the runner stepping the study's points in this process with nothing
+  recorded and nothing else done (the stepping work of a point and no more), over every K-th
+  point, measured before and after the sweeps (the machine may be shared: its load drifts).
+* The path of one point without Dask: the task body (:func:`etsmc_sweep.runner.run_point`:
+  the point's parameters, the runner's configuration, the folded figures, the row) over the
+  same points, in this process, against the raw time.
+* The study as a whole with ``scripts/sweep --workers W`` for each W on a ``LocalCluster``,
+  into a temporary folder: its time for its points (without the cluster's start) and whole,
+  its throughput per worker, its efficiency (that throughput over the raw one), the CPU per
+  point of the workers and of the client with the scheduler, and the speedup from the first
+  to the last worker count.
+* ``--large FILE`` (default ``studies/va_random_10k.toml``; ``--large ''`` leaves it out): a
+  10,000-point study with the last worker count, run first, while this process holds nothing
+  else: its wall time, and the peak resident memory of the client (with the scheduler) and of
+  each worker.
+
+Every figure is printed with the machine's load average when it was taken.  ``--write FILE``
+also writes the report as Markdown, with the command and the machine.
 """
 
 from __future__ import annotations
@@ -17,16 +30,19 @@ import contextlib
 import io
 import os
 import pathlib
+import sys
 import tempfile
 import time
 
 from etsmc_tools import master, native
 from etsmc_tools.examples import example_params
 
-from . import cli
+from . import cli, runner
 from .identity import file_sha256
 from .store import read_table
 from .study import Study
+
+DEFAULT_LARGE = "studies/va_random_10k.toml"
 
 
 def cpu_model() -> str:
@@ -39,82 +55,144 @@ def cpu_model() -> str:
     return "unknown CPU"
 
 
+def load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.1f}, {five:.1f}, {fifteen:.1f}"
+
+
 def raw_seconds(study: Study, points: list[dict], ctrl_path, plant_path) -> tuple[float, float]:
     """Mean (wall, CPU) seconds per point of the runner alone (nothing recorded)."""
     wall = cpu = 0.0
     for p in points:
         ctrl, plant, T, h = example_params(study.example, None, p["overrides"])
         t, c = time.perf_counter(), time.process_time()
-        native.run(ctrl, plant, T, h, [], study.coupling, 0.0, ctrl_path, plant_path)
+        native.run(ctrl, plant, T, h, [], p["coupling"], 0.0, ctrl_path, plant_path)
         wall += time.perf_counter() - t
         cpu += time.process_time() - c
     n = max(len(points), 1)
     return wall / n, cpu / n
 
 
+def task_body_seconds(study: Study, points: list[dict], ctrl_path, plant_path) -> float:
+    """Mean wall seconds per point of the task body, in this process (no Dask)."""
+    settings = dict(study.settings, ctrl_path=str(ctrl_path), plant_path=str(plant_path),
+                    engine="native")
+    t = time.perf_counter()
+    for p in points:
+        row = runner.run_point({"id": p["id"], "coupling": p["coupling"],
+                                "overrides": p["overrides"]}, settings)
+        if row["status"] != "ok":
+            raise RuntimeError(f"point {p['id']} failed: {row['error']}")
+    return (time.perf_counter() - t) / max(len(points), 1)
+
+
 def point_cpu_seconds(table: pathlib.Path) -> float:
-    """Sum of the rows' own CPU time (run_point: set-up, run, recording, metrics)."""
+    """Sum of the rows' own CPU time (run_point: set-up, run, figures)."""
     _, rows, _ = read_table(table)
     return sum(float(r["cpu"]) for r in rows)
 
 
+def sweep(study_file: str, workers: int, dist: pathlib.Path) -> tuple[int, dict]:
+    """One whole sweep into a temporary folder; (exit status, timings of cli.main)."""
+    timings: dict = {"load_start": load()}
+    with tempfile.TemporaryDirectory(prefix="sweep-efficiency-") as tmp, \
+            contextlib.redirect_stdout(io.StringIO()):
+        out = pathlib.Path(tmp) / "out"
+        rc = cli.main([study_file, "--out", str(out), "--workers", str(workers),
+                       "--no-progress", "--dist", str(dist)], timings)
+        timings["point_cpu_s"] = point_cpu_seconds(out / "results.csv") if rc == 0 else 0.0
+        timings["table_bytes"] = (out / "results.csv").stat().st_size if rc == 0 else 0
+    timings["load_end"] = load()
+    return rc, timings
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m etsmc_sweep.efficiency")
+    ap = argparse.ArgumentParser(prog="scripts/sweep benchmark",
+                                 description=__doc__.split("\n\n")[1],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--study", default="studies/va_gamma_theta_mode.toml")
     ap.add_argument("--workers", default="1,2", help="comma-separated worker counts")
     ap.add_argument("--raw-every", type=int, default=5,
                     help="time every K-th point for the raw throughput")
+    ap.add_argument("--large", default=DEFAULT_LARGE,
+                    help="a large study to run once with the last worker count ('' : none)")
+    ap.add_argument("--write", default=None, help="also write the report (Markdown) here")
     a = ap.parse_args(argv)
     if not native.available():
         print(f"the native runner is not available: {native.IMPORT_ERROR}")
         return 2
+    lines: list[str] = []
+
+    def say(text=""):
+        print(text, flush=True)
+        lines.append(text)
+
     cp, pp = master.fmu_path("etsmc").resolve(), master.fmu_path("lti_plant").resolve()
     study = Study.load(a.study)
+    if study.solver is not None:
+        print(f"{a.study}: the raw runner steps Co-Simulation points only; this study has "
+              f"continuous ones")
+        return 2
     points = study.points({"controller": file_sha256(cp), "plant": file_sha256(pp)})
     sample = points[:: max(a.raw_every, 1)]
     workers = [int(w) for w in a.workers.split(",")]
-    print(f"machine: {cpu_model()}, {os.cpu_count()} cores; load average "
-          f"{os.getloadavg()[0]:.1f} at the start")
+    say(f"machine: {cpu_model()}, {os.cpu_count()} cores; {load()} at the start")
+    if a.large:
+        large = Study.load(a.large)
+        rc, t = sweep(a.large, workers[-1], cp.parent)
+        if rc != cli.EXIT_OK:
+            say(f"the sweep of {a.large} exited with {rc}")
+            return rc
+        rss = ", ".join(f"{kb / 1024:.0f}" for kb in t["worker_peak_rss_kb"])
+        say(f"{a.large}: {t['points']} points (T = {large.T:g} s, h = {large.h:g} s) with "
+            f"{t['workers']} workers: whole {t['wall_s']:.1f} s (points {t['points_s']:.1f} s "
+            f"= {t['points'] / t['points_s']:.0f} points/s, cluster start {t['cluster_s']:.1f} "
+            f"s); peak resident memory: client with the scheduler {t['client_peak_rss_kb'] / 1024:.0f} MiB, "
+            f"workers {rss} MiB; table {t['table_bytes'] / 1e6:.1f} MB ({t['load_start']} at "
+            f"the start, {t['load_end']} at the end)")
     raw_before = raw_seconds(study, sample, cp, pp)
+    load_raw_before = load()
+    body = task_body_seconds(study, sample, cp, pp)
+    load_body = load()
     runs = {}
     for w in workers:
-        timings: dict = {}
-        with tempfile.TemporaryDirectory(prefix="sweep-efficiency-") as tmp, \
-                contextlib.redirect_stdout(io.StringIO()):
-            out = pathlib.Path(tmp) / "out"
-            rc = cli.main([a.study, "--out", str(out), "--workers", str(w),
-                           "--no-progress", "--dist", str(cp.parent)], timings)
-            timings["point_cpu_s"] = point_cpu_seconds(out / "results.csv") if rc == 0 else 0
+        rc, runs[w] = sweep(a.study, w, cp.parent)
         if rc != cli.EXIT_OK:
-            print(f"the sweep with {w} workers exited with {rc}")
+            say(f"the sweep with {w} workers exited with {rc}")
             return rc
-        runs[w] = timings
     raw_after = raw_seconds(study, sample, cp, pp)
     raw = 0.5 * (raw_before[0] + raw_after[0])
     raw_cpu = 0.5 * (raw_before[1] + raw_after[1])
-    n = len(points)
-    print(f"study {study.name}: {n} points, T = {study.T:g} s, h = {study.h:g} s, "
-          f"{study.coupling} coupling")
-    print(f"raw runner (nothing recorded, every {a.raw_every}th point): wall "
-          f"{1e3 * raw_before[0]:.2f} ms/point before the sweeps, {1e3 * raw_after[0]:.2f} "
-          f"after; mean {1e3 * raw:.2f} ms = {1 / raw:.1f} points/s per worker; CPU "
-          f"{1e3 * raw_cpu:.2f} ms/point")
+    say(f"study {study.name}: {len(points)} points, T = {study.T:g} s, h = {study.h:g} s, "
+        f"{' and '.join(study.couplings)} coupling")
+    say(f"raw runner (nothing recorded, every {a.raw_every}th point): wall "
+        f"{1e3 * raw_before[0]:.2f} ms/point before the sweeps ({load_raw_before}), "
+        f"{1e3 * raw_after[0]:.2f} after ({load()}); mean {1e3 * raw:.2f} ms = "
+        f"{1 / raw:.1f} points/s per worker; CPU {1e3 * raw_cpu:.2f} ms/point")
+    say(f"task body without Dask (etsmc_sweep.runner.run_point, same points): "
+        f"{1e3 * body:.2f} ms/point = {raw_before[0] / body:.2f} of the raw speed ({load_body})")
     for w, t in runs.items():
         per_worker = t["points"] / (t["points_s"] * t["workers"])
         k = 1e3 / t["points"]
-        print(f"{t['workers']} worker(s): points {t['points_s']:.2f} s (cluster start "
-              f"{t['cluster_s']:.2f} s, whole {t['wall_s']:.2f} s); {per_worker:.1f} points/s "
-              f"per worker = efficiency {per_worker * raw:.2f}")
-        print(f"    CPU per point: workers {k * t['worker_cpu_s']:.2f} ms (in the point "
-              f"itself {k * t['point_cpu_s']:.2f} ms), client and scheduler "
-              f"{k * t['client_cpu_s']:.2f} ms; CPU efficiency of the workers "
-              f"{raw_cpu * t['points'] / t['worker_cpu_s']:.2f}")
+        say(f"{t['workers']} worker(s): points {t['points_s']:.2f} s (cluster start "
+            f"{t['cluster_s']:.2f} s, whole {t['wall_s']:.2f} s); {per_worker:.1f} points/s "
+            f"per worker = efficiency {per_worker * raw:.2f} ({t['load_start']} at the start, "
+            f"{t['load_end']} at the end)")
+        say(f"    CPU per point: workers {k * t['worker_cpu_s']:.2f} ms (in the point "
+            f"itself {k * t['point_cpu_s']:.2f} ms), client and scheduler "
+            f"{k * t['client_cpu_s']:.2f} ms; CPU efficiency of the workers "
+            f"{raw_cpu * t['points'] / t['worker_cpu_s']:.2f}")
     if len(runs) > 1:
         first, last = runs[workers[0]], runs[workers[-1]]
-        print(f"speedup {workers[0]} -> {workers[-1]} workers: points "
-              f"{first['points_s'] / last['points_s']:.2f}x, whole "
-              f"{first['wall_s'] / last['wall_s']:.2f}x")
-    print(f"load average {os.getloadavg()[0]:.1f} at the end")
+        say(f"speedup {workers[0]} -> {workers[-1]} workers: points "
+            f"{first['points_s'] / last['points_s']:.2f}x, whole "
+            f"{first['wall_s'] / last['wall_s']:.2f}x")
+    say(f"{load()} at the end")
+    if a.write:
+        command = "scripts/sweep benchmark " + " ".join(sys.argv[1:] if argv is None else argv)
+        pathlib.Path(a.write).write_text(
+            "# Sweep benchmark\n\nOutput of `" + command.strip() + "` (docs/sweeps.md).\n\n"
+            "```text\n" + "\n".join(lines) + "\n```\n")
     return 0
 
 

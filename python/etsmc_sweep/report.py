@@ -30,7 +30,9 @@ def pareto_mask(x, y) -> np.ndarray:
 
 
 def mode_of(row, default_mode: str) -> str:
-    return row.get("controller.trigger") or default_mode
+    """The row's trigger mode, with its coupling where the study sweeps the coupling."""
+    mode = row.get("controller.trigger") or default_mode
+    return f"{mode} ({row['coupling']})" if row.get("coupling") else mode
 
 
 def groups(rows, default_mode):
@@ -42,8 +44,11 @@ def groups(rows, default_mode):
         if not (math.isfinite(ev) and math.isfinite(iy)):
             continue
         out.setdefault(mode_of(r, default_mode), []).append(r)
-    return dict(sorted(out.items(), key=lambda kv: (MODE_ORDER.index(kv[0])
-                                                    if kv[0] in MODE_ORDER else 99, kv[0])))
+    def order(label):
+        mode = label.split(" ")[0]
+        return (MODE_ORDER.index(mode) if mode in MODE_ORDER else 99, label)
+
+    return dict(sorted(out.items(), key=lambda kv: order(kv[0])))
 
 
 def knee(rows):
@@ -103,7 +108,7 @@ def summary_lines(rows, study_ids, swept, default_mode, wall_s=None, submitted=N
         pc = sum(_f(r.get("cpu", "nan")) for r in now)
         lines.append(f"wall time: {wall_s:.1f} s for {len(now)} points run now "
                      f"(sum of per-point wall {pw:.1f} s, of per-point CPU {pc:.1f} s)")
-    show = [k for k in swept if k != "controller.trigger"]
+    show = [k for k in swept if k not in ("controller.trigger", "coupling")]
     for mode, rs in groups(ok, default_mode).items():
         ev = np.array([_f(r["events"]) for r in rs])
         iy = np.array([_f(r["iy2"]) for r in rs])

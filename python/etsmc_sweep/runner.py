@@ -7,6 +7,9 @@ Two engines run a point, with the same results (``tests/python/test_native.py``)
   the point's figures while it runs and records nothing;
 * ``"fmpy"``: the loop below, over fmpy, the reference.
 
+Continuous-monitoring points (``coupling="continuous"``: both FMUs in Model Exchange) run
+through :mod:`etsmc_sweep.me_points` on the same two engines.
+
 ``settings["engine"]`` picks one; :func:`default_engine` is "native" when ``etsmc_cosim``
 imports, else "fmpy" (and :data:`ENGINE_NOTE` says why).  A point asked to run natively
 where the module does not import (a worker it was not shipped to) runs on fmpy, counted in
@@ -42,7 +45,7 @@ from etsmc_tools import coupling as coupling_loop
 from etsmc_tools import master, native
 from etsmc_tools.examples import example_params
 
-from . import folds
+from . import folds, me_points
 
 METRICS = ("events", "iet_mean", "iet_min", "iy2", "ymax_tail", "shat_max")
 
@@ -50,6 +53,14 @@ METRICS = ("events", "iet_mean", "iet_min", "iy2", "ymax_tail", "shat_max")
 # loop (semantics section 4, both engines alike) and the definitions of METRICS.  A change
 # to either gives every point a new id, so no table mixes results of both.
 POINT_SEMANTICS = "semantics-4-master/controller-first; metrics/2 (etsmc_sweep.folds)"
+
+CS_COUPLINGS = ("derivative", "hold")
+COUPLINGS = CS_COUPLINGS + (me_points.CONTINUOUS,)
+
+
+def semantics(coupling: str) -> str:
+    """What a point of this coupling computes (part of its id)."""
+    return me_points.ME_POINT_SEMANTICS if coupling == me_points.CONTINUOUS else POINT_SEMANTICS
 
 # (ctrl path, plant path, file versions) -> {"ctrl": Slave, "plant": Slave}
 _CACHE: dict[tuple, dict] = {}
@@ -130,6 +141,7 @@ def free_all():
     while _CACHE:
         free_entry(_CACHE.popitem()[1])
     native.forget_runners()
+    me_points.forget_runners()
 
 
 def _err_text(exc, slaves) -> str:
@@ -149,22 +161,29 @@ def _err_text(exc, slaves) -> str:
 
 def simulate(ctrl_params: dict, plant_params: dict, T: float, h: float, coupling: str,
              ctrl_path, plant_path, t0: float = 0.0, reuse: str = "reset",
-             engine: str | None = None) -> dict:
-    """Run one point; returns the metrics (raises on an FMU error)."""
-    if coupling not in ("derivative", "hold"):
-        raise ValueError("coupling must be 'derivative' or 'hold'")
+             engine: str | None = None, solver: dict | None = None) -> dict:
+    """Run one point; returns the metrics (raises on an FMU error).  ``solver``: the settings
+    of a continuous point (:data:`etsmc_sweep.me_points.DEFAULT_SOLVER`)."""
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling must be one of {COUPLINGS}, not {coupling!r}")
     if not (h > 0 and T > 0 and math.isfinite(T) and math.isfinite(h)):
         raise ValueError(f"need T > 0 and h > 0 (T={T}, h={h})")
     engine = engine or default_engine()
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
-    if engine == "native" and not native.available():
+    continuous = coupling == me_points.CONTINUOUS
+    if engine == "native" and not (me_points.available() if continuous else native.available()):
         # e.g. a worker the compiled module was not shipped to: the fmpy loop gives the same
         # results, only slower; say so once per process
         if not STATS["fallbacks"]:
-            logging.getLogger("etsmc_sweep").warning("%s", ENGINE_NOTE)
+            logging.getLogger("etsmc_sweep").warning(
+                "%s", me_points.ENGINE_NOTE if continuous else ENGINE_NOTE)
         STATS["fallbacks"] += 1
         engine = "fmpy"
+    if continuous:
+        return me_points.simulate(ctrl_params, plant_params, T, h, t0,
+                                  solver or me_points.DEFAULT_SOLVER, ctrl_path, plant_path,
+                                  engine)
     N = int(round(T / h))
     tgrid = t0 + h * np.arange(N + 1)
     if engine == "native":
@@ -251,9 +270,10 @@ def run_point(point: dict, settings: dict) -> dict:
     row.update({m: math.nan for m in METRICS})
     try:
         ctrl, plant, T, h = example_params(settings["example"], None, point["overrides"])
-        res = simulate(ctrl, plant, T, h, settings["coupling"], settings["ctrl_path"],
-                       settings["plant_path"], reuse=settings.get("reuse", "reset"),
-                       engine=settings.get("engine"))
+        res = simulate(ctrl, plant, T, h, point.get("coupling", settings.get("coupling")),
+                       settings["ctrl_path"], settings["plant_path"],
+                       reuse=settings.get("reuse", "reset"), engine=settings.get("engine"),
+                       solver=settings.get("solver"))
         row.update(res)
         bad = [k for k in METRICS if isinstance(res[k], float) and not math.isfinite(res[k])
                and k not in ("iet_mean", "iet_min")]

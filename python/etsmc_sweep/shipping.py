@@ -192,8 +192,9 @@ def run_tasks(points: list[dict], settings: dict) -> list[dict]:
     return shipped.run_points(points, settings)
 
 
-def engine_note() -> str:
-    """On a worker: why it runs points on the fmpy master ('' when the native runner imports)."""
-    from etsmc_sweep import runner
+def engine_note(continuous: bool = False) -> str:
+    """On a worker: why it runs points on the fmpy master ('' when the native runner imports
+    and, for ``continuous`` points, has its Model Exchange loop)."""
+    from etsmc_sweep import me_points, runner
 
-    return runner.ENGINE_NOTE
+    return runner.ENGINE_NOTE or (me_points.ENGINE_NOTE if continuous else "")

@@ -6,7 +6,9 @@ name = "va_gamma_theta_mode"     # optional, default: the file's stem
 example = "va"                   # 'va' or 'vb': the defaults every point starts from
 T = 30.0                         # horizon [s]   (default: the example's)
 h = 1e-3                         # communication step [s] (default: the example's)
-coupling = "derivative"          # 'derivative' (semantics section 4 reference master) or 'hold'
+coupling = "derivative"          # 'derivative' (semantics section 4 reference master), 'hold',
+                                 # or 'continuous' (both FMUs in Model Exchange: etsmc_sweep.me_points)
+rtol = 1e-10                     # continuous points only: the solver's rtol, atol, max_step
 metrics = ["events", "iy2"]      # optional: columns to report (default: all, see METRICS)
 
 [fixed]                          # optional: start values set on every point
@@ -17,6 +19,7 @@ metrics = ["events", "iy2"]      # optional: columns to report (default: all, se
 "controller.theta" = { start = 0.1, stop = 1.0, num = 10 }            # linspace
 "controller.beta"  = { start = 0.01, stop = 1.0, num = 5, log = true } # geomspace
 "controller.trigger" = ["periodic", "outputSampling", "estimateSampling", "intermittent"]
+coupling = ["derivative", "continuous"]                                # the coupling swept too
 
 [random]                         # n seeded samples (crossed with [grid] when both are given)
 n = 100
@@ -31,10 +34,14 @@ start value by its name in docs/semantics.md / modelDescription.xml (a matrix ei
 or one element, ``"plant.x0[1]" = 0.5``); a bare ``A``, ``B`` or ``C`` sets both FMUs so that
 the controller's model stays the plant.  ``controller.trigger`` takes the mode's
 name or its code (1 periodic, 2 outputSampling, 3 estimateSampling, 4 intermittent).
+A continuous point starts from the example's values with tauMin = 1 ms and samplePeriod =
+1 ms (what Model Exchange needs: :data:`etsmc_sweep.me_points.ME_START_DEFAULTS`) unless the
+study sets them.
 
 A point's id is the first 16 hex digits of the SHA-256 of the canonical JSON of everything
-that determines its result: the runner's ``POINT_SEMANTICS``, the example, T, h, the
-coupling, the SHA-256 of both FMU files, every set parameter (sorted; numbers as floats,
+that determines its result: what the runner computes for its coupling
+(:func:`etsmc_sweep.runner.semantics`), the example, T, h, the coupling (and for a continuous
+point the solver settings), the SHA-256 of both FMU files, every set parameter (sorted; numbers as floats,
 trigger modes by name) and the start values they resolve to on each FMU (the example's
 defaults included).  So the same point always has the same id, whatever order or file it
 comes from, and anything that would change its result gives it another id.
@@ -54,8 +61,9 @@ from etsmc_tools.examples import (CONTROLLER_DEFAULTS, EXAMPLES, PLANT_DEFAULTS,
                                   TRIGGER_MODES, example_params)
 from etsmc_tools.master import scalar_params
 
+from . import me_points
 from .identity import canonical_json
-from .runner import METRICS, POINT_SEMANTICS
+from .runner import COUPLINGS, METRICS, semantics
 
 MODE_NAMES = {v: k for k, v in TRIGGER_MODES.items()}
 INTEGER_PARAMS = {"controller.trigger"}
@@ -158,7 +166,8 @@ def resolved_starts(example: str, overrides: dict) -> dict:
 class Study:
     def __init__(self, data: dict, name: str = "study"):
         s = dict(data.get("study", {}))
-        unknown = set(s) - {"name", "example", "T", "h", "coupling", "metrics", "description"}
+        unknown = set(s) - {"name", "example", "T", "h", "coupling", "metrics", "description",
+                            *me_points.DEFAULT_SOLVER}
         if unknown:
             raise StudyError(f"[study]: unknown keys {sorted(unknown)}")
         self.name = s.get("name", name)
@@ -169,9 +178,25 @@ class Study:
         self.h = float(s.get("h", EXAMPLES[self.example]["h"]))
         if not (self.T > 0 and self.h > 0 and self.h <= self.T):
             raise StudyError(f"[study] need 0 < h <= T (T={self.T}, h={self.h})")
-        self.coupling = s.get("coupling", "derivative")
-        if self.coupling not in ("derivative", "hold"):
-            raise StudyError("[study] coupling must be 'derivative' or 'hold'")
+        grid = dict(data.get("grid", {}))
+        if "coupling" in grid and "coupling" in s:
+            raise StudyError("coupling given twice: in [study] and in [grid]")
+        swept_coupling = grid.pop("coupling", None)
+        self.couplings = _couplings(s.get("coupling", "derivative") if swept_coupling is None
+                                    else swept_coupling)
+        self.coupling = self.couplings[0] if swept_coupling is None else list(self.couplings)
+        if me_points.CONTINUOUS in self.couplings:
+            try:
+                self.solver = me_points.solver_settings(s)
+            except ValueError as exc:
+                raise StudyError(str(exc)) from None
+        else:
+            self.solver = None
+            given = [k for k in me_points.DEFAULT_SOLVER if k in s]
+            if given:
+                raise StudyError(f"[study] {', '.join(given)}: solver settings of continuous "
+                                 f"points, and this study has none (coupling "
+                                 f"{', '.join(self.couplings)})")
         self.metrics = list(s.get("metrics", METRICS))
         bad = [m for m in self.metrics if m not in METRICS]
         if bad:
@@ -179,7 +204,9 @@ class Study:
         self.fixed = {canonical_name(k): normalize_value(canonical_name(k), v)
                       for k, v in data.get("fixed", {}).items()}
         self.grid = {canonical_name(k): _grid_values(canonical_name(k), v)
-                     for k, v in data.get("grid", {}).items()}
+                     for k, v in grid.items()}
+        if swept_coupling is not None:
+            self.grid["coupling"] = list(self.couplings)
         r = dict(data.get("random", {}))
         self.n_random = int(r.pop("n", 0))
         self.seed = int(r.pop("seed", 0))
@@ -205,23 +232,40 @@ class Study:
 
     @property
     def settings(self) -> dict:
-        return {"example": self.example, "T": self.T, "h": self.h, "coupling": self.coupling}
+        """What the workers need besides the points (a point names its own coupling)."""
+        out = {"example": self.example, "T": self.T, "h": self.h, "coupling": self.coupling}
+        if self.solver is not None:
+            out["solver"] = dict(self.solver)
+        return out
 
-    def context(self, fmus: dict) -> dict:
-        """What every point of this study shares: fmus = {'controller': sha256, 'plant': sha256}."""
-        return dict(self.settings, semantics=POINT_SEMANTICS,
-                    fmus={"controller": fmus["controller"], "plant": fmus["plant"]})
+    def context(self, fmus: dict, coupling: str) -> dict:
+        """What every point of this study of one coupling shares: fmus = {'controller':
+        sha256, 'plant': sha256}."""
+        ctx = {"example": self.example, "T": self.T, "h": self.h, "coupling": coupling,
+               "semantics": semantics(coupling),
+               "fmus": {"controller": fmus["controller"], "plant": fmus["plant"]}}
+        if coupling == me_points.CONTINUOUS:
+            ctx["solver"] = dict(self.solver)
+        return ctx
 
     def definition(self, fmus: dict) -> dict:
         """The study as written (for the study record: what a refusal says differs)."""
-        return dict(self.context(fmus), metrics=self.metrics, fixed=self.fixed, grid=self.grid,
-                    random=dict(self.random, n=self.n_random, seed=self.seed)
-                    if self.random else {})
+        out = dict(self.context(fmus, self.couplings[0]), metrics=self.metrics,
+                   fixed=self.fixed, grid=self.grid,
+                   random=dict(self.random, n=self.n_random, seed=self.seed)
+                   if self.random else {})
+        if len(self.couplings) > 1:
+            out.update(coupling=list(self.couplings),
+                       semantics=[semantics(c) for c in self.couplings])
+        if self.solver is not None:
+            out["solver"] = dict(self.solver)
+        return out
 
     def points(self, fmus: dict) -> list[dict]:
-        """Every point: {'id', 'params' (canonical names), 'overrides' (example_params keys),
-        'starts' (per FMU)}; fmus as in :meth:`context`."""
-        context = self.context(fmus)
+        """Every point: {'id', 'coupling', 'params' (canonical names; 'coupling' where the
+        study sweeps it), 'overrides' (example_params keys), 'starts' (per FMU)}; fmus as in
+        :meth:`context`.  A point's id does not depend on whether its coupling is swept."""
+        contexts = {c: self.context(fmus, c) for c in self.couplings}
         names = list(self.grid)
         combos = list(itertools.product(*[self.grid[k] for k in names])) if names else [()]
         samples = [{}]
@@ -235,12 +279,27 @@ class Study:
                 params = dict(self.fixed)
                 params.update(zip(names, combo))
                 params.update(sample)
-                ov = {to_override(k): v for k, v in params.items()}
+                fmu_params = {k: v for k, v in params.items() if k != "coupling"}
+                coupling = params.get("coupling", self.couplings[0])
+                ov = {to_override(k): v for k, v in fmu_params.items()}
+                if coupling == me_points.CONTINUOUS:   # the study's values come after
+                    ov = dict(me_points.ME_START_DEFAULTS, **ov)
                 starts = resolved_starts(self.example, ov)
-                pid = point_id(context, params, starts)
+                pid = point_id(contexts[coupling], fmu_params, starts)
                 if pid in seen:       # duplicate values in a list: one point
                     continue
                 seen.add(pid)
                 ov.update(T=self.T, h=self.h)
-                out.append({"id": pid, "params": params, "overrides": ov, "starts": starts})
+                out.append({"id": pid, "coupling": coupling, "params": params, "overrides": ov,
+                            "starts": starts})
         return out
+
+
+def _couplings(value) -> list[str]:
+    values = value if isinstance(value, list) else [value]
+    if not values:
+        raise StudyError("[grid] coupling: empty list")
+    bad = [v for v in values if v not in COUPLINGS]
+    if bad:
+        raise StudyError(f"coupling must be one of {list(COUPLINGS)}, not {bad[0]!r}")
+    return list(dict.fromkeys(values))

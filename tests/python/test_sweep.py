@@ -22,7 +22,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
 
-from etsmc_tools import master  # noqa: E402
+from etsmc_tools import master, me_master  # noqa: E402
 from etsmc_tools.examples import example_params  # noqa: E402
 
 from etsmc_sweep import cli, runner  # noqa: E402
@@ -105,6 +105,42 @@ def test_study_grid_random_and_ids():
         Study({"grid": {"nosuchparameter": [1]}})
 
 
+def test_continuous_coupling_in_a_study_and_its_ids():
+    """Continuous-monitoring points: asked for in [study] or swept in [grid]; a point's id is
+    the same either way, and its solver settings and Model Exchange start values are part of
+    it."""
+    base = {"study": {"example": "va", "T": 2.0}, "grid": {"gamma": [0.5, 1.0]}}
+    swept = Study({"study": base["study"],
+                   "grid": dict(base["grid"], coupling=["derivative", "continuous"])})
+    cs = Study(base).points(FMUS)
+    me = Study({"study": dict(base["study"], coupling="continuous"),
+                "grid": base["grid"]}).points(FMUS)
+    both = swept.points(FMUS)
+    assert [p["id"] for p in both if p["coupling"] == "derivative"] == [p["id"] for p in cs]
+    assert [p["id"] for p in both if p["coupling"] == "continuous"] == [p["id"] for p in me]
+    assert not {p["id"] for p in cs} & {p["id"] for p in me}
+    assert all(p["params"]["coupling"] == p["coupling"] for p in both)   # a table column
+    # Model Exchange needs samplePeriod > 0 and tauMin > 0: 1 ms unless the study sets them
+    assert {p["starts"]["controller"]["samplePeriod"] for p in me} == {1e-3}
+    assert {p["starts"]["controller"]["samplePeriod"] for p in cs} == {0.0}
+    own = Study({"study": dict(base["study"], coupling="continuous"),
+                 "fixed": {"controller.samplePeriod": 0.01}, "grid": base["grid"]}).points(FMUS)
+    assert {p["starts"]["controller"]["samplePeriod"] for p in own} == {0.01}
+    # the solver settings make other points; the defaults are Table I's Model Exchange ones
+    assert swept.settings["solver"] == {"rtol": 1e-10, "atol": None, "max_step": None}
+    for solver in ({"rtol": 1e-8}, {"atol": 1e-12}, {"max_step": 1e-3}):
+        other = Study({"study": dict(base["study"], coupling="continuous", **solver),
+                       "grid": base["grid"]}).points(FMUS)
+        assert not {p["id"] for p in other} & {p["id"] for p in me}, solver
+    for bad, match in (({"rtol": 1e-8}, "solver settings of continuous points"),
+                       ({"coupling": "continuous", "max_step": 0.0}, "max_step must be"),
+                       ({"coupling": "modelExchange"}, "coupling must be one of")):
+        with pytest.raises(StudyError, match=match):
+            Study({"study": dict(base["study"], **bad)})
+    with pytest.raises(StudyError, match="given twice"):
+        Study({"study": dict(base["study"], coupling="hold"), "grid": {"coupling": ["hold"]}})
+
+
 # --------------------------------------------------------------------------------- runner
 @pytest.mark.parametrize("mode,coupling", [("intermittent", "derivative"),
                                            ("estimateSampling", "hold")])
@@ -123,6 +159,33 @@ def test_runner_matches_master(etsmc_fmu, plant_fmu, mode, coupling):
     assert got["iy2"] == pytest.approx(np.trapezoid(y ** 2, t), rel=1e-12)
     assert got["ymax_tail"] == pytest.approx(np.abs(y[t >= 0.9 * T - 1e-9]).max(), rel=1e-12)
     assert got["shat_max"] == pytest.approx(np.abs(ref["shat"][t >= 1.0]).max(), rel=1e-9)
+
+
+def test_continuous_point_on_both_engines(etsmc_fmu, plant_fmu):
+    """A continuous point (both FMUs in Model Exchange) on the native loop and on the fmpy
+    reference me_master: the same events and figures; the figures are those of the rows."""
+    ctrl, plant, _T, h = example_params("va", "outputSampling", {"tauMin": 1e-3})
+    T, solver = 1.5, {"rtol": 1e-10, "atol": None, "max_step": 1e-3}
+    got = {engine: runner.simulate(ctrl, plant, T, h, "continuous", etsmc_fmu, plant_fmu,
+                                   engine=engine, solver=solver)
+           for engine in ("native", "fmpy")}
+    ref = me_master.run_me_params(ctrl, plant, T, rtol=1e-10, max_step=1e-3,
+                                  ctrl_path=etsmc_fmu, plant_path=plant_fmu)
+    t, y, et = ref["t"], ref["y"], ref["event_times"]
+    assert got["native"]["events"] == got["fmpy"]["events"] == et.size > 10
+    assert got["fmpy"]["iet_min"] == np.diff(et).min()
+    assert got["fmpy"]["iy2"] == pytest.approx(np.trapezoid(y ** 2, t), rel=1e-12)
+    assert got["fmpy"]["ymax_tail"] == np.abs(y[t >= 0.9 * T - 1e-9]).max()
+    assert got["fmpy"]["shat_max"] == np.abs(ref["shat"][t >= 1.0]).max()
+    for k in ("iet_mean", "iet_min"):                # event times within 1e-6 s
+        assert got["native"][k] == pytest.approx(got["fmpy"][k], abs=1e-6), k
+    for k in ("iy2", "ymax_tail", "shat_max"):
+        assert got["native"][k] == pytest.approx(got["fmpy"][k], rel=1e-6), k
+    # a value Model Exchange refuses is the point's error, with the FMU's message
+    bad = runner.run_point({"id": "b", "coupling": "continuous",
+                            "overrides": {"ctrl.epsilon": -1.0, "T": 1.0}},
+                           dict(_settings(etsmc_fmu, plant_fmu), solver=solver))
+    assert bad["status"] == "error" and "epsilon = -1 must be > 0" in bad["error"], bad
 
 
 def test_reset_after_error_equals_fresh_instances(etsmc_fmu, plant_fmu):

@@ -8,8 +8,14 @@ process the test starts is stopped at the end, also on failure: each runs in its
 session, and the whole process group (nanny, worker, their helpers) gets SIGTERM, then
 SIGKILL after a grace period.
 
-On the same cluster a longer study is interrupted (the client killed mid-sweep) and resumed:
-every point ends up in the table once, all ok, the rows finished before the kill untouched.
+On the same cluster a longer study of Co-Simulation and continuous-monitoring (Model
+Exchange) points is interrupted (the client killed mid-sweep) and resumed: every point ends
+up in the table once, all ok, the rows finished before the kill untouched.
+
+The waits are hang detectors, not time limits: the machine may be shared with builds that
+slow every process down many times, so each wait is generous (:data:`HANG_S`) and ends as
+soon as what it waits for happens; one that runs out fails with the process's output and
+the cluster's log.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ import sys
 import time
 
 import distributed
+import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
@@ -33,16 +40,20 @@ from etsmc_sweep.store import read_table  # noqa: E402
 
 DASK = pathlib.Path(sys.executable).parent / "dask"
 STUDY = ROOT / "studies" / "small_random.toml"
-# long points (300,000 steps each), so that the client is killed while points are running
+# Co-Simulation and continuous points (the latter about a second each), so that the client
+# is killed while points are running
 LONG = """
 [study]
 example = "va"
-T = 300.0
+T = 30.0
 [grid]
 "controller.gamma" = [0.5, 1.0, 2.0, 4.0]
 "controller.trigger" = ["outputSampling", "estimateSampling", "intermittent"]
+coupling = ["derivative", "continuous"]
 """
+LONG_POINTS = 24
 RUN_COLUMNS_THAT_DIFFER = {"wall", "cpu", "worker"}   # timings and who ran the point
+HANG_S = 900   # a wait that runs out means a hang, never a slow machine
 
 
 def _start(args, cwd, env, log):
@@ -68,9 +79,28 @@ def _stop(procs):
 
 
 def _sweep(args, env, study=STUDY):
-    return subprocess.run([str(ROOT / "scripts" / "sweep"), str(study), "--no-progress", *args],
-                          cwd=ROOT, env=dict(env, PYTHON=sys.executable), capture_output=True,
-                          text=True, timeout=120)
+    proc = subprocess.Popen([str(ROOT / "scripts" / "sweep"), str(study), "--no-progress", *args],
+                            cwd=ROOT, env=dict(env, PYTHON=sys.executable),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=HANG_S)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, err = proc.communicate()
+        pytest.fail(f"scripts/sweep {' '.join(args)} hung for {HANG_S} s:\n{out}\n{err}")
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+
+def _wait(what, done, procs, log):
+    """Wait until done() (a hang detector: fails after HANG_S with the cluster's log)."""
+    deadline = time.monotonic() + HANG_S
+    while not done():
+        stopped = [p.args[1] for p in procs if p.poll() is not None]
+        if stopped or time.monotonic() > deadline:
+            pytest.fail(f"waiting for {what}: {'stopped: ' + str(stopped) if stopped else 'hung'}"
+                        f"\n{log.read_text(errors='replace')[-4000:]}")
+        time.sleep(0.1)
 
 
 def _killed_mid_sweep(study, address, out, dist, env, rows_first=2):
@@ -81,7 +111,7 @@ def _killed_mid_sweep(study, address, out, dist, env, rows_first=2):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     res = out / "results.csv"
-    deadline = time.monotonic() + 90
+    deadline = time.monotonic() + HANG_S
     try:
         while time.monotonic() < deadline and proc.poll() is None:
             if res.exists() and res.read_bytes().count(b"\n") >= 1 + rows_first:
@@ -111,18 +141,15 @@ def test_sweep_on_a_scheduler_and_two_workers_without_the_package(tmp_path, etsm
             procs.append(_start([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0",
                                  "--no-dashboard", "--scheduler-file", str(sched_file)],
                                 elsewhere, env, log))
-            deadline = time.monotonic() + 30
-            while not sched_file.is_file() and time.monotonic() < deadline:
-                assert procs[0].poll() is None, "the scheduler stopped"
-                time.sleep(0.1)
+            _wait("the scheduler file", sched_file.is_file, procs, elsewhere / "cluster.log")
             address = json.loads(sched_file.read_text())["address"]
             assert address.startswith("tcp://127.0.0.1:")
             for i in range(2):
                 procs.append(_start([str(DASK), "worker", address, "--nthreads", "1",
                                      "--no-dashboard", "--local-directory",
                                      str(elsewhere / f"w{i}")], elsewhere, env, log))
-            with distributed.Client(address, timeout=30) as client:
-                client.wait_for_workers(2, timeout=30)
+            with distributed.Client(address, timeout=HANG_S) as client:
+                client.wait_for_workers(2, timeout=HANG_S)
                 # the premise: nothing of this repository is importable on the workers
                 for module in ("etsmc_sweep", "etsmc_cosim"):
                     assert set(client.run(importlib.util.find_spec, module).values()) == {None}
@@ -142,14 +169,15 @@ def test_sweep_on_a_scheduler_and_two_workers_without_the_package(tmp_path, etsm
                 long_out = tmp_path / "long"
                 _killed_mid_sweep(long_study, address, long_out, etsmc_fmu.parent, env)
                 _, before, _ = read_table(long_out / "results.csv")   # a torn last line dropped
-                assert 2 <= len(before) < 12, "the sweep was not interrupted mid-way"
+                assert 2 <= len(before) < LONG_POINTS, "the sweep was not interrupted mid-way"
                 resumed = _sweep(["--scheduler", address, "--out", str(long_out), "--resume",
                                   "--dist", str(etsmc_fmu.parent)], env, long_study)
                 assert resumed.returncode == 0, resumed.stderr
                 assert f"({len(before)} already in" in resumed.stdout, resumed.stdout
                 rows_long, _ = _results(long_out)
                 ids = [r["id"] for r in rows_long]
-                assert len(ids) == len(set(ids)) == 12, "a point was lost or written twice"
+                assert len(ids) == len(set(ids)) == LONG_POINTS, "a point was lost or written twice"
+                assert sum(r["coupling"] == "continuous" for r in rows_long) == LONG_POINTS // 2
                 assert all(r["status"] == "ok" for r in rows_long), rows_long
                 old = {r["id"]: r for r in before}
                 assert all(r == old[r["id"]] for r in rows_long if r["id"] in old)

@@ -1,6 +1,7 @@
 """Several points per task and rows committed in groups (python/etsmc_sweep/dispatch.py),
-without giving up crash safety: a worker killed mid-sweep loses no point, and a point that
-kills every worker it runs on costs only its own row, not its batch's.
+without giving up crash safety: a worker killed mid-sweep loses no point, Co-Simulation and
+continuous-monitoring (Model Exchange) points alike, and a point that kills every worker it
+runs on costs only its own row, not its batch's.
 """
 
 from __future__ import annotations
@@ -34,9 +35,11 @@ def _rows(out):
         return list(csv.DictReader(f))
 
 
-def _study(path, T, gammas, modes=("outputSampling", "estimateSampling", "intermittent")):
+def _study(path, T, gammas, modes=("outputSampling", "estimateSampling", "intermittent"),
+           couplings=("derivative",)):
     path.write_text(f'[study]\nexample = "va"\nT = {T}\n[grid]\n"controller.gamma" = '
-                    f'{list(gammas)}\n"controller.trigger" = {list(modes)}\n'.replace("'", '"'))
+                    f'{list(gammas)}\n"controller.trigger" = {list(modes)}\n'
+                    f'coupling = {list(couplings)}\n'.replace("'", '"'))
     return path
 
 
@@ -47,6 +50,19 @@ def test_batch_size_keeps_every_worker_busy_to_the_end():
         k = dispatch.batch_size(n, w)
         assert 1 <= k <= dispatch.MAX_BATCH
         assert -(-n // k) >= min(n, w * dispatch.TASKS_PER_WORKER)   # enough tasks to share
+
+
+def test_continuous_points_are_tasks_of_their_own_between_the_batches():
+    pts = [{"id": f"c{i}", "coupling": "derivative"} for i in range(48)] + \
+          [{"id": f"m{i}", "coupling": "continuous"} for i in range(5)]
+    tasks = dispatch.chunks(pts, 2)
+    assert sorted(p["id"] for t in tasks for p in t) == sorted(p["id"] for p in pts)
+    kinds = [{p["coupling"] for p in t} for t in tasks]
+    assert all(len(k) == 1 for k in kinds)                       # one kind per task
+    assert [len(t) for t in tasks if kinds[tasks.index(t)] == {"continuous"}] == [1] * 5
+    assert {len(t) for t in tasks if "derivative" in kinds[tasks.index(t)]} == \
+        {dispatch.batch_size(48, 2)}
+    assert [k.pop() for k in kinds[:4]] == ["continuous", "derivative"] * 2   # interleaved
 
 
 class CrashOn(WorkerPlugin):
@@ -103,12 +119,14 @@ def test_a_point_that_kills_its_workers_fails_alone(tmp_path, etsmc_fmu, plant_f
 
 
 def test_a_worker_killed_mid_sweep_loses_no_point(tmp_path, etsmc_fmu, plant_fmu):
-    study = _study(tmp_path / "long.toml", 60.0, [0.25 * 1.5 ** k for k in range(16)])
-    n = 48
-    assert dispatch.batch_size(n, 2) == 3
+    study = _study(tmp_path / "long.toml", 10.0, [0.25 * 1.5 ** k for k in range(16)],
+                   couplings=("derivative", "continuous"))
+    n = 96                     # 48 Co-Simulation points in batches of 3, 48 continuous ones
+    assert dispatch.batch_size(n // 2, 2) == 3
     lc = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None, host="127.0.0.1", silence_logs=50)
     out = tmp_path / "out"
+    proc = None
     try:
         with distributed.Client(lc) as client:
             env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
@@ -118,19 +136,25 @@ def test_a_worker_killed_mid_sweep_loses_no_point(tmp_path, etsmc_fmu, plant_fmu
                                     cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
                                     stderr=subprocess.PIPE, text=True)
             res = out / "results.csv"
-            deadline = time.monotonic() + 60
+            # once rows of both kinds are in the table (a hang detector, not a time limit)
+            deadline = time.monotonic() + 600
             while time.monotonic() < deadline and proc.poll() is None:
-                if res.exists() and res.read_bytes().count(b"\n") >= 1 + 3:
+                if res.exists() and len({r["coupling"] for r in _rows(out)}) == 2:
                     break
                 time.sleep(0.02)
             victim = sorted(client.run(os.getpid).values())[0]
             os.kill(victim, signal.SIGKILL)        # its nanny starts a new one
-            killed_at = res.read_bytes().count(b"\n") - 1
-            _, err = proc.communicate(timeout=120)
+            killed_at = {c: sum(r["coupling"] == c for r in _rows(out))
+                         for c in ("derivative", "continuous")}
+            _, err = proc.communicate(timeout=900)
     finally:
+        if proc is not None and proc.poll() is None:
+            proc.kill()
         lc.close()
-    assert 3 <= killed_at < n, "the worker was not killed mid-sweep"
+    assert sum(killed_at.values()) < n, "the worker was not killed mid-sweep"
+    assert min(killed_at.values()) >= 1, killed_at
     assert proc.returncode == cli.EXIT_OK, err
     rows = _rows(out)
     assert len(rows) == n and len({r["id"] for r in rows}) == n
+    assert sum(r["coupling"] == "continuous" for r in rows) == n // 2
     assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows]
