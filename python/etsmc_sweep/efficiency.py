@@ -46,13 +46,18 @@ DEFAULT_LARGE = "studies/va_random_10k.toml"
 
 
 def cpu_model() -> str:
+    """The first CPU's model name from /proc/cpuinfo, with its family and model numbers."""
+    fields = {}
     try:
         for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
+            key, _, value = line.partition(":")
+            if not key.strip():
+                break                                  # the end of the first CPU
+            fields.setdefault(key.strip(), value.strip())
     except OSError:
-        pass
-    return "unknown CPU"
+        return "unknown CPU"
+    return (f"{fields.get('model name', 'unknown CPU')} (CPU family "
+            f"{fields.get('cpu family', '?')}, model {fields.get('model', '?')})")
 
 
 def load() -> str:
