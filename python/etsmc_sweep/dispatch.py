@@ -11,8 +11,8 @@ Crash safety is unchanged: a row reaches the table only once its point has finis
 one write with the other rows of its group, so a crash loses no point that is in the table;
 what a killed client loses are points computed but not yet written, which ``--resume``
 runs (once).  A batch whose task fails as a whole (a point that kills its worker: Dask's
-``KilledWorker``) is split into single-point tasks, so that only the point that crashes
-becomes an error row.
+``KilledWorker``) is split into single-point tasks, run one at a time, so that only the
+point that crashes becomes an error row.
 
 A continuous-monitoring point (both FMUs in Model Exchange) takes about a second, far more
 than a task's overhead: each is a task of its own (:func:`chunks`), and its tasks are
@@ -22,6 +22,7 @@ workers to the end.
 
 from __future__ import annotations
 
+import collections
 import math
 
 from . import me_points, shipping
@@ -76,17 +77,22 @@ def run_points(client, todo: list[dict], settings: dict, store, n_workers: int,
     for chunk in chunks(todo, n_workers):
         submit(chunk, f"etsmc-points-{chunk[0]['id']}-{len(chunk)}")
     done = as_completed(list(futures))
+    # the points of failed batches, run one task at a time: a worker that one of them kills
+    # holds no other of them, so each death is charged to the point that caused it
+    suspects: collections.deque = collections.deque()
+    suspect_key = None
     try:
         for group in done.batches():
             rows = []
             for fut in group:
                 chunk = batches.pop(fut.key)
+                if fut.key == suspect_key:
+                    suspect_key = None
                 try:
                     results = fut.result()
                 except Exception as exc:   # e.g. KilledWorker: a point crashed its worker
                     if len(chunk) > 1:     # find which: one task per point
-                        for p in chunk:
-                            done.add(submit([p], f"etsmc-point-{p['id']}"))
+                        suspects.extend(chunk)
                         fut.release()
                         continue
                     results = [_failed_row(chunk[0]["id"], exc)]
@@ -94,9 +100,15 @@ def run_points(client, todo: list[dict], settings: dict, store, n_workers: int,
                 for p, row in zip(chunk, results):
                     row.update(p["params"])
                     rows.append(row)
-            store.append_rows(rows)
-            written.update(r["id"] for r in rows)
-            if on_rows is not None:
-                on_rows(rows)
+            if suspect_key is None and suspects:
+                p = suspects.popleft()
+                suspect = submit([p], f"etsmc-point-{p['id']}")
+                suspect_key = suspect.key
+                done.add(suspect)
+            if rows:
+                store.append_rows(rows)
+                written.update(r["id"] for r in rows)
+                if on_rows is not None:
+                    on_rows(rows)
     finally:
         client.cancel(futures)
