@@ -2,8 +2,10 @@
 the FMU's limit variables and bad input, and the pendulum (fmus/pendulum: sin, damping, an
 actuator saturating at |u| = uLimit) driven by etsmc, which knows only its linearization at rest.
 Without limits the loop does not settle from a large angle; with the actuator's limits it does,
-in every trigger mode, in Co-Simulation and in Model Exchange; and Co-Simulation converges to
-Model Exchange as h shrinks while the limits act."""
+in every trigger mode in Co-Simulation at h = 1 ms and in Model Exchange but for output sampling,
+which is caught on a periodic orbit near 2.44 rad, as the independent reference
+(pendulum_limits_reference.py, no FMU) is; and Co-Simulation converges to Model Exchange as h
+shrinks while the limits act."""
 
 from __future__ import annotations
 
@@ -18,6 +20,8 @@ from scipy.integrate import solve_ivp
 from etsmc_tools import master as M
 from etsmc_tools import saturation as S
 from etsmc_tools.examples import ALL_MODES
+
+import pendulum_limits_reference as R
 
 WARNING = 1
 
@@ -149,14 +153,23 @@ def test_pendulum_follows_its_equations(pendulum):
     assert y == phi + p["rateWeight"] * w
 
 
-# In Model Exchange the output-sampling loop with limits does not come back with these gains:
-# from about 0.3 s it holds y near 2.44 rad, u switching between the upper limit and lower
-# values at the events (the linearization's gravity compensation and the held sign balance
-# gravity there); Co-Simulation at h = 1 ms leaves the limit at 0.5 s and comes back.
-CASES = [pytest.param(mode, interface, marks=pytest.mark.xfail(
-             strict=True, reason="Model Exchange output sampling stays near 2.44 rad"))
-         if (mode, interface) == ("outputSampling", "ME") else (mode, interface)
-         for mode in ALL_MODES for interface in ("CS", "ME")]
+# Every case but one comes back. Model Exchange with outputSampling is caught on a periodic
+# orbit near y = 2.44 (semantics section 11, "Caught at a limit"): the tests after this one
+# show it with the independent reference, and that Co-Simulation is caught too once h is small.
+CASES = [(mode, interface) for mode in ALL_MODES for interface in ("CS", "ME")
+         if (mode, interface) != ("outputSampling", "ME")]
+
+
+def _diverges_without_limits(free, what):
+    lim = S.PENDULUM["uLimit"]
+    assert np.max(np.abs(free["u"])) > 2 * lim
+    assert S.tail(free) > 3 * S.BAND, f"{what}: {S.tail(free)}"
+
+
+def _u_stays_inside_and_reaches_the_limit(held):
+    lim = S.PENDULUM["uLimit"]
+    assert np.max(np.abs(held["u"])) <= lim
+    assert np.max(np.abs(held["u"])) == lim
 
 
 @pytest.mark.parametrize("mode, interface", CASES)
@@ -164,16 +177,92 @@ def test_limits_bring_the_pendulum_back(etsmc_fmu, pendulum, mode, interface):
     run = S.run_cs if interface == "CS" else S.run_me
     free = run(mode, limits=False, ctrl_path=etsmc_fmu, plant_path=pendulum)
     held = run(mode, limits=True, ctrl_path=etsmc_fmu, plant_path=pendulum)
-    lim = S.PENDULUM["uLimit"]
     # without limits u winds up beyond what the actuator delivers and the loop does not settle
-    assert np.max(np.abs(free["u"])) > 2 * lim
-    assert S.tail(free) > 3 * S.BAND, f"{mode} {interface}: {S.tail(free)}"
+    _diverges_without_limits(free, f"{mode} {interface}")
     # with them u stays inside, reaches the limit, and y ends in the band
-    assert np.max(np.abs(held["u"])) <= lim
-    assert np.max(np.abs(held["u"])) == lim
+    _u_stays_inside_and_reaches_the_limit(held)
     assert S.tail(held) < S.BAND, f"{mode} {interface}: {S.tail(held)}"
     # event counts: of the order of a hundred per second over 10 s
     assert 100 <= S.events(held) <= 20_000, S.events(held)
+
+
+# --- caught at a limit: output sampling under continuous monitoring ---------------------------
+
+#: Where the output-sampling loop is caught from 2.5 rad: y over the last 2 s of 10 s stays
+#: within CAUGHT_SPREAD of a level above CAUGHT_ABOVE (the FMU: 2.426 to 2.446).
+CAUGHT_ABOVE, CAUGHT_SPREAD = 2.3, 0.03
+
+
+def _caught(run, last=2.0):
+    t, y = run["t"], run["y"]
+    y = y[t >= t[-1] - last]
+    return y.min() > CAUGHT_ABOVE and y.max() - y.min() < CAUGHT_SPREAD, (y.min(), y.max())
+
+
+def _state(run, i):
+    """[phi, w, yhat, u] of the run's row i."""
+    return np.array([run["x"][i][0], run["x"][i][1], run["yhat"][i], run["u"][i]])
+
+
+@pytest.fixture(scope="module")
+def me_output_sampling(etsmc_fmu, pendulum):
+    return S.run_me("outputSampling", limits=True, ctrl_path=etsmc_fmu, plant_path=pendulum)
+
+
+def test_me_output_sampling_is_caught_near_2_44_with_limits(etsmc_fmu, pendulum, me_output_sampling):
+    free = S.run_me("outputSampling", limits=False, ctrl_path=etsmc_fmu, plant_path=pendulum)
+    _diverges_without_limits(free, "outputSampling ME")
+    held = me_output_sampling
+    _u_stays_inside_and_reaches_the_limit(held)
+    caught, y_range = _caught(held)
+    assert caught, y_range
+    # the last events repeat with period two: the state after event k is the state after
+    # k + 2, and the held rate turns at every event
+    ev = held["event_index"][-8:]
+    for a, b in zip(ev[:-2], ev[2:]):
+        assert np.max(np.abs(_state(held, a) - _state(held, b))) < 1e-6
+    assert np.all(np.sign(held["omega"][ev][1:]) == -np.sign(held["omega"][ev][:-1]))
+
+
+def test_the_orbit_the_fmus_end_on_is_one_of_the_law(me_output_sampling):
+    """The FMUs' state at their sixth-last event, handed to the independent reference (the same
+    equations in scipy, no FMU): the reference's next two samples land at the FMUs' next two
+    events, and its state after them is the FMUs' (and the one it started from: an orbit)."""
+    ctrl, plant = S.params("outputSampling")
+    held = me_output_sampling
+    ev = held["event_index"]
+    k = ev[-6]
+    ref = R.run(ctrl, plant, held["t"][-1], start=(held["t"][k], _state(held, k)), samples_to_take=2)
+    assert np.max(np.abs(ref["samples"] - held["t"][ev[-6:-3]])) < 1e-6
+    end = ref["sample_states"][-1]
+    for row in (ev[-4], k):
+        assert np.max(np.abs(end[:3] - _state(held, row)[:3])) < 1e-6
+        assert abs(end[3] - held["u"][row]) < 1e-3 * S.PENDULUM["uLimit"]
+    # once a period u reaches the upper limit and is held there until the next sample
+    assert ref["limit_hits"].size == 1
+    assert abs(ref["hit_states"][0][3] - S.PENDULUM["uLimit"]) < 1e-9
+
+
+@pytest.mark.parametrize("mode, caught", [("outputSampling", True), ("estimateSampling", False)])
+def test_the_reference_is_caught_in_output_sampling_only(mode, caught):
+    """The independent reference from 2.5 rad: with outputSampling it is caught as the FMUs are
+    (on an orbit: its states at the limit hits repeat), with estimateSampling it comes back."""
+    ctrl, plant = S.params(mode)
+    ref = R.run(ctrl, plant, 10.0)
+    assert _caught(ref)[0] == caught, _caught(ref)[1]
+    if caught:
+        hits = ref["hit_states"][-4:]
+        assert np.max(np.abs(np.diff(hits, axis=0))) < 1e-9
+    else:
+        assert S.tail(ref) < S.BAND
+
+
+def test_cs_is_caught_too_once_h_is_small(etsmc_fmu, pendulum):
+    """Co-Simulation converges to Model Exchange: at h = 0.1 ms its output-sampling loop is
+    caught as well (at h = 1 ms the late samples move y_k off the orbit and it comes back)."""
+    cs = S.run_cs("outputSampling", T=3.0, h=1e-4, ctrl_path=etsmc_fmu, plant_path=pendulum)
+    caught, y_range = _caught(cs, last=1.0)
+    assert caught, y_range
 
 
 @pytest.mark.parametrize("mode", ["periodic", "intermittent"])
