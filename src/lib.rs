@@ -5,7 +5,9 @@
 #![forbid(unsafe_code)]
 
 pub mod controller;
+mod model_checks;
 pub mod plant;
+mod state_header;
 
 use std::sync::Arc;
 

@@ -3,9 +3,19 @@
 
 mod controller_common;
 
-use controller_common::closed_loop;
+use controller_common::{closed_loop, lcg};
 use etsmc::controller::estimator::{ErrorOde, MAX_SUBSTEPS, StepError, integrate};
 use etsmc::controller::{Constants, Parameters};
+
+/// epsilon = 1e-9: CB rho / epsilon = 1.5e9 /s, with a forcing 0.5 - 20 tau that changes sign
+/// inside the step.
+const STIFF_LAYER: ErrorOde = ErrorOde {
+    p: 0.5,
+    q: -20.0,
+    cb_rho: 1.5,
+    epsilon: 1e-9,
+    beta: 0.1,
+};
 
 /// Classical RK4 with n fixed steps: an independent reference for moderately stiff cases.
 fn rk4(ode: &ErrorOde, e0: f64, h: f64, n: usize) -> f64 {
@@ -55,15 +65,9 @@ fn converges_to_an_independent_reference_as_the_tolerance_shrinks() {
 
 #[test]
 fn converges_in_a_very_stiff_boundary_layer() {
-    // epsilon = 1e-9: CB rho / epsilon = 1.5e9 /s. e0 far outside the layer, corner, then the
-    // slow manifold crossing e = 0 where the forcing 0.5 - 20 tau changes sign.
-    let ode = ErrorOde {
-        p: 0.5,
-        q: -20.0,
-        cb_rho: 1.5,
-        epsilon: 1e-9,
-        beta: 0.1,
-    };
+    // e0 far outside the layer, corner, then the slow manifold crossing e = 0 where the
+    // forcing changes sign.
+    let ode = STIFF_LAYER;
     let (e0, h) = (1e-3, 0.1);
     let reference = solve(&ode, e0, h, 1e-15);
     let mut errors = Vec::new();
@@ -122,14 +126,6 @@ fn linear_regime_matches_the_analytic_solution() {
     );
 }
 
-/// Deterministic pseudo-random numbers in [0, 1).
-fn lcg(state: &mut u64) -> f64 {
-    *state = state
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*state >> 11) as f64 / (1u64 << 53) as f64
-}
-
 #[test]
 fn bounded_and_accurate_for_any_epsilon_and_step() {
     // epsilon in [1e-9, 1], h in [1e-5, 0.5] (log-uniform), forcing within and beyond what
@@ -174,14 +170,7 @@ fn bounded_and_accurate_for_any_epsilon_and_step() {
 
 #[test]
 fn sub_step_budget_is_an_over_budget_step_error() {
-    let ode = ErrorOde {
-        p: 0.5,
-        q: -20.0,
-        cb_rho: 1.5,
-        epsilon: 1e-9,
-        beta: 0.1,
-    };
-    let err = integrate(&ode, 1e-3, 0.1, 1e-12, f64::INFINITY, 5).unwrap_err();
+    let err = integrate(&STIFF_LAYER, 1e-3, 0.1, 1e-12, f64::INFINITY, 5).unwrap_err();
     assert!(
         matches!(&err, StepError::OverBudget(m) if m.contains("sub-steps")),
         "{err:?}"

@@ -1,6 +1,9 @@
 //! The controller's equations at events and its triggering rules (semantics sections 2-4),
 //! against hand-computed values.
 
+mod controller_common;
+
+use controller_common::lcg;
 use etsmc::controller::{Controller, Inputs, Parameters, TriggerMode};
 
 fn held<'a>(x: &'a [f64], y: f64) -> Inputs<'a> {
@@ -246,14 +249,6 @@ fn tau_min_is_honoured_in_every_mode() {
             assert_eq!(ctrl.outputs().event_count, 100, "{}", trigger.name());
         }
     }
-}
-
-/// Deterministic pseudo-random numbers in [0, 1).
-fn lcg(state: &mut u64) -> f64 {
-    *state = state
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*state >> 11) as f64 / (1u64 << 53) as f64
 }
 
 #[test]

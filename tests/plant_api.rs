@@ -46,85 +46,25 @@ fn section_va_defaults() {
 
 #[test]
 fn validation_names_the_parameter() {
-    let base = PlantParameters::section_va(2);
-    let cases: Vec<(&str, PlantParameters)> = vec![
+    let broken = |change: fn(&mut PlantParameters)| {
+        let mut p = PlantParameters::section_va(2);
+        change(&mut p);
+        p
+    };
+    let cases = [
         ("A", PlantParameters::section_va(0)),
-        (
-            "A",
-            PlantParameters {
-                a: DMatrix::zeros(2, 3),
-                ..base.clone()
-            },
-        ),
-        ("A", {
-            let mut p = base.clone();
-            p.a[(1, 0)] = f64::NAN;
-            p
-        }),
-        (
-            "B",
-            PlantParameters {
-                b: DVector::zeros(3),
-                ..base.clone()
-            },
-        ),
-        ("B", {
-            let mut p = base.clone();
-            p.b[1] = f64::INFINITY;
-            p
-        }),
-        (
-            "C",
-            PlantParameters {
-                c: DVector::zeros(1),
-                ..base.clone()
-            },
-        ),
-        ("C", {
-            let mut p = base.clone();
-            p.c[0] = f64::NEG_INFINITY;
-            p
-        }),
-        (
-            "x0",
-            PlantParameters {
-                x0: DVector::zeros(4),
-                ..base.clone()
-            },
-        ),
-        ("x0", {
-            let mut p = base.clone();
-            p.x0[1] = f64::NAN;
-            p
-        }),
-        (
-            "dAmplitude",
-            PlantParameters {
-                d_amplitude: f64::NAN,
-                ..base.clone()
-            },
-        ),
-        (
-            "dFrequency",
-            PlantParameters {
-                d_frequency: f64::INFINITY,
-                ..base.clone()
-            },
-        ),
-        (
-            "dPhase",
-            PlantParameters {
-                d_phase: f64::NAN,
-                ..base.clone()
-            },
-        ),
-        (
-            "dOffset",
-            PlantParameters {
-                d_offset: -f64::INFINITY,
-                ..base.clone()
-            },
-        ),
+        ("A", broken(|p| p.a = DMatrix::zeros(2, 3))),
+        ("A", broken(|p| p.a[(1, 0)] = f64::NAN)),
+        ("B", broken(|p| p.b = DVector::zeros(3))),
+        ("B", broken(|p| p.b[1] = f64::INFINITY)),
+        ("C", broken(|p| p.c = DVector::zeros(1))),
+        ("C", broken(|p| p.c[0] = f64::NEG_INFINITY)),
+        ("x0", broken(|p| p.x0 = DVector::zeros(4))),
+        ("x0", broken(|p| p.x0[1] = f64::NAN)),
+        ("dAmplitude", broken(|p| p.d_amplitude = f64::NAN)),
+        ("dFrequency", broken(|p| p.d_frequency = f64::INFINITY)),
+        ("dPhase", broken(|p| p.d_phase = f64::NAN)),
+        ("dOffset", broken(|p| p.d_offset = -f64::INFINITY)),
     ];
     for (name, p) in cases {
         let err = p.validate().unwrap_err();
@@ -132,17 +72,15 @@ fn validation_names_the_parameter() {
         let text = err.to_string();
         assert!(text.contains(name), "{text}");
         assert!(
-            text.contains("finite")
-                || text.contains("length")
-                || text.contains("square")
-                || text.contains("row"),
+            ["finite", "entries", "square", "empty"]
+                .iter()
+                .any(|rule| text.contains(rule)),
             "{text}"
         );
         assert_eq!(Plant::new(p, 0.0).unwrap_err(), err);
     }
     // The NaN entry is located: A[2,1] in 1-based (row, column).
-    let mut p = base.clone();
-    p.a[(1, 0)] = f64::NAN;
+    let p = broken(|p| p.a[(1, 0)] = f64::NAN);
     assert!(p.validate().unwrap_err().message.contains("A[2,1]"));
 }
 

@@ -242,13 +242,26 @@ fn scalar_ramp_u_and_sinusoidal_d() {
 fn scalar_against_fine_rk4() {
     let f = RAMP_AND_SINE;
     let p = plant_params(scalar_params(), &f, 0.25);
+    assert_steps_match_rk4(&p, &f, &[0.1], 20, 20_000);
+}
+
+/// `steps` steps of the sizes `hs` in turn against classical RK4 with `rk4_steps` steps over
+/// the same span, relative error below [`TOL`].
+fn assert_steps_match_rk4(
+    p: &PlantParameters,
+    f: &Forcing,
+    hs: &[f64],
+    steps: usize,
+    rk4_steps: usize,
+) {
     let mut plant = Plant::new(p.clone(), 0.0).unwrap();
-    let h = 0.1;
-    for k in 0..20 {
-        let t = k as f64 * h;
+    let mut t = 0.0;
+    for k in 0..steps {
+        let h = hs[k % hs.len()];
         plant.step(t, h, f.u0 + f.ud * t, f.ud, 0.0).unwrap();
+        t += h;
     }
-    let reference = rk4(&p, &f, 2.0, 20_000);
+    let reference = rk4(p, f, t, rk4_steps);
     let e = rel_err(plant.x(), &reference, 1e-3);
     println!("relative error vs RK4: {e:.2e}");
     assert!(e < TOL, "rel err {e:e}");
@@ -345,18 +358,7 @@ fn second_order_real_eigenvalues_with_offset_and_d_in() {
 fn second_order_against_fine_rk4() {
     let f = va_forcing(-0.4, 0.15);
     let p = va_params(&f);
-    let mut plant = Plant::new(p.clone(), 0.0).unwrap();
-    let hs = [0.1, 0.03, 0.07];
-    let mut t = 0.0;
-    for k in 0..30 {
-        let h = hs[k % 3];
-        plant.step(t, h, f.u0 + f.ud * t, f.ud, 0.0).unwrap();
-        t += h;
-    }
-    let reference = rk4(&p, &f, t, 40_000);
-    let e = rel_err(plant.x(), &reference, 1e-3);
-    println!("relative error vs RK4: {e:.2e}");
-    assert!(e < TOL, "rel err {e:e}");
+    assert_steps_match_rk4(&p, &f, &[0.1, 0.03, 0.07], 30, 40_000);
 }
 
 #[test]
@@ -367,16 +369,7 @@ fn third_order_default_against_fine_rk4() {
     p.b[1] = 2.0;
     p.b[2] = 1.0;
     p.x0[2] = 0.7;
-    let mut plant = Plant::new(p.clone(), 0.0).unwrap();
-    let h = 0.05;
-    for k in 0..40 {
-        let t = k as f64 * h;
-        plant.step(t, h, f.u0 + f.ud * t, f.ud, 0.0).unwrap();
-    }
-    let reference = rk4(&p, &f, 2.0, 40_000);
-    let e = rel_err(plant.x(), &reference, 1e-3);
-    println!("relative error vs RK4: {e:.2e}");
-    assert!(e < TOL, "rel err {e:e}");
+    assert_steps_match_rk4(&p, &f, &[0.05], 40, 40_000);
 }
 
 #[test]

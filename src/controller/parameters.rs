@@ -5,6 +5,7 @@ use std::fmt;
 use nalgebra::{DMatrix, DVector};
 
 use super::constants::{induced_norm, relative_degree_gain};
+use crate::model_checks::{BrokenRule, dimensions, each_scalar, finite_entries, finite_scalars};
 
 /// Which triggering rule decides the sampling instants t_k (semantics section 3, Table I).
 #[repr(i32)]
@@ -112,6 +113,12 @@ impl fmt::Display for ParameterError {
 
 impl std::error::Error for ParameterError {}
 
+impl From<BrokenRule> for ParameterError {
+    fn from((parameter, message): BrokenRule) -> Self {
+        Self::new(parameter, message)
+    }
+}
+
 impl Default for Parameters {
     fn default() -> Self {
         Self::section_va(2)
@@ -199,85 +206,24 @@ impl Parameters {
     /// beta, K, samplePeriod, tauMin >= 0, uMin < uMax (infinite allowed, NaN not). The first
     /// broken rule is reported.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        let n = self.a.nrows();
-        if n == 0 {
-            return Err(ParameterError::new(
-                "A",
-                "A is empty: the state dimension n must be at least 1".into(),
-            ));
-        }
-        if self.a.ncols() != n {
-            return Err(ParameterError::new(
-                "A",
-                format!("A is {} x {}: it must be square (n x n)", n, self.a.ncols()),
-            ));
-        }
-        if self.b.len() != n {
-            return Err(ParameterError::new(
-                "B",
-                format!(
-                    "B has {} entries: it must have n = {n} (one per state)",
-                    self.b.len()
-                ),
-            ));
-        }
-        if self.c.len() != n {
-            return Err(ParameterError::new(
-                "C",
-                format!(
-                    "C has {} entries: it must have n = {n} (one per state)",
-                    self.c.len()
-                ),
-            ));
-        }
-        for i in 0..n {
-            for j in 0..n {
-                let v = self.a[(i, j)];
-                if !v.is_finite() {
-                    return Err(ParameterError::new(
-                        "A",
-                        format!("A[{},{}] = {v} must be finite", i + 1, j + 1),
-                    ));
-                }
-            }
-        }
-        for (name, vec) in [("B", &self.b), ("C", &self.c)] {
-            if let Some((i, v)) = vec.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                return Err(ParameterError::new(
-                    name,
-                    format!("{name}[{}] = {v} must be finite", i + 1),
-                ));
-            }
-        }
-        let scalars: [(&'static str, f64); 10] = [
-            ("lambda", self.lambda),
-            ("K", self.k),
-            ("beta", self.beta),
-            ("rho", self.rho),
-            ("epsilon", self.epsilon),
-            ("gamma", self.gamma),
-            ("theta", self.theta),
-            ("samplePeriod", self.sample_period),
-            ("tauMin", self.tau_min),
-            ("uStart", self.u_start),
-        ];
-        for (name, v) in scalars {
-            if !v.is_finite() {
-                return Err(ParameterError::new(
-                    name,
-                    format!("{name} = {v} must be finite"),
-                ));
-            }
-        }
-        if !self.estimator_tolerance.is_finite() {
-            return Err(ParameterError::new(
-                "estimatorTolerance",
-                format!(
-                    "estimatorTolerance = {} must be finite",
-                    self.estimator_tolerance
-                ),
-            ));
-        }
+        dimensions(&self.a, &[("B", self.b.len()), ("C", self.c.len())])
+            .and_then(|()| finite_entries(&self.a, &[("B", &self.b), ("C", &self.c)]))
+            .and_then(|()| {
+                finite_scalars(&[
+                    ("lambda", self.lambda),
+                    ("K", self.k),
+                    ("beta", self.beta),
+                    ("rho", self.rho),
+                    ("epsilon", self.epsilon),
+                    ("gamma", self.gamma),
+                    ("theta", self.theta),
+                    ("samplePeriod", self.sample_period),
+                    ("tauMin", self.tau_min),
+                    ("uStart", self.u_start),
+                    ("estimatorTolerance", self.estimator_tolerance),
+                ])
+            })
+            .map_err(ParameterError::from)?;
         if relative_degree_gain(self).is_none() {
             let cb = self.c.dot(&self.b);
             return Err(ParameterError::new(
@@ -293,49 +239,41 @@ impl Parameters {
                 "||A|| = 0: A must be non-zero, beta1 = gamma / ||A|| (semantics section 1)".into(),
             ));
         }
-        let positive: [(&'static str, f64); 5] = [
-            ("epsilon", self.epsilon),
-            ("rho", self.rho),
-            ("gamma", self.gamma),
-            ("theta", self.theta),
-            ("estimatorTolerance", self.estimator_tolerance),
-        ];
-        for (name, v) in positive {
-            if v <= 0.0 {
-                return Err(ParameterError::new(
-                    name,
-                    format!("{name} = {v} must be > 0"),
-                ));
-            }
-        }
-        let non_negative: [(&'static str, f64); 4] = [
-            ("beta", self.beta),
-            ("K", self.k),
-            ("samplePeriod", self.sample_period),
-            ("tauMin", self.tau_min),
-        ];
-        for (name, v) in non_negative {
-            if v < 0.0 {
-                return Err(ParameterError::new(
-                    name,
-                    format!("{name} = {v} must be >= 0"),
-                ));
-            }
-        }
+        each_scalar(
+            &[
+                ("epsilon", self.epsilon),
+                ("rho", self.rho),
+                ("gamma", self.gamma),
+                ("theta", self.theta),
+                ("estimatorTolerance", self.estimator_tolerance),
+            ],
+            |v| v <= 0.0,
+            "must be > 0",
+        )
+        .and_then(|()| {
+            each_scalar(
+                &[
+                    ("beta", self.beta),
+                    ("K", self.k),
+                    ("samplePeriod", self.sample_period),
+                    ("tauMin", self.tau_min),
+                ],
+                |v| v < 0.0,
+                "must be >= 0",
+            )
+        })
+        .map_err(ParameterError::from)?;
         self.validate_limits()
     }
 
     /// uMin < uMax, neither NaN (semantics section 11): an empty or undefined range of the
     /// control is refused.
     pub fn validate_limits(&self) -> Result<(), ParameterError> {
-        for (name, v) in [("uMin", self.u_min), ("uMax", self.u_max)] {
-            if v.is_nan() {
-                return Err(ParameterError::new(
-                    name,
-                    format!("{name} = NaN: an actuator limit must be a number (+-inf for none)"),
-                ));
-            }
-        }
+        each_scalar(
+            &[("uMin", self.u_min), ("uMax", self.u_max)],
+            f64::is_nan,
+            "is refused: an actuator limit must be a number (+-inf for none)",
+        )?;
         if self.u_min >= self.u_max {
             return Err(ParameterError::new(
                 "uMin",

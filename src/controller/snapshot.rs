@@ -6,6 +6,7 @@ use state_codec::{DecodeError, Reader, Writer};
 
 use super::instance::{Controller, Estimates, State};
 use super::limits::Saturation;
+use crate::state_header;
 
 const MAGIC: u32 = 0x4354_5345; // "ESTC"
 const VERSION: u32 = 3;
@@ -15,8 +16,7 @@ impl Controller {
     /// counters, the last step's estimates) so that decode + continue is bit-identical.
     pub fn encode_state(&self, w: &mut Writer) {
         let s = &self.state;
-        w.u32(MAGIC);
-        w.u32(VERSION);
+        state_header::write(w, MAGIC, VERSION);
         w.u64(self.constants().n() as u64);
         for v in [
             s.yhat,
@@ -46,18 +46,7 @@ impl Controller {
     /// Restores a state written by [`Controller::encode_state`] of an instance built with the
     /// same parameters. On error the instance is unchanged.
     pub fn decode_state(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
-        let magic = r.u32()?;
-        if magic != MAGIC {
-            return Err(DecodeError(format!(
-                "serialized state is corrupted: {magic:#x} is not an etsmc controller state"
-            )));
-        }
-        let version = r.u32()?;
-        if version != VERSION {
-            return Err(DecodeError(format!(
-                "serialized state has layout version {version}, this controller reads {VERSION}"
-            )));
-        }
+        state_header::read(r, MAGIC, VERSION, "etsmc controller")?;
         let n = r.u64()?;
         if n != self.constants().n() as u64 {
             return Err(DecodeError(format!(

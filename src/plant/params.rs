@@ -3,6 +3,8 @@
 use nalgebra::{DMatrix, DVector};
 use std::fmt;
 
+use crate::model_checks::{BrokenRule, dimensions, finite_entries, finite_scalars};
+
 /// The parameters of `x' = A x + B (u + d)`, `y = C x`, with
 /// `d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn`.
 #[derive(Clone, Debug, PartialEq)]
@@ -75,62 +77,27 @@ impl PlantParameters {
     /// Checks that every value is finite and the dimensions agree (`A` square with
     /// n >= 1, `B`, `C`, `x0` of length n). The error names the parameter by its FMI name.
     pub fn validate(&self) -> Result<(), PlantParameterError> {
-        let n = self.a.nrows();
-        if n == 0 {
-            return Err(PlantParameterError::new(
-                "A",
-                "must have at least one row (n >= 1)",
-            ));
-        }
-        if self.a.ncols() != n {
-            return Err(PlantParameterError::new(
-                "A",
-                format!("must be square, but is {} x {}", n, self.a.ncols()),
-            ));
-        }
-        for (name, len) in [
-            ("B", self.b.len()),
-            ("C", self.c.len()),
-            ("x0", self.x0.len()),
-        ] {
-            if len != n {
-                return Err(PlantParameterError::new(
-                    name,
-                    format!("must have length n = {n} (the size of A), but has length {len}"),
-                ));
-            }
-        }
-        if let Some((k, v)) = self.a.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            // nalgebra stores column-major: element k is row k % n, column k / n.
-            return Err(PlantParameterError::new(
-                "A",
-                format!("must be finite, but A[{},{}] is {v}", k % n + 1, k / n + 1),
-            ));
-        }
-        for (name, vec) in [("B", &self.b), ("C", &self.c), ("x0", &self.x0)] {
-            if let Some((i, v)) = vec.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                return Err(PlantParameterError::new(
-                    name,
-                    format!("must be finite, but {name}[{}] is {v}", i + 1),
-                ));
-            }
-        }
-        for (name, v) in [
-            ("dAmplitude", self.d_amplitude),
-            ("dFrequency", self.d_frequency),
-            ("dPhase", self.d_phase),
-            ("dOffset", self.d_offset),
-        ] {
-            if !v.is_finite() {
-                return Err(PlantParameterError::new(
-                    name,
-                    format!("must be finite, but is {v}"),
-                ));
-            }
-        }
-        Ok(())
+        let vectors = [("B", &self.b), ("C", &self.c), ("x0", &self.x0)];
+        dimensions(&self.a, &vectors.map(|(name, v)| (name, v.len())))
+            .and_then(|()| finite_entries(&self.a, &vectors))
+            .and_then(|()| finite_scalars(&self.disturbance_parameters()))
+            .map_err(PlantParameterError::from)
+    }
+
+    /// The tunable parameters of d(t) with their names [`DISTURBANCE_NAMES`].
+    pub(crate) fn disturbance_parameters(&self) -> [(&'static str, f64); 4] {
+        let values = [
+            self.d_amplitude,
+            self.d_frequency,
+            self.d_phase,
+            self.d_offset,
+        ];
+        std::array::from_fn(|i| (DISTURBANCE_NAMES[i], values[i]))
     }
 }
+
+/// The FMI names of the disturbance's tunable parameters, in the order of the serialized state.
+pub(crate) const DISTURBANCE_NAMES: [&str; 4] = ["dAmplitude", "dFrequency", "dPhase", "dOffset"];
 
 /// A plant parameter breaks a rule; `parameter` is its FMI name (`"A"`, `"B"`, `"C"`,
 /// `"x0"`, `"dAmplitude"`, `"dFrequency"`, `"dPhase"`, `"dOffset"`).
@@ -138,22 +105,20 @@ impl PlantParameters {
 pub struct PlantParameterError {
     /// The FMI name of the offending parameter.
     pub parameter: &'static str,
-    /// The rule it breaks, as a sentence fragment (e.g. "must be finite, but is NaN").
+    /// The rule it breaks, as a sentence naming the parameter (e.g. "B[2] = NaN must be
+    /// finite").
     pub message: String,
 }
 
-impl PlantParameterError {
-    pub(crate) fn new(parameter: &'static str, message: impl Into<String>) -> Self {
-        Self {
-            parameter,
-            message: message.into(),
-        }
+impl From<BrokenRule> for PlantParameterError {
+    fn from((parameter, message): BrokenRule) -> Self {
+        Self { parameter, message }
     }
 }
 
 impl fmt::Display for PlantParameterError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "plant parameter {} {}", self.parameter, self.message)
+        write!(f, "plant parameter {}: {}", self.parameter, self.message)
     }
 }
 

@@ -7,6 +7,9 @@
 //! came from. The discretization cache is not state: results do not depend on it.
 
 use super::Plant;
+use super::params::DISTURBANCE_NAMES;
+use crate::model_checks::finite_scalars;
+use crate::state_header;
 use state_codec::{DecodeError, Reader, Writer};
 
 const TAG: u32 = u32::from_le_bytes(*b"LTIP");
@@ -15,12 +18,10 @@ const VERSION: u32 = 1;
 impl Plant {
     /// Appends the dynamic state (time, x, and the tunable disturbance parameters).
     pub fn encode_state(&self, w: &mut Writer) {
-        w.u32(TAG);
-        w.u32(VERSION);
+        state_header::write(w, TAG, VERSION);
         w.f64(self.t);
         w.f64s(&self.x);
-        let p = &self.params;
-        for v in [p.d_amplitude, p.d_frequency, p.d_phase, p.d_offset] {
+        for (_, v) in self.params.disturbance_parameters() {
             w.f64(v);
         }
     }
@@ -29,18 +30,7 @@ impl Plant {
     /// (truncated, wrong tag, version or dimension, non-finite parameter) the plant is
     /// unchanged. Continuing after a round trip is bit-identical.
     pub fn decode_state(&mut self, r: &mut Reader) -> Result<(), DecodeError> {
-        let tag = r.u32()?;
-        if tag != TAG {
-            return Err(DecodeError(format!(
-                "serialized state is corrupted: plant tag {tag:#010x} is not {TAG:#010x}"
-            )));
-        }
-        let version = r.u32()?;
-        if version != VERSION {
-            return Err(DecodeError(format!(
-                "serialized state has plant version {version}, this plant reads version {VERSION}"
-            )));
-        }
+        state_header::read(r, TAG, VERSION, "plant")?;
         let t = r.f64()?;
         // Decode into the scratch buffer so a failure leaves x untouched.
         r.f64s_into(&mut self.x_next)?;
@@ -48,13 +38,10 @@ impl Plant {
         for v in &mut d {
             *v = r.f64()?;
         }
-        const NAMES: [&str; 4] = ["dAmplitude", "dFrequency", "dPhase", "dOffset"];
-        if let Some(i) = d.iter().position(|v| !v.is_finite()) {
-            return Err(DecodeError(format!(
-                "serialized state is corrupted: {} is {}",
-                NAMES[i], d[i]
-            )));
-        }
+        finite_scalars(&std::array::from_fn::<_, 4, _>(|i| {
+            (DISTURBANCE_NAMES[i], d[i])
+        }))
+        .map_err(|(_, message)| DecodeError(format!("serialized state is corrupted: {message}")))?;
         std::mem::swap(&mut self.x, &mut self.x_next);
         self.t = t;
         self.apply_disturbance(d[0], d[1], d[2], d[3]);

@@ -1,5 +1,6 @@
-//! Shared by the controller tests: an exactly integrated LTI plant and the reference master
-//! of semantics section 4 (Gauss-Seidel, controller first, u passed to the plant as a ramp).
+//! Shared by the controller tests: an exactly integrated LTI plant, the reference master of
+//! semantics section 4 (Gauss-Seidel, controller first, u passed to the plant as a ramp) and
+//! deterministic pseudo-random numbers.
 #![allow(dead_code)]
 
 use etsmc::controller::{Controller, Inputs, Parameters};
@@ -141,4 +142,12 @@ pub fn closed_loop(p: &Parameters, x0: &[f64], amp: f64, w: f64, h: f64, t_end: 
         f64::NAN
     };
     run
+}
+
+/// Deterministic pseudo-random numbers in [0, 1).
+pub fn lcg(state: &mut u64) -> f64 {
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*state >> 11) as f64 / (1u64 << 53) as f64
 }
