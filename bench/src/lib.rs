@@ -1,26 +1,23 @@
-//! Shared pieces of the benchmark binaries (issue 6): loading an FMI 2.0 Co-Simulation FMU
-//! through the `fmi` crate, the Real inputs/outputs of its modelDescription, a raw C-API
-//! slave (for the calls the `fmi` crate does not wrap, e.g. fmi2SetRealInputDerivatives),
-//! the LD_PRELOAD malloc counter and small statistics helpers; robust timing in [`timing`].
+//! Shared pieces of the benchmark binaries: loading an FMI 2.0 FMU (through `fmu-host`), the
+//! Real inputs/outputs of its modelDescription, the closed loop of two instances, the
+//! LD_PRELOAD malloc counter and small statistics helpers; robust timing in [`timing`].
 
-use std::ffi::CString;
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
-use fmi::fmi2::binding::{self, Fmi2Binding};
-use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::schema::{Causality, ScalarVariableElement, Variability};
-use fmi::traits::FmiImport;
+use fmu_host::fmi2::checked::CheckedInstance;
+use fmu_host::fmi2::library::{Interface, Library};
+use fmu_host::fmi2::model_description::{Causality, Variability};
 
 pub mod timing;
 
 pub type Error = Box<dyn std::error::Error>;
 
-/// Unzips and parses an FMU (through the fmi crate).
-pub fn import(path: impl AsRef<Path>) -> Result<Fmi2Import, Error> {
+/// Unzips, parses and loads an FMU for `interface`.
+pub fn import(path: impl AsRef<Path>, interface: Interface) -> Result<Arc<Library>, Error> {
     let path = path.as_ref();
-    fmi::import::from_path::<Fmi2Import>(path)
-        .map_err(|e| format!("{}: cannot import the FMU: {e}", path.display()).into())
+    Library::import(path, interface).map_err(|e| format!("cannot import the FMU: {e}").into())
 }
 
 /// A Real variable of the modelDescription.
@@ -32,48 +29,35 @@ pub struct RealVar {
 }
 
 /// Real variables of a causality, in modelDescription order.
-pub fn real_vars(import: &Fmi2Import, causality: Causality) -> Vec<RealVar> {
-    import
-        .model_description()
-        .get_model_variables()
-        .filter(|v| v.causality == causality)
-        .filter_map(|v| match &v.elem {
-            ScalarVariableElement::Real(r) => Some(RealVar {
-                name: v.name.clone(),
-                vr: v.value_reference,
-                start: r.start,
-            }),
-            _ => None,
+pub fn real_vars(lib: &Library, causality: Causality) -> Vec<RealVar> {
+    lib.md
+        .variables
+        .iter()
+        .filter(|v| v.causality == causality && v.is_real())
+        .map(|v| RealVar {
+            name: v.name.clone(),
+            vr: v.vr,
+            start: v.real_start(),
         })
         .collect()
 }
 
 /// Real parameters and inputs that declare a start value and may be set before
 /// initialization (not constant): what "set start values" writes back.
-pub fn settable_real_starts(import: &Fmi2Import) -> (Vec<u32>, Vec<f64>) {
-    let mut vrs = Vec::new();
-    let mut vals = Vec::new();
-    for v in import.model_description().get_model_variables() {
-        if !matches!(v.causality, Causality::Parameter | Causality::Input) {
-            continue;
-        }
-        if matches!(v.variability, Some(Variability::Constant)) {
-            continue;
-        }
-        if let ScalarVariableElement::Real(r) = &v.elem
-            && let Some(s) = r.start
-        {
-            vrs.push(v.value_reference);
-            vals.push(s);
-        }
-    }
-    (vrs, vals)
+pub fn settable_real_starts(lib: &Library) -> (Vec<u32>, Vec<f64>) {
+    lib.md
+        .variables
+        .iter()
+        .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input))
+        .filter(|v| v.variability != Variability::Constant)
+        .filter_map(|v| v.real_start().map(|s| (v.vr, s)))
+        .unzip()
 }
 
 /// The Co-Simulation model identifier.
-pub fn cs_identifier(import: &Fmi2Import) -> Result<String, Error> {
-    Ok(import
-        .model_description()
+pub fn cs_identifier(lib: &Library) -> Result<String, Error> {
+    Ok(lib
+        .md
         .co_simulation
         .as_ref()
         .ok_or("the FMU does not support Co-Simulation")?
@@ -81,187 +65,28 @@ pub fn cs_identifier(import: &Fmi2Import) -> Result<String, Error> {
         .clone())
 }
 
-/// The default experiment's step size, if any.
-pub fn default_step(import: &Fmi2Import) -> Option<f64> {
-    import
-        .model_description()
-        .default_experiment
-        .as_ref()
-        .and_then(|d| d.step_size)
+/// A Co-Simulation instance.
+pub fn instantiate(lib: &Arc<Library>, name: &str) -> Result<CheckedInstance, Error> {
+    Ok(CheckedInstance::instantiate(
+        lib.clone(),
+        name,
+        name,
+        Interface::CoSimulation,
+    )?)
 }
 
-/// A Co-Simulation instance driven through the raw FMI 2.0 C functions of its shared
-/// library (loaded by the fmi crate's binding). Used where the fmi crate 0.8 wraps no
-/// method (fmi2SetRealInputDerivatives) and for the closed loop.
-pub struct RawSlave {
-    pub lib: Fmi2Binding,
-    pub c: binding::fmi2Component,
-    _callbacks: Box<fmi::fmi2::CallbackFunctions>,
-}
-
-fn check(status: binding::fmi2Status, what: &str) -> Result<(), Error> {
-    if status == binding::fmi2Status_fmi2OK || status == binding::fmi2Status_fmi2Warning {
-        Ok(())
-    } else {
-        Err(format!("{what} returned status {status}").into())
-    }
-}
-
-impl RawSlave {
-    pub fn instantiate(import: &Fmi2Import, name: &str) -> Result<Self, Error> {
-        let id = cs_identifier(import)?;
-        let lib = import.binding(&id)?;
-        let callbacks = Box::<fmi::fmi2::CallbackFunctions>::default();
-        let name = CString::new(name)?;
-        let guid = CString::new(import.model_description().guid.as_bytes())?;
-        let resources = CString::new(import.canonical_resource_path_string())?;
-        // SAFETY: arguments are valid NUL-terminated strings and a callbacks struct that
-        // lives as long as the instance (boxed, moved into the result).
-        let c = unsafe {
-            lib.fmi2Instantiate(
-                name.as_ptr(),
-                binding::fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                resources.as_ptr(),
-                &*callbacks as *const _ as *const binding::fmi2CallbackFunctions,
-                0,
-                0,
-            )
-        };
-        if c.is_null() {
-            return Err(format!("fmi2Instantiate of {id} returned NULL").into());
-        }
-        Ok(Self {
-            lib,
-            c,
-            _callbacks: callbacks,
-        })
-    }
-
-    pub fn setup_and_enter(&mut self, t0: f64, stop: Option<f64>) -> Result<(), Error> {
-        // SAFETY: valid component.
-        unsafe {
-            check(
-                self.lib.fmi2SetupExperiment(
-                    self.c,
-                    0,
-                    0.0,
-                    t0,
-                    stop.is_some() as i32,
-                    stop.unwrap_or(0.0),
-                ),
-                "fmi2SetupExperiment",
-            )?;
-            check(
-                self.lib.fmi2EnterInitializationMode(self.c),
-                "fmi2EnterInitializationMode",
-            )
-        }
-    }
-
-    pub fn exit_init(&mut self) -> Result<(), Error> {
-        // SAFETY: valid component.
-        unsafe {
-            check(
-                self.lib.fmi2ExitInitializationMode(self.c),
-                "fmi2ExitInitializationMode",
-            )
-        }
-    }
-
-    #[inline]
-    pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> Result<(), Error> {
-        debug_assert_eq!(vrs.len(), vals.len());
-        // SAFETY: slices of equal length.
-        unsafe {
-            check(
-                self.lib
-                    .fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()),
-                "fmi2SetReal",
-            )
-        }
-    }
-
-    #[inline]
-    pub fn get_real(&mut self, vrs: &[u32], vals: &mut [f64]) -> Result<(), Error> {
-        debug_assert_eq!(vrs.len(), vals.len());
-        // SAFETY: slices of equal length.
-        unsafe {
-            check(
-                self.lib
-                    .fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), vals.as_mut_ptr()),
-                "fmi2GetReal",
-            )
-        }
-    }
-
-    #[inline]
-    pub fn set_input_derivatives(
-        &mut self,
-        vrs: &[u32],
-        orders: &[i32],
-        vals: &[f64],
-    ) -> Result<(), Error> {
-        // SAFETY: slices of equal length.
-        unsafe {
-            check(
-                self.lib.fmi2SetRealInputDerivatives(
-                    self.c,
-                    vrs.as_ptr(),
-                    vrs.len(),
-                    orders.as_ptr(),
-                    vals.as_ptr(),
-                ),
-                "fmi2SetRealInputDerivatives",
-            )
-        }
-    }
-
-    #[inline]
-    pub fn get_output_derivatives(
-        &mut self,
-        vrs: &[u32],
-        orders: &[i32],
-        vals: &mut [f64],
-    ) -> Result<(), Error> {
-        // SAFETY: slices of equal length.
-        unsafe {
-            check(
-                self.lib.fmi2GetRealOutputDerivatives(
-                    self.c,
-                    vrs.as_ptr(),
-                    vrs.len(),
-                    orders.as_ptr(),
-                    vals.as_mut_ptr(),
-                ),
-                "fmi2GetRealOutputDerivatives",
-            )
-        }
-    }
-
-    #[inline]
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
-        // SAFETY: valid component.
-        unsafe { check(self.lib.fmi2DoStep(self.c, t, h, 1), "fmi2DoStep") }
-    }
-}
-
-impl Drop for RawSlave {
-    fn drop(&mut self) {
-        // SAFETY: the component came from fmi2Instantiate of this library.
-        unsafe {
-            self.lib.fmi2Terminate(self.c);
-            self.lib.fmi2FreeInstance(self.c);
-        }
-    }
+/// fmi2SetupExperiment (no tolerance) and fmi2EnterInitializationMode.
+pub fn setup_and_enter(s: &mut CheckedInstance, t0: f64, stop: Option<f64>) -> Result<(), Error> {
+    s.setup_experiment(t0, stop, None)?;
+    Ok(s.enter_initialization_mode()?)
 }
 
 /// The closed loop of semantics section 4 over a controller and a plant FMU through their C APIs
 /// (Gauss-Seidel, controller first, u as a ramp through fmi2SetRealInputDerivatives, or held):
 /// the controller's inputs x[1..n], y are the plant's outputs of the same names.
 pub struct ClosedLoop {
-    pub ctrl: RawSlave,
-    pub plant: RawSlave,
+    pub ctrl: CheckedInstance,
+    pub plant: CheckedInstance,
     pub c_in: Vec<u32>,
     pub c_u: [u32; 1],
     pub p_u: [u32; 1],
@@ -272,7 +97,7 @@ pub struct ClosedLoop {
 
 impl ClosedLoop {
     /// Both instances initialized at t = 0 with their default start values.
-    pub fn new(ci: &Fmi2Import, pi: &Fmi2Import, n: usize) -> Result<Self, Error> {
+    pub fn new(ci: &Arc<Library>, pi: &Arc<Library>, n: usize) -> Result<Self, Error> {
         let xs: Vec<String> = (1..=n).map(|i| format!("x[{i}]")).collect();
         let mut c_in_names = xs.clone();
         c_in_names.push("y".into());
@@ -281,15 +106,15 @@ impl ClosedLoop {
         let c_ec = [vrs_by_name(ci, &["eventCount".into()])?[0]];
         let p_u = [vrs_by_name(pi, &["u".into()])?[0]];
         let p_out = vrs_by_name(pi, &c_in_names)?;
-        let mut plant = RawSlave::instantiate(pi, "plant")?;
-        let mut ctrl = RawSlave::instantiate(ci, "controller")?;
-        plant.setup_and_enter(0.0, None)?;
-        plant.exit_init()?;
+        let mut plant = instantiate(pi, "plant")?;
+        let mut ctrl = instantiate(ci, "controller")?;
+        setup_and_enter(&mut plant, 0.0, None)?;
+        plant.exit_initialization_mode()?;
         let mut buf = vec![0.0; n + 1];
         plant.get_real(&p_out, &mut buf)?;
-        ctrl.setup_and_enter(0.0, None)?;
+        setup_and_enter(&mut ctrl, 0.0, None)?;
         ctrl.set_real(&c_in, &buf)?;
-        ctrl.exit_init()?;
+        ctrl.exit_initialization_mode()?;
         Ok(Self {
             ctrl,
             plant,
@@ -343,25 +168,20 @@ impl ClosedLoop {
 
     pub fn event_count(&mut self) -> i32 {
         let mut v = [0i32];
-        // SAFETY: valid component, one value reference.
-        unsafe {
-            self.ctrl
-                .lib
-                .fmi2GetInteger(self.ctrl.c, self.c_ec.as_ptr(), 1, v.as_mut_ptr());
-        }
+        self.ctrl.raw.get_integer(&self.c_ec, &mut v);
         v[0]
     }
 }
 
 /// Value references of the named variables (panics with the name when one is missing).
-pub fn vrs_by_name(import: &Fmi2Import, names: &[String]) -> Result<Vec<u32>, Error> {
-    let md = import.model_description();
+pub fn vrs_by_name(lib: &Library, names: &[String]) -> Result<Vec<u32>, Error> {
     names
         .iter()
         .map(|n| {
-            md.model_variable_by_name(n)
-                .map(|v| v.value_reference)
-                .map_err(|_| format!("{}: no variable {n}", md.model_name).into())
+            lib.md
+                .variable(n)
+                .map(|v| v.vr)
+                .ok_or_else(|| format!("{}: no variable {n}", lib.md.model_name).into())
         })
         .collect()
 }

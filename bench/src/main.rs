@@ -8,7 +8,7 @@
 //! continuous-time mode after the initial event iteration.
 //!
 //! A native benchmark master for any FMI 2.0 Co-Simulation FMU. Reads the
-//! modelDescription and instantiates through the `fmi` crate, writes every settable Real
+//! modelDescription and instantiates through `fmu-host`, writes every settable Real
 //! parameter/input start value back (the defaults), initializes at the default
 //! experiment's start time, then times exchange cycles
 //!
@@ -42,14 +42,17 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use bench::timing::{Plan, Spread, Timer, Timings, pin_to_cpu, thread_cpu_ns};
+use std::sync::Arc;
+
 use bench::{
-    ClosedLoop, Error, RealVar, cs_identifier, default_step, import, min_med_max,
-    preloaded_malloc_counter, real_vars, settable_real_starts,
+    ClosedLoop, Error, RealVar, cs_identifier, import, instantiate, min_med_max,
+    preloaded_malloc_counter, real_vars, settable_real_starts, setup_and_enter,
 };
-use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::{CoSimulation, Common};
-use fmi::fmi2::schema::Causality;
-use fmi::traits::FmiInstance;
+use fmu_host::fmi2::checked::CheckedInstance;
+use fmu_host::fmi2::instance::Instance;
+use fmu_host::fmi2::library::{Interface, Library};
+use fmu_host::fmi2::model_description::Causality;
+use fmu_host::fmi2::status::{Status, status_name, succeeded};
 
 #[derive(Clone, Copy, PartialEq)]
 enum Workload {
@@ -113,7 +116,7 @@ const PERIOD: f64 = 1.0;
 fn input_table(
     w: Workload,
     inputs: &[RealVar],
-    imp: &Fmi2Import,
+    imp: &Arc<Library>,
     plant: &str,
     t0: f64,
     h: f64,
@@ -141,7 +144,7 @@ fn input_table(
             if inputs.iter().map(|v| &v.name).ne(names.iter()) || t0 != 0.0 {
                 return Err("--workload paper needs Real inputs x[1..n], y and t0 = 0".into());
             }
-            let pi = import(plant)?;
+            let pi = import(plant, Interface::CoSimulation)?;
             let mut lp = ClosedLoop::new(imp, &pi, n)?;
             let mut rows = Vec::with_capacity(cycles * m);
             let mut t = t0;
@@ -172,30 +175,43 @@ struct Cycles {
 /// accumulates its time. Never inlined, so that a profiler can count exactly these
 /// instructions: `valgrind --tool=callgrind --collect-atstart=no
 /// --toggle-collect='*exchange_cycles*' fmu-bench ...` (instructions per cycle = the total
-/// over warm-up + rounds x repeats x steps).
+/// over warm-up + rounds x repeats x steps). The calls are fmu-host's unchecked ones, each
+/// status compared (the host adds no more than a master must).
 #[inline(never)]
-fn exchange_cycles<I: CoSimulation>(
-    inst: &mut I,
-    cy: &mut Cycles,
-    count: usize,
-) -> Result<(), Error> {
+fn exchange_cycles(raw: &Instance, cy: &mut Cycles, count: usize) -> Result<(), Error> {
     let t = &mut cy.t;
     for _ in 0..count {
         if !cy.in_vr.is_empty() {
-            Common::set_real(inst, &cy.in_vr, black_box(cy.table.row(cy.row)))
-                .map_err(|e| format!("fmi2SetReal at t = {t}: {e:?}"))?;
+            let s = raw.set_real(&cy.in_vr, black_box(cy.table.row(cy.row)));
+            checked(s, "fmi2SetReal", *t)?;
         }
-        CoSimulation::do_step(inst, *t, cy.h, true)
-            .map_err(|e| format!("fmi2DoStep at t = {t}: {e:?}"))?;
+        checked(raw.do_step(*t, cy.h), "fmi2DoStep", *t)?;
         if !cy.out_vr.is_empty() {
-            Common::get_real(inst, &cy.out_vr, &mut cy.out_val)
-                .map_err(|e| format!("fmi2GetReal at t = {t}: {e:?}"))?;
+            let s = raw.get_real(&cy.out_vr, &mut cy.out_val);
+            checked(s, "fmi2GetReal", *t)?;
         }
         black_box(&cy.out_val);
         *t += cy.h;
         cy.row = cy.table.next(cy.row);
     }
     Ok(())
+}
+
+/// The timed loop's status check: nothing on the host side but a compare unless the call
+/// failed.
+#[inline(always)]
+fn checked(s: Status, call: &str, t: f64) -> Result<(), Error> {
+    if succeeded(s) {
+        Ok(())
+    } else {
+        Err(failed(s, call, t))
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn failed(s: Status, call: &str, t: f64) -> Error {
+    format!("{call} at t = {t} returned {}", status_name(s)).into()
 }
 
 struct Options {
@@ -374,15 +390,11 @@ fn run() -> Result<(), Error> {
     if o.model_exchange {
         return run_model_exchange(&o);
     }
-    let imp = import(&o.path)?;
-    let md = fmi::traits::FmiImport::model_description(&imp);
+    let imp = import(&o.path, Interface::CoSimulation)?;
+    let md = &imp.md;
     let id = cs_identifier(&imp)?;
-    let h = o.h.or_else(|| default_step(&imp)).unwrap_or(1e-3);
-    let t0 = md
-        .default_experiment
-        .as_ref()
-        .and_then(|d| d.start_time)
-        .unwrap_or(0.0);
+    let h = o.h.or(md.default_experiment.step_size).unwrap_or(1e-3);
+    let t0 = md.default_experiment.start_time.unwrap_or(0.0);
     let inputs = real_vars(&imp, Causality::Input);
     let outputs = real_vars(&imp, Causality::Output);
     let in_vr: Vec<u32> = inputs.iter().map(|v| v.vr).collect();
@@ -405,20 +417,16 @@ fn run() -> Result<(), Error> {
         warmup + o.plan().total(),
     )?;
 
-    let mut inst = imp.instantiate_cs("fmu-bench", false, false)?;
+    let mut inst = instantiate(&imp, "fmu-bench")?;
     let (svr, sval) = settable_real_starts(&imp);
     if !svr.is_empty() {
-        Common::set_real(&mut inst, &svr, &sval)
-            .map_err(|e| format!("setting start values: {e:?}"))?;
+        inst.set_real(&svr, &sval)?;
     }
-    FmiInstance::enter_initialization_mode(&mut inst, None, t0, None)
-        .map_err(|e| format!("enter initialization mode: {e:?}"))?;
+    setup_and_enter(&mut inst, t0, None)?;
     if !in_vr.is_empty() {
-        Common::set_real(&mut inst, &in_vr, table.row(0))
-            .map_err(|e| format!("setting inputs: {e:?}"))?;
+        inst.set_real(&in_vr, table.row(0))?;
     }
-    FmiInstance::exit_initialization_mode(&mut inst)
-        .map_err(|e| format!("exit initialization mode: {e:?}"))?;
+    inst.exit_initialization_mode()?;
 
     let mut cy = Cycles {
         in_vr,
@@ -429,9 +437,9 @@ fn run() -> Result<(), Error> {
         h,
         row: 0,
     };
-    exchange_cycles(&mut inst, &mut cy, warmup)?;
+    exchange_cycles(&inst.raw, &mut cy, warmup)?;
     let (timings, allocs) =
-        timed_counting_allocations(&o, || exchange_cycles(&mut inst, &mut cy, o.steps))?;
+        timed_counting_allocations(&o, || exchange_cycles(&inst.raw, &mut cy, o.steps))?;
 
     if o.quiet {
         let tail = format!("workload {}", o.workload.name());
@@ -457,20 +465,17 @@ fn run() -> Result<(), Error> {
             let start = Instant::now();
             for _ in 0..o.steps {
                 if !cy.in_vr.is_empty() {
-                    Common::set_real(&mut inst, &cy.in_vr, black_box(&in_val))
-                        .map_err(|e| format!("fmi2SetReal: {e:?}"))?;
+                    inst.set_real(&cy.in_vr, black_box(&in_val))?;
                 }
                 if !cy.out_vr.is_empty() {
-                    Common::get_real(&mut inst, &cy.out_vr, &mut cy.out_val)
-                        .map_err(|e| format!("fmi2GetReal: {e:?}"))?;
+                    inst.get_real(&cy.out_vr, &mut cy.out_val)?;
                 }
                 black_box(&cy.out_val);
             }
             setget.push(start.elapsed().as_nanos() as f64 / o.steps as f64);
             let start = Instant::now();
             for _ in 0..o.steps {
-                CoSimulation::do_step(&inst, cy.t, h, true)
-                    .map_err(|e| format!("fmi2DoStep at t = {}: {e:?}", cy.t))?;
+                inst.do_step(cy.t, h)?;
                 cy.t += h;
                 cy.row = cy.table.next(cy.row);
             }
@@ -496,39 +501,36 @@ fn run() -> Result<(), Error> {
 
 /// The Model Exchange evaluation cycle (see the module documentation).
 fn run_model_exchange(o: &Options) -> Result<(), Error> {
-    use fmi::fmi2::instance::ModelExchange;
-    let imp = import(&o.path)?;
-    let md = fmi::traits::FmiImport::model_description(&imp);
+    let imp = import(&o.path, Interface::ModelExchange)?;
+    let md = &imp.md;
     let id = md
         .model_exchange
         .as_ref()
         .map(|m| m.model_identifier.clone())
         .ok_or("the FMU has no <ModelExchange>")?;
-    let nx = md.model_structure.derivatives.unknowns.len();
-    let nz = md.number_of_event_indicators.unwrap_or(0) as usize;
-    let h = o.h.or_else(|| default_step(&imp)).unwrap_or(1e-3);
+    let nx = md.number_of_states();
+    let nz = md.number_of_event_indicators;
+    let h = o.h.or(md.default_experiment.step_size).unwrap_or(1e-3);
     let inputs = real_vars(&imp, Causality::Input);
     let in_vr: Vec<u32> = inputs.iter().map(|v| v.vr).collect();
     let in_val: Vec<f64> = inputs.iter().map(|v| v.start.unwrap_or(0.0)).collect();
     let warmup = o.warmup();
 
-    let mut inst = imp.instantiate_me("fmu-bench", false, false)?;
-    FmiInstance::enter_initialization_mode(&mut inst, None, 0.0, None)
-        .map_err(|e| format!("enter initialization mode: {e:?}"))?;
+    let mut inst = CheckedInstance::instantiate(
+        imp.clone(),
+        "fmu-bench",
+        "fmu-bench",
+        Interface::ModelExchange,
+    )?;
+    setup_and_enter(&mut inst, 0.0, None)?;
     if !in_vr.is_empty() {
-        Common::set_real(&mut inst, &in_vr, &in_val)
-            .map_err(|e| format!("setting inputs: {e:?}"))?;
+        inst.set_real(&in_vr, &in_val)?;
     }
-    FmiInstance::exit_initialization_mode(&mut inst)
-        .map_err(|e| format!("exit initialization mode: {e:?}"))?;
-    let mut flags = fmi::EventFlags::default();
-    ModelExchange::new_discrete_states(&mut inst, &mut flags)
-        .map_err(|e| format!("fmi2NewDiscreteStates: {e:?}"))?;
-    ModelExchange::enter_continuous_time_mode(&mut inst)
-        .map_err(|e| format!("fmi2EnterContinuousTimeMode: {e:?}"))?;
+    inst.exit_initialization_mode()?;
+    inst.new_discrete_states()?;
+    inst.enter_continuous_time_mode()?;
     let mut x = vec![0.0; nx];
-    ModelExchange::get_continuous_states(&mut inst, &mut x)
-        .map_err(|e| format!("fmi2GetContinuousStates: {e:?}"))?;
+    inst.get_continuous_states(&mut x)?;
     let mut dx = vec![0.0; nx];
     let mut z = vec![0.0; nz];
 
@@ -538,17 +540,13 @@ fn run_model_exchange(o: &Options) -> Result<(), Error> {
     let mut t = 0.0;
     macro_rules! cycle {
         () => {{
-            ModelExchange::set_time(&mut inst, t).map_err(|e| format!("fmi2SetTime: {e:?}"))?;
+            inst.set_time(t)?;
             if !in_vr.is_empty() {
-                Common::set_real(&mut inst, &in_vr, black_box(&in_val))
-                    .map_err(|e| format!("fmi2SetReal at t = {t}: {e:?}"))?;
+                inst.set_real(&in_vr, black_box(&in_val))?;
             }
-            ModelExchange::set_continuous_states(&mut inst, black_box(&x))
-                .map_err(|e| format!("fmi2SetContinuousStates: {e:?}"))?;
-            ModelExchange::get_derivatives(&mut inst, &mut dx)
-                .map_err(|e| format!("fmi2GetDerivatives: {e:?}"))?;
-            ModelExchange::get_event_indicators(&mut inst, &mut z)
-                .map_err(|e| format!("fmi2GetEventIndicators: {e:?}"))?;
+            inst.set_continuous_states(black_box(&x))?;
+            inst.get_derivatives(&mut dx)?;
+            inst.get_event_indicators(&mut z)?;
             black_box((&dx, &z));
             t += dt;
         }};

@@ -1,8 +1,8 @@
 //! The values that cross the connections of one direction, and start values applied to an
 //! instance: the calls both runners make between the two FMUs.
 
-use crate::fmu::Instance;
 use crate::plan::{Links, Setting};
+use fmu_host::fmi2::checked::CheckedInstance as Instance;
 
 pub(crate) fn apply(s: &mut Instance, settings: &[Setting]) -> Result<(), String> {
     for set in settings {

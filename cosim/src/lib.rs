@@ -23,8 +23,6 @@ pub mod config;
 pub mod cvode;
 mod exchange;
 pub mod fmu;
-pub mod log_capture;
-pub mod me_calls;
 pub mod me_config;
 pub mod me_plan;
 pub mod me_runner;

@@ -30,8 +30,11 @@ use std::path::Path;
 
 use crate::cvode::{Cvode, OdeSystem, Settings, StepEnd};
 use crate::exchange::{Values, apply};
-use crate::fmu::{Fmu, Instance, Interface, is_fatal};
-use crate::log_capture;
+use fmu_host::fmi2::checked::{CheckedInstance as Instance, is_fatal};
+use fmu_host::fmi2::library::Interface;
+use fmu_host::fmi2::me_calls::EventInfo;
+
+use crate::fmu::Fmu;
 use crate::me_config::MeExperiment;
 use crate::me_plan::MePlan;
 use crate::model::{Model, Stats};
@@ -145,8 +148,7 @@ impl Coupled<'_> {
             }
             if !(ec.new_discrete_states_needed || ep.new_discrete_states_needed) {
                 self.exchange(Some(t), None)?;
-                let next =
-                    |e: &crate::me_calls::EventInfo| e.next_event_time.unwrap_or(f64::INFINITY);
+                let next = |e: &EventInfo| e.next_event_time.unwrap_or(f64::INFINITY);
                 return Ok((rounds, false, next(&ec).min(next(&ep))));
             }
             if rounds >= 100 {
@@ -221,7 +223,6 @@ impl MeRunner {
     /// during the run is `Ok` with `error` set.
     pub fn run(&mut self, exp: &MeExperiment) -> Result<MeRunOutput, String> {
         let plan = self.check(exp)?;
-        log_capture::clear();
         self.stats.runs += 1;
         let mut rows = Rows {
             rec: Recording::new(

@@ -1,7 +1,9 @@
 //! An FMU of the loop with its kept instance: made on the first run, returned to the
 //! instantiated state by fmi2Reset before every later one (both runners use it).
 
-use crate::fmu::{Fmu, Instance};
+use fmu_host::fmi2::checked::CheckedInstance as Instance;
+
+use crate::fmu::Fmu;
 
 /// Instance counts, for tests and reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -41,6 +43,10 @@ impl Model {
                 Ok(()) => stats.resets += 1,
                 Err(_) => self.instance = None,
             }
+        }
+        if let Some(s) = self.instance.as_ref() {
+            // the messages of earlier runs are no part of this run's error sentences
+            s.clear_messages();
         }
         if self.instance.is_none() {
             self.instance = Some(self.fmu.instantiate(self.instance_name)?);

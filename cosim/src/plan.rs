@@ -3,7 +3,7 @@
 //! same type, start values and changes go to variables that accept them. Anything else is
 //! refused here, with a message, before an instance is touched.
 
-use fmi::fmi2::schema::{Causality, Variability};
+use fmu_host::fmi2::model_description::{Causality, Variability};
 use serde_json::Value;
 
 use crate::config::{Coupling, Experiment};
@@ -213,7 +213,7 @@ pub fn starts(
     for (full, value) in start {
         let (role, var) = lookup(ctrl, plant, full)?;
         if !matches!(var.causality, Causality::Parameter | Causality::Input)
-            || var.variability == Some(Variability::Constant)
+            || var.variability == Variability::Constant
         {
             return Err(format!(
                 "{full} takes no start value: only parameters and inputs do (it is {:?}, {:?})",
@@ -302,8 +302,8 @@ impl Plan {
         let mut changes = Vec::new();
         for (t, full, value) in &exp.changes {
             let (role, var) = lookup(ctrl, plant, full)?;
-            let tunable = var.causality == Causality::Parameter
-                && var.variability == Some(Variability::Tunable);
+            let tunable =
+                var.causality == Causality::Parameter && var.variability == Variability::Tunable;
             if !(var.causality == Causality::Input || tunable) {
                 return Err(format!(
                     "{full} cannot change during a run: only inputs and tunable parameters can \

@@ -1,7 +1,7 @@
 //! The recorded signals of a run: columns filled from the probes of both FMUs.
 
-use crate::fmu::Instance;
 use crate::plan::Probe;
+use fmu_host::fmi2::checked::CheckedInstance as Instance;
 
 /// The recorded columns and the read buffers of both probes.
 pub(crate) struct Recording {

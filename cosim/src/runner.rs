@@ -21,8 +21,10 @@ use std::path::Path;
 
 use crate::config::{Coupling, Experiment};
 use crate::exchange::{Values, apply};
-use crate::fmu::{Fmu, Instance, Interface, is_fatal};
-use crate::log_capture;
+use fmu_host::fmi2::checked::{CheckedInstance as Instance, is_fatal};
+use fmu_host::fmi2::library::Interface;
+
+use crate::fmu::Fmu;
 use crate::model::{Model, Stats};
 use crate::plan::{Plan, Probe, Role};
 use crate::summary::Fold;
@@ -78,7 +80,6 @@ impl Runner {
     /// the run is `Ok` with `error` set.
     pub fn run(&mut self, exp: &Experiment) -> Result<RunOutput, String> {
         let plan = self.check(exp)?;
-        log_capture::clear();
         self.stats.runs += 1;
         let mut rec = Recording::new(&plan, exp, exp.steps + 1);
         let mut steps = 0;

@@ -15,7 +15,9 @@ use crate::fmi2::*;
 use crate::harness::{self, Judged, Pool, Recorder, Report, real_value, start_values};
 use crate::param_rules::{self, Values};
 use crate::shadow::{Interface, Shadow, rule};
-use crate::{DISCARD, ERROR, FATAL, Inst, InstOpts, OK, Which, lib, status_name};
+use crate::{Inst, InstOpts, Which, lib};
+use fmu_host::fmi2::model_description::{Causality, VarType, Variability, Variable};
+use fmu_host::fmi2::status::{DISCARD, ERROR, FATAL, OK, status_name};
 
 /// A live Co-Simulation instance and what the harness knows about it.
 pub(crate) struct Tracked {
@@ -35,7 +37,7 @@ impl Tracked {
         self.shadow = Shadow::Instantiated;
         self.time = 0.0;
         self.stop = None;
-        self.params = Some(start_values(self.inst.lib.which));
+        self.params = Some(start_values(self.inst.which()));
     }
 
     /// After fmi2SetFMUstate of `sv`.
@@ -162,9 +164,14 @@ impl Harness {
     }
 
     /// A value reference of the instance's FMU: mostly valid, sometimes unknown.
-    fn vrs(&mut self, i: usize, pick: impl Fn(&crate::VarInfo) -> bool) -> (Vec<u32>, bool) {
+    fn vrs(&mut self, i: usize, pick: impl Fn(&Variable) -> bool) -> (Vec<u32>, bool) {
         let md = &self.live[i].inst.lib.md;
-        let pool: Vec<u32> = md.vars.iter().filter(|v| pick(v)).map(|v| v.vr).collect();
+        let pool: Vec<u32> = md
+            .variables
+            .iter()
+            .filter(|v| pick(v))
+            .map(|v| v.vr)
+            .collect();
         let unknown = md.unknown_vr();
         let n = match self.rng.gen_range(0..10) {
             0 => 0,
@@ -194,7 +201,7 @@ impl Harness {
         match self.rng.gen_range(0..40) {
             0 => (ptr::null_mut(), true),
             2 | 3 => {
-                let which = self.live[i].inst.lib.which;
+                let which = self.live[i].inst.which();
                 let freed: Vec<usize> = self
                     .freed_components
                     .iter()
@@ -216,8 +223,8 @@ impl Harness {
                 }
             }
             1 => {
-                let which = self.live[i].inst.lib.which;
-                match self.live.iter().find(|t| t.inst.lib.which != which) {
+                let which = self.live[i].inst.which();
+                match self.live.iter().find(|t| t.inst.which() != which) {
                     Some(t) => (t.inst.c, true),
                     None => (self.live[i].inst.c, false),
                 }
@@ -230,19 +237,19 @@ impl Harness {
     fn dump(&self, i: usize) -> String {
         let inst = &self.live[i].inst;
         let md = &inst.lib.md;
-        let (s, v) = inst.get_real(&md.real_vrs());
+        let (s, v) = inst.read_real(&md.real_vrs());
         if s != OK {
             return format!("(GetReal: {})", status_name(s));
         }
         let mut out: Vec<String> = md
-            .vars
+            .variables
             .iter()
             .filter(|v| v.is_real())
             .zip(v)
             .map(|(var, x)| format!("{}={x:e}", var.name))
             .collect();
-        if inst.lib.which == Which::Etsmc {
-            let (_, tr) = inst.get_integer(&[md.vr("trigger")]);
+        if inst.which() == Which::Etsmc {
+            let (_, tr) = inst.read_integer(&[crate::vr(md, "trigger")]);
             out.push(format!("trigger={tr:?}"));
         }
         out.join(" ")
@@ -254,7 +261,7 @@ impl Harness {
         } else {
             String::new()
         };
-        let s = unsafe { self.live[i].inst.lib.b.fmi2DoStep(c, t, h, 0) };
+        let s = unsafe { self.live[i].inst.lib.table.fmi2DoStep(c, t, h, 0) };
         if bad && s == OK && self.live[i].shadow == Shadow::StepComplete {
             let (time, stop) = (self.live[i].time, self.live[i].stop);
             self.recorder.violation(format!(
@@ -272,7 +279,7 @@ impl Harness {
     /// The parameter rule that instance `i`'s values break (`Some(None)`: none), when the
     /// harness knows its values.
     fn broken_rule(&self, i: usize, params: Option<&Values>) -> Option<Option<String>> {
-        params.map(|p| param_rules::broken(self.live[i].inst.lib.which, p))
+        params.map(|p| param_rules::broken(self.live[i].inst.which(), p))
     }
 
     /// Counts the outcomes of the calls the parameter rules predict, by prediction.
@@ -297,7 +304,7 @@ impl Harness {
     /// fmi2ExitInitializationMode: in initialization mode, refused exactly when a parameter
     /// rule is broken (docs/behaviour.md, "Rejected values are never stored"), accepted otherwise.
     fn exit_init(&mut self, i: usize, c: fmi2Component) {
-        let s = unsafe { self.live[i].inst.lib.b.fmi2ExitInitializationMode(c) };
+        let s = unsafe { self.live[i].inst.lib.table.fmi2ExitInitializationMode(c) };
         let known = if self.live[i].shadow == Shadow::Init {
             self.broken_rule(i, self.live[i].params.as_ref())
         } else {
@@ -321,9 +328,11 @@ impl Harness {
     /// broken (docs/behaviour.md, "Initial unknowns in initialization mode").
     fn post_read(&mut self, i: usize, f: &'static str, s: fmi2Status, bad: bool, vrs: &[u32]) {
         let md = &self.live[i].inst.lib.md;
-        let calculated = vrs
-            .iter()
-            .any(|vr| md.vars.iter().any(|v| v.vr == *vr && v.is_calculated()));
+        let calculated = vrs.iter().any(|vr| {
+            md.variables
+                .iter()
+                .any(|v| v.vr == *vr && v.is_calculated())
+        });
         let known = if self.live[i].shadow == Shadow::Init && calculated {
             self.broken_rule(i, self.live[i].params.as_ref())
         } else {
@@ -360,22 +369,22 @@ impl Harness {
         let names: Vec<Option<&str>> = vrs
             .iter()
             .map(|vr| {
-                md.vars
+                md.variables
                     .iter()
-                    .find(|v| v.vr == *vr && v.causality == "parameter")
+                    .find(|v| v.vr == *vr && v.causality == Causality::Parameter)
                     .map(|v| v.name.as_str())
             })
             .collect();
         // Outputs, calculated and local variables are never set; fixed parameters only
         // before initialization ends.
         let unsettable = vrs.iter().any(|vr| {
-            md.vars.iter().any(|v| {
+            md.variables.iter().any(|v| {
                 v.vr == *vr
                     && (matches!(
                         v.causality.as_str(),
                         "output" | "calculatedParameter" | "local"
-                    ) || (v.causality == "parameter"
-                        && v.variability == "fixed"
+                    ) || (v.causality == Causality::Parameter
+                        && v.variability == Variability::Fixed
                         && shadow == Shadow::StepComplete))
             })
         });
@@ -419,7 +428,7 @@ impl Harness {
     fn random_call(&mut self, i: usize) {
         let (c, foreign) = self.comp(i);
         let l = self.live[i].inst.lib.clone();
-        let b = &l.b;
+        let b = &l.table;
         if foreign {
             // Any entry point on a null/foreign/freed component: fmi2Error, nothing read.
             let s = match self.rng.gen_range(0..8) {
@@ -455,7 +464,7 @@ impl Harness {
             }
             return;
         }
-        let which = l.which;
+        let which = Which::of(&l);
         let shadow = self.live[i].shadow;
         match self.rng.gen_range(0..100) {
             0..=3 => {
@@ -521,7 +530,7 @@ impl Harness {
                 self.post_parameter_set(i, "fmi2SetInteger", s, bad, &vrs, &vals);
             }
             50..=52 => {
-                let (vrs, bad) = self.vrs(i, |v| v.ty == crate::md::VarType::Boolean);
+                let (vrs, bad) = self.vrs(i, |v| v.ty == VarType::Boolean);
                 let vals: Vec<i32> = vrs.iter().map(|_| self.rng.gen_range(-1..3)).collect();
                 let s = unsafe { b.fmi2SetBoolean(c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) };
                 self.post(i, "fmi2SetBoolean", s, bad, |_| {});
@@ -564,7 +573,7 @@ impl Harness {
                 let mut out = vec![0; vrs.len()];
                 let s = unsafe { b.fmi2GetInteger(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
                 self.post_read(i, "fmi2GetInteger", s, bad, &vrs);
-                let (vrs, bad) = self.vrs(i, |v| v.ty == crate::md::VarType::Boolean);
+                let (vrs, bad) = self.vrs(i, |v| v.ty == VarType::Boolean);
                 let mut out = vec![0; vrs.len()];
                 let s = unsafe { b.fmi2GetBoolean(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
                 self.post_read(i, "fmi2GetBoolean", s, bad, &vrs);
@@ -768,8 +777,8 @@ impl Harness {
             } else {
                 real_value(&mut self.rng)
             };
-            if let Some(var) = md.vars.iter().find(|x| x.vr == vr)
-                && var.causality == "input"
+            if let Some(var) = md.variables.iter().find(|x| x.vr == vr)
+                && var.causality == Causality::Input
                 && !v.is_finite()
             {
                 bad = true;
@@ -784,9 +793,9 @@ impl Harness {
                 if last
                     && !vals[k].is_finite()
                     && md
-                        .vars
+                        .variables
                         .iter()
-                        .any(|v| v.vr == *vr && v.causality == "parameter")
+                        .any(|v| v.vr == *vr && v.causality == Causality::Parameter)
                 {
                     bad = true;
                 }
@@ -798,17 +807,17 @@ impl Harness {
         let known: Vec<u32> = vrs
             .iter()
             .copied()
-            .filter(|vr| md.vars.iter().any(|v| v.vr == *vr && v.is_real()))
+            .filter(|vr| md.variables.iter().any(|v| v.vr == *vr && v.is_real()))
             .collect();
         let tuning = shadow == Shadow::StepComplete
             && vrs.iter().any(|vr| {
-                md.vars
+                md.variables
                     .iter()
-                    .any(|v| v.vr == *vr && v.causality == "parameter")
+                    .any(|v| v.vr == *vr && v.causality == Causality::Parameter)
             });
-        let before = tuning.then(|| self.live[i].inst.get_real(&known).1);
+        let before = tuning.then(|| self.live[i].inst.read_real(&known).1);
         let s = unsafe {
-            self.live[i].inst.lib.b.fmi2SetReal(
+            self.live[i].inst.lib.table.fmi2SetReal(
                 c,
                 vrs.as_ptr(),
                 vrs.len(),
@@ -818,7 +827,7 @@ impl Harness {
         if let Some(before) = before
             && s == ERROR
         {
-            let (_, after) = self.live[i].inst.get_real(&known);
+            let (_, after) = self.live[i].inst.read_real(&known);
             if crate::bits(&before) != crate::bits(&after) {
                 self.recorder.violation(format!(
                     "a refused tunable change of {vrs:?} changed values: {before:?} -> {after:?}"
@@ -830,8 +839,8 @@ impl Harness {
 
     fn op_state(&mut self, i: usize, c: fmi2Component) {
         let l = self.live[i].inst.lib.clone();
-        let b = &l.b;
-        let which = l.which;
+        let b = &l.table;
+        let which = Which::of(&l);
         let k = self.rng.gen_range(0..12);
         match k {
             0 | 1 => {
@@ -1054,9 +1063,9 @@ impl Harness {
         // Keep the number of saved states bounded (free the oldest through its own library).
         if self.saved.len() > 48 {
             let sv = self.saved.remove(0);
-            if let Some(t) = self.live.iter().find(|t| t.inst.lib.which == sv.which) {
+            if let Some(t) = self.live.iter().find(|t| t.inst.which() == sv.which) {
                 let mut p = sv.ptr;
-                let s = unsafe { t.inst.lib.b.fmi2FreeFMUstate(t.inst.c, &mut p) };
+                let s = unsafe { t.inst.lib.table.fmi2FreeFMUstate(t.inst.c, &mut p) };
                 if s == OK {
                     self.freed.push((sv.which, sv.ptr as usize));
                 } else {
@@ -1070,7 +1079,7 @@ impl Harness {
 
     fn op_deserialize(&mut self, i: usize, c: fmi2Component) {
         let l = self.live[i].inst.lib.clone();
-        let which = l.which;
+        let which = Which::of(&l);
         let base = if self.blobs.is_empty() {
             None
         } else {
@@ -1140,7 +1149,7 @@ impl Harness {
         let null_out = self.rng.gen_bool(0.03);
         let mut st: fmi2FMUstate = ptr::null_mut();
         let s = unsafe {
-            l.b.fmi2DeSerializeFMUstate(
+            l.table.fmi2DeSerializeFMUstate(
                 c,
                 if null_bytes {
                     ptr::null()
@@ -1185,11 +1194,11 @@ impl Harness {
     fn guided_call(&mut self, i: usize) {
         let l = self.live[i].inst.lib.clone();
         let c = self.live[i].inst.c;
-        let b = &l.b;
-        let which = l.which;
+        let b = &l.table;
+        let which = Which::of(&l);
         let md = &l.md;
         let inputs: Vec<u32> = md
-            .filter(|v| v.causality == "input" && v.is_real())
+            .filter(|v| v.causality == Causality::Input && v.is_real())
             .iter()
             .map(|v| v.vr)
             .collect();
@@ -1241,7 +1250,7 @@ impl Harness {
             Shadow::Init => {
                 if which == Which::Etsmc && self.rng.gen_bool(0.3) {
                     let m = self.rng.gen_range(1..=4);
-                    let vr = md.vr("trigger");
+                    let vr = crate::vr(md, "trigger");
                     let s = unsafe { b.fmi2SetInteger(c, &vr, 1, &m) };
                     self.post_parameter_set(i, "fmi2SetInteger", s, false, &[vr], &[f64::from(m)]);
                 } else if self.rng.gen_bool(0.4) {
@@ -1315,9 +1324,11 @@ impl Harness {
     /// one that may break a rule (0, negative, huge, non-finite).
     fn tune(&mut self, i: usize, c: fmi2Component) {
         let l = self.live[i].inst.lib.clone();
-        let tunable = l
-            .md
-            .filter(|v| v.is_real() && v.causality == "parameter" && v.variability == "tunable");
+        let tunable = l.md.filter(|v| {
+            v.is_real()
+                && v.causality == Causality::Parameter
+                && v.variability == Variability::Tunable
+        });
         let var = tunable[self.rng.gen_range(0..tunable.len())];
         let held = self.live[i].params.as_ref().map_or(1.0, |p| p[&var.name]);
         let value = match self.rng.gen_range(0..8) {
@@ -1326,7 +1337,7 @@ impl Harness {
             2 => real_value(&mut self.rng),
             _ => held * self.rng.gen_range(0.5..2.0),
         };
-        let s = unsafe { l.b.fmi2SetReal(c, &var.vr, 1, &value) };
+        let s = unsafe { l.table.fmi2SetReal(c, &var.vr, 1, &value) };
         self.post_parameter_set(i, "fmi2SetReal", s, false, &[var.vr], &[value]);
     }
 
@@ -1335,7 +1346,7 @@ impl Harness {
     /// step's start (fmi2LastSuccessfulTime) and refuse another step; what follows is random.
     fn discard_probe(&mut self, i: usize) {
         let inst = &self.live[i].inst;
-        let (b, c) = (&inst.lib.b, inst.c);
+        let (b, c) = (&inst.lib.table, inst.c);
         let md = inst.lib.md.clone();
         // From the start values: earlier random sets would change the case.
         let mut ok = unsafe { b.fmi2Reset(c) } == OK
@@ -1347,10 +1358,14 @@ impl Harness {
             ("estimatorTolerance", 1e-6),
             ("B[2]", 1.0),
         ] {
-            ok &= unsafe { b.fmi2SetReal(c, &md.vr(name), 1, &v) } == OK;
+            ok &= unsafe { b.fmi2SetReal(c, &crate::vr(&md, name), 1, &v) } == OK;
         }
-        ok &= unsafe { b.fmi2SetInteger(c, &md.vr("trigger"), 1, &2) } == OK;
-        let vrs = [md.vr("x[1]"), md.vr("x[2]"), md.vr("y")];
+        ok &= unsafe { b.fmi2SetInteger(c, &crate::vr(&md, "trigger"), 1, &2) } == OK;
+        let vrs = [
+            crate::vr(&md, "x[1]"),
+            crate::vr(&md, "x[2]"),
+            crate::vr(&md, "y"),
+        ];
         let x = [0.34211509281380525, -0.03006669364019348];
         let y0 = 0.8 * x[0] + 1.5 * x[1];
         ok &= unsafe { b.fmi2SetReal(c, vrs.as_ptr(), 3, [x[0], x[1], y0].as_ptr()) } == OK;
@@ -1390,7 +1405,7 @@ impl Harness {
         }
         let mut t = f64::NAN;
         let s = unsafe {
-            self.live[i].inst.lib.b.fmi2GetRealStatus(
+            self.live[i].inst.lib.table.fmi2GetRealStatus(
                 c,
                 fmi2StatusKind_fmi2LastSuccessfulTime,
                 &mut t,
@@ -1415,8 +1430,8 @@ impl Harness {
         for sv in std::mem::take(&mut self.saved) {
             let mut p = sv.ptr;
             let freed = self.live.iter().any(|t| {
-                t.inst.lib.which == sv.which
-                    && unsafe { t.inst.lib.b.fmi2FreeFMUstate(t.inst.c, &mut p) } == OK
+                t.inst.which() == sv.which
+                    && unsafe { t.inst.lib.table.fmi2FreeFMUstate(t.inst.c, &mut p) } == OK
             });
             if !freed {
                 // No live instance of that FMU in a state that allows it: a fresh one.
@@ -1428,7 +1443,7 @@ impl Harness {
                     },
                 )
                 .unwrap();
-                unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
+                unsafe { tmp.lib.table.fmi2FreeFMUstate(tmp.c, &mut p) };
             }
         }
         while !self.live.is_empty() {
@@ -1521,10 +1536,9 @@ impl Pool for Harness {
         let t = self.live.swap_remove(i);
         if self.freed_components.len() < 64 {
             self.freed_components
-                .push((t.inst.lib.which, t.inst.c as usize));
+                .push((t.inst.which(), t.inst.c as usize));
         }
-        self.recorder.report.messages_logged +=
-            t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
+        self.recorder.report.messages_logged += t.inst.log.count();
         self.recorder.tally("fmi2FreeInstance", "void");
         drop(t); // fmi2FreeInstance
     }
@@ -1545,12 +1559,12 @@ impl Pool for Harness {
             let l = self.live[i].inst.lib.clone();
             let c = self.live[i].inst.c;
             let md = &l.md;
-            let out_vr = md.filter(|v| v.causality == "output" && v.is_real())[0].vr;
-            let in_vr = md.filter(|v| v.causality == "input" && v.is_real())[0].vr;
+            let out_vr = md.filter(|v| v.causality == Causality::Output && v.is_real())[0].vr;
+            let in_vr = md.filter(|v| v.causality == Causality::Input && v.is_real())[0].vr;
             match self.live[i].shadow {
                 Shadow::Error => {
                     let t = self.live[i].time;
-                    let s = unsafe { l.b.fmi2DoStep(c, t, 1e-3, 0) };
+                    let s = unsafe { l.table.fmi2DoStep(c, t, 1e-3, 0) };
                     self.recorder.rec("check: DoStep in error state", s);
                     if s != ERROR {
                         self.recorder.violation(format!(
@@ -1558,7 +1572,7 @@ impl Pool for Harness {
                             status_name(s)
                         ));
                     }
-                    let s = unsafe { l.b.fmi2SetReal(c, &in_vr, 1, &0.25) };
+                    let s = unsafe { l.table.fmi2SetReal(c, &in_vr, 1, &0.25) };
                     self.recorder.rec("check: SetReal in error state", s);
                     if s != ERROR {
                         self.recorder.violation(format!(
@@ -1567,7 +1581,7 @@ impl Pool for Harness {
                         ));
                     }
                     let mut v = 0.0;
-                    let s = unsafe { l.b.fmi2GetReal(c, &out_vr, 1, &mut v) };
+                    let s = unsafe { l.table.fmi2GetReal(c, &out_vr, 1, &mut v) };
                     self.recorder.rec("check: GetReal in error state", s);
                     if s != OK {
                         self.recorder.violation(format!(
@@ -1580,7 +1594,8 @@ impl Pool for Harness {
                     // Standing at the failed step's start; no further step until restored.
                     let mut t = f64::NAN;
                     let s = unsafe {
-                        l.b.fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
+                        l.table
+                            .fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
                     };
                     self.recorder
                         .rec("check: LastSuccessfulTime in step failed", s);
@@ -1591,7 +1606,7 @@ impl Pool for Harness {
                             self.live[i].time
                         ));
                     }
-                    let s = unsafe { l.b.fmi2DoStep(c, t, 1e-3, 0) };
+                    let s = unsafe { l.table.fmi2DoStep(c, t, 1e-3, 0) };
                     self.recorder.rec("check: DoStep in step failed", s);
                     if s != ERROR {
                         self.recorder.violation(format!(
@@ -1609,26 +1624,27 @@ impl Pool for Harness {
                         continue;
                     }
                     let mut st: fmi2FMUstate = ptr::null_mut();
-                    if unsafe { l.b.fmi2GetFMUstate(c, &mut st) } != OK {
+                    if unsafe { l.table.fmi2GetFMUstate(c, &mut st) } != OK {
                         self.recorder
                             .violation("GetFMUstate in step complete failed".into());
                         continue;
                     }
                     let outs: Vec<u32> = md
-                        .filter(|v| v.causality == "output" && v.is_real())
+                        .filter(|v| v.causality == Causality::Output && v.is_real())
                         .iter()
                         .map(|v| v.vr)
                         .collect();
                     let mut runs = Vec::new();
                     for _ in 0..2 {
-                        let s1 = unsafe { l.b.fmi2SetReal(c, &in_vr, 1, &0.125) };
-                        let s2 = unsafe { l.b.fmi2DoStep(c, t, 1e-3, 0) };
+                        let s1 = unsafe { l.table.fmi2SetReal(c, &in_vr, 1, &0.125) };
+                        let s2 = unsafe { l.table.fmi2DoStep(c, t, 1e-3, 0) };
                         let mut v = vec![0.0; outs.len()];
                         let s3 = unsafe {
-                            l.b.fmi2GetReal(c, outs.as_ptr(), outs.len(), v.as_mut_ptr())
+                            l.table
+                                .fmi2GetReal(c, outs.as_ptr(), outs.len(), v.as_mut_ptr())
                         };
                         runs.push((s1, s2, s3, crate::bits(&v)));
-                        let s = unsafe { l.b.fmi2SetFMUstate(c, st) };
+                        let s = unsafe { l.table.fmi2SetFMUstate(c, st) };
                         self.recorder.rec("check: SetFMUstate (determinism)", s);
                     }
                     if runs[0] != runs[1] {
@@ -1637,12 +1653,12 @@ impl Pool for Harness {
                             runs[0].1, runs[1].1
                         ));
                     }
-                    let s = unsafe { l.b.fmi2FreeFMUstate(c, &mut st) };
+                    let s = unsafe { l.table.fmi2FreeFMUstate(c, &mut st) };
                     self.recorder.rec("check: FreeFMUstate", s);
                     if s != OK {
                         // still live: track it so that its address is never taken for a freed one
                         self.saved.push(Saved {
-                            which: l.which,
+                            which: Which::of(&l),
                             ptr: st,
                             shadow: Shadow::Unknown,
                             time: f64::NAN,

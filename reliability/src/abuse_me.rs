@@ -21,7 +21,9 @@ use crate::fmi2::*;
 use crate::harness::{self, Judged, Pool, Recorder, Report, real_value, start_values};
 use crate::param_rules::{self, Values};
 use crate::shadow::{Interface, Shadow, rule};
-use crate::{ERROR, Inst, InstOpts, OK, WARNING, Which, status_name};
+use crate::{Inst, InstOpts, Which};
+use fmu_host::fmi2::model_description::{Causality, Variability, Variable};
+use fmu_host::fmi2::status::{ERROR, OK, WARNING, status_name};
 
 /// A live Model Exchange instance and what the harness knows about it.
 pub(crate) struct Tracked {
@@ -61,12 +63,12 @@ fn dimensions(inst: &Inst) -> (usize, usize) {
     let nx = inst
         .lib
         .md
-        .vars
+        .variables
         .iter()
         .filter(|v| v.name.starts_with("der("))
         .count();
     // etsmc: the level rule (14) and the two actuator limits (semantics sections 10, 11)
-    let nz = if inst.lib.which == Which::Etsmc { 3 } else { 0 };
+    let nz = if inst.which() == Which::Etsmc { 3 } else { 0 };
     (nx, nz)
 }
 
@@ -118,7 +120,7 @@ impl Harness {
         if t.shadow != Shadow::Init {
             return None;
         }
-        param_rules::broken(t.inst.lib.which, &t.params)
+        param_rules::broken(t.inst.which(), &t.params)
     }
 
     /// Checks an fmi2ExitInitializationMode made in initialization mode: fmi2Error exactly
@@ -126,7 +128,7 @@ impl Harness {
     /// call (and the dwell parameter); then moves the shadow.
     fn check_exit(&mut self, i: usize, s: fmi2Status, text: &str) {
         let t = &self.live[i];
-        let which = t.inst.lib.which;
+        let which = t.inst.which();
         let broken = param_rules::broken(which, &t.params);
         let dwell = if which == Which::Etsmc {
             param_rules::refused_dwell(&t.params)
@@ -191,7 +193,7 @@ impl Harness {
         let l = self.live[i].inst.lib.clone();
         let c = self.live[i].inst.c;
         let shadow = self.live[i].shadow;
-        let pool: Vec<&crate::VarInfo> = l.md.vars.iter().filter(|v| v.is_real()).collect();
+        let pool: Vec<&Variable> = l.md.variables.iter().filter(|v| v.is_real()).collect();
         let v = pool[self.rng.gen_range(0..pool.len())];
         let value = if self.rng.gen_bool(0.7) {
             self.rng.gen_range(-1.0..1.0)
@@ -200,14 +202,18 @@ impl Harness {
         };
         let settable = match shadow {
             Shadow::Instantiated | Shadow::Init => {
-                v.causality == "parameter" || v.causality == "input"
+                v.causality == Causality::Parameter || v.causality == Causality::Input
             }
-            Shadow::Event => v.causality == "input" || v.variability == "tunable",
-            Shadow::Continuous => v.causality == "input" && v.variability == "continuous",
+            Shadow::Event => {
+                v.causality == Causality::Input || v.variability == Variability::Tunable
+            }
+            Shadow::Continuous => {
+                v.causality == Causality::Input && v.variability == Variability::Continuous
+            }
             _ => false,
         };
-        let bad = !settable || (v.causality == "input" && !value.is_finite());
-        let s = unsafe { l.b.fmi2SetReal(c, &v.vr, 1, &value) };
+        let bad = !settable || (v.causality == Causality::Input && !value.is_finite());
+        let s = unsafe { l.table.fmi2SetReal(c, &v.vr, 1, &value) };
         self.recorder.rec("fmi2SetReal", s);
         let text = self.live[i].inst.take_text();
         if bad && s != ERROR && shadow != Shadow::Error {
@@ -225,7 +231,7 @@ impl Harness {
                 status_name(s)
             ));
         }
-        if !bad && v.causality == "input" && s != OK {
+        if !bad && v.causality == Causality::Input && s != OK {
             self.recorder.violation(format!(
                 "fmi2SetReal of input \"{}\" in {} refused: {text}",
                 v.name,
@@ -234,16 +240,16 @@ impl Harness {
         }
         if s == ERROR {
             self.live[i].shadow = Shadow::Error;
-        } else if v.causality == "parameter" {
+        } else if v.causality == Causality::Parameter {
             self.live[i].params.insert(v.name.clone(), value);
         }
     }
 
     fn op_state(&mut self, i: usize) {
         let l = self.live[i].inst.lib.clone();
-        let b = &l.b;
+        let b = &l.table;
         let c = self.live[i].inst.c;
-        let which = l.which;
+        let which = Which::of(&l);
         match self.rng.gen_range(0..4) {
             0 => {
                 let mut st: fmi2FMUstate = ptr::null_mut();
@@ -353,7 +359,7 @@ impl Harness {
         )
         .expect("instantiate");
         let mut p = sv.ptr;
-        let s = unsafe { tmp.lib.b.fmi2FreeFMUstate(tmp.c, &mut p) };
+        let s = unsafe { tmp.lib.table.fmi2FreeFMUstate(tmp.c, &mut p) };
         self.recorder.rec("fmi2FreeFMUstate", s);
     }
 
@@ -363,7 +369,7 @@ impl Harness {
         let c = self.live[i].inst.c;
         let nx = self.live[i].nx;
         let mut x = vec![0.0; nx];
-        let s = unsafe { l.b.fmi2GetContinuousStates(c, x.as_mut_ptr(), nx) };
+        let s = unsafe { l.table.fmi2GetContinuousStates(c, x.as_mut_ptr(), nx) };
         self.recorder.rec("check: GetContinuousStates in error", s);
         if s != OK {
             self.recorder.violation(format!(
@@ -371,9 +377,9 @@ impl Harness {
                 status_name(s)
             ));
         }
-        let s = unsafe { l.b.fmi2SetTime(c, 0.5) };
+        let s = unsafe { l.table.fmi2SetTime(c, 0.5) };
         self.recorder.rec("check: SetTime in error", s);
-        let s2 = unsafe { l.b.fmi2EnterContinuousTimeMode(c) };
+        let s2 = unsafe { l.table.fmi2EnterContinuousTimeMode(c) };
         self.recorder
             .rec("check: EnterContinuousTimeMode in error", s2);
         if s != ERROR || s2 != ERROR {
@@ -459,8 +465,7 @@ impl Pool for Harness {
     }
     fn free(&mut self, i: usize) {
         let t = self.live.swap_remove(i);
-        self.recorder.report.messages_logged +=
-            t.inst.log.count.load(std::sync::atomic::Ordering::Relaxed);
+        self.recorder.report.messages_logged += t.inst.log.count();
         self.recorder.tally("fmi2FreeInstance", "void");
     }
     /// The next call of a valid protocol (a small explicit-Euler master with event mode at
@@ -468,7 +473,7 @@ impl Pool for Harness {
     /// deep states; recovery from errors by fmi2Reset or fmi2SetFMUstate.
     fn guided(&mut self, i: usize) {
         let l = self.live[i].inst.lib.clone();
-        let b = &l.b;
+        let b = &l.table;
         let c = self.live[i].inst.c;
         let (nx, nz) = (self.live[i].nx, self.live[i].nz);
         match self.live[i].shadow {
@@ -482,9 +487,9 @@ impl Pool for Harness {
             }
             Shadow::Init => {
                 let inputs: Vec<u32> =
-                    l.md.vars
+                    l.md.variables
                         .iter()
-                        .filter(|v| v.causality == "input" && v.is_real())
+                        .filter(|v| v.causality == Causality::Input && v.is_real())
                         .map(|v| v.vr)
                         .collect();
                 let vals: Vec<f64> = inputs
@@ -493,13 +498,15 @@ impl Pool for Harness {
                     .collect();
                 let s = unsafe { b.fmi2SetReal(c, inputs.as_ptr(), inputs.len(), vals.as_ptr()) };
                 self.post(i, "fmi2SetReal", s, false, |_| {});
-                if l.which == Which::Etsmc {
+                if Which::of(&l) == Which::Etsmc {
                     let trigger = self.rng.gen_range(1..=4);
                     let tau = if self.rng.gen_bool(0.2) { 0.0 } else { 1e-3 };
                     let period = if self.rng.gen_bool(0.2) { 0.0 } else { 2e-3 };
-                    let s1 = unsafe { b.fmi2SetInteger(c, &l.md.vr("trigger"), 1, &trigger) };
-                    let s2 = unsafe { b.fmi2SetReal(c, &l.md.vr("tauMin"), 1, &tau) };
-                    let s3 = unsafe { b.fmi2SetReal(c, &l.md.vr("samplePeriod"), 1, &period) };
+                    let s1 =
+                        unsafe { b.fmi2SetInteger(c, &crate::vr(&l.md, "trigger"), 1, &trigger) };
+                    let s2 = unsafe { b.fmi2SetReal(c, &crate::vr(&l.md, "tauMin"), 1, &tau) };
+                    let s3 =
+                        unsafe { b.fmi2SetReal(c, &crate::vr(&l.md, "samplePeriod"), 1, &period) };
                     for (f, name, value, s) in [
                         ("fmi2SetInteger", "trigger", f64::from(trigger), s1),
                         ("fmi2SetReal", "tauMin", tau, s2),
@@ -581,7 +588,7 @@ impl Pool for Harness {
             }
             // Error, terminated (the Co-Simulation states never occur here).
             _ => {
-                let which = l.which;
+                let which = Which::of(&l);
                 let own: Vec<usize> = (0..self.saved.len())
                     .filter(|&j| self.saved[j].which == which)
                     .collect();
@@ -616,7 +623,7 @@ impl Pool for Harness {
     /// One random call (any state, random arguments).
     fn op(&mut self, i: usize) {
         let l = self.live[i].inst.lib.clone();
-        let b = &l.b;
+        let b = &l.table;
         let c = self.live[i].inst.c;
         let (nx, nz) = (self.live[i].nx, self.live[i].nz);
         match self.rng.gen_range(0..19) {
@@ -727,9 +734,9 @@ impl Pool for Harness {
             11 => {
                 let vr = [l
                     .md
-                    .vars
+                    .variables
                     .iter()
-                    .find(|v| v.causality == "input")
+                    .find(|v| v.causality == Causality::Input)
                     .unwrap()
                     .vr];
                 let s = unsafe { b.fmi2SetRealInputDerivatives(c, vr.as_ptr(), 1, &1, &0.5) };
@@ -745,7 +752,7 @@ impl Pool for Harness {
                 });
             }
             13 => {
-                let starts = start_values(l.which);
+                let starts = start_values(Which::of(&l));
                 let s = unsafe { b.fmi2Reset(c) };
                 self.post(i, "fmi2Reset", s, false, |t| {
                     t.shadow = Shadow::Instantiated;

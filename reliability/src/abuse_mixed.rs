@@ -21,7 +21,9 @@ use rand::{Rng, SeedableRng};
 use crate::fmi2::*;
 use crate::harness::{self, Pool, Recorder, Report};
 use crate::shadow::{CO_SIMULATION_CALLS, Interface, MODEL_EXCHANGE_CALLS, Rule, Shadow, rule};
-use crate::{ERROR, Inst, OK, Which, abuse, abuse_me, bits, status_name};
+use crate::{Inst, Which, abuse, abuse_me, bits};
+use fmu_host::fmi2::model_description::Causality;
+use fmu_host::fmi2::status::{ERROR, OK, status_name};
 
 pub struct Harness {
     rng: StdRng,
@@ -45,7 +47,7 @@ fn real_values(inst: &Inst, interface: Interface, shadow: Shadow) -> Option<Vec<
     if shadow == Shadow::Init || rule(interface, "fmi2GetReal", shadow) != Rule::Allowed {
         return None;
     }
-    let (s, v) = inst.get_real(&inst.lib.md.real_vrs());
+    let (s, v) = inst.read_real(&inst.lib.md.real_vrs());
     inst.clear_messages();
     (s == OK).then(|| bits(&v))
 }
@@ -72,7 +74,7 @@ impl Harness {
         };
         Target {
             interface,
-            which: inst.lib.which,
+            which: inst.which(),
             c: inst.c,
             shadow,
         }
@@ -102,10 +104,12 @@ impl Harness {
     fn log_errors(&mut self, i: usize) {
         let c = self.target(i).c;
         let s = unsafe {
-            self.inst(i)
-                .lib
-                .b
-                .fmi2SetDebugLogging(c, 1, 1, [c"logStatusError".as_ptr()].as_ptr())
+            self.inst(i).lib.table.fmi2SetDebugLogging(
+                c,
+                1,
+                1,
+                [c"logStatusError".as_ptr()].as_ptr(),
+            )
         };
         self.post(i, "fmi2SetDebugLogging", s, false);
     }
@@ -115,7 +119,7 @@ impl Harness {
         self.log_errors(i);
         let t = self.target(i);
         let lib = self.inst(i).lib.clone();
-        let b = &lib.b;
+        let b = &lib.table;
         let c = t.c;
         let mut x = [0.0f64; 8];
         let (f, s) = match t.interface {
@@ -147,7 +151,7 @@ impl Harness {
             Interface::ModelExchange => {
                 let k = self.rng.gen_range(0..CO_SIMULATION_CALLS.len());
                 let f = CO_SIMULATION_CALLS[k];
-                let vr = lib.md.filter(|v| v.causality == "input")[0].vr;
+                let vr = lib.md.filter(|v| v.causality == Causality::Input)[0].vr;
                 let s = unsafe {
                     match f {
                         "fmi2DoStep" => b.fmi2DoStep(c, 0.0, 1e-3, 1),
@@ -225,7 +229,7 @@ impl Harness {
         self.log_errors(i);
         let t = self.target(i);
         let before = real_values(self.inst(i), t.interface, t.shadow);
-        let s = unsafe { self.inst(i).lib.b.fmi2SetFMUstate(t.c, st) };
+        let s = unsafe { self.inst(i).lib.table.fmi2SetFMUstate(t.c, st) };
         let text = self.post(i, "fmi2SetFMUstate", s, true);
         self.recorder
             .mark("fmi2SetFMUstate (other interface)", status_name(s));
@@ -275,7 +279,7 @@ impl Harness {
                 };
                 self.log_errors(i);
                 let lib = self.inst(i).lib.clone();
-                let b = &lib.b;
+                let b = &lib.table;
                 let mut st: fmi2FMUstate = std::ptr::null_mut();
                 let s = unsafe {
                     b.fmi2DeSerializeFMUstate(
@@ -301,7 +305,7 @@ impl Harness {
                     return;
                 }
                 self.set_foreign_state(i, t.which, st);
-                let s = unsafe { self.inst(i).lib.b.fmi2FreeFMUstate(t.c, &mut st) };
+                let s = unsafe { self.inst(i).lib.table.fmi2FreeFMUstate(t.c, &mut st) };
                 self.post(i, "fmi2FreeFMUstate", s, false);
                 if s != OK || !st.is_null() {
                     self.recorder.violation(format!(

@@ -11,7 +11,9 @@ use rand::rngs::StdRng;
 use crate::fmi2::*;
 use crate::param_rules::Values;
 use crate::shadow::{Rule, Shadow};
-use crate::{ERROR, FATAL, Inst, InstOpts, OK, WARNING, Which, status_name};
+use crate::{Inst, InstOpts, Which};
+use fmu_host::fmi2::model_description::Causality;
+use fmu_host::fmi2::status::{ERROR, FATAL, OK, WARNING, status_name};
 
 /// What a harness found.
 #[derive(Default, Debug)]
@@ -323,21 +325,22 @@ pub fn start_values(which: Which) -> Values {
         },
     )
     .expect("instantiate");
-    let mut ok = tmp.setup(0.0, None) == OK && tmp.enter_init() == OK;
+    let mut ok =
+        tmp.setup_experiment(0.0, None, None) == OK && tmp.enter_initialization_mode() == OK;
     let mut v = Values::new();
     for var in tmp
         .lib
         .md
-        .vars
+        .variables
         .iter()
-        .filter(|v| v.causality == "parameter")
+        .filter(|v| v.causality == Causality::Parameter)
     {
         let x = if var.is_real() {
-            let (s, x) = tmp.get_real(&[var.vr]);
+            let (s, x) = tmp.read_real(&[var.vr]);
             ok &= s == OK;
             x[0]
         } else if var.is_integer_access() {
-            let (s, x) = tmp.get_integer(&[var.vr]);
+            let (s, x) = tmp.read_integer(&[var.vr]);
             ok &= s == OK;
             f64::from(x[0])
         } else {

@@ -1,6 +1,8 @@
 //! Standard runs: initialization, synthetic inputs, the reference master of semantics section 4.
 
-use crate::{Inst, OK, Which, fmi2::fmi2Status};
+use crate::{Inst, Which, fmi2::fmi2Status};
+use fmu_host::fmi2::model_description::{Causality, VarType};
+use fmu_host::fmi2::status::OK;
 
 /// Section V-A initial plant state.
 pub const X0: [f64; 2] = [1.0, 0.0];
@@ -10,22 +12,22 @@ pub const C: [f64; 2] = [0.8, 1.5];
 pub fn x_names(inst: &Inst) -> Vec<String> {
     (1..)
         .map(|i| format!("x[{i}]"))
-        .take_while(|n| inst.lib.md.vars.iter().any(|v| &v.name == n))
+        .take_while(|n| inst.lib.md.variables.iter().any(|v| &v.name == n))
         .collect()
 }
 
 /// Sets up, enters and leaves initialization with default parameters. For the
 /// controller, x(t0) = X0 and y(t0) = C X0 (`trigger` overrides the mode).
 pub fn init(inst: &Inst, stop: Option<f64>, trigger: Option<i32>) -> fmi2Status {
-    let s = inst.setup(0.0, stop);
+    let s = inst.setup_experiment(0.0, stop, None);
     if s != OK {
         return s;
     }
-    let s = inst.enter_init();
+    let s = inst.enter_initialization_mode();
     if s != OK {
         return s;
     }
-    if inst.lib.which == Which::Etsmc {
+    if inst.which() == Which::Etsmc {
         if let Some(m) = trigger {
             let s = inst.set_integer(&[inst.vr("trigger")], &[m]);
             if s != OK {
@@ -37,7 +39,7 @@ pub fn init(inst: &Inst, stop: Option<f64>, trigger: Option<i32>) -> fmi2Status 
             return s;
         }
     }
-    inst.exit_init()
+    inst.exit_initialization_mode()
 }
 
 pub fn init_ok(inst: &Inst, stop: Option<f64>, trigger: Option<i32>) {
@@ -63,7 +65,7 @@ pub fn set_ctrl_inputs(inst: &Inst, t: f64) -> fmi2Status {
 
 /// Sets the FMU's inputs at t (synthetic signals) and steps to t + h.
 pub fn drive(inst: &Inst, t: f64, h: f64) -> fmi2Status {
-    let s = match inst.lib.which {
+    let s = match inst.which() {
         Which::Etsmc => set_ctrl_inputs(inst, t),
         Which::Plant => inst.set_real(
             &[inst.vr("u"), inst.vr("dIn")],
@@ -81,27 +83,27 @@ pub fn outputs(inst: &Inst) -> Vec<f64> {
     let md = &inst.lib.md;
     let mut out = Vec::new();
     let real: Vec<u32> = md
-        .filter(|v| v.causality == "output" && v.is_real())
+        .filter(|v| v.causality == Causality::Output && v.is_real())
         .iter()
         .map(|v| v.vr)
         .collect();
     let int: Vec<u32> = md
-        .filter(|v| v.causality == "output" && v.is_integer_access())
+        .filter(|v| v.causality == Causality::Output && v.is_integer_access())
         .iter()
         .map(|v| v.vr)
         .collect();
     let boo: Vec<u32> = md
-        .filter(|v| v.causality == "output" && v.ty == crate::md::VarType::Boolean)
+        .filter(|v| v.causality == Causality::Output && v.ty == VarType::Boolean)
         .iter()
         .map(|v| v.vr)
         .collect();
-    let (s, r) = inst.get_real(&real);
+    let (s, r) = inst.read_real(&real);
     assert_eq!(s, OK, "fmi2GetReal outputs: {}", inst.last_message());
     out.extend(r);
-    let (s, i) = inst.get_integer(&int);
+    let (s, i) = inst.read_integer(&int);
     assert_eq!(s, OK, "fmi2GetInteger outputs: {}", inst.last_message());
     out.extend(i.iter().map(|&v| v as f64));
-    let (s, b) = inst.get_boolean(&boo);
+    let (s, b) = inst.read_boolean(&boo);
     assert_eq!(s, OK, "fmi2GetBoolean outputs: {}", inst.last_message());
     out.extend(b.iter().map(|&v| v as f64));
     out
@@ -141,16 +143,16 @@ impl Coupled {
         let vr_px = [plant.vr("x[1]"), plant.vr("x[2]"), plant.vr("y")];
         let vr_pu = plant.vr("u");
         // Controller x(t0), y(t0) from the plant's outputs.
-        assert_eq!(ctrl.setup(0.0, None), OK);
-        assert_eq!(ctrl.enter_init(), OK);
+        assert_eq!(ctrl.setup_experiment(0.0, None, None), OK);
+        assert_eq!(ctrl.enter_initialization_mode(), OK);
         if let Some(m) = trigger {
             assert_eq!(ctrl.set_integer(&[ctrl.vr("trigger")], &[m]), OK);
         }
         let vr_cx = [ctrl.vr("x[1]"), ctrl.vr("x[2]"), ctrl.vr("y")];
-        let (s, xy) = plant.get_real(&vr_px);
+        let (s, xy) = plant.read_real(&vr_px);
         assert_eq!(s, OK);
         assert_eq!(ctrl.set_real(&vr_cx, &xy), OK);
-        assert_eq!(ctrl.exit_init(), OK, "{}", ctrl.take_text());
+        assert_eq!(ctrl.exit_initialization_mode(), OK, "{}", ctrl.take_text());
         let vr_cu = ctrl.vr("u");
         Coupled {
             ctrl,
@@ -167,29 +169,29 @@ impl Coupled {
     /// One step t -> t+h; returns [u, x1, x2, y] after it.
     pub fn step(&mut self, h: f64) -> Result<[f64; 4], String> {
         let (c, p) = (&self.ctrl, &self.plant);
-        let (s, xy) = p.get_real(&self.vr_px);
+        let (s, xy) = p.read_real(&self.vr_px);
         if s != OK {
             return Err(p.take_text());
         }
         if c.set_real(&self.vr_cx, &xy) != OK {
             return Err(c.take_text());
         }
-        let (_, u0) = c.get_real(&[self.vr_cu]);
+        let (_, u0) = c.read_real(&[self.vr_cu]);
         if c.do_step(self.t, h) != OK {
             return Err(c.take_text());
         }
-        let (_, u1) = c.get_real(&[self.vr_cu]);
+        let (_, u1) = c.read_real(&[self.vr_cu]);
         if p.set_real(&[self.vr_pu], &u0) != OK {
             return Err(p.take_text());
         }
-        if self.derivative && p.set_input_derivatives(&[self.vr_pu], &[(u1[0] - u0[0]) / h]) != OK {
+        if self.derivative && p.set_input_rates(&[self.vr_pu], &[(u1[0] - u0[0]) / h]) != OK {
             return Err(p.take_text());
         }
         if p.do_step(self.t, h) != OK {
             return Err(p.take_text());
         }
         self.t += h;
-        let (_, xy) = p.get_real(&self.vr_px);
+        let (_, xy) = p.read_real(&self.vr_px);
         Ok([u1[0], xy[0], xy[1], xy[2]])
     }
 }

@@ -2,6 +2,7 @@
 //! initialization mode, status calls through the state table, live components only,
 //! recoverable (Discard) steps, and one rule for input derivatives in both FMUs.
 
+use fmu_host::fmi2::model_description::Causality;
 use reliability::fmi2::*;
 use reliability::sim::{init_ok, outputs};
 use reliability::{DISCARD, ERROR, Inst, OK, Which, bits};
@@ -10,17 +11,19 @@ use reliability::{DISCARD, ERROR, Inst, OK, Which, bits};
 fn initial_unknowns(inst: &Inst) -> Vec<(String, f64)> {
     let md = &inst.lib.md;
     let mut out = Vec::new();
-    for v in md.filter(|v| v.causality == "output" || v.causality == "calculatedParameter") {
+    for v in md.filter(|v| {
+        v.causality == Causality::Output || v.causality == Causality::CalculatedParameter
+    }) {
         let value = if v.is_real() {
-            let (s, r) = inst.get_real(&[v.vr]);
+            let (s, r) = inst.read_real(&[v.vr]);
             assert_eq!(s, OK, "get {}: {}", v.name, inst.take_text());
             r[0]
         } else if v.is_integer_access() {
-            let (s, r) = inst.get_integer(&[v.vr]);
+            let (s, r) = inst.read_integer(&[v.vr]);
             assert_eq!(s, OK, "get {}: {}", v.name, inst.take_text());
             r[0] as f64
         } else {
-            let (s, r) = inst.get_boolean(&[v.vr]);
+            let (s, r) = inst.read_boolean(&[v.vr]);
             assert_eq!(s, OK, "get {}: {}", v.name, inst.take_text());
             r[0] as f64
         };
@@ -33,7 +36,12 @@ fn initial_unknowns(inst: &Inst) -> Vec<(String, f64)> {
 /// checks both are the same (bit for bit).
 fn check_initial_unknowns(inst: &Inst, case: &str) {
     let during = initial_unknowns(inst);
-    assert_eq!(inst.exit_init(), OK, "{case}: {}", inst.take_text());
+    assert_eq!(
+        inst.exit_initialization_mode(),
+        OK,
+        "{case}: {}",
+        inst.take_text()
+    );
     let after = initial_unknowns(inst);
     let wrong: Vec<String> = during
         .iter()
@@ -63,12 +71,12 @@ fn controller_initial_unknowns_in_initialization_mode() {
     ];
     for (i, (params, on_surface, x, y, t0)) in cases.iter().enumerate() {
         let c = Inst::new(Which::Etsmc, "init-unknowns");
-        assert_eq!(c.setup(*t0, None), OK);
-        assert_eq!(c.enter_init(), OK);
+        assert_eq!(c.setup_experiment(*t0, None, None), OK);
+        assert_eq!(c.enter_initialization_mode(), OK);
         for (name, v) in *params {
             assert_eq!(c.set_real_by(name, *v), OK, "{name}");
         }
-        assert_eq!(c.set_boolean(&[c.vr("startOnSurface")], &[*on_surface]), OK);
+        assert_eq!(c.set_bools(&[c.vr("startOnSurface")], &[*on_surface]), OK);
         // Read once before the inputs are set, so that a stale value would show.
         let _ = initial_unknowns(&c);
         let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
@@ -80,14 +88,14 @@ fn controller_initial_unknowns_in_initialization_mode() {
 #[test]
 fn controller_issue_probe_reads_true_values_in_initialization_mode() {
     let c = Inst::new(Which::Etsmc, "probe");
-    assert_eq!(c.setup(0.0, None), OK);
-    assert_eq!(c.enter_init(), OK);
-    assert_eq!(c.set_boolean(&[c.vr("startOnSurface")], &[true]), OK);
+    assert_eq!(c.setup_experiment(0.0, None, None), OK);
+    assert_eq!(c.enter_initialization_mode(), OK);
+    assert_eq!(c.set_bools(&[c.vr("startOnSurface")], &[true]), OK);
     let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
     assert_eq!(c.set_real(&vrs, &[1.0, 0.0, 0.8]), OK);
     let u = c.get_real_by("u");
     let omega = c.get_real_by("omega");
-    let (_, events) = c.get_integer(&[c.vr("eventCount")]);
+    let (_, events) = c.read_integer(&[c.vr("eventCount")]);
     assert!((u - 216.67).abs() < 0.01, "u = {u}");
     assert!((omega - 316.27).abs() < 0.01, "omega = {omega}");
     assert_eq!(events[0], 1);
@@ -104,8 +112,8 @@ fn plant_initial_unknowns_in_initialization_mode() {
     ];
     for (i, (params, t0, d_in)) in cases.iter().enumerate() {
         let p = Inst::new(Which::Plant, "init-unknowns");
-        assert_eq!(p.setup(*t0, None), OK);
-        assert_eq!(p.enter_init(), OK);
+        assert_eq!(p.setup_experiment(*t0, None, None), OK);
+        assert_eq!(p.enter_initialization_mode(), OK);
         let _ = initial_unknowns(&p);
         for (name, v) in *params {
             assert_eq!(p.set_real_by(name, *v), OK, "{name}");
@@ -115,8 +123,8 @@ fn plant_initial_unknowns_in_initialization_mode() {
     }
     // The issue's probe: d at startTime = 0.3 is 0.5 sin(3).
     let p = Inst::new(Which::Plant, "probe");
-    assert_eq!(p.setup(0.3, None), OK);
-    assert_eq!(p.enter_init(), OK);
+    assert_eq!(p.setup_experiment(0.3, None, None), OK);
+    assert_eq!(p.enter_initialization_mode(), OK);
     let d = p.get_real_by("d");
     assert!((d - 0.5 * 3.0f64.sin()).abs() < 1e-15, "d = {d}");
 }
@@ -124,7 +132,7 @@ fn plant_initial_unknowns_in_initialization_mode() {
 /// The status functions of the standard (and fmi2GetDirectionalDerivative, also in the
 /// table), called through the raw binding: call number `k` of six.
 fn status_call(inst: &Inst, k: usize) -> (&'static str, fmi2Status) {
-    let b = &inst.lib.b;
+    let b = &inst.lib.table;
     let c = inst.c;
     let mut s = fmi2Status_fmi2OK;
     let mut r = 0.0;
@@ -176,7 +184,7 @@ fn status_calls_are_refused_outside_their_states() {
             for k in 0..6 {
                 let inst = Inst::new(which, "status");
                 if state == "initialization mode" {
-                    assert_eq!(inst.enter_init(), OK);
+                    assert_eq!(inst.enter_initialization_mode(), OK);
                 }
                 let (name, s) = status_call(&inst, k);
                 if name == "fmi2GetDirectionalDerivative" && state == "initialization mode" {
@@ -203,7 +211,7 @@ fn freed_and_double_freed_components_are_refused() {
     for which in Which::BOTH {
         let inst = Inst::new(which, "freed");
         init_ok(&inst, None, None);
-        let b = &inst.lib.b;
+        let b = &inst.lib.table;
         let c = inst.c;
         // A second, live instance whose memory the freed one's pointer must not reach.
         let other = Inst::new(which, "other");
@@ -237,7 +245,7 @@ fn many_live_components_and_frees_through_the_slot_cache() {
             .map(|k| Some(Inst::new(which, &format!("i{k}"))))
             .collect();
         let step_ok = |inst: &Inst| {
-            let (s, _) = inst.get_real(&[0]);
+            let (s, _) = inst.read_real(&[0]);
             assert_eq!(s, OK, "{}", inst.take_text());
         };
         for inst in live.iter().flatten() {
@@ -271,8 +279,8 @@ fn many_live_components_and_frees_through_the_slot_cache() {
             }
             let (vr, mut r) = (0u32, 0.0);
             // SAFETY of the test: the library must refuse the freed pointer without reading it.
-            assert_eq!(unsafe { lib.b.fmi2GetReal(*c, &vr, 1, &mut r) }, ERROR);
-            assert_eq!(unsafe { lib.b.fmi2DoStep(*c, 0.0, 1e-3, 1) }, ERROR);
+            assert_eq!(unsafe { lib.table.fmi2GetReal(*c, &vr, 1, &mut r) }, ERROR);
+            assert_eq!(unsafe { lib.table.fmi2DoStep(*c, 0.0, 1e-3, 1) }, ERROR);
         }
         live.iter().flatten().for_each(step_ok);
     }
@@ -284,8 +292,8 @@ fn many_live_components_and_frees_through_the_slot_cache() {
 #[test]
 fn a_step_over_budget_is_discarded_and_recoverable() {
     let c = Inst::new(Which::Etsmc, "budget");
-    assert_eq!(c.setup(0.0, None), OK);
-    assert_eq!(c.enter_init(), OK);
+    assert_eq!(c.setup_experiment(0.0, None, None), OK);
+    assert_eq!(c.enter_initialization_mode(), OK);
     for (name, v) in [
         ("epsilon", 1e-9),
         ("rho", 1e3),
@@ -299,17 +307,17 @@ fn a_step_over_budget_is_discarded_and_recoverable() {
     let x = [0.34211509281380525, -0.03006669364019348];
     let y0 = 0.8 * x[0] + 1.5 * x[1];
     assert_eq!(c.set_real(&vrs, &[x[0], x[1], y0]), OK);
-    assert_eq!(c.exit_init(), OK);
+    assert_eq!(c.exit_initialization_mode(), OK);
     assert_eq!(c.set_real(&[vrs[2]], &[y0 + 7.739741704426706e-6]), OK);
     assert_eq!(
-        c.set_input_derivatives(
+        c.set_input_rates(
             &vrs,
             &[5.006193671132478, 0.002186996253537033, 1.09454478413082e-3]
         ),
         OK
     );
     let saved = c.get_state_ok();
-    let (_, before) = c.serialize(saved);
+    let (_, before) = c.serialize_fmu_state(saved);
     let start = std::time::Instant::now();
     let s = c.do_step(0.0, 4.496598806216698e-4);
     let took = start.elapsed();
@@ -323,20 +331,20 @@ fn a_step_over_budget_is_discarded_and_recoverable() {
     let mut t = f64::NAN;
     let st = unsafe {
         c.lib
-            .b
+            .table
             .fmi2GetRealStatus(c.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
     };
     assert_eq!(st, OK);
     assert_eq!(t, 0.0);
     // Step failed: outputs answer, another step does not.
-    let (st, _) = c.get_real(&[c.vr("u")]);
+    let (st, _) = c.read_real(&[c.vr("u")]);
     assert_eq!(st, OK);
     assert_eq!(c.do_step(0.0, 1e-4), ERROR);
     c.take_text();
     // The model is as it was: its serialized state after the failure equals the one before
     // but for the FMI state code (step failed) and the checksum.
     let failed = c.get_state_ok();
-    let (_, after) = c.serialize(failed);
+    let (_, after) = c.serialize_fmu_state(failed);
     let guid_len = u32::from_le_bytes(before[12..16].try_into().unwrap()) as usize;
     let code = 16 + guid_len + 8; // magic, version, GUID length, GUID, payload length
     assert_eq!(before.len(), after.len());
@@ -345,7 +353,7 @@ fn a_step_over_budget_is_discarded_and_recoverable() {
         before[code + 4..before.len() - 4],
         after[code + 4..after.len() - 4]
     );
-    assert_eq!(c.set_state(saved), OK);
+    assert_eq!(c.set_fmu_state(saved), OK);
     // The master retries with smaller steps.
     let mut t = 0.0;
     for _ in 0..10 {
@@ -359,8 +367,8 @@ fn a_step_over_budget_is_discarded_and_recoverable() {
 #[test]
 fn a_step_that_cannot_succeed_is_an_error() {
     let c = Inst::new(Which::Etsmc, "tolerance");
-    assert_eq!(c.setup(0.0, None), OK);
-    assert_eq!(c.enter_init(), OK);
+    assert_eq!(c.setup_experiment(0.0, None, None), OK);
+    assert_eq!(c.enter_initialization_mode(), OK);
     for (name, v) in [
         ("epsilon", 1e-12),
         ("rho", 1e6),
@@ -373,10 +381,10 @@ fn a_step_that_cannot_succeed_is_an_error() {
     let x = [553.6646427284702, 0.002630425651535152];
     let y0 = 0.8 * x[0] + 1.5 * x[1];
     assert_eq!(c.set_real(&vrs, &[x[0], x[1], y0]), OK);
-    assert_eq!(c.exit_init(), OK);
+    assert_eq!(c.exit_initialization_mode(), OK);
     assert_eq!(c.set_real(&[vrs[2]], &[y0 - 3.808509063674137e-12]), OK);
     assert_eq!(
-        c.set_input_derivatives(
+        c.set_input_rates(
             &vrs,
             &[-13.398175589796233, 4721.624399965216, 27.154724661754255]
         ),
@@ -396,11 +404,11 @@ fn input_derivatives_belong_to_their_input() {
         init_ok(&c, None, None);
         let (y, x1) = (c.vr("y"), c.vr("x[1]"));
         if order_first {
-            assert_eq!(c.set_input_derivatives(&[y], &[0.7]), OK);
+            assert_eq!(c.set_input_rates(&[y], &[0.7]), OK);
             assert_eq!(c.set_real(&[x1], &[0.9]), OK);
         } else {
             assert_eq!(c.set_real(&[x1], &[0.9]), OK);
-            assert_eq!(c.set_input_derivatives(&[y], &[0.7]), OK);
+            assert_eq!(c.set_input_rates(&[y], &[0.7]), OK);
         }
         assert_eq!(c.do_step(0.0, 1e-2), OK);
         bits(&outputs(&c))
@@ -415,8 +423,8 @@ fn input_derivatives_belong_to_their_input() {
         let c = Inst::new(Which::Etsmc, "der");
         init_ok(&c, None, None);
         let y = c.vr("y");
-        let (_, y0) = c.get_real(&[y]);
-        assert_eq!(c.set_input_derivatives(&[y], &[0.7]), OK);
+        let (_, y0) = c.read_real(&[y]);
+        assert_eq!(c.set_input_rates(&[y], &[0.7]), OK);
         assert_eq!(c.set_real(&[y], &y0), OK);
         assert_eq!(c.do_step(0.0, 1e-2), OK);
         bits(&outputs(&c))
@@ -436,7 +444,7 @@ fn input_derivatives_belong_to_their_input() {
         let (u, d) = (p.vr("u"), p.vr("dIn"));
         assert_eq!(p.set_real(&[u, d], &[1.0, 0.5]), OK);
         assert_eq!(
-            p.set_input_derivatives(&[u, d], &[u_dot, d_dot]),
+            p.set_input_rates(&[u, d], &[u_dot, d_dot]),
             OK,
             "{}",
             p.take_text()
@@ -445,7 +453,7 @@ fn input_derivatives_belong_to_their_input() {
             assert_eq!(p.set_real(&[d], &[0.5]), OK);
         }
         assert_eq!(p.do_step(0.0, 0.1), OK);
-        p.get_real(&[p.vr("x[1]"), p.vr("x[2]")]).1
+        p.read_real(&[p.vr("x[1]"), p.vr("x[2]")]).1
     };
     let u_only = plant(3.0, 0.0, false);
     assert_eq!(

@@ -46,10 +46,10 @@ fn huge_finite_parameters_are_an_error_not_a_panic() {
         ("A[1,2]", f64::MAX),
     ] {
         let c = Inst::new(Which::Etsmc, "huge-A");
-        assert_eq!(c.enter_init(), OK);
+        assert_eq!(c.enter_initialization_mode(), OK);
         assert_eq!(c.set_real_by(name, v), OK);
         assert_eq!(set_ctrl_inputs(&c, 0.0), OK);
-        if c.exit_init() != OK {
+        if c.exit_initialization_mode() != OK {
             continue; // refused at exit: fine
         }
         let s = c.do_step(0.0, 1e-3);
@@ -69,8 +69,8 @@ fn restored_nan_time_does_not_disable_the_time_check() {
         let inst = Inst::new(w, "nan-time");
         init_ok(&inst, None, None);
         let mut s = inst.get_state_ok();
-        let (_, mut blob) = inst.serialize(s);
-        inst.free_state(&mut s);
+        let (_, mut blob) = inst.serialize_fmu_state(s);
+        inst.free_fmu_state(&mut s);
         let guid_len = u32::from_le_bytes(blob[12..16].try_into().unwrap()) as usize;
         let payload = 24 + guid_len;
         // payload: u32 state code, then f64 time
@@ -78,13 +78,13 @@ fn restored_nan_time_does_not_disable_the_time_check() {
         let end = blob.len() - 4;
         let crc = crc32fast::hash(&blob[..end]);
         blob[end..].copy_from_slice(&crc.to_le_bytes());
-        let (st, mut d) = inst.deserialize(&blob);
+        let (st, mut d) = inst.deserialize_fmu_state(&blob);
         if st != OK {
             continue; // refused: fine
         }
-        assert_eq!(inst.set_state(d), OK);
+        assert_eq!(inst.set_fmu_state(d), OK);
         let step = inst.do_step(123.0, 1e-3);
-        inst.free_state(&mut d);
+        inst.free_fmu_state(&mut d);
         assert_eq!(
             step, ERROR,
             "{w:?}: DoStep at t = 123 accepted after restoring time = NaN"

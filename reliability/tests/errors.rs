@@ -1,5 +1,6 @@
 //! semantics section 7 and 9 from the importer's side, for both FMUs: every error returns
 //! fmi2Error (or NULL) and logs a sentence naming the cause.
+use fmu_host::fmi2::model_description::Causality;
 use reliability::fmi2::*;
 use reliability::sim::{drive, init_ok, outputs, record};
 use reliability::{ERROR, Inst, InstOpts, OK, Which, bits};
@@ -71,7 +72,7 @@ fn unknown_value_reference_is_an_error() {
         let inst = Inst::new(w, "unknown-vr");
         init_ok(&inst, None, None);
         let bad = inst.lib.md.unknown_vr();
-        let (s, _) = inst.get_real(&[bad]);
+        let (s, _) = inst.read_real(&[bad]);
         assert_eq!(s, ERROR);
         assert_logged(&inst, &["unknown value reference", &bad.to_string()]);
         assert_eq!(inst.reset(), OK);
@@ -168,40 +169,44 @@ fn calls_in_the_wrong_state_name_the_call_and_the_state() {
         assert_eq!(inst.do_step(0.0, 1e-3), ERROR);
         assert_logged(&inst, &["fmi2DoStep", "instantiated"]);
         assert_eq!(inst.reset(), OK);
-        assert_eq!(inst.exit_init(), ERROR);
+        assert_eq!(inst.exit_initialization_mode(), ERROR);
         assert_logged(&inst, &["fmi2ExitInitializationMode", "instantiated"]);
         assert_eq!(inst.reset(), OK);
-        assert_eq!(inst.get_real(&[0]).0, ERROR);
+        assert_eq!(inst.read_real(&[0]).0, ERROR);
         assert_logged(&inst, &["fmi2GetReal", "instantiated"]);
         assert_eq!(inst.reset(), OK);
-        assert_eq!(inst.enter_init(), OK);
+        assert_eq!(inst.enter_initialization_mode(), OK);
         assert_eq!(inst.do_step(0.0, 1e-3), ERROR);
         assert_logged(&inst, &["fmi2DoStep", "initialization mode"]);
         assert_eq!(inst.reset(), OK);
         init_ok(&inst, None, None);
-        assert_eq!(inst.setup(0.0, None), ERROR);
+        assert_eq!(inst.setup_experiment(0.0, None, None), ERROR);
         assert_logged(&inst, &["fmi2SetupExperiment", "step complete"]);
         assert_eq!(inst.reset(), OK);
         init_ok(&inst, None, None);
         assert_eq!(inst.terminate(), OK);
         assert_eq!(inst.do_step(0.0, 1e-3), ERROR);
         assert_logged(&inst, &["fmi2DoStep", "terminated"]);
-        assert_eq!(unsafe { inst.lib.b.fmi2CancelStep(inst.c) }, ERROR);
+        assert_eq!(unsafe { inst.lib.table.fmi2CancelStep(inst.c) }, ERROR);
         // a null component: fmi2Error, no crash
         assert_eq!(
-            unsafe { inst.lib.b.fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 0) },
+            unsafe {
+                inst.lib
+                    .table
+                    .fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 0)
+            },
             ERROR
         );
         // the other FMU's component: rejected by the tag check
         let other = Inst::new(w.other(), "other");
-        assert_eq!(unsafe { inst.lib.b.fmi2Reset(other.c) }, ERROR);
+        assert_eq!(unsafe { inst.lib.table.fmi2Reset(other.c) }, ERROR);
         // null arrays with nvr > 0
         init_ok(&other, None, None);
         assert_eq!(
             unsafe {
                 other
                     .lib
-                    .b
+                    .table
                     .fmi2GetReal(other.c, std::ptr::null(), 2, std::ptr::null_mut())
             },
             ERROR
@@ -224,14 +229,14 @@ fn recovery_after_error_is_bit_identical() {
         let provocations: [(&str, Provoke); 5] = [
             ("nan input", |i, _| {
                 i.set_real(
-                    &[i.lib.md.filter(|v| v.causality == "input")[0].vr],
+                    &[i.lib.md.filter(|v| v.causality == Causality::Input)[0].vr],
                     &[f64::NAN],
                 )
             }),
             ("h = 0", |i, t| i.do_step(t, 0.0)),
             ("time gap", |i, t| i.do_step(t + 1.0, 1e-3)),
             ("fixed parameter", |i, _| i.set_real_by("C[1]", 3.0)),
-            ("unknown vr", |i, _| i.get_real(&[i.lib.md.unknown_vr()]).0),
+            ("unknown vr", |i, _| i.read_real(&[i.lib.md.unknown_vr()]).0),
         ];
         for (what, provoke) in provocations {
             let inst = Inst::new(w, "recover");
@@ -242,7 +247,7 @@ fn recovery_after_error_is_bit_identical() {
             assert_eq!(provoke(&inst, t), ERROR, "{w:?}: {what}");
             inst.clear_messages();
             // the error state: setters and DoStep refuse, getters answer
-            let input = inst.lib.md.filter(|v| v.causality == "input")[0].vr;
+            let input = inst.lib.md.filter(|v| v.causality == Causality::Input)[0].vr;
             assert_eq!(inst.set_real(&[input], &[0.5]), ERROR, "{what}");
             assert_eq!(inst.do_step(t, h), ERROR, "{what}");
             let _ = outputs(&inst); // asserts OK
@@ -252,14 +257,14 @@ fn recovery_after_error_is_bit_identical() {
                 *rec.last().unwrap(),
                 "{w:?} {what}: state changed by the error"
             );
-            assert_eq!(inst.set_state(saved), OK);
+            assert_eq!(inst.set_fmu_state(saved), OK);
             rec.extend(record(&inst, 200, h, 200));
             assert!(
                 rec == reference,
                 "{w:?} {what}: continuation after fmi2SetFMUstate differs"
             );
             let mut s = saved;
-            assert_eq!(inst.free_state(&mut s), OK);
+            assert_eq!(inst.free_fmu_state(&mut s), OK);
             // reset: a fresh run again
             assert_eq!(provoke(&inst, 400.0 * h), ERROR);
             assert_eq!(inst.reset(), OK);
@@ -289,8 +294,8 @@ fn controller_parameter_errors_at_exit_name_the_parameter() {
     ];
     for (what, sets, name) in cases {
         let inst = Inst::new(Which::Etsmc, "params");
-        assert_eq!(inst.setup(0.0, None), OK);
-        assert_eq!(inst.enter_init(), OK);
+        assert_eq!(inst.setup_experiment(0.0, None, None), OK);
+        assert_eq!(inst.enter_initialization_mode(), OK);
         for (n, v) in sets {
             assert_eq!(
                 inst.set_real_by(n, *v),
@@ -298,12 +303,12 @@ fn controller_parameter_errors_at_exit_name_the_parameter() {
                 "{what}: setting {n} before exit is allowed"
             );
         }
-        assert_eq!(inst.exit_init(), ERROR, "{what}");
+        assert_eq!(inst.exit_initialization_mode(), ERROR, "{what}");
         assert_logged(&inst, &["fmi2ExitInitializationMode", name]);
         assert_eq!(inst.do_step(0.0, 1e-3), ERROR);
     }
     let inst = Inst::new(Which::Etsmc, "trigger");
-    assert_eq!(inst.enter_init(), OK);
+    assert_eq!(inst.enter_initialization_mode(), OK);
     assert_eq!(inst.set_integer(&[inst.vr("trigger")], &[7]), ERROR);
     assert_logged(&inst, &["trigger", "7"]);
 }
@@ -316,9 +321,9 @@ fn plant_parameter_errors_at_exit_name_the_parameter() {
         ("A[1,1]", f64::NAN),
     ] {
         let inst = Inst::new(Which::Plant, "plant-params");
-        assert_eq!(inst.enter_init(), OK);
+        assert_eq!(inst.enter_initialization_mode(), OK);
         assert_eq!(inst.set_real_by(name, v), OK);
-        assert_eq!(inst.exit_init(), ERROR, "{name}");
+        assert_eq!(inst.exit_initialization_mode(), ERROR, "{name}");
         let text = inst.take_text();
         let base = name.split('[').next().unwrap();
         assert!(text.contains(base), "{name}: {text}");

@@ -16,8 +16,8 @@ fn rollback_and_halved_steps_match_a_fresh_run() {
             if k % 7 == 3 {
                 let mut s = rolled.get_state_ok();
                 assert_eq!(drive(&rolled, tb, h), OK);
-                assert_eq!(rolled.set_state(s), OK);
-                assert_eq!(rolled.free_state(&mut s), OK);
+                assert_eq!(rolled.set_fmu_state(s), OK);
+                assert_eq!(rolled.free_fmu_state(&mut s), OK);
                 for _ in 0..2 {
                     assert_eq!(drive(&rolled, tb, h / 2.0), OK);
                     assert_eq!(drive(&fresh, ta, h / 2.0), OK);
@@ -49,11 +49,11 @@ fn coupled_rollback_matches_a_fresh_run() {
             let (mut sc, mut sp) = (rolled.ctrl.get_state_ok(), rolled.plant.get_state_ok());
             let t = rolled.t;
             rolled.step(h).unwrap();
-            assert_eq!(rolled.ctrl.set_state(sc), OK);
-            assert_eq!(rolled.plant.set_state(sp), OK);
+            assert_eq!(rolled.ctrl.set_fmu_state(sc), OK);
+            assert_eq!(rolled.plant.set_fmu_state(sp), OK);
             rolled.t = t;
-            rolled.ctrl.free_state(&mut sc);
-            rolled.plant.free_state(&mut sp);
+            rolled.ctrl.free_fmu_state(&mut sc);
+            rolled.plant.free_fmu_state(&mut sp);
             let a = [rolled.step(h / 2.0).unwrap(), rolled.step(h / 2.0).unwrap()];
             let b = [fresh.step(h / 2.0).unwrap(), fresh.step(h / 2.0).unwrap()];
             assert_eq!(bits(&a.concat()), bits(&b.concat()), "step {k}");

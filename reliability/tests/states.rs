@@ -19,23 +19,23 @@ fn get_set_state_continues_bit_identically() {
         let (inst, _) = started(w, "getset");
         let mut s = inst.get_state_ok();
         let a = record(&inst, 300, H, 1000);
-        assert_eq!(inst.set_state(s), OK);
+        assert_eq!(inst.set_fmu_state(s), OK);
         let b = record(&inst, 300, H, 1000);
         assert!(a == b, "{w:?}: continuation after fmi2SetFMUstate differs");
         // into another instance of the same FMU
         let other = Inst::new(w, "other");
-        assert_eq!(other.set_state(s), OK, "{}", other.take_text());
+        assert_eq!(other.set_fmu_state(s), OK, "{}", other.take_text());
         assert!(
             record(&other, 300, H, 1000) == a,
             "{w:?}: other instance differs"
         );
         // update in place (GetFMUstate with a non-null state)
-        let st = unsafe { inst.lib.b.fmi2GetFMUstate(inst.c, &mut s) };
+        let st = unsafe { inst.lib.table.fmi2GetFMUstate(inst.c, &mut s) };
         assert_eq!(st, OK);
         let c = record(&inst, 1300, H, 200);
-        assert_eq!(inst.set_state(s), OK);
+        assert_eq!(inst.set_fmu_state(s), OK);
         assert!(record(&inst, 1300, H, 200) == c);
-        assert_eq!(inst.free_state(&mut s), OK);
+        assert_eq!(inst.free_fmu_state(&mut s), OK);
         assert!(s.is_null());
     }
 }
@@ -45,23 +45,23 @@ fn serialize_deserialize_continues_bit_identically() {
     for w in Which::BOTH {
         let (inst, _) = started(w, "ser");
         let mut s = inst.get_state_ok();
-        let (st, blob) = inst.serialize(s);
+        let (st, blob) = inst.serialize_fmu_state(s);
         assert_eq!(st, OK);
         let a = record(&inst, 300, H, 1000);
         // into a fresh instance, through the bytes only
         let fresh = Inst::new(w, "fresh");
-        let (st, mut d) = fresh.deserialize(&blob);
+        let (st, mut d) = fresh.deserialize_fmu_state(&blob);
         assert_eq!(st, OK, "{}", fresh.take_text());
-        assert_eq!(fresh.set_state(d), OK);
+        assert_eq!(fresh.set_fmu_state(d), OK);
         assert!(
             record(&fresh, 300, H, 1000) == a,
             "{w:?}: deserialized continuation differs"
         );
         // and serialize(deserialize(blob)) == blob
-        let (_, again) = fresh.serialize(d);
+        let (_, again) = fresh.serialize_fmu_state(d);
         assert_eq!(again, blob);
-        assert_eq!(fresh.free_state(&mut d), OK);
-        assert_eq!(inst.free_state(&mut s), OK);
+        assert_eq!(fresh.free_fmu_state(&mut d), OK);
+        assert_eq!(inst.free_fmu_state(&mut s), OK);
     }
 }
 
@@ -71,13 +71,13 @@ fn bad_blobs_are_errors() {
     for w in Which::BOTH {
         let (inst, _) = started(w, "blobs");
         let mut s = inst.get_state_ok();
-        let (_, blob) = inst.serialize(s);
+        let (_, blob) = inst.serialize_fmu_state(s);
         let (other, _) = started(w.other(), "foreign");
         let os = other.get_state_ok();
-        let (_, foreign) = other.serialize(os);
+        let (_, foreign) = other.serialize_fmu_state(os);
         let probe = Inst::new(w, "probe");
         let check = |bytes: &[u8], what: &str| {
-            let (st, p) = probe.deserialize(bytes);
+            let (st, p) = probe.deserialize_fmu_state(bytes);
             assert_eq!(st, ERROR, "{w:?}: {what} accepted");
             assert!(p.is_null(), "{what}: a state was returned");
             let text = probe.take_text();
@@ -104,16 +104,16 @@ fn bad_blobs_are_errors() {
         }
         check(&foreign, "the other FMU's state");
         let text = {
-            let _ = probe.deserialize(&foreign);
+            let _ = probe.deserialize_fmu_state(&foreign);
             probe.take_text()
         };
         assert!(text.contains("another FMU"), "{text}");
         // the instance still recovers: an intact blob restores it
-        let (st, mut d) = probe.deserialize(&blob);
+        let (st, mut d) = probe.deserialize_fmu_state(&blob);
         assert_eq!(st, OK);
-        assert_eq!(probe.set_state(d), OK);
-        assert_eq!(probe.free_state(&mut d), OK);
-        assert_eq!(inst.free_state(&mut s), OK);
+        assert_eq!(probe.set_fmu_state(d), OK);
+        assert_eq!(probe.free_fmu_state(&mut d), OK);
+        assert_eq!(inst.free_fmu_state(&mut s), OK);
     }
 }
 
@@ -123,16 +123,16 @@ fn foreign_and_freed_state_pointers_are_errors() {
         let (inst, _) = started(w, "ptrs");
         let (other, _) = started(w.other(), "other-lib");
         let mut foreign = other.get_state_ok();
-        assert_eq!(inst.set_state(foreign), ERROR);
+        assert_eq!(inst.set_fmu_state(foreign), ERROR);
         assert!(inst.take_text().contains("not from this FMU"));
         assert_eq!(inst.reset(), OK);
-        assert_eq!(inst.free_state(&mut foreign), ERROR);
+        assert_eq!(inst.free_fmu_state(&mut foreign), ERROR);
         assert_eq!(inst.reset(), OK);
         let mut size = 0usize;
         assert_eq!(
             unsafe {
                 inst.lib
-                    .b
+                    .table
                     .fmi2SerializedFMUstateSize(inst.c, foreign, &mut size)
             },
             ERROR
@@ -140,16 +140,16 @@ fn foreign_and_freed_state_pointers_are_errors() {
         assert_eq!(inst.reset(), OK);
         let mut s = inst.get_state_ok();
         let stale = s;
-        assert_eq!(inst.free_state(&mut s), OK);
-        assert_eq!(inst.set_state(stale), ERROR);
+        assert_eq!(inst.free_fmu_state(&mut s), OK);
+        assert_eq!(inst.set_fmu_state(stale), ERROR);
         assert!(inst.take_text().contains("already freed"));
         let mut again = stale;
-        assert_eq!(inst.free_state(&mut again), ERROR);
-        assert_eq!(inst.set_state(std::ptr::null_mut()), ERROR);
+        assert_eq!(inst.free_fmu_state(&mut again), ERROR);
+        assert_eq!(inst.set_fmu_state(std::ptr::null_mut()), ERROR);
         assert_eq!(
-            unsafe { inst.lib.b.fmi2GetFMUstate(inst.c, std::ptr::null_mut()) },
+            unsafe { inst.lib.table.fmi2GetFMUstate(inst.c, std::ptr::null_mut()) },
             ERROR
         );
-        assert_eq!(other.free_state(&mut foreign), OK);
+        assert_eq!(other.free_fmu_state(&mut foreign), OK);
     }
 }

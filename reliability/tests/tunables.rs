@@ -34,7 +34,7 @@ fn apply(inst: &Inst, (reals, ints): Change) {
 /// and the layer hold).
 fn payload(inst: &Inst) -> Vec<u8> {
     let s = inst.get_state_ok();
-    let (_, bytes) = inst.serialize(s);
+    let (_, bytes) = inst.serialize_fmu_state(s);
     let guid_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
     let code = 16 + guid_len + 8;
     bytes[code + 4..bytes.len() - 4].to_vec()
@@ -53,11 +53,11 @@ fn three_runs(which: Which, change: Change) -> [Vec<Vec<u64>>; 3] {
     init_ok(&first, None, None);
     record(&first, 0, H, BEFORE);
     let saved = first.get_state_ok();
-    let (_, bytes) = first.serialize(saved);
+    let (_, bytes) = first.serialize_fmu_state(saved);
     let restarted = Inst::new(which, "restarted");
-    let (s, state) = restarted.deserialize(&bytes);
+    let (s, state) = restarted.deserialize_fmu_state(&bytes);
     assert_eq!(s, OK);
-    assert_eq!(restarted.set_state(state), OK);
+    assert_eq!(restarted.set_fmu_state(state), OK);
     apply(&restarted, change);
     let restarted = record(&restarted, BEFORE, H, AFTER);
 
@@ -104,7 +104,7 @@ fn a_tuned_plant_equals_a_fresh_plant_started_there() {
     let tuned = Inst::new(Which::Plant, "tuned");
     init_ok(&tuned, None, None);
     record(&tuned, 0, H, BEFORE);
-    let x = tuned.get_real(&[tuned.vr("x[1]"), tuned.vr("x[2]")]).1;
+    let x = tuned.read_real(&[tuned.vr("x[1]"), tuned.vr("x[2]")]).1;
     let change: Change = (
         &[("dAmplitude", 1.5), ("dFrequency", 4.0), ("dPhase", 0.3)],
         &[],
@@ -118,12 +118,12 @@ fn a_tuned_plant_equals_a_fresh_plant_started_there() {
     let tuned = record(&tuned, BEFORE, H, AFTER);
 
     let fresh = Inst::new(Which::Plant, "fresh");
-    assert_eq!(fresh.setup(t1, None), OK);
-    assert_eq!(fresh.enter_init(), OK);
+    assert_eq!(fresh.setup_experiment(t1, None, None), OK);
+    assert_eq!(fresh.enter_initialization_mode(), OK);
     assert_eq!(fresh.set_real_by("x0[1]", x[0]), OK);
     assert_eq!(fresh.set_real_by("x0[2]", x[1]), OK);
     apply(&fresh, change);
-    assert_eq!(fresh.exit_init(), OK);
+    assert_eq!(fresh.exit_initialization_mode(), OK);
     let fresh = record(&fresh, BEFORE, H, AFTER);
     for (a, b) in tuned.iter().zip(&fresh) {
         for (p, q) in a.iter().zip(b) {
@@ -171,7 +171,7 @@ fn a_refused_value_changes_nothing() {
         // The first value of the call was not applied either.
         assert_eq!(payload(&inst), before, "{values:?}");
         // Restoring the saved state continues exactly as an undisturbed run.
-        assert_eq!(inst.set_state(saved), OK);
+        assert_eq!(inst.set_fmu_state(saved), OK);
         let resumed = record(&inst, 50, H, 50);
         let plain = Inst::new(which, "plain");
         init_ok(&plain, None, None);

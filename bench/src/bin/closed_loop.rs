@@ -18,7 +18,8 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use bench::{ClosedLoop, Error, import, min_med_max, preloaded_malloc_counter};
-use fmi::fmi2::schema::Causality;
+use fmu_host::fmi2::library::Interface;
+use fmu_host::fmi2::model_description::Causality;
 
 fn main() {
     if let Err(e) = run() {
@@ -45,8 +46,8 @@ fn run() -> Result<(), Error> {
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
-    let ci = import(format!("{dir}/etsmc.fmu"))?;
-    let pi = import(format!("{dir}/lti_plant.fmu"))?;
+    let ci = import(format!("{dir}/etsmc.fmu"), Interface::CoSimulation)?;
+    let pi = import(format!("{dir}/lti_plant.fmu"), Interface::CoSimulation)?;
     let n = bench::real_vars(&ci, Causality::Input).len() - 1;
     let steps = (t_end / h).round() as usize;
 

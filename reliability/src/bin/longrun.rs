@@ -43,7 +43,7 @@ fn main() {
         }
     }
     rss("end", steps, &last);
-    let events = sim.ctrl.get_integer(&[sim.ctrl.vr("eventCount")]).1[0];
+    let events = sim.ctrl.read_integer(&[sim.ctrl.vr("eventCount")]).1[0];
     println!(
         "events: {events}, all finite: {}",
         last.iter().all(|v| v.is_finite())

@@ -64,8 +64,8 @@ fn main() {
     let mut steps = 0u64;
     for trial in 0..trials {
         let c = Inst::new(Which::Etsmc, "worst-step");
-        assert_eq!(c.setup(0.0, None), OK);
-        assert_eq!(c.enter_init(), OK);
+        assert_eq!(c.setup_experiment(0.0, None, None), OK);
+        assert_eq!(c.enter_initialization_mode(), OK);
         let epsilon = pick(&mut rng, &[1e-12, 1e-9, 1e-6, 1e-3, 0.5, 10.0]);
         let rho = pick(&mut rng, &[1e-3, 1.0, 50.0, 1e3, 1e6]);
         let beta = pick(&mut rng, &[0.0, 0.1, 10.0, 1e3]);
@@ -86,19 +86,19 @@ fn main() {
         let x = [signed(&mut rng, 1e-3, 1e3), signed(&mut rng, 1e-3, 1e3)];
         let y0 = 0.8 * x[0] + 1.5 * x[1];
         assert_eq!(c.set_real(&vrs, &[x[0], x[1], y0]), OK);
-        if c.exit_init() != OK {
+        if c.exit_initialization_mode() != OK {
             continue;
         }
         let mut t = 0.0;
         for _ in 0..5 {
             let h = log_uniform(&mut rng, 1e-9, 1e3);
             // y near yhat with a large slope of either sign: e crosses zero in the step.
-            let (_, yhat) = c.get_real(&[c.vr("yhat")]);
+            let (_, yhat) = c.read_real(&[c.vr("yhat")]);
             let y = yhat[0] + signed(&mut rng, 1e-12, 1.0);
             let dy = signed(&mut rng, 1e-3, 1e6);
             let dx = [signed(&mut rng, 1e-3, 1e6), signed(&mut rng, 1e-3, 1e6)];
             assert_eq!(c.set_real(&vrs, &[x[0], x[1], y]), OK);
-            assert_eq!(c.set_input_derivatives(&vrs, &[dx[0], dx[1], dy]), OK);
+            assert_eq!(c.set_input_rates(&vrs, &[dx[0], dx[1], dy]), OK);
             let t0 = thread_cpu_seconds();
             let s = c.do_step(t, h);
             let seconds = thread_cpu_seconds() - t0;

@@ -1,0 +1,500 @@
+//! The parts of an FMI 2.0 modelDescription.xml an importer acts on (FMI 2.0 section 2.2): the
+//! GUID, the interfaces with their model identifiers and capability flags, the default
+//! experiment, the scalar variables and the continuous states (ModelStructure/Derivatives),
+//! read with quick-xml.
+
+use std::io::Read;
+use std::path::Path;
+
+use quick_xml::Reader;
+use quick_xml::events::{BytesStart, Event};
+
+/// The base type of a scalar variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Enumeration,
+    Boolean,
+    String,
+}
+
+/// The `causality` attribute (default `local`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+/// The `variability` attribute (default `continuous`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// The `initial` attribute (absent when the FMU leaves it to the defaults).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+impl Causality {
+    const NAMES: [(Self, &'static str); 6] = [
+        (Self::Parameter, "parameter"),
+        (Self::CalculatedParameter, "calculatedParameter"),
+        (Self::Input, "input"),
+        (Self::Output, "output"),
+        (Self::Local, "local"),
+        (Self::Independent, "independent"),
+    ];
+
+    /// The attribute value.
+    pub fn as_str(self) -> &'static str {
+        name_of(&Self::NAMES, self)
+    }
+}
+
+impl Variability {
+    const NAMES: [(Self, &'static str); 5] = [
+        (Self::Constant, "constant"),
+        (Self::Fixed, "fixed"),
+        (Self::Tunable, "tunable"),
+        (Self::Discrete, "discrete"),
+        (Self::Continuous, "continuous"),
+    ];
+
+    /// The attribute value.
+    pub fn as_str(self) -> &'static str {
+        name_of(&Self::NAMES, self)
+    }
+}
+
+impl Initial {
+    const NAMES: [(Self, &'static str); 3] = [
+        (Self::Exact, "exact"),
+        (Self::Approx, "approx"),
+        (Self::Calculated, "calculated"),
+    ];
+}
+
+fn name_of<T: PartialEq + Copy>(names: &[(T, &'static str)], value: T) -> &'static str {
+    names
+        .iter()
+        .find(|(v, _)| *v == value)
+        .map(|(_, n)| *n)
+        .unwrap_or_default()
+}
+
+fn parse_name<T: Copy>(
+    names: &[(T, &'static str)],
+    attribute: &str,
+    text: &str,
+) -> Result<T, String> {
+    names
+        .iter()
+        .find(|(_, n)| *n == text)
+        .map(|(v, _)| *v)
+        .ok_or_else(|| format!("{attribute}=\"{text}\" is not an FMI 2.0 value"))
+}
+
+/// A scalar variable.
+#[derive(Clone, Debug)]
+pub struct Variable {
+    pub name: String,
+    pub vr: u32,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    /// The type element's `start` attribute as written.
+    pub start: Option<String>,
+}
+
+impl Variable {
+    pub fn is_real(&self) -> bool {
+        self.ty == VarType::Real
+    }
+
+    /// Accessed through fmi2Get/SetInteger (Integer and Enumeration).
+    pub fn is_integer_access(&self) -> bool {
+        matches!(self.ty, VarType::Integer | VarType::Enumeration)
+    }
+
+    /// Calculated from the parameters and inputs (read in initialization mode, it is
+    /// calculated from the values set so far).
+    pub fn is_calculated(&self) -> bool {
+        self.initial == Some(Initial::Calculated)
+    }
+
+    /// The start value of a Real (xs:double, INF and -INF included).
+    pub fn real_start(&self) -> Option<f64> {
+        if self.ty != VarType::Real {
+            return None;
+        }
+        self.start.as_deref().and_then(|s| s.trim().parse().ok())
+    }
+}
+
+/// The `<CoSimulation>` element.
+#[derive(Clone, Debug, Default)]
+pub struct CoSimulation {
+    pub model_identifier: String,
+    pub can_interpolate_inputs: bool,
+    pub max_output_derivative_order: u32,
+    pub can_get_and_set_fmu_state: bool,
+}
+
+/// The `<ModelExchange>` element.
+#[derive(Clone, Debug, Default)]
+pub struct ModelExchange {
+    pub model_identifier: String,
+    pub can_get_and_set_fmu_state: bool,
+}
+
+/// The `<DefaultExperiment>` element.
+#[derive(Clone, Debug, Default)]
+pub struct DefaultExperiment {
+    pub start_time: Option<f64>,
+    pub stop_time: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub step_size: Option<f64>,
+}
+
+/// What modelDescription.xml declares.
+#[derive(Clone, Debug, Default)]
+pub struct ModelDescription {
+    pub fmi_version: String,
+    pub model_name: String,
+    pub guid: String,
+    pub number_of_event_indicators: usize,
+    pub co_simulation: Option<CoSimulation>,
+    pub model_exchange: Option<ModelExchange>,
+    pub default_experiment: DefaultExperiment,
+    /// In declaration order (position i has index i + 1 in ModelStructure).
+    pub variables: Vec<Variable>,
+    /// ModelStructure/Derivatives: the 1-based indices of the state derivatives.
+    pub derivatives: Vec<usize>,
+}
+
+/// The attributes of one element, unescaped.
+struct Attributes(Vec<(String, String)>);
+
+impl Attributes {
+    fn of(e: &BytesStart) -> Result<Self, String> {
+        e.attributes()
+            .map(|a| {
+                let a = a.map_err(|e| e.to_string())?;
+                let key = String::from_utf8_lossy(a.key.as_ref()).into_owned();
+                let value = a.unescape_value().map_err(|e| e.to_string())?.into_owned();
+                Ok((key, value))
+            })
+            .collect::<Result<_, String>>()
+            .map(Self)
+    }
+
+    fn get(&self, key: &str) -> Option<&str> {
+        self.0
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn required(&self, element: &str, key: &str) -> Result<&str, String> {
+        self.get(key)
+            .ok_or_else(|| format!("<{element}> without the attribute {key}"))
+    }
+
+    fn flag(&self, key: &str) -> bool {
+        self.get(key) == Some("true")
+    }
+
+    fn number<T: std::str::FromStr>(&self, key: &str) -> Result<Option<T>, String> {
+        self.get(key)
+            .map(|v| {
+                v.trim()
+                    .parse()
+                    .map_err(|_| format!("{key}=\"{v}\" is not a number"))
+            })
+            .transpose()
+    }
+}
+
+const TYPES: [(VarType, &str); 5] = [
+    (VarType::Real, "Real"),
+    (VarType::Integer, "Integer"),
+    (VarType::Enumeration, "Enumeration"),
+    (VarType::Boolean, "Boolean"),
+    (VarType::String, "String"),
+];
+
+impl ModelDescription {
+    /// Reads modelDescription.xml from the FMU archive at `path`.
+    pub fn from_fmu(path: &Path) -> Result<Self, String> {
+        let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut entry = zip
+            .by_name("modelDescription.xml")
+            .map_err(|e| format!("{}: modelDescription.xml: {e}", path.display()))?;
+        let mut xml = String::new();
+        entry
+            .read_to_string(&mut xml)
+            .map_err(|e| format!("{}: modelDescription.xml: {e}", path.display()))?;
+        Self::parse(&xml)
+    }
+
+    /// Parses the text of a modelDescription.xml.
+    pub fn parse(xml: &str) -> Result<Self, String> {
+        let mut md = Self::default();
+        let mut reader = Reader::from_str(xml);
+        let mut seen_root = false;
+        // the variable whose type element comes next, and whether we are in Derivatives
+        let mut open_variable: Option<Attributes> = None;
+        let mut in_derivatives = false;
+        loop {
+            let event = reader
+                .read_event()
+                .map_err(|e| format!("modelDescription.xml: {e}"))?;
+            match event {
+                Event::Start(ref e) | Event::Empty(ref e) => {
+                    let empty = matches!(event, Event::Empty(_));
+                    let name = e.name();
+                    let element = String::from_utf8_lossy(name.as_ref()).into_owned();
+                    let a = Attributes::of(e)?;
+                    match element.as_str() {
+                        "fmiModelDescription" => {
+                            seen_root = true;
+                            md.fmi_version = a.required(&element, "fmiVersion")?.to_owned();
+                            md.model_name = a.required(&element, "modelName")?.to_owned();
+                            md.guid = a.required(&element, "guid")?.to_owned();
+                            md.number_of_event_indicators =
+                                a.number("numberOfEventIndicators")?.unwrap_or(0);
+                        }
+                        "CoSimulation" => {
+                            md.co_simulation = Some(CoSimulation {
+                                model_identifier: a
+                                    .required(&element, "modelIdentifier")?
+                                    .to_owned(),
+                                can_interpolate_inputs: a.flag("canInterpolateInputs"),
+                                max_output_derivative_order: a
+                                    .number("maxOutputDerivativeOrder")?
+                                    .unwrap_or(0),
+                                can_get_and_set_fmu_state: a.flag("canGetAndSetFMUstate"),
+                            })
+                        }
+                        "ModelExchange" => {
+                            md.model_exchange = Some(ModelExchange {
+                                model_identifier: a
+                                    .required(&element, "modelIdentifier")?
+                                    .to_owned(),
+                                can_get_and_set_fmu_state: a.flag("canGetAndSetFMUstate"),
+                            })
+                        }
+                        "DefaultExperiment" => {
+                            md.default_experiment = DefaultExperiment {
+                                start_time: a.number("startTime")?,
+                                stop_time: a.number("stopTime")?,
+                                tolerance: a.number("tolerance")?,
+                                step_size: a.number("stepSize")?,
+                            }
+                        }
+                        "ScalarVariable" => {
+                            if empty {
+                                return Err(untyped(&a));
+                            }
+                            open_variable = Some(a);
+                        }
+                        "Derivatives" => in_derivatives = !empty,
+                        "Unknown" if in_derivatives => md
+                            .derivatives
+                            .push(a.number("index")?.ok_or("<Unknown> without an index")?),
+                        _ => {
+                            if let Some(v) = open_variable.take() {
+                                let ty = parse_name(&TYPES, "type element", &element)?;
+                                md.variables.push(variable(&v, ty, a.get("start"))?);
+                            }
+                        }
+                    }
+                }
+                Event::End(ref e) => match e.name().as_ref() {
+                    b"Derivatives" => in_derivatives = false,
+                    b"ScalarVariable" => {
+                        if let Some(v) = open_variable.take() {
+                            return Err(untyped(&v));
+                        }
+                    }
+                    _ => {}
+                },
+                Event::Eof => break,
+                _ => {}
+            }
+        }
+        if !seen_root {
+            return Err("modelDescription.xml has no <fmiModelDescription>".into());
+        }
+        Ok(md)
+    }
+
+    /// The variable called `name`.
+    pub fn variable(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The variables `f` picks, in declaration order.
+    pub fn filter(&self, f: impl Fn(&Variable) -> bool) -> Vec<&Variable> {
+        self.variables.iter().filter(|v| f(v)).collect()
+    }
+
+    /// The value references of every Real variable, in declaration order.
+    pub fn real_vrs(&self) -> Vec<u32> {
+        self.variables
+            .iter()
+            .filter(|v| v.is_real())
+            .map(|v| v.vr)
+            .collect()
+    }
+
+    /// One past the largest value reference: the first unknown one.
+    pub fn unknown_vr(&self) -> u32 {
+        self.variables
+            .iter()
+            .map(|v| v.vr)
+            .max()
+            .map_or(0, |m| m + 1)
+    }
+
+    /// The number of continuous states.
+    pub fn number_of_states(&self) -> usize {
+        self.derivatives.len()
+    }
+}
+
+fn untyped(a: &Attributes) -> String {
+    format!(
+        "<ScalarVariable name=\"{}\"> without a type element",
+        a.get("name").unwrap_or_default()
+    )
+}
+
+fn variable(a: &Attributes, ty: VarType, start: Option<&str>) -> Result<Variable, String> {
+    let name = a.required("ScalarVariable", "name")?.to_owned();
+    let vr = a
+        .number("valueReference")?
+        .ok_or_else(|| format!("{name}: no valueReference"))?;
+    let causality = a
+        .get("causality")
+        .map(|c| parse_name(&Causality::NAMES, "causality", c))
+        .transpose()?
+        .unwrap_or(Causality::Local);
+    let variability = a
+        .get("variability")
+        .map(|c| parse_name(&Variability::NAMES, "variability", c))
+        .transpose()?
+        .unwrap_or(Variability::Continuous);
+    let initial = a
+        .get("initial")
+        .map(|c| parse_name(&Initial::NAMES, "initial", c))
+        .transpose()?;
+    Ok(Variable {
+        name,
+        vr,
+        ty,
+        causality,
+        variability,
+        initial,
+        start: start.map(str::to_owned),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{g}" numberOfEventIndicators="2">
+  <ModelExchange modelIdentifier="m_me"/>
+  <CoSimulation modelIdentifier="m_cs" canInterpolateInputs="true" maxOutputDerivativeOrder="1"/>
+  <DefaultExperiment startTime="0" stopTime="3" stepSize="1e-3"/>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="output" initial="exact"><Real start="1.5"/></ScalarVariable>
+    <ScalarVariable name="der(x)" valueReference="1"><Real derivative="1"/></ScalarVariable>
+    <ScalarVariable name="uMax" valueReference="2" causality="parameter" variability="tunable"><Real start="INF"/></ScalarVariable>
+    <ScalarVariable name="mode" valueReference="3" variability="discrete"><Enumeration declaredType="M" start="1"/></ScalarVariable>
+    <ScalarVariable name="on" valueReference="4" causality="input" variability="discrete"><Boolean start="true"/></ScalarVariable>
+    <ScalarVariable name="a &amp; b" valueReference="5" causality="parameter" variability="fixed"><String start="s"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="1"/></Outputs>
+    <Derivatives><Unknown index="2"/></Derivatives>
+    <InitialUnknowns><Unknown index="1"/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn reads_the_header_interfaces_and_experiment() {
+        let md = ModelDescription::parse(XML).unwrap();
+        assert_eq!(
+            (md.fmi_version.as_str(), md.model_name.as_str()),
+            ("2.0", "m")
+        );
+        assert_eq!(md.guid, "{g}");
+        assert_eq!(md.number_of_event_indicators, 2);
+        let cs = md.co_simulation.as_ref().unwrap();
+        assert_eq!(cs.model_identifier, "m_cs");
+        assert!(cs.can_interpolate_inputs);
+        assert_eq!(cs.max_output_derivative_order, 1);
+        assert_eq!(md.model_exchange.as_ref().unwrap().model_identifier, "m_me");
+        assert_eq!(md.default_experiment.step_size, Some(1e-3));
+        assert_eq!(md.default_experiment.tolerance, None);
+    }
+
+    #[test]
+    fn reads_variables_with_the_standard_defaults() {
+        let md = ModelDescription::parse(XML).unwrap();
+        let names: Vec<&str> = md.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["x", "der(x)", "uMax", "mode", "on", "a & b"]);
+        let der = md.variable("der(x)").unwrap();
+        assert_eq!(der.causality, Causality::Local);
+        assert_eq!(der.variability, Variability::Continuous);
+        assert_eq!(md.variable("x").unwrap().real_start(), Some(1.5));
+        assert_eq!(
+            md.variable("uMax").unwrap().real_start(),
+            Some(f64::INFINITY)
+        );
+        assert_eq!(md.variable("mode").unwrap().ty, VarType::Enumeration);
+        assert!(md.variable("mode").unwrap().is_integer_access());
+        assert_eq!(md.variable("on").unwrap().causality, Causality::Input);
+        assert_eq!(
+            md.variable("a & b").unwrap().variability,
+            Variability::Fixed
+        );
+        assert_eq!(md.derivatives, [2]);
+        assert_eq!(md.number_of_states(), 1);
+        assert_eq!(md.unknown_vr(), 6);
+    }
+
+    #[test]
+    fn refuses_unknown_attribute_values_and_missing_types() {
+        let bad = XML.replace("causality=\"output\"", "causality=\"out\"");
+        assert!(
+            ModelDescription::parse(&bad)
+                .unwrap_err()
+                .contains("causality=\"out\"")
+        );
+        let untyped = XML.replace(
+            "<Real derivative=\"1\"/></ScalarVariable>",
+            "</ScalarVariable>",
+        );
+        assert!(ModelDescription::parse(&untyped).is_err());
+        assert!(ModelDescription::parse("<a/>").is_err());
+    }
+}
