@@ -49,7 +49,8 @@ pub struct Fmu {
 impl Fmu {
     /// Unzips, parses and loads the FMU at `path` for `interface`.
     pub fn load(path: impl AsRef<Path>, role: &str, interface: Interface) -> Result<Self, String> {
-        let lib = Library::import(path.as_ref(), interface).map_err(|e| format!("{role}: {e}"))?;
+        let lib = Library::import(path.as_ref(), interface)
+            .map_err(|e| format!("{role}: cannot import {e}"))?;
         let md = &lib.md;
         let (can_interpolate_inputs, max_output_derivative_order) = match interface {
             Interface::CoSimulation => md.co_simulation.as_ref().map_or((false, 0), |cs| {

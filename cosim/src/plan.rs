@@ -216,8 +216,9 @@ pub fn starts(
             || var.variability == Variability::Constant
         {
             return Err(format!(
-                "{full} takes no start value: only parameters and inputs do (it is {:?}, {:?})",
-                var.causality, var.variability
+                "{full} takes no start value: only parameters and inputs do (it is {}, {})",
+                var.causality.as_str(),
+                var.variability.as_str()
             ));
         }
         let s = setting(full, var, value)?;
@@ -307,8 +308,9 @@ impl Plan {
             if !(var.causality == Causality::Input || tunable) {
                 return Err(format!(
                     "{full} cannot change during a run: only inputs and tunable parameters can \
-                     (it is {:?}, {:?})",
-                    var.causality, var.variability
+                     (it is {}, {})",
+                    var.causality.as_str(),
+                    var.variability.as_str()
                 ));
             }
             if !t.is_finite() {

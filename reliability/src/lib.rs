@@ -32,7 +32,7 @@ pub use fmi_sys::fmi2;
 use fmi_sys::fmi2::*;
 use fmu_host::archive::FMI2_PLATFORM;
 use fmu_host::fmi2::instance::{FmuState, Instance, InstanceOptions};
-use fmu_host::fmi2::library::{Interface, Library};
+use fmu_host::fmi2::library::Library;
 use fmu_host::fmi2::logger::LogMsg;
 use fmu_host::fmi2::model_description::ModelDescription;
 pub use fmu_host::fmi2::status::{DISCARD, ERROR, FATAL, OK, PENDING, WARNING, status_name};
@@ -237,17 +237,12 @@ impl Inst {
 
     /// Instantiates; on NULL returns the messages logged.
     pub fn instantiate_with(which: Which, o: InstOpts) -> Result<Inst, Vec<LogMsg>> {
-        let interface = if o.fmu_type == fmi2Type_fmi2ModelExchange {
-            Interface::ModelExchange
-        } else {
-            Interface::CoSimulation
-        };
         Instance::instantiate(
             lib(which),
             InstanceOptions {
                 name: o.name,
                 guid: o.guid,
-                interface,
+                fmu_type: o.fmu_type,
                 logging_on: o.logging_on,
                 keep_messages: o.keep_messages,
             },

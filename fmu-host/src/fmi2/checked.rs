@@ -37,7 +37,7 @@ impl CheckedInstance {
             lib,
             InstanceOptions {
                 name,
-                interface,
+                fmu_type: interface.fmu_type(),
                 ..Default::default()
             },
         )

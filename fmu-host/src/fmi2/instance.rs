@@ -19,7 +19,8 @@ pub struct InstanceOptions<'a> {
     pub name: &'a str,
     /// The GUID passed; default the model description's.
     pub guid: Option<&'a str>,
-    pub interface: Interface,
+    /// The fmi2Type passed as it is (a harness may pass one outside the enumeration).
+    pub fmu_type: fmi2Type,
     pub logging_on: bool,
     /// Keep the logged messages (else they are counted only).
     pub keep_messages: bool,
@@ -30,7 +31,7 @@ impl Default for InstanceOptions<'_> {
         Self {
             name: "instance",
             guid: None,
-            interface: Interface::CoSimulation,
+            fmu_type: Interface::CoSimulation.fmu_type(),
             logging_on: false,
             keep_messages: true,
         }
@@ -72,16 +73,12 @@ impl Instance {
             .map_err(|_| refused("the GUID holds a NUL"))?;
         let resources = CString::new(lib.resource_uri.as_str())
             .map_err(|_| refused("the resource URI holds a NUL"))?;
-        let fmu_type = match o.interface {
-            Interface::CoSimulation => fmi2Type_fmi2CoSimulation,
-            Interface::ModelExchange => fmi2Type_fmi2ModelExchange,
-        };
         // SAFETY: NUL-terminated strings that outlive the call; the FMU copies the callbacks
         // struct, whose environment (log) lives as long as the instance.
         let c = unsafe {
             lib.table.fmi2Instantiate(
                 name.as_ptr(),
-                fmu_type,
+                o.fmu_type,
                 guid.as_ptr(),
                 resources.as_ptr(),
                 &cb,

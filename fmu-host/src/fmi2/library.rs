@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use fmi_sys::fmi2::Fmi2Binding;
+use fmi_sys::fmi2::{Fmi2Binding, fmi2Type, fmi2Type_fmi2CoSimulation, fmi2Type_fmi2ModelExchange};
 
 use crate::archive::Archive;
 use crate::fmi2::model_description::ModelDescription;
@@ -14,6 +14,16 @@ use crate::fmi2::model_description::ModelDescription;
 pub enum Interface {
     CoSimulation,
     ModelExchange,
+}
+
+impl Interface {
+    /// The fmi2Type fmi2Instantiate takes.
+    pub fn fmu_type(self) -> fmi2Type {
+        match self {
+            Interface::CoSimulation => fmi2Type_fmi2CoSimulation,
+            Interface::ModelExchange => fmi2Type_fmi2ModelExchange,
+        }
+    }
 }
 
 /// A loaded library and its model description.
