@@ -15,7 +15,8 @@ use crate::fmi2::*;
 use crate::harness::{self, Judged, Pool, Recorder, Report, real_value, start_values};
 use crate::param_rules::{self, Values};
 use crate::shadow::{Interface, Shadow, rule};
-use crate::{Inst, InstOpts, Which, lib};
+use crate::{Inst, Which, lib};
+use fmu_host::fmi2::instance::InstanceOptions;
 use fmu_host::fmi2::model_description::{Causality, VarType, Variability, Variable};
 use fmu_host::fmi2::status::{DISCARD, ERROR, FATAL, OK, status_name};
 
@@ -1437,7 +1438,7 @@ impl Harness {
                 // No live instance of that FMU in a state that allows it: a fresh one.
                 let tmp = Inst::instantiate_with(
                     sv.which,
-                    InstOpts {
+                    InstanceOptions {
                         keep_messages: false,
                         ..Default::default()
                     },
@@ -1497,7 +1498,7 @@ impl Pool for Harness {
         let logging_on = self.rng.gen_bool(0.3);
         let r = Inst::instantiate_with(
             which,
-            InstOpts {
+            InstanceOptions {
                 name: &name,
                 guid: Some(&guid),
                 fmu_type,

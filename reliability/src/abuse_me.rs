@@ -21,7 +21,9 @@ use crate::fmi2::*;
 use crate::harness::{self, Judged, Pool, Recorder, Report, real_value, start_values};
 use crate::param_rules::{self, Values};
 use crate::shadow::{Interface, Shadow, rule};
-use crate::{Inst, InstOpts, Which};
+use crate::{Inst, Which};
+use fmu_host::fmi2::instance::InstanceOptions;
+use fmu_host::fmi2::me_calls::cleared_event_info;
 use fmu_host::fmi2::model_description::{Causality, Variability, Variable};
 use fmu_host::fmi2::status::{ERROR, OK, WARNING, status_name};
 
@@ -351,7 +353,7 @@ impl Harness {
         let sv = self.saved.remove(j);
         let tmp = Inst::instantiate_with(
             sv.which,
-            InstOpts {
+            InstanceOptions {
                 keep_messages: false,
                 fmu_type: fmi2Type_fmi2ModelExchange,
                 ..Default::default()
@@ -429,7 +431,7 @@ impl Pool for Harness {
         );
         let r = Inst::instantiate_with(
             which,
-            InstOpts {
+            InstanceOptions {
                 name: &name,
                 fmu_type: fmi2Type_fmi2ModelExchange,
                 logging_on: self.rng.gen_bool(0.2),
@@ -526,7 +528,7 @@ impl Pool for Harness {
                 self.check_exit(i, s, &text);
             }
             Shadow::Event => {
-                let mut info = harness::event_info();
+                let mut info = cleared_event_info();
                 let s = unsafe { b.fmi2NewDiscreteStates(c, &mut info) };
                 self.post(i, "fmi2NewDiscreteStates", s, false, |t| {
                     t.next_event = (info.nextEventTimeDefined != 0).then_some(info.nextEventTime)

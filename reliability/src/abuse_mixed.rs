@@ -22,6 +22,7 @@ use crate::fmi2::*;
 use crate::harness::{self, Pool, Recorder, Report};
 use crate::shadow::{CO_SIMULATION_CALLS, Interface, MODEL_EXCHANGE_CALLS, Rule, Shadow, rule};
 use crate::{Inst, Which, abuse, abuse_me, bits};
+use fmu_host::fmi2::me_calls::cleared_event_info;
 use fmu_host::fmi2::model_description::Causality;
 use fmu_host::fmi2::status::{ERROR, OK, status_name};
 
@@ -131,7 +132,7 @@ impl Harness {
                     match f {
                         "fmi2EnterEventMode" => b.fmi2EnterEventMode(c),
                         "fmi2NewDiscreteStates" => {
-                            b.fmi2NewDiscreteStates(c, &mut harness::event_info())
+                            b.fmi2NewDiscreteStates(c, &mut cleared_event_info())
                         }
                         "fmi2EnterContinuousTimeMode" => b.fmi2EnterContinuousTimeMode(c),
                         "fmi2CompletedIntegratorStep" => {

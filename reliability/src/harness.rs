@@ -11,7 +11,8 @@ use rand::rngs::StdRng;
 use crate::fmi2::*;
 use crate::param_rules::Values;
 use crate::shadow::{Rule, Shadow};
-use crate::{Inst, InstOpts, Which};
+use crate::{Inst, Which};
+use fmu_host::fmi2::instance::InstanceOptions;
 use fmu_host::fmi2::model_description::Causality;
 use fmu_host::fmi2::status::{ERROR, FATAL, OK, WARNING, status_name};
 
@@ -278,18 +279,6 @@ pub fn sequence<P: Pool>(p: &mut P) {
     p.recorder().report.sequences += 1;
 }
 
-/// An event info for fmi2NewDiscreteStates to fill in (all flags false).
-pub fn event_info() -> fmi2EventInfo {
-    fmi2EventInfo {
-        newDiscreteStatesNeeded: 0,
-        terminateSimulation: 0,
-        nominalsOfContinuousStatesChanged: 0,
-        valuesOfContinuousStatesChanged: 0,
-        nextEventTimeDefined: 0,
-        nextEventTime: 0.0,
-    }
-}
-
 /// A Real argument: mostly plain, often NaN, infinite, huge, subnormal or a signed zero.
 pub fn real_value(rng: &mut StdRng) -> f64 {
     match rng.gen_range(0..20) {
@@ -319,7 +308,7 @@ pub fn start_values(which: Which) -> Values {
     }
     let tmp = Inst::instantiate_with(
         which,
-        InstOpts {
+        InstanceOptions {
             keep_messages: false,
             ..Default::default()
         },

@@ -187,27 +187,6 @@ fn check_guid(l: &Arc<Library>, fmu: &std::path::Path) {
     }
 }
 
-/// Options of [`Inst::instantiate_with`].
-pub struct InstOpts<'a> {
-    pub name: &'a str,
-    pub guid: Option<&'a str>,
-    pub fmu_type: fmi2Type,
-    pub logging_on: bool,
-    pub keep_messages: bool,
-}
-
-impl Default for InstOpts<'_> {
-    fn default() -> Self {
-        Self {
-            name: "inst",
-            guid: None,
-            fmu_type: fmi2Type_fmi2CoSimulation,
-            logging_on: false,
-            keep_messages: true,
-        }
-    }
-}
-
 /// An instance of one of the workspace's FMUs (a `fmu_host` instance, whose calls it
 /// dereferences to), with the conveniences of the tests: values by name, reads into new
 /// vectors, messages as text.
@@ -227,7 +206,7 @@ impl Inst {
     pub fn new(which: Which, name: &str) -> Inst {
         Self::instantiate_with(
             which,
-            InstOpts {
+            InstanceOptions {
                 name,
                 ..Default::default()
             },
@@ -236,18 +215,8 @@ impl Inst {
     }
 
     /// Instantiates; on NULL returns the messages logged.
-    pub fn instantiate_with(which: Which, o: InstOpts) -> Result<Inst, Vec<LogMsg>> {
-        Instance::instantiate(
-            lib(which),
-            InstanceOptions {
-                name: o.name,
-                guid: o.guid,
-                fmu_type: o.fmu_type,
-                logging_on: o.logging_on,
-                keep_messages: o.keep_messages,
-            },
-        )
-        .map(Inst)
+    pub fn instantiate_with(which: Which, o: InstanceOptions) -> Result<Inst, Vec<LogMsg>> {
+        Instance::instantiate(lib(which), o).map(Inst)
     }
 
     pub fn which(&self) -> Which {

@@ -1,9 +1,10 @@
 //! semantics section 7 and 9 from the importer's side, for both FMUs: every error returns
 //! fmi2Error (or NULL) and logs a sentence naming the cause.
+use fmu_host::fmi2::instance::InstanceOptions;
 use fmu_host::fmi2::model_description::Causality;
 use reliability::fmi2::*;
 use reliability::sim::{drive, init_ok, outputs, record};
-use reliability::{ERROR, Inst, InstOpts, OK, Which, bits};
+use reliability::{ERROR, Inst, OK, Which, bits};
 
 fn assert_logged(inst: &Inst, what: &[&str]) {
     let text = inst.take_text();
@@ -24,7 +25,7 @@ fn wrong_guid_and_fmu_type_return_null_with_a_message() {
     for w in Which::BOTH {
         let msgs = Inst::instantiate_with(
             w,
-            InstOpts {
+            InstanceOptions {
                 guid: Some("{not-the-guid}"),
                 ..Default::default()
             },
@@ -41,7 +42,7 @@ fn wrong_guid_and_fmu_type_return_null_with_a_message() {
         assert!(
             Inst::instantiate_with(
                 w,
-                InstOpts {
+                InstanceOptions {
                     guid: Some(&other),
                     ..Default::default()
                 }
@@ -50,7 +51,7 @@ fn wrong_guid_and_fmu_type_return_null_with_a_message() {
         );
         let msgs = Inst::instantiate_with(
             w,
-            InstOpts {
+            InstanceOptions {
                 fmu_type: 7,
                 ..Default::default()
             },

@@ -18,6 +18,29 @@ pub fn is_fatal(message: &str) -> bool {
     message.contains(FATAL_WORD)
 }
 
+/// Checked forms of unchecked calls that return a status alone: `name(args) => what`, where
+/// `what` (evaluated on failure only) names the call in the error sentence; `if nonempty`
+/// skips the call (and succeeds) when its one slice is empty.
+macro_rules! checked_calls {
+    ($($name:ident($($arg:ident: $ty:ty),*) => $what:expr;)*) => {$(
+        #[inline]
+        pub fn $name(&mut self, $($arg: $ty),*) -> Result<(), String> {
+            let s = self.raw.$name($($arg),*);
+            self.check(s, || $what)
+        }
+    )*};
+    ($(if nonempty $name:ident($x:ident: $ty:ty) => $what:expr;)*) => {$(
+        #[inline]
+        pub fn $name(&mut self, $x: $ty) -> Result<(), String> {
+            if $x.is_empty() {
+                return Ok(());
+            }
+            let s = self.raw.$name($x);
+            self.check(s, || $what)
+        }
+    )*};
+}
+
 /// An instance whose calls are checked.
 pub struct CheckedInstance {
     pub raw: Instance,
@@ -81,162 +104,37 @@ impl CheckedInstance {
         )
     }
 
-    pub fn setup_experiment(
-        &mut self,
-        t0: f64,
-        stop: Option<f64>,
-        tolerance: Option<f64>,
-    ) -> Result<(), String> {
-        let s = self.raw.setup_experiment(t0, stop, tolerance);
-        self.check(s, || "fmi2SetupExperiment".into())
+    checked_calls! {
+        setup_experiment(t0: f64, stop: Option<f64>, tolerance: Option<f64>)
+            => "fmi2SetupExperiment".into();
+        enter_initialization_mode() => "fmi2EnterInitializationMode".into();
+        exit_initialization_mode() => "fmi2ExitInitializationMode".into();
+        reset() => "fmi2Reset".into();
+        set_real(vrs: &[u32], vals: &[f64]) => format!("fmi2SetReal(vr {vrs:?} = {vals:?})");
+        get_real(vrs: &[u32], vals: &mut [f64]) => format!("fmi2GetReal(vr {vrs:?})");
+        set_integer(vrs: &[u32], vals: &[i32]) => format!("fmi2SetInteger(vr {vrs:?} = {vals:?})");
+        get_integer(vrs: &[u32], vals: &mut [i32]) => format!("fmi2GetInteger(vr {vrs:?})");
+        set_boolean(vrs: &[u32], vals: &[i32]) => format!("fmi2SetBoolean(vr {vrs:?} = {vals:?})");
+        get_boolean(vrs: &[u32], vals: &mut [i32]) => format!("fmi2GetBoolean(vr {vrs:?})");
+        set_string(vr: u32, val: &str) => format!("fmi2SetString(vr {vr} = {val:?})");
+        set_input_derivatives(vrs: &[u32], orders: &[i32], vals: &[f64])
+            => format!("fmi2SetRealInputDerivatives(vr {vrs:?} = {vals:?})");
+        get_output_derivatives(vrs: &[u32], orders: &[i32], vals: &mut [f64])
+            => format!("fmi2GetRealOutputDerivatives(vr {vrs:?})");
+        do_step(t: f64, h: f64) => format!("fmi2DoStep(t = {t}, h = {h})");
+        set_time(t: f64) => format!("fmi2SetTime({t})");
+        enter_event_mode() => "fmi2EnterEventMode".into();
+        enter_continuous_time_mode() => "fmi2EnterContinuousTimeMode".into();
     }
 
-    pub fn enter_initialization_mode(&mut self) -> Result<(), String> {
-        let s = self.raw.enter_initialization_mode();
-        self.check(s, || "fmi2EnterInitializationMode".into())
-    }
-
-    pub fn exit_initialization_mode(&mut self) -> Result<(), String> {
-        let s = self.raw.exit_initialization_mode();
-        self.check(s, || "fmi2ExitInitializationMode".into())
-    }
-
-    pub fn reset(&mut self) -> Result<(), String> {
-        let s = self.raw.reset();
-        self.check(s, || "fmi2Reset".into())
-    }
-
-    #[inline]
-    pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> Result<(), String> {
-        let s = self.raw.set_real(vrs, vals);
-        self.check(s, || format!("fmi2SetReal(vr {vrs:?} = {vals:?})"))
-    }
-
-    #[inline]
-    pub fn get_real(&mut self, vrs: &[u32], vals: &mut [f64]) -> Result<(), String> {
-        let s = self.raw.get_real(vrs, vals);
-        self.check(s, || format!("fmi2GetReal(vr {vrs:?})"))
-    }
-
-    #[inline]
-    pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> Result<(), String> {
-        let s = self.raw.set_integer(vrs, vals);
-        self.check(s, || format!("fmi2SetInteger(vr {vrs:?} = {vals:?})"))
-    }
-
-    #[inline]
-    pub fn get_integer(&mut self, vrs: &[u32], vals: &mut [i32]) -> Result<(), String> {
-        let s = self.raw.get_integer(vrs, vals);
-        self.check(s, || format!("fmi2GetInteger(vr {vrs:?})"))
-    }
-
-    /// fmi2SetBoolean; values are fmi2Boolean (0 or 1).
-    #[inline]
-    pub fn set_boolean(&mut self, vrs: &[u32], vals: &[i32]) -> Result<(), String> {
-        let s = self.raw.set_boolean(vrs, vals);
-        self.check(s, || format!("fmi2SetBoolean(vr {vrs:?} = {vals:?})"))
-    }
-
-    #[inline]
-    pub fn get_boolean(&mut self, vrs: &[u32], vals: &mut [i32]) -> Result<(), String> {
-        let s = self.raw.get_boolean(vrs, vals);
-        self.check(s, || format!("fmi2GetBoolean(vr {vrs:?})"))
-    }
-
-    pub fn set_string(&mut self, vr: u32, val: &str) -> Result<(), String> {
-        let s = self.raw.set_string(vr, val);
-        self.check(s, || format!("fmi2SetString(vr {vr} = {val:?})"))
-    }
-
-    #[inline]
-    pub fn set_input_derivatives(
-        &mut self,
-        vrs: &[u32],
-        orders: &[i32],
-        vals: &[f64],
-    ) -> Result<(), String> {
-        let s = self.raw.set_input_derivatives(vrs, orders, vals);
-        self.check(s, || {
-            format!("fmi2SetRealInputDerivatives(vr {vrs:?} = {vals:?})")
-        })
-    }
-
-    #[inline]
-    pub fn get_output_derivatives(
-        &mut self,
-        vrs: &[u32],
-        orders: &[i32],
-        vals: &mut [f64],
-    ) -> Result<(), String> {
-        let s = self.raw.get_output_derivatives(vrs, orders, vals);
-        self.check(s, || format!("fmi2GetRealOutputDerivatives(vr {vrs:?})"))
-    }
-
-    #[inline]
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
-        let s = self.raw.do_step(t, h);
-        self.check(s, || format!("fmi2DoStep(t = {t}, h = {h})"))
-    }
-
-    #[inline]
-    pub fn set_time(&mut self, t: f64) -> Result<(), String> {
-        let s = self.raw.set_time(t);
-        self.check(s, || format!("fmi2SetTime({t})"))
-    }
-
-    /// The calls on the continuous states, derivatives and event indicators are not made for
-    /// an empty vector (a model without states or indicators).
-    #[inline]
-    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
-        if x.is_empty() {
-            return Ok(());
-        }
-        let s = self.raw.set_continuous_states(x);
-        self.check(s, || "fmi2SetContinuousStates".into())
-    }
-
-    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), String> {
-        if x.is_empty() {
-            return Ok(());
-        }
-        let s = self.raw.get_continuous_states(x);
-        self.check(s, || "fmi2GetContinuousStates".into())
-    }
-
-    #[inline]
-    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
-        if dx.is_empty() {
-            return Ok(());
-        }
-        let s = self.raw.get_derivatives(dx);
-        self.check(s, || "fmi2GetDerivatives".into())
-    }
-
-    #[inline]
-    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<(), String> {
-        if z.is_empty() {
-            return Ok(());
-        }
-        let s = self.raw.get_event_indicators(z);
-        self.check(s, || "fmi2GetEventIndicators".into())
-    }
-
-    pub fn get_nominals(&mut self, x: &mut [f64]) -> Result<(), String> {
-        if x.is_empty() {
-            return Ok(());
-        }
-        let s = self.raw.get_nominals(x);
-        self.check(s, || "fmi2GetNominalsOfContinuousStates".into())
-    }
-
-    pub fn enter_event_mode(&mut self) -> Result<(), String> {
-        let s = self.raw.enter_event_mode();
-        self.check(s, || "fmi2EnterEventMode".into())
-    }
-
-    pub fn enter_continuous_time_mode(&mut self) -> Result<(), String> {
-        let s = self.raw.enter_continuous_time_mode();
-        self.check(s, || "fmi2EnterContinuousTimeMode".into())
+    // The calls on the continuous states, derivatives, nominals and event indicators are not
+    // made for an empty vector (a model without states or indicators).
+    checked_calls! {
+        if nonempty set_continuous_states(x: &[f64]) => "fmi2SetContinuousStates".into();
+        if nonempty get_continuous_states(x: &mut [f64]) => "fmi2GetContinuousStates".into();
+        if nonempty get_derivatives(x: &mut [f64]) => "fmi2GetDerivatives".into();
+        if nonempty get_event_indicators(x: &mut [f64]) => "fmi2GetEventIndicators".into();
+        if nonempty get_nominals(x: &mut [f64]) => "fmi2GetNominalsOfContinuousStates".into();
     }
 
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, String> {

@@ -118,88 +118,39 @@ impl Instance {
         }
     }
 
-    pub fn enter_initialization_mode(&self) -> Status {
-        // SAFETY: as above.
-        unsafe { self.table().fmi2EnterInitializationMode(self.c) }
-    }
-
-    pub fn exit_initialization_mode(&self) -> Status {
-        // SAFETY: as above.
-        unsafe { self.table().fmi2ExitInitializationMode(self.c) }
-    }
-
-    pub fn terminate(&self) -> Status {
-        // SAFETY: as above.
-        unsafe { self.table().fmi2Terminate(self.c) }
-    }
-
-    pub fn reset(&self) -> Status {
-        // SAFETY: as above.
-        unsafe { self.table().fmi2Reset(self.c) }
+    status_calls! {
+        enter_initialization_mode() => fmi2EnterInitializationMode();
+        exit_initialization_mode() => fmi2ExitInitializationMode();
+        terminate() => fmi2Terminate();
+        reset() => fmi2Reset();
+        set_real(vrs: &[u32], vals: &[f64]) [vrs.len() == vals.len()]
+            => fmi2SetReal(vrs.as_ptr(), vrs.len(), vals.as_ptr());
+        get_real(vrs: &[u32], out: &mut [f64]) [vrs.len() == out.len()]
+            => fmi2GetReal(vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
+        set_integer(vrs: &[u32], vals: &[i32]) [vrs.len() == vals.len()]
+            => fmi2SetInteger(vrs.as_ptr(), vrs.len(), vals.as_ptr());
+        get_integer(vrs: &[u32], out: &mut [i32]) [vrs.len() == out.len()]
+            => fmi2GetInteger(vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
+        set_boolean(vrs: &[u32], vals: &[fmi2Boolean]) [vrs.len() == vals.len()]
+            => fmi2SetBoolean(vrs.as_ptr(), vrs.len(), vals.as_ptr());
+        get_boolean(vrs: &[u32], out: &mut [fmi2Boolean]) [vrs.len() == out.len()]
+            => fmi2GetBoolean(vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
+        set_input_derivatives(vrs: &[u32], orders: &[i32], vals: &[f64])
+            [vrs.len() == vals.len() && vrs.len() == orders.len()]
+            => fmi2SetRealInputDerivatives(vrs.as_ptr(), vrs.len(), orders.as_ptr(), vals.as_ptr());
+        get_output_derivatives(vrs: &[u32], orders: &[i32], out: &mut [f64])
+            [vrs.len() == out.len() && vrs.len() == orders.len()]
+            => fmi2GetRealOutputDerivatives(
+                vrs.as_ptr(), vrs.len(), orders.as_ptr(), out.as_mut_ptr());
+        set_fmu_state(s: FmuState) => fmi2SetFMUstate(s);
+        free_fmu_state(s: &mut FmuState) => fmi2FreeFMUstate(s);
     }
 
     /// fmi2DoStep with noSetFMUStatePriorToCurrentPoint = true.
     #[inline]
     pub fn do_step(&self, t: f64, h: f64) -> Status {
-        // SAFETY: as above.
+        // SAFETY: as the calls above.
         unsafe { self.table().fmi2DoStep(self.c, t, h, 1) }
-    }
-
-    #[inline]
-    pub fn set_real(&self, vrs: &[u32], vals: &[f64]) -> Status {
-        assert_eq!(vrs.len(), vals.len());
-        // SAFETY: two slices of equal length.
-        unsafe {
-            self.table()
-                .fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr())
-        }
-    }
-
-    #[inline]
-    pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> Status {
-        assert_eq!(vrs.len(), out.len());
-        // SAFETY: two slices of equal length.
-        unsafe {
-            self.table()
-                .fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        }
-    }
-
-    pub fn set_integer(&self, vrs: &[u32], vals: &[i32]) -> Status {
-        assert_eq!(vrs.len(), vals.len());
-        // SAFETY: two slices of equal length.
-        unsafe {
-            self.table()
-                .fmi2SetInteger(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr())
-        }
-    }
-
-    pub fn get_integer(&self, vrs: &[u32], out: &mut [i32]) -> Status {
-        assert_eq!(vrs.len(), out.len());
-        // SAFETY: two slices of equal length.
-        unsafe {
-            self.table()
-                .fmi2GetInteger(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        }
-    }
-
-    /// fmi2SetBoolean; values are fmi2Boolean (0 or 1; others are passed as they are).
-    pub fn set_boolean(&self, vrs: &[u32], vals: &[fmi2Boolean]) -> Status {
-        assert_eq!(vrs.len(), vals.len());
-        // SAFETY: two slices of equal length.
-        unsafe {
-            self.table()
-                .fmi2SetBoolean(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr())
-        }
-    }
-
-    pub fn get_boolean(&self, vrs: &[u32], out: &mut [fmi2Boolean]) -> Status {
-        assert_eq!(vrs.len(), out.len());
-        // SAFETY: two slices of equal length.
-        unsafe {
-            self.table()
-                .fmi2GetBoolean(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        }
     }
 
     /// fmi2SetString of one variable (a value holding a NUL is refused as fmi2Error without
@@ -213,53 +164,12 @@ impl Instance {
         unsafe { self.table().fmi2SetString(self.c, &vr, 1, &p) }
     }
 
-    #[inline]
-    pub fn set_input_derivatives(&self, vrs: &[u32], orders: &[i32], vals: &[f64]) -> Status {
-        assert!(vrs.len() == vals.len() && vrs.len() == orders.len());
-        // SAFETY: three slices of equal length.
-        unsafe {
-            self.table().fmi2SetRealInputDerivatives(
-                self.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                orders.as_ptr(),
-                vals.as_ptr(),
-            )
-        }
-    }
-
-    #[inline]
-    pub fn get_output_derivatives(&self, vrs: &[u32], orders: &[i32], out: &mut [f64]) -> Status {
-        assert!(vrs.len() == out.len() && vrs.len() == orders.len());
-        // SAFETY: three slices of equal length.
-        unsafe {
-            self.table().fmi2GetRealOutputDerivatives(
-                self.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                orders.as_ptr(),
-                out.as_mut_ptr(),
-            )
-        }
-    }
-
     /// fmi2GetFMUstate into a new state.
     pub fn get_fmu_state(&self) -> (Status, FmuState) {
         let mut s: FmuState = ptr::null_mut();
         // SAFETY: a pointer to a state variable the FMU writes.
         let st = unsafe { self.table().fmi2GetFMUstate(self.c, &mut s) };
         (st, s)
-    }
-
-    /// fmi2SetFMUstate with any state pointer (the FMU is to refuse foreign ones).
-    pub fn set_fmu_state(&self, s: FmuState) -> Status {
-        // SAFETY: FMI calls take any state pointer; the FMU checks it.
-        unsafe { self.table().fmi2SetFMUstate(self.c, s) }
-    }
-
-    pub fn free_fmu_state(&self, s: &mut FmuState) -> Status {
-        // SAFETY: as above.
-        unsafe { self.table().fmi2FreeFMUstate(self.c, s) }
     }
 
     /// fmi2SerializedFMUstateSize, then fmi2SerializeFMUstate.

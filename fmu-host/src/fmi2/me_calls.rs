@@ -17,75 +17,33 @@ pub struct EventInfo {
     pub next_event_time: Option<f64>,
 }
 
+/// An event info for fmi2NewDiscreteStates to fill in (all flags false).
+pub fn cleared_event_info() -> fmi2EventInfo {
+    fmi2EventInfo {
+        newDiscreteStatesNeeded: 0,
+        terminateSimulation: 0,
+        nominalsOfContinuousStatesChanged: 0,
+        valuesOfContinuousStatesChanged: 0,
+        nextEventTimeDefined: 0,
+        nextEventTime: 0.0,
+    }
+}
+
 impl Instance {
-    #[inline]
-    pub fn set_time(&self, t: f64) -> Status {
-        // SAFETY: FMI calls take any component pointer; the FMU checks it.
-        unsafe { self.table().fmi2SetTime(self.c, t) }
-    }
-
-    #[inline]
-    pub fn set_continuous_states(&self, x: &[f64]) -> Status {
-        // SAFETY: a slice of x.len() values.
-        unsafe {
-            self.table()
-                .fmi2SetContinuousStates(self.c, x.as_ptr(), x.len())
-        }
-    }
-
-    pub fn get_continuous_states(&self, x: &mut [f64]) -> Status {
-        // SAFETY: a slice of x.len() values.
-        unsafe {
-            self.table()
-                .fmi2GetContinuousStates(self.c, x.as_mut_ptr(), x.len())
-        }
-    }
-
-    #[inline]
-    pub fn get_derivatives(&self, dx: &mut [f64]) -> Status {
-        // SAFETY: a slice of dx.len() values.
-        unsafe {
-            self.table()
-                .fmi2GetDerivatives(self.c, dx.as_mut_ptr(), dx.len())
-        }
-    }
-
-    #[inline]
-    pub fn get_event_indicators(&self, z: &mut [f64]) -> Status {
-        // SAFETY: a slice of z.len() values.
-        unsafe {
-            self.table()
-                .fmi2GetEventIndicators(self.c, z.as_mut_ptr(), z.len())
-        }
-    }
-
-    pub fn get_nominals(&self, x: &mut [f64]) -> Status {
-        // SAFETY: a slice of x.len() values.
-        unsafe {
-            self.table()
-                .fmi2GetNominalsOfContinuousStates(self.c, x.as_mut_ptr(), x.len())
-        }
-    }
-
-    pub fn enter_event_mode(&self) -> Status {
-        // SAFETY: as above.
-        unsafe { self.table().fmi2EnterEventMode(self.c) }
-    }
-
-    pub fn enter_continuous_time_mode(&self) -> Status {
-        // SAFETY: as above.
-        unsafe { self.table().fmi2EnterContinuousTimeMode(self.c) }
+    status_calls! {
+        set_time(t: f64) => fmi2SetTime(t);
+        set_continuous_states(x: &[f64]) => fmi2SetContinuousStates(x.as_ptr(), x.len());
+        get_continuous_states(x: &mut [f64]) => fmi2GetContinuousStates(x.as_mut_ptr(), x.len());
+        get_derivatives(dx: &mut [f64]) => fmi2GetDerivatives(dx.as_mut_ptr(), dx.len());
+        get_event_indicators(z: &mut [f64]) => fmi2GetEventIndicators(z.as_mut_ptr(), z.len());
+        get_nominals(x: &mut [f64])
+            => fmi2GetNominalsOfContinuousStates(x.as_mut_ptr(), x.len());
+        enter_event_mode() => fmi2EnterEventMode();
+        enter_continuous_time_mode() => fmi2EnterContinuousTimeMode();
     }
 
     pub fn new_discrete_states(&self) -> (Status, EventInfo) {
-        let mut ei = fmi2EventInfo {
-            newDiscreteStatesNeeded: 0,
-            terminateSimulation: 0,
-            nominalsOfContinuousStatesChanged: 0,
-            valuesOfContinuousStatesChanged: 0,
-            nextEventTimeDefined: 0,
-            nextEventTime: 0.0,
-        };
+        let mut ei = cleared_event_info();
         // SAFETY: an event info struct the FMU fills in.
         let s = unsafe { self.table().fmi2NewDiscreteStates(self.c, &mut ei) };
         let info = EventInfo {

@@ -1,6 +1,8 @@
 //! FMI 2.0: the model description, the library and its function table, instances and their
 //! calls, the logger callback.
 
+#[macro_use]
+mod calls;
 pub mod checked;
 pub mod instance;
 pub mod library;

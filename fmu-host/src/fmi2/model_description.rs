@@ -9,112 +9,61 @@ use std::path::Path;
 use quick_xml::Reader;
 use quick_xml::events::{BytesStart, Event};
 
-/// The base type of a scalar variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VarType {
-    Real,
-    Integer,
-    Enumeration,
-    Boolean,
-    String,
+/// An enumeration of attribute values: `Name { Variant = "text", ... }` defines the enum,
+/// `as_str` (the text) and `parse` (refusing any other text).
+macro_rules! attribute_values {
+    ($(#[$m:meta])* $name:ident { $($variant:ident = $text:literal),* $(,)? }) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum $name { $($variant),* }
+
+        impl $name {
+            /// The attribute value (the element name of a type).
+            pub fn as_str(self) -> &'static str {
+                match self { $(Self::$variant => $text),* }
+            }
+
+            fn parse(attribute: &str, text: &str) -> Result<Self, String> {
+                match text {
+                    $($text => Ok(Self::$variant),)*
+                    _ => Err(format!("{attribute}=\"{text}\" is not an FMI 2.0 value")),
+                }
+            }
+        }
+    };
 }
 
-/// The `causality` attribute (default `local`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Local,
-    Independent,
+attribute_values! {
+    /// The base type of a scalar variable (its type element).
+    VarType { Real = "Real", Integer = "Integer", Enumeration = "Enumeration", Boolean = "Boolean", String = "String" }
 }
 
-/// The `variability` attribute (default `continuous`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Variability {
-    Constant,
-    Fixed,
-    Tunable,
-    Discrete,
-    Continuous,
+attribute_values! {
+    /// The `causality` attribute (default `local`).
+    Causality { Parameter = "parameter", CalculatedParameter = "calculatedParameter", Input = "input", Output = "output", Local = "local", Independent = "independent" }
 }
 
-/// The `initial` attribute (absent when the FMU leaves it to the defaults).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Initial {
-    Exact,
-    Approx,
-    Calculated,
+attribute_values! {
+    /// The `variability` attribute (default `continuous`).
+    Variability { Constant = "constant", Fixed = "fixed", Tunable = "tunable", Discrete = "discrete", Continuous = "continuous" }
 }
 
-impl Causality {
-    const NAMES: [(Self, &'static str); 6] = [
-        (Self::Parameter, "parameter"),
-        (Self::CalculatedParameter, "calculatedParameter"),
-        (Self::Input, "input"),
-        (Self::Output, "output"),
-        (Self::Local, "local"),
-        (Self::Independent, "independent"),
-    ];
-
-    /// The attribute value.
-    pub fn as_str(self) -> &'static str {
-        name_of(&Self::NAMES, self)
-    }
-}
-
-impl Variability {
-    const NAMES: [(Self, &'static str); 5] = [
-        (Self::Constant, "constant"),
-        (Self::Fixed, "fixed"),
-        (Self::Tunable, "tunable"),
-        (Self::Discrete, "discrete"),
-        (Self::Continuous, "continuous"),
-    ];
-
-    /// The attribute value.
-    pub fn as_str(self) -> &'static str {
-        name_of(&Self::NAMES, self)
-    }
-}
-
-impl Initial {
-    const NAMES: [(Self, &'static str); 3] = [
-        (Self::Exact, "exact"),
-        (Self::Approx, "approx"),
-        (Self::Calculated, "calculated"),
-    ];
-}
-
-fn name_of<T: PartialEq + Copy>(names: &[(T, &'static str)], value: T) -> &'static str {
-    names
-        .iter()
-        .find(|(v, _)| *v == value)
-        .map(|(_, n)| *n)
-        .unwrap_or_default()
-}
-
-fn parse_name<T: Copy>(
-    names: &[(T, &'static str)],
-    attribute: &str,
-    text: &str,
-) -> Result<T, String> {
-    names
-        .iter()
-        .find(|(_, n)| *n == text)
-        .map(|(v, _)| *v)
-        .ok_or_else(|| format!("{attribute}=\"{text}\" is not an FMI 2.0 value"))
+attribute_values! {
+    /// The `initial` attribute (absent when the FMU leaves it to the defaults).
+    Initial { Exact = "exact", Approx = "approx", Calculated = "calculated" }
 }
 
 /// A scalar variable.
 #[derive(Clone, Debug)]
 pub struct Variable {
     pub name: String,
+    /// valueReference.
     pub vr: u32,
+    /// The type element.
     pub ty: VarType,
     pub causality: Causality,
     pub variability: Variability,
+    /// None where the attribute is absent (the standard's defaults then apply).
     pub initial: Option<Initial>,
     /// The type element's `start` attribute as written.
     pub start: Option<String>,
@@ -164,19 +113,27 @@ pub struct ModelExchange {
 /// The `<DefaultExperiment>` element.
 #[derive(Clone, Debug, Default)]
 pub struct DefaultExperiment {
+    /// startTime [s].
     pub start_time: Option<f64>,
+    /// stopTime [s].
     pub stop_time: Option<f64>,
+    /// The relative tolerance.
     pub tolerance: Option<f64>,
+    /// stepSize [s]: the communication step a Co-Simulation master is advised to take.
     pub step_size: Option<f64>,
 }
 
 /// What modelDescription.xml declares.
 #[derive(Clone, Debug, Default)]
 pub struct ModelDescription {
+    /// fmiVersion ("2.0").
     pub fmi_version: String,
     pub model_name: String,
+    /// The GUID fmi2Instantiate is to be given.
     pub guid: String,
+    /// numberOfEventIndicators (0 when absent).
     pub number_of_event_indicators: usize,
+    /// None when the FMU does not support the interface.
     pub co_simulation: Option<CoSimulation>,
     pub model_exchange: Option<ModelExchange>,
     pub default_experiment: DefaultExperiment,
@@ -228,14 +185,6 @@ impl Attributes {
             .transpose()
     }
 }
-
-const TYPES: [(VarType, &str); 5] = [
-    (VarType::Real, "Real"),
-    (VarType::Integer, "Integer"),
-    (VarType::Enumeration, "Enumeration"),
-    (VarType::Boolean, "Boolean"),
-    (VarType::String, "String"),
-];
 
 impl ModelDescription {
     /// Reads modelDescription.xml from the FMU archive at `path`.
@@ -319,7 +268,7 @@ impl ModelDescription {
                             .push(a.number("index")?.ok_or("<Unknown> without an index")?),
                         _ => {
                             if let Some(v) = open_variable.take() {
-                                let ty = parse_name(&TYPES, "type element", &element)?;
+                                let ty = VarType::parse("type element", &element)?;
                                 md.variables.push(variable(&v, ty, a.get("start"))?);
                             }
                         }
@@ -392,17 +341,17 @@ fn variable(a: &Attributes, ty: VarType, start: Option<&str>) -> Result<Variable
         .ok_or_else(|| format!("{name}: no valueReference"))?;
     let causality = a
         .get("causality")
-        .map(|c| parse_name(&Causality::NAMES, "causality", c))
+        .map(|c| Causality::parse("causality", c))
         .transpose()?
         .unwrap_or(Causality::Local);
     let variability = a
         .get("variability")
-        .map(|c| parse_name(&Variability::NAMES, "variability", c))
+        .map(|c| Variability::parse("variability", c))
         .transpose()?
         .unwrap_or(Variability::Continuous);
     let initial = a
         .get("initial")
-        .map(|c| parse_name(&Initial::NAMES, "initial", c))
+        .map(|c| Initial::parse("initial", c))
         .transpose()?;
     Ok(Variable {
         name,
