@@ -1,87 +1,180 @@
-//! `cosim CONTROLLER.fmu PLANT.fmu RUN.json [--csv OUT.csv]`
+//! `cosim [--model-exchange] CONTROLLER.fmu PLANT.fmu RUN.json [--csv OUT.csv]`
 //!
-//! Runs the loop described by RUN.json (see `cosim::config::Experiment`: h, steps,
-//! connections, start, changes, record, summaries, coupling, ctrl_derivatives) and prints
-//! the outcome;
-//! `--csv` writes the recorded signals with a time column. Exit status: 0 when the run
-//! succeeded, 1 when an FMU failed during the run, 2 when the configuration was refused.
+//! Runs the loop described by RUN.json and prints the outcome. Co-Simulation (the default):
+//! see `cosim::config::Experiment` (h, steps, connections, start, changes, record, summaries,
+//! coupling, ctrl_derivatives); `--csv` writes the recorded signals with a time column.
+//! `--model-exchange`: see `cosim::me_config::MeExperiment` (stop_time, rtol, atol, max_step,
+//! output_interval, connections, start, record); it prints the solver's counters, and `--csv`
+//! writes the rows with a time and a kind column (0: grid row; bits 1 initial, 2 time event,
+//! 4 state event, 8 step event). Exit status: 0 when the run succeeded, 1 when an FMU or the
+//! solver failed during the run, 2 when the configuration was refused.
 
 use std::io::Write;
 use std::process::ExitCode;
+use std::time::Instant;
 
-use cosim::{Experiment, Runner};
+use cosim::config::Experiment;
+use cosim::me_config::MeExperiment;
+use cosim::me_runner::{MeRunOutput, MeRunner};
+use cosim::runner::{RunOutput, Runner};
+
+const USAGE: &str =
+    "usage: cosim [--model-exchange] CONTROLLER.fmu PLANT.fmu RUN.json [--csv OUT.csv]";
+
+/// What a run reports: its lines, the signals' last values, the CSV, and the failure.
+struct Outcome {
+    lines: Vec<String>,
+    signals: Vec<(String, Vec<f64>)>,
+    /// The rows of the CSV: the leading columns (time, and the kind in Model Exchange).
+    header: &'static str,
+    leading: Vec<String>,
+    /// "steps" or "rows", with their count, for the failure message.
+    progress: String,
+    error: Option<String>,
+}
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let (pos, csv) = match args.iter().position(|a| a == "--csv") {
-        Some(k) if k + 1 < args.len() => {
-            let mut pos = args.clone();
-            let csv = pos.remove(k + 1);
-            pos.remove(k);
-            (pos, Some(csv))
-        }
-        _ => (args, None),
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let model_exchange = take_flag(&mut args, "--model-exchange");
+    let csv = match take_value(&mut args, "--csv") {
+        Ok(v) => v,
+        Err(e) => return refused(e),
     };
-    let [ctrl, plant, run] = pos.as_slice() else {
-        eprintln!("usage: cosim CONTROLLER.fmu PLANT.fmu RUN.json [--csv OUT.csv]");
+    let [ctrl, plant, run] = args.as_slice() else {
+        eprintln!("{USAGE}");
         return ExitCode::from(2);
-    };
-    let refused = |msg: String| {
-        eprintln!("cosim: {msg}");
-        ExitCode::from(2)
     };
     let text = match std::fs::read_to_string(run) {
         Ok(t) => t,
         Err(e) => return refused(format!("{run}: {e}")),
     };
-    let exp = match Experiment::from_json(&text) {
-        Ok(e) => e,
+    let outcome = if model_exchange {
+        run_model_exchange(ctrl, plant, &text)
+    } else {
+        run_co_simulation(ctrl, plant, &text)
+    };
+    let out = match outcome {
+        Ok(o) => o,
         Err(e) => return refused(format!("{run}: {e}")),
     };
-    let mut runner = match Runner::new(ctrl, plant) {
-        Ok(r) => r,
-        Err(e) => return refused(e),
-    };
-    let start = std::time::Instant::now();
-    let out = match runner.run(&exp) {
-        Ok(o) => o,
-        Err(e) => return refused(e),
-    };
-    let wall = start.elapsed().as_secs_f64();
-    println!(
-        "{} steps in {wall:.3} s ({:.0} steps/s)",
-        out.steps,
-        out.steps as f64 / wall
-    );
+    for line in &out.lines {
+        println!("{line}");
+    }
     for (name, v) in &out.signals {
         if let Some(last) = v.last() {
             println!("{name} at the last point: {last}");
         }
     }
-    for (name, v) in &out.summaries {
-        println!("summary {name}: {v}");
-    }
     if let Some(path) = csv
-        && let Err(e) = write_csv(&path, &exp, &out)
+        && let Err(e) = write_csv(&path, &out)
     {
         return refused(format!("{path}: {e}"));
     }
     match out.error {
         None => ExitCode::SUCCESS,
         Some(e) => {
-            eprintln!("cosim: the run failed after {} steps: {e}", out.steps);
+            eprintln!("cosim: the run failed after {}: {e}", out.progress);
             ExitCode::from(1)
         }
     }
 }
 
-fn write_csv(path: &str, exp: &Experiment, out: &cosim::RunOutput) -> std::io::Result<()> {
+fn refused(msg: String) -> ExitCode {
+    eprintln!("cosim: {msg}");
+    ExitCode::from(2)
+}
+
+fn take_flag(args: &mut Vec<String>, flag: &str) -> bool {
+    let before = args.len();
+    args.retain(|a| a != flag);
+    args.len() != before
+}
+
+fn take_value(args: &mut Vec<String>, option: &str) -> Result<Option<String>, String> {
+    let Some(k) = args.iter().position(|a| a == option) else {
+        return Ok(None);
+    };
+    if k + 1 == args.len() {
+        return Err(format!("{option} needs a value ({USAGE})"));
+    }
+    let value = args.remove(k + 1);
+    args.remove(k);
+    Ok(Some(value))
+}
+
+fn run_co_simulation(ctrl: &str, plant: &str, json: &str) -> Result<Outcome, String> {
+    let exp = Experiment::from_json(json)?;
+    let mut runner = Runner::new(ctrl, plant)?;
+    let start = Instant::now();
+    let out: RunOutput = runner.run(&exp)?;
+    let wall = start.elapsed().as_secs_f64();
+    let mut lines = vec![format!(
+        "{} steps in {wall:.3} s ({:.0} steps/s)",
+        out.steps,
+        out.steps as f64 / wall
+    )];
+    lines.extend(
+        out.summaries
+            .iter()
+            .map(|(n, v)| format!("summary {n}: {v}")),
+    );
+    let len = out.signals.first().map_or(0, |(_, v)| v.len());
+    Ok(Outcome {
+        lines,
+        header: "time",
+        leading: (0..len)
+            .map(|i| format!("{:?}", exp.t0 + exp.h * i as f64))
+            .collect(),
+        progress: format!("{} steps", out.steps),
+        signals: out.signals,
+        error: out.error,
+    })
+}
+
+fn run_model_exchange(ctrl: &str, plant: &str, json: &str) -> Result<Outcome, String> {
+    let exp = MeExperiment::from_json(json)?;
+    let mut runner = MeRunner::new(ctrl, plant)?;
+    let start = Instant::now();
+    let out: MeRunOutput = runner.run(&exp)?;
+    let wall = start.elapsed().as_secs_f64();
+    let s = &out.stats;
+    let mut lines = vec![format!(
+        "{} rows in {wall:.3} s: {} steps, {} right-hand sides, {} time events, {} state events, \
+         {} step events",
+        out.time.len(),
+        s.steps,
+        s.rhs,
+        s.time_events,
+        s.state_events,
+        s.step_events
+    )];
+    if out.terminated {
+        lines.push(format!(
+            "an FMU asked to terminate at t = {}",
+            out.time.last().unwrap_or(&exp.t0)
+        ));
+    }
+    Ok(Outcome {
+        lines,
+        header: "time,kind",
+        leading: out
+            .time
+            .iter()
+            .zip(&out.kind)
+            .map(|(t, k)| format!("{t:?},{k}"))
+            .collect(),
+        progress: format!("{} rows", out.time.len()),
+        signals: out.signals,
+        error: out.error,
+    })
+}
+
+fn write_csv(path: &str, out: &Outcome) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
     let names: Vec<&str> = out.signals.iter().map(|(n, _)| n.as_str()).collect();
-    writeln!(f, "time,{}", names.join(","))?;
-    let len = out.signals.first().map_or(0, |(_, v)| v.len());
-    for i in 0..len {
-        write!(f, "{:?}", exp.t0 + exp.h * i as f64)?;
+    writeln!(f, "{},{}", out.header, names.join(","))?;
+    for (i, leading) in out.leading.iter().enumerate() {
+        write!(f, "{leading}")?;
         for (_, v) in &out.signals {
             write!(f, ",{:?}", v[i])?;
         }

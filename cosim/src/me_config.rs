@@ -1,6 +1,6 @@
 //! What one Model Exchange run asks for: the horizon, the solver's tolerances and step limit,
 //! the output grid, the connections by variable names, start values and the signals to
-//! record. Read from JSON (the `cosim-me` command's file, the Python module's string).
+//! record. Read from JSON (the file of `cosim --model-exchange`, the Python module's string).
 
 use serde::Deserialize;
 use serde_json::Value;

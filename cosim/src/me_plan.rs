@@ -5,18 +5,13 @@
 
 use crate::fmu::Fmu;
 use crate::me_config::MeExperiment;
-use crate::plan::{Links, Probe, Setting, links, probes, starts};
+use crate::plan::Wiring;
 
 /// A checked Model Exchange run.
 #[derive(Debug)]
 pub struct MePlan {
-    pub to_ctrl: Links,
-    pub to_plant: Links,
-    pub ctrl_start: Vec<Setting>,
-    pub plant_start: Vec<Setting>,
+    pub wiring: Wiring,
     pub columns: Vec<String>,
-    pub ctrl_probe: Probe,
-    pub plant_probe: Probe,
     /// The largest step (infinity: none).
     pub max_step: f64,
 }
@@ -57,17 +52,9 @@ impl MePlan {
                 ctrl.model_name, plant.model_name
             ));
         }
-        let (to_ctrl, to_plant) = links(ctrl, plant, &exp.connections)?;
-        let (ctrl_start, plant_start) = starts(ctrl, plant, &exp.start)?;
-        let (ctrl_probe, plant_probe) = probes(ctrl, plant, &exp.record)?;
         Ok(Self {
-            to_ctrl,
-            to_plant,
-            ctrl_start,
-            plant_start,
+            wiring: Wiring::new(ctrl, plant, &exp.connections, &exp.start, &exp.record)?,
             columns: exp.record.clone(),
-            ctrl_probe,
-            plant_probe,
             max_step,
         })
     }

@@ -34,7 +34,6 @@ use fmu_host::fmi2::checked::{CheckedInstance as Instance, is_fatal};
 use fmu_host::fmi2::library::Interface;
 use fmu_host::fmi2::me_calls::EventInfo;
 
-use crate::fmu::Fmu;
 use crate::me_config::MeExperiment;
 use crate::me_plan::MePlan;
 use crate::model::{Model, Stats};
@@ -189,8 +188,8 @@ struct Rows<'a> {
 impl Rows<'_> {
     /// One row from the FMUs' current values (the exchange at t has been done).
     fn record(&mut self, x: &mut Coupled, t: f64, kind: u8) -> Result<(), String> {
-        self.rec.sample(x.c, &self.plan.ctrl_probe)?;
-        self.rec.sample(x.p, &self.plan.plant_probe)?;
+        self.rec.sample(x.c, &self.plan.wiring.ctrl_probe)?;
+        self.rec.sample(x.p, &self.plan.wiring.plant_probe)?;
         self.time.push(t);
         self.kind.push(kind);
         Ok(())
@@ -201,17 +200,13 @@ impl MeRunner {
     /// Imports (unzips and parses) both FMUs for Model Exchange. Instances are made on the
     /// first run.
     pub fn new(ctrl_fmu: impl AsRef<Path>, plant_fmu: impl AsRef<Path>) -> Result<Self, String> {
-        Ok(Self {
-            ctrl: Model::new(
-                Fmu::load(ctrl_fmu, "controller", Interface::ModelExchange)?,
-                "controller",
-            ),
-            plant: Model::new(
-                Fmu::load(plant_fmu, "plant", Interface::ModelExchange)?,
-                "plant",
-            ),
-            stats: Stats::default(),
-        })
+        let (ctrl, plant) = Model::pair(
+            ctrl_fmu.as_ref(),
+            plant_fmu.as_ref(),
+            Interface::ModelExchange,
+        )?;
+        let stats = Stats::default();
+        Ok(Self { ctrl, plant, stats })
     }
 
     /// Checks a run against both modelDescriptions without running it.
@@ -226,8 +221,8 @@ impl MeRunner {
         self.stats.runs += 1;
         let mut rows = Rows {
             rec: Recording::new(
-                &plan.ctrl_probe,
-                &plan.plant_probe,
+                &plan.wiring.ctrl_probe,
+                &plan.wiring.plant_probe,
                 plan.columns.len(),
                 1024,
             ),
@@ -276,7 +271,10 @@ impl MeRunner {
         let c = self.ctrl.ready(&mut self.stats)?;
         let p = self.plant.ready(&mut self.stats)?;
         let (t0, t_end) = (exp.t0, exp.stop_time);
-        for (m, start) in [(&mut *p, &plan.plant_start), (&mut *c, &plan.ctrl_start)] {
+        for (m, start) in [
+            (&mut *p, &plan.wiring.plant_start),
+            (&mut *c, &plan.wiring.ctrl_start),
+        ] {
             m.setup_experiment(t0, Some(t_end), Some(exp.rtol))?;
             apply(m, start)?;
             m.enter_initialization_mode()?;
@@ -284,10 +282,10 @@ impl MeRunner {
         let mut x = Coupled {
             c,
             p,
-            to_c: &plan.to_ctrl,
-            to_p: &plan.to_plant,
-            y: Values::new(&plan.to_ctrl),
-            u: Values::new(&plan.to_plant),
+            to_c: &plan.wiring.to_ctrl,
+            to_p: &plan.wiring.to_plant,
+            y: Values::new(&plan.wiring.to_ctrl),
+            u: Values::new(&plan.wiring.to_plant),
             nxp,
             nzc,
         };

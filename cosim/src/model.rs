@@ -3,6 +3,10 @@
 
 use fmu_host::fmi2::checked::CheckedInstance as Instance;
 
+use std::path::Path;
+
+use fmu_host::fmi2::library::Interface;
+
 use crate::fmu::Fmu;
 
 /// Instance counts, for tests and reports.
@@ -24,13 +28,25 @@ pub(crate) struct Model {
 
 impl Model {
     /// `fmu` in the role `instance_name`, no instance yet.
-    pub(crate) fn new(fmu: Fmu, instance_name: &'static str) -> Self {
+    fn new(fmu: Fmu, instance_name: &'static str) -> Self {
         Self {
             fmu,
             instance_name,
             instance: None,
             fresh: false,
         }
+    }
+
+    /// The controller and the plant of a loop, imported for `interface`.
+    pub(crate) fn pair(
+        ctrl: &Path,
+        plant: &Path,
+        interface: Interface,
+    ) -> Result<(Self, Self), String> {
+        Ok((
+            Self::new(Fmu::load(ctrl, "controller", interface)?, "controller"),
+            Self::new(Fmu::load(plant, "plant", interface)?, "plant"),
+        ))
     }
 
     /// An instance in the instantiated state: the kept one after fmi2Reset, or a new one

@@ -61,13 +61,45 @@ pub struct Change {
     pub setting: Setting,
 }
 
-/// A checked run.
+/// What a run of either interface wires up: the connections each way, each FMU's start
+/// values and its recorded signals.
 #[derive(Debug)]
-pub struct Plan {
+pub struct Wiring {
     pub to_ctrl: Links,
     pub to_plant: Links,
     pub ctrl_start: Vec<Setting>,
     pub plant_start: Vec<Setting>,
+    pub ctrl_probe: Probe,
+    pub plant_probe: Probe,
+}
+
+impl Wiring {
+    /// Resolves the connections, the start values and the recorded signals `columns`.
+    pub fn new(
+        ctrl: &Fmu,
+        plant: &Fmu,
+        connections: &[(String, String)],
+        start: &[(String, Value)],
+        columns: &[String],
+    ) -> Result<Self, String> {
+        let (to_ctrl, to_plant) = links(ctrl, plant, connections)?;
+        let (ctrl_start, plant_start) = starts(ctrl, plant, start)?;
+        let (ctrl_probe, plant_probe) = probes(ctrl, plant, columns)?;
+        Ok(Self {
+            to_ctrl,
+            to_plant,
+            ctrl_start,
+            plant_start,
+            ctrl_probe,
+            plant_probe,
+        })
+    }
+}
+
+/// A checked run.
+#[derive(Debug)]
+pub struct Plan {
+    pub wiring: Wiring,
     pub changes: Vec<Change>,
     /// The recorded signals (returned), then the signals only summarized (not kept).
     pub columns: Vec<String>,
@@ -75,8 +107,6 @@ pub struct Plan {
     pub recorded: usize,
     /// The column each of `exp.summaries` folds.
     pub summary_columns: Vec<usize>,
-    pub ctrl_probe: Probe,
-    pub plant_probe: Probe,
 }
 
 fn role_of(name: &str) -> Result<(Role, &str), String> {
@@ -141,7 +171,7 @@ fn lookup<'a>(ctrl: &'a Fmu, plant: &'a Fmu, full: &str) -> Result<(Role, &'a Va
 
 /// The connections resolved to value references: (plant -> controller, controller -> plant).
 /// Each joins an output to an input of the other FMU, of the same type, every input at most once.
-pub fn links(
+fn links(
     ctrl: &Fmu,
     plant: &Fmu,
     connections: &[(String, String)],
@@ -203,7 +233,7 @@ pub fn links(
 
 /// Start values resolved to settings of their type: (controller's, plant's), in order. Only
 /// parameters and inputs that are not constants take one.
-pub fn starts(
+fn starts(
     ctrl: &Fmu,
     plant: &Fmu,
     start: &[(String, Value)],
@@ -233,7 +263,7 @@ pub fn starts(
 }
 
 /// The probes of the recorded signals: (controller's, plant's); column k is `record[k]`.
-pub fn probes(ctrl: &Fmu, plant: &Fmu, record: &[String]) -> Result<(Probe, Probe), String> {
+fn probes(ctrl: &Fmu, plant: &Fmu, record: &[String]) -> Result<(Probe, Probe), String> {
     let mut ctrl_probe = Probe::default();
     let mut plant_probe = Probe::default();
     for (col, full) in record.iter().enumerate() {
@@ -272,9 +302,21 @@ impl Plan {
         if exp.steps == 0 {
             return Err("the run needs at least one communication step".into());
         }
-        let (to_ctrl, to_plant) = links(ctrl, plant, &exp.connections)?;
+        let mut columns = exp.record.clone();
+        let mut summary_columns = Vec::new();
+        for s in &exp.summaries {
+            let col = match columns.iter().position(|c| *c == s.signal) {
+                Some(col) => col,
+                None => {
+                    columns.push(s.signal.clone());
+                    columns.len() - 1
+                }
+            };
+            summary_columns.push(col);
+        }
+        let wiring = Wiring::new(ctrl, plant, &exp.connections, &exp.start, &columns)?;
         if exp.coupling == Coupling::Derivative
-            && !to_plant.real_src.is_empty()
+            && !wiring.to_plant.real_src.is_empty()
             && !plant.can_interpolate_inputs
         {
             return Err(format!(
@@ -299,7 +341,6 @@ impl Plan {
                 ));
             }
         }
-        let (ctrl_start, plant_start) = starts(ctrl, plant, &exp.start)?;
         let mut changes = Vec::new();
         for (t, full, value) in &exp.changes {
             let (role, var) = lookup(ctrl, plant, full)?;
@@ -323,30 +364,12 @@ impl Plan {
             });
         }
         changes.sort_by(|a, b| a.t.total_cmp(&b.t));
-        let mut columns = exp.record.clone();
-        let mut summary_columns = Vec::new();
-        for s in &exp.summaries {
-            let col = match columns.iter().position(|c| *c == s.signal) {
-                Some(col) => col,
-                None => {
-                    columns.push(s.signal.clone());
-                    columns.len() - 1
-                }
-            };
-            summary_columns.push(col);
-        }
-        let (ctrl_probe, plant_probe) = probes(ctrl, plant, &columns)?;
         Ok(Self {
-            to_ctrl,
-            to_plant,
-            ctrl_start,
-            plant_start,
+            wiring,
             changes,
             recorded: exp.record.len(),
             columns,
             summary_columns,
-            ctrl_probe,
-            plant_probe,
         })
     }
 }

@@ -53,17 +53,13 @@ pub struct Runner {
 impl Runner {
     /// Imports (unzips and parses) both FMUs. Instances are made on the first run.
     pub fn new(ctrl_fmu: impl AsRef<Path>, plant_fmu: impl AsRef<Path>) -> Result<Self, String> {
-        Ok(Self {
-            ctrl: Model::new(
-                Fmu::load(ctrl_fmu, "controller", Interface::CoSimulation)?,
-                "controller",
-            ),
-            plant: Model::new(
-                Fmu::load(plant_fmu, "plant", Interface::CoSimulation)?,
-                "plant",
-            ),
-            stats: Stats::default(),
-        })
+        let (ctrl, plant) = Model::pair(
+            ctrl_fmu.as_ref(),
+            plant_fmu.as_ref(),
+            Interface::CoSimulation,
+        )?;
+        let stats = Stats::default();
+        Ok(Self { ctrl, plant, stats })
     }
 
     /// The controller and plant FMUs.
@@ -116,14 +112,14 @@ impl Runner {
         let p = self.plant.ready(&mut self.stats)?;
         let (t0, h, n) = (exp.t0, exp.h, exp.steps);
         let stop = exp.set_stop_time.then_some(t0 + h * n as f64);
-        let (to_c, to_p) = (&plan.to_ctrl, &plan.to_plant);
+        let (to_c, to_p) = (&plan.wiring.to_ctrl, &plan.wiring.to_plant);
 
         p.setup_experiment(t0, stop, None)?;
-        apply(p, &plan.plant_start)?;
+        apply(p, &plan.wiring.plant_start)?;
         p.enter_initialization_mode()?;
         p.exit_initialization_mode()?;
         c.setup_experiment(t0, stop, None)?;
-        apply(c, &plan.ctrl_start)?;
+        apply(c, &plan.wiring.ctrl_start)?;
         c.enter_initialization_mode()?;
 
         let mut y = Values::new(to_c); // plant -> controller
@@ -152,10 +148,10 @@ impl Runner {
             }
             y.set(c, to_c)?;
             u0.get(c, to_p)?;
-            rec.sample(c, &plan.ctrl_probe, t)?;
+            rec.sample(c, &plan.wiring.ctrl_probe, t)?;
             if i == n {
                 u0.set(p, to_p)?;
-                rec.sample(p, &plan.plant_probe, t)?;
+                rec.sample(p, &plan.wiring.plant_probe, t)?;
                 break;
             }
             if exp.ctrl_derivatives {
@@ -172,7 +168,7 @@ impl Runner {
                 }
                 p.set_input_derivatives(&to_p.real_dst, &ones_p, &du)?;
             }
-            rec.sample(p, &plan.plant_probe, t)?;
+            rec.sample(p, &plan.wiring.plant_probe, t)?;
             p.do_step(t, h)?;
             y.get(p, to_c)?;
             *steps = i + 1;
@@ -194,7 +190,8 @@ struct Recording {
 
 impl Recording {
     fn new(plan: &Plan, exp: &Experiment, points: usize) -> Self {
-        let most = |f: fn(&Probe) -> usize| f(&plan.ctrl_probe).max(f(&plan.plant_probe));
+        let most =
+            |f: fn(&Probe) -> usize| f(&plan.wiring.ctrl_probe).max(f(&plan.wiring.plant_probe));
         let mut folds_of = vec![Vec::new(); plan.columns.len()];
         for (k, &col) in plan.summary_columns.iter().enumerate() {
             folds_of[col].push(k);

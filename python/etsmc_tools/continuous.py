@@ -36,7 +36,7 @@ import time as _time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .examples import example_params
+from .examples import run_example
 from .reference import ControllerConstants, sgn
 
 
@@ -259,7 +259,4 @@ class _Recorder:
 def run_continuous(example: str = "va", mode: str = "estimateSampling", T: float | None = None,
                    overrides: dict | None = None, **kw) -> dict:
     """Continuous-monitoring reference run of an example (tauMin etc. through overrides)."""
-    ctrl, plant, T0, _ = example_params(example, mode, overrides)
-    res = run_continuous_params(ctrl, plant, T0 if T is None else T, **kw)
-    res["meta"]["example"] = example
-    return res
+    return run_example(run_continuous_params, example, mode, overrides, T, **kw)

@@ -36,7 +36,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy import calloc, free
 
 from . import coupling as coupling_loop
-from .examples import TRIGGER_MODES, example_params
+from .examples import TRIGGER_MODES, run_example
 
 # The repository root is two levels above this package (python/etsmc_tools).
 DEFAULT_DIST = str(pathlib.Path(__file__).resolve().parents[2] / "dist")
@@ -120,6 +120,15 @@ def python_logger_for(target: list):
         target.append(LogRecord(int(status), dec(category), dec(message), dec(instanceName)))
     return logger
 
+
+
+def terminate_and_free(fmu) -> None:
+    """fmi2Terminate (which an FMU may refuse, e.g. after an error), then fmi2FreeInstance."""
+    try:
+        fmu.terminate()
+    except Exception:
+        pass
+    fmu.freeInstance()
 
 class InstantiateError(RuntimeError):
     """fmi2Instantiate returned NULL; .log holds what the FMU logged."""
@@ -252,11 +261,7 @@ class Slave:
     def free(self):
         if not self._freed:
             self._freed = True
-            try:
-                self.fmu.terminate()
-            except Exception:
-                pass
-            self.fmu.freeInstance()
+            terminate_and_free(self.fmu)
             _LOGS.pop(self.key, None)
             _NAMES.pop(self.name, None)
 
@@ -385,11 +390,8 @@ def run_coupled(example: str = "va", mode: str = "estimateSampling", coupling: s
                 T: float | None = None, h: float | None = None, overrides: dict | None = None,
                 progress=None, **kw) -> dict:
     """FMU run of an example; same signature as :func:`etsmc_tools.reference.run_coupled`."""
-    ctrl, plant, T0, h0 = example_params(example, mode, overrides)
-    res = run_coupled_params(ctrl, plant, T0 if T is None else T, h0 if h is None else h,
-                             coupling, progress=progress, **kw)
-    res["meta"]["example"] = example
-    return res
+    return run_example(run_coupled_params, example, mode, overrides, T, h, stepped=True, coupling=coupling,
+                       progress=progress, **kw)
 
 
 def first_divergence(a: np.ndarray, b: np.ndarray, atol: float, rtol: float = 0.0):

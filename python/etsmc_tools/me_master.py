@@ -42,9 +42,9 @@ from ctypes import POINTER, byref
 import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2Boolean, fmi2EventInfo, fmi2Integer, fmi2Real, fmi2ValueReference
 
-from .examples import example_params
-from .master import (_COUNTER, _LOGS, _NAMES, InstantiateError, LogRecord, expand_params, fmu_path,
-                     load, make_callbacks)
+from .examples import run_example
+from .master import (_COUNTER, _LOGS, _NAMES, InstantiateError, LogRecord, _sx, expand_params, fmu_path,
+                     load, make_callbacks, terminate_and_free)
 from .me_solvers import SOLVERS, Cvode, RadauStepper
 
 
@@ -122,11 +122,7 @@ class MEModel:
     def free(self):
         if not self._freed:
             self._freed = True
-            try:
-                self.fmu.terminate()
-            except Exception:
-                pass
-            self.fmu.freeInstance()
+            terminate_and_free(self.fmu)
             self._forget()
 
 
@@ -402,39 +398,38 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
     return out
 
 
-def _sx(p):
-    A = np.asarray(p["A"], float)
-    C = np.asarray(p["C"], float).reshape(-1)
-    return C @ A + float(p["lambda"]) * C
-
-
 ME_DEFAULTS = {"tauMin": 1e-3, "samplePeriod": 1e-3}
+
+
+def run_me_example(run_params, example: str, mode: str, T: float | None, overrides: dict | None,
+                   **kw) -> dict:
+    """A Model Exchange run of an example through ``run_params`` (:func:`run_me_params` or the
+    native loop's), parameters as :func:`etsmc_tools.examples.example_params`, changed through
+    ``overrides``.  Unless overridden, tauMin is the FMU's default 1e-3 s (the examples'
+    co-simulation parameter sets keep tauMin = 0, which Model Exchange refuses for
+    estimateSampling and intermittent) and periodic runs every samplePeriod = 1e-3 s."""
+    return run_example(run_params, example, mode, {**ME_DEFAULTS, **(overrides or {})}, T, **kw)
 
 
 def run_me(example: str = "va", mode: str = "estimateSampling", T: float | None = None,
            overrides: dict | None = None, **kw) -> dict:
-    """Model Exchange run of an example (parameters as :func:`etsmc_tools.examples.example_params`,
-    changed through ``overrides``).  Unless overridden, tauMin is the FMU's default 1e-3 s
-    (the examples' co-simulation parameter sets keep tauMin = 0, which Model Exchange refuses
-    for estimateSampling and intermittent) and periodic runs every samplePeriod = 1e-3 s."""
-    over = dict(ME_DEFAULTS)
-    over.update(overrides or {})
-    ctrl, plant, T0, _ = example_params(example, mode, over)
-    res = run_me_params(ctrl, plant, T0 if T is None else T, **kw)
-    res["meta"]["example"] = example
-    return res
+    """Model Exchange run of an example through fmpy (see :func:`run_me_example`)."""
+    return run_me_example(run_me_params, example, mode, T, overrides, **kw)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m etsmc_tools.me_master", description=__doc__.split("\n\n")[0])
+def command_line(prog: str, description: str, run, argv=None, solvers=None) -> int:
+    """The command of a Model Exchange loop: one example's run, printed as a JSON summary
+    (``solvers``: the choices of ``--solver``, when the loop has more than one)."""
+    ap = argparse.ArgumentParser(prog=f"python -m {prog}", description=description.split("\n\n")[0])
     ap.add_argument("--example", choices=["va", "vb"], default="va")
     ap.add_argument("--mode", default="estimateSampling",
                     choices=["periodic", "outputSampling", "estimateSampling", "intermittent"])
     ap.add_argument("--tau-min", type=float, default=None, help="tauMin [s] (default: the FMU's, 1e-3)")
     ap.add_argument("--sample-period", type=float, default=None, help="samplePeriod [s] (periodic; > 0)")
     ap.add_argument("--T", type=float, default=None, help="horizon [s] (default: the example's)")
-    ap.add_argument("--solver", choices=SOLVERS, default="cvode",
-                    help="cvode (BDF, the faster) or radau (scipy Radau IIA, the smaller global error)")
+    if solvers:
+        ap.add_argument("--solver", choices=solvers, default=solvers[0],
+                        help="cvode (BDF, the faster) or radau (scipy Radau IIA, the smaller global error)")
     ap.add_argument("--rtol", type=float, default=1e-8)
     ap.add_argument("--atol", type=float, default=None)
     ap.add_argument("--output-interval", type=float, default=1e-3)
@@ -448,18 +443,23 @@ def main(argv=None) -> int:
         over["tauMin"] = a.tau_min
     if a.sample_period is not None:
         over["samplePeriod"] = a.sample_period
-    r = run_me(a.example, a.mode, T=a.T, overrides=over, rtol=a.rtol, atol=a.atol,
-               output_interval=a.output_interval, ctrl_path=a.ctrl, plant_path=a.plant,
-               solver=a.solver, max_step=a.max_step)
+    kw = {"solver": a.solver} if solvers else {}
+    r = run(a.example, a.mode, T=a.T, overrides=over, rtol=a.rtol, atol=a.atol,
+            output_interval=a.output_interval, ctrl_path=a.ctrl, plant_path=a.plant,
+            max_step=a.max_step, **kw)
     m = r["meta"]
     summary = {"example": a.example, "mode": a.mode, "T": m["T"], "tauMin": m["ctrl_params"]["tauMin"], "rtol": a.rtol,
                "events": int(r["event_times"].size), "solver": m["solver"], "steps": m["steps"], "rhs": m["rhs"],
                "state_events": m["state_events"], "time_events": m["time_events"],
-               "max_iterations": m["max_iterations"], "wall_s": round(m["wall"], 3)}
+               "max_iterations": m["max_iterations"], "wall_s": round(m["wall"], 4)}
     print(json.dumps(summary))
     if a.out:
         np.savez_compressed(a.out, **{k: v for k, v in r.items() if k != "meta"})
     return 0
+
+
+def main(argv=None) -> int:
+    return command_line("etsmc_tools.me_master", __doc__, run_me, argv, solvers=SOLVERS)
 
 
 if __name__ == "__main__":

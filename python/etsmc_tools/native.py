@@ -22,6 +22,7 @@ import time as _time
 import numpy as np
 
 from . import master
+from .examples import run_example
 
 try:
     import etsmc_cosim
@@ -203,9 +204,5 @@ def run_coupled(example: str = "va", mode: str = "estimateSampling", coupling: s
                 T: float | None = None, h: float | None = None, overrides: dict | None = None,
                 progress=None, **kw) -> dict:
     """Native run of an example; same signature as :func:`etsmc_tools.master.run_coupled`."""
-    from .examples import example_params
-    ctrl, plant, T0, h0 = example_params(example, mode, overrides)
-    res = run_coupled_params(ctrl, plant, T0 if T is None else T, h0 if h is None else h,
-                             coupling, progress=progress, **kw)
-    res["meta"]["example"] = example
-    return res
+    return run_example(run_coupled_params, example, mode, overrides, T, h, stepped=True, coupling=coupling,
+                       progress=progress, **kw)

@@ -14,7 +14,6 @@ checks that both give the same event counts and event times within 1e-6 s.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -23,7 +22,8 @@ import time as _time
 import numpy as np
 
 from . import master, native
-from .me_master import ME_DEFAULTS, _sx
+from . import me_master
+from .master import _sx
 
 ROW_INITIAL, ROW_TIME_EVENT, ROW_STATE_EVENT, ROW_STEP_EVENT = 1, 2, 4, 8
 
@@ -126,46 +126,12 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
 
 def run_me(example: str = "va", mode: str = "estimateSampling", T: float | None = None,
            overrides: dict | None = None, **kw) -> dict:
-    """:func:`etsmc_tools.me_master.run_me`, natively (tauMin 1e-3 and, for periodic,
-    samplePeriod 1e-3 s unless overridden)."""
-    from .examples import example_params
-    over = dict(ME_DEFAULTS)
-    over.update(overrides or {})
-    ctrl, plant, T0, _ = example_params(example, mode, over)
-    res = run_me_params(ctrl, plant, T0 if T is None else T, **kw)
-    res["meta"]["example"] = example
-    return res
+    """:func:`etsmc_tools.me_master.run_me`, natively (see :func:`etsmc_tools.me_master.run_me_example`)."""
+    return me_master.run_me_example(run_me_params, example, mode, T, overrides, **kw)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m etsmc_tools.native_me", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--example", choices=["va", "vb"], default="va")
-    ap.add_argument("--mode", default="estimateSampling",
-                    choices=["periodic", "outputSampling", "estimateSampling", "intermittent"])
-    ap.add_argument("--tau-min", type=float, default=None, help="tauMin [s] (default: the FMU's, 1e-3)")
-    ap.add_argument("--sample-period", type=float, default=None, help="samplePeriod [s] (periodic; > 0)")
-    ap.add_argument("--T", type=float, default=None, help="horizon [s] (default: the example's)")
-    ap.add_argument("--rtol", type=float, default=1e-8)
-    ap.add_argument("--atol", type=float, default=None)
-    ap.add_argument("--output-interval", type=float, default=1e-3)
-    ap.add_argument("--max-step", type=float, default=math.inf, help="largest solver step (default: no limit)")
-    ap.add_argument("--ctrl", default=None, help="controller FMU (default: dist/etsmc.fmu)")
-    ap.add_argument("--plant", default=None, help="plant FMU (default: dist/lti_plant.fmu)")
-    a = ap.parse_args(argv)
-    over = {}
-    if a.tau_min is not None:
-        over["tauMin"] = a.tau_min
-    if a.sample_period is not None:
-        over["samplePeriod"] = a.sample_period
-    r = run_me(a.example, a.mode, T=a.T, overrides=over, rtol=a.rtol, atol=a.atol,
-               output_interval=a.output_interval, ctrl_path=a.ctrl, plant_path=a.plant,
-               max_step=a.max_step)
-    m = r["meta"]
-    print(json.dumps({"example": a.example, "mode": a.mode, "T": m["T"], "tauMin": m["ctrl_params"]["tauMin"],
-                      "rtol": a.rtol, "events": int(r["event_times"].size), "steps": m["steps"], "rhs": m["rhs"],
-                      "state_events": m["state_events"], "time_events": m["time_events"],
-                      "max_iterations": m["max_iterations"], "wall_s": round(m["wall"], 4)}))
-    return 0
+    return me_master.command_line("etsmc_tools.native_me", __doc__, run_me, argv)
 
 
 if __name__ == "__main__":

@@ -31,7 +31,7 @@ import numpy as np
 from fmpy.fmi2 import fmi2FMUstate
 
 from . import coupling
-from .examples import example_params
+from .examples import run_example
 from .master import Slave, _sx, fmu_path
 
 
@@ -166,7 +166,4 @@ def run_variable_step_params(ctrl_params: dict, plant_params: dict, T: float, rt
 def run_variable_step(example: str = "va", mode: str = "estimateSampling", T: float | None = None,
                       overrides: dict | None = None, **kw) -> dict:
     """Variable-step run of an example (see :func:`run_variable_step_params`)."""
-    ctrl, plant, T0, _ = example_params(example, mode, overrides)
-    res = run_variable_step_params(ctrl, plant, T0 if T is None else T, **kw)
-    res["meta"]["example"] = example
-    return res
+    return run_example(run_variable_step_params, example, mode, overrides, T, **kw)

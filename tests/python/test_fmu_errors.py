@@ -4,6 +4,7 @@ with the instance name and a sentence that names the cause."""
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import math
 import pathlib
@@ -29,6 +30,26 @@ def _assert_logged(s, since, *words, instance=None):
     for w in words:
         assert w.lower() in text.lower(), f"{w!r} not in the logged error(s): {text}"
     assert all(r.instance == (instance or s.name) for r in errs), [r.instance for r in errs]
+
+
+def _refuses(s, call, *words, status=None, instance=None):
+    """``call()`` raises FMICallException (with ``status`` when given) and logs an error that
+    names each of ``words``."""
+    n = len(s.log)
+    with pytest.raises(FMICallException) as ei:
+        call()
+    if status is not None:
+        assert ei.value.status == status
+    _assert_logged(s, n, *words, instance=instance)
+
+
+@contextlib.contextmanager
+def _freed(s):
+    """``s``, freed at the end of the block."""
+    try:
+        yield s
+    finally:
+        s.free()
 
 
 def _ctrl(path, init=True, **params):
@@ -95,62 +116,31 @@ def test_wrong_fmu_type(fmu):
 
 @pytest.mark.parametrize("getter", ["getReal", "getInteger", "getBoolean"])
 def test_unknown_value_reference_get(fmu, getter):
-    s = _new(fmu)
-    try:
-        n = len(s.log)
-        with pytest.raises(FMICallException) as ei:
-            getattr(s.fmu, getter)([999])
-        assert ei.value.status == ERROR
-        _assert_logged(s, n, "unknown value reference", "999")
-    finally:
-        s.free()
+    with _freed(_new(fmu)) as s:
+        _refuses(s, lambda: getattr(s.fmu, getter)([999]), "unknown value reference", "999", status=ERROR)
 
 
 def test_unknown_value_reference_set(fmu):
-    s = _new(fmu, init=False)
-    try:
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.fmu.setReal([999], [1.0])
-        _assert_logged(s, n, "unknown value reference", "999")
-    finally:
-        s.free()
+    with _freed(_new(fmu, init=False)) as s:
+        _refuses(s, lambda: s.fmu.setReal([999], [1.0]), "unknown value reference", "999")
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf], ids=["nan", "inf", "-inf"])
 def test_non_finite_input(etsmc_fmu, plant_fmu, bad):
     for path, name in ((etsmc_fmu, "y"), (etsmc_fmu, "x[2]"), (plant_fmu, "u"), (plant_fmu, "dIn")):
-        s = _new(path)
-        try:
-            n = len(s.log)
-            with pytest.raises(FMICallException):
-                s.set({name: bad})
-            _assert_logged(s, n, name, "finite")
-        finally:
-            s.free()
+        with _freed(_new(path)) as s:
+            _refuses(s, lambda: s.set({name: bad}), name, "finite")
 
 
 def test_non_finite_input_derivative(etsmc_fmu, plant_fmu):
     for path, name in ((etsmc_fmu, "y"), (plant_fmu, "u")):
-        s = _new(path)
-        try:
-            n = len(s.log)
-            with pytest.raises(FMICallException):
-                s.fmu.setRealInputDerivatives([s.vr[name]], [1], [math.nan])
-            _assert_logged(s, n, "finite")
-        finally:
-            s.free()
+        with _freed(_new(path)) as s:
+            _refuses(s, lambda: s.fmu.setRealInputDerivatives([s.vr[name]], [1], [math.nan]), "finite")
 
 
 def test_input_derivative_of_a_non_input(etsmc_fmu):
-    s = _new(etsmc_fmu)
-    try:
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.fmu.setRealInputDerivatives([s.vr["K"]], [1], [1.0])
-        _assert_logged(s, n, "K")
-    finally:
-        s.free()
+    with _freed(_new(etsmc_fmu)) as s:
+        _refuses(s, lambda: s.fmu.setRealInputDerivatives([s.vr["K"]], [1], [1.0]), "K")
 
 
 @pytest.mark.parametrize("h", [0.0, -1e-3, math.nan, math.inf], ids=["zero", "negative", "nan", "inf"])
@@ -217,36 +207,18 @@ def test_step_past_stop_time(fmu):
 
 @pytest.mark.parametrize("name, value", [("lambda", 3.0), ("A[2,1]", -1.0), ("epsilon", 0.1), ("startOnSurface", True)])
 def test_fixed_parameter_after_initialization(etsmc_fmu, name, value):
-    s = _ctrl(etsmc_fmu)
-    try:
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.set({name: value})
-        _assert_logged(s, n, name, "fixed")
-    finally:
-        s.free()
+    with _freed(_ctrl(etsmc_fmu)) as s:
+        _refuses(s, lambda: s.set({name: value}), name, "fixed")
 
 
 def test_fixed_parameter_after_initialization_plant(plant_fmu):
-    s = _plant(plant_fmu)
-    try:
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.set({"x0[1]": 3.0})
-        _assert_logged(s, n, "x0[1]", "fixed")
-    finally:
-        s.free()
+    with _freed(_plant(plant_fmu)) as s:
+        _refuses(s, lambda: s.set({"x0[1]": 3.0}), "x0[1]", "fixed")
 
 
 def test_setting_an_output(etsmc_fmu):
-    s = _ctrl(etsmc_fmu, init=False)
-    try:
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.set({"u": 1.0})
-        _assert_logged(s, n, "u")
-    finally:
-        s.free()
+    with _freed(_ctrl(etsmc_fmu, init=False)) as s:
+        _refuses(s, lambda: s.set({"u": 1.0}), "u")
 
 
 @pytest.mark.parametrize("params, words", [
@@ -281,14 +253,9 @@ def test_call_outside_its_states(fmu):
         with pytest.raises(FMICallException):
             s.do_step(0.0, 1e-3)                       # instantiated, not initialized
         _assert_logged(s, n, "fmi2DoStep", "instantiated")
-        s2 = _new(fmu)
-        try:
-            n = len(s2.log)
-            with pytest.raises(FMICallException):
-                s2.fmu.exitInitializationMode()         # already in step mode
-            _assert_logged(s2, n, "fmi2ExitInitializationMode")
-        finally:
-            s2.free()
+        with _freed(_new(fmu)) as s2:
+            # already in step mode
+            _refuses(s2, lambda: s2.fmu.exitInitializationMode(), "fmi2ExitInitializationMode")
     finally:
         s.free()
 

@@ -117,11 +117,11 @@ def test_max_step_limits_the_solver(etsmc_fmu, plant_fmu):
 def test_command_line(etsmc_fmu, plant_fmu, tmp_path):
     import pathlib
     import subprocess
-    exe = pathlib.Path(__file__).resolve().parents[2] / "target" / "release" / "cosim-me"
+    exe = pathlib.Path(__file__).resolve().parents[2] / "target" / "release" / "cosim"
     cfg = tmp_path / "run.json"
     cfg.write_text(json.dumps(_config(output_interval=0.1)))
     out = tmp_path / "rows.csv"
-    p = subprocess.run([str(exe), str(etsmc_fmu), str(plant_fmu), str(cfg), "--csv", str(out)],
+    p = subprocess.run([str(exe), "--model-exchange", str(etsmc_fmu), str(plant_fmu), str(cfg), "--csv", str(out)],
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert "state events" in p.stdout
@@ -133,5 +133,6 @@ def test_command_line(etsmc_fmu, plant_fmu, tmp_path):
     assert np.allclose(t[kind == 0], 0.1 * np.arange(1, 11))
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(_config(stop_time=-1.0)))
-    p = subprocess.run([str(exe), str(etsmc_fmu), str(plant_fmu), str(bad)], capture_output=True, text=True)
+    p = subprocess.run([str(exe), "--model-exchange", str(etsmc_fmu), str(plant_fmu), str(bad)],
+                       capture_output=True, text=True)
     assert p.returncode == 2 and "stop time" in p.stderr
