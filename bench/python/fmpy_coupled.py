@@ -40,22 +40,27 @@ class Acc:
         self.calls = 0
 
 
+def timed(f, acc: Acc):
+    """``f`` with its time and calls added to ``acc``."""
+    pc = time.perf_counter
+
+    def w(*args):
+        t0 = pc()
+        r = f(*args)
+        acc.t += pc() - t0
+        acc.calls += 1
+        return r
+    return w
+
+
 def wrap_functions(slave: FMU2Slave, acc: Acc):
     """Replace the slave's ctypes functions with timed wrappers (fmpy's _call uses them)."""
-    pc = time.perf_counter
     for name, f in list(slave._functions.items()):
-        def make(f):
-            def w(*args):
-                t0 = pc()
-                r = f(*args)
-                acc.t += pc() - t0
-                acc.calls += 1
-                return r
-            w.restype = f.restype
-            w.argtypes = f.argtypes
-            w.argnames = getattr(f, "argnames", None)
-            return w
-        slave._functions[name] = make(f)
+        w = timed(f, acc)
+        w.restype = f.restype
+        w.argtypes = f.argtypes
+        w.argnames = getattr(f, "argnames", None)
+        slave._functions[name] = w
 
 
 def wrapper_overhead(n=200_000) -> float:
@@ -67,12 +72,7 @@ def wrapper_overhead(n=200_000) -> float:
     f.restype = ctypes.c_int
     f.argtypes = [ctypes.c_int]
 
-    def w(*args):
-        t0 = pc()
-        r = f(*args)
-        acc.t += pc() - t0
-        acc.calls += 1
-        return r
+    w = timed(f, acc)
     t0 = pc()
     for _ in range(n):
         f(1)

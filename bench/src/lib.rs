@@ -129,41 +129,49 @@ impl ClosedLoop {
 
     #[inline]
     pub fn step(&mut self, t: f64, h: f64, derivative: bool) -> Result<(), Error> {
-        let mut u0 = [0.0];
-        let mut u1 = [0.0];
-        self.ctrl.set_real(&self.c_in, &self.buf)?;
-        self.ctrl.get_real(&self.c_u, &mut u0)?;
-        self.ctrl.do_step(t, h)?;
-        self.ctrl.get_real(&self.c_u, &mut u1)?;
-        self.plant.set_real(&self.p_u, &u0)?;
-        if derivative {
-            self.plant
-                .set_input_derivatives(&self.p_u, &[1], &[(u1[0] - u0[0]) / h])?;
-        }
-        self.plant.do_step(t, h)?;
-        self.plant.get_real(&self.p_out, &mut self.buf)?;
-        Ok(())
+        let u = self.controller_step(t, h)?;
+        self.plant_step(t, h, derivative, u)
     }
 
     /// The same step with the controller's and the plant's calls timed apart.
     pub fn step_split(&mut self, t: f64, h: f64, derivative: bool) -> Result<(u64, u64), Error> {
+        let a = Instant::now();
+        let u = self.controller_step(t, h)?;
+        let b = Instant::now();
+        self.plant_step(t, h, derivative, u)?;
+        let c = Instant::now();
+        Ok(((b - a).as_nanos() as u64, (c - b).as_nanos() as u64))
+    }
+
+    /// The controller's calls: u at the start and at the end of the step.
+    #[inline]
+    fn controller_step(&mut self, t: f64, h: f64) -> Result<(f64, f64), Error> {
         let mut u0 = [0.0];
         let mut u1 = [0.0];
-        let a = Instant::now();
         self.ctrl.set_real(&self.c_in, &self.buf)?;
         self.ctrl.get_real(&self.c_u, &mut u0)?;
         self.ctrl.do_step(t, h)?;
         self.ctrl.get_real(&self.c_u, &mut u1)?;
-        let b = Instant::now();
-        self.plant.set_real(&self.p_u, &u0)?;
+        Ok((u0[0], u1[0]))
+    }
+
+    /// The plant's calls: u held at u0, or the ramp from u0 to u1.
+    #[inline]
+    fn plant_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        derivative: bool,
+        (u0, u1): (f64, f64),
+    ) -> Result<(), Error> {
+        self.plant.set_real(&self.p_u, &[u0])?;
         if derivative {
             self.plant
-                .set_input_derivatives(&self.p_u, &[1], &[(u1[0] - u0[0]) / h])?;
+                .set_input_derivatives(&self.p_u, &[1], &[(u1 - u0) / h])?;
         }
         self.plant.do_step(t, h)?;
         self.plant.get_real(&self.p_out, &mut self.buf)?;
-        let c = Instant::now();
-        Ok(((b - a).as_nanos() as u64, (c - b).as_nanos() as u64))
+        Ok(())
     }
 
     pub fn event_count(&mut self) -> i32 {

@@ -21,7 +21,7 @@
 //! #  "signals": {name: bytes}, "stats": {"steps", "rhs", "roots", "time_events", ...}}
 //! ```
 
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -35,23 +35,31 @@ struct Runner {
     inner: Mutex<cosim::Runner>,
 }
 
-impl Runner {
-    fn lock(&self) -> std::sync::MutexGuard<'_, cosim::Runner> {
-        // a panic in a run cannot leave the runner half-updated in a way a later run trusts:
-        // every run resets or re-instantiates first
-        self.inner.lock().unwrap_or_else(|e| e.into_inner())
-    }
+/// A runner's lock. A panic in a run cannot leave the runner half-updated in a way a later
+/// run trusts: every run resets or re-instantiates first.
+fn locked<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A runner made by `new`, shared, or its refusal as a ValueError.
+fn shared<T>(new: Result<T, String>) -> PyResult<Mutex<T>> {
+    new.map(Mutex::new).map_err(PyValueError::new_err)
+}
+
+/// A run's result dictionary, with "status" ("ok" or "error") and "error" ("" when none).
+fn outcome(py: Python<'_>, error: Option<String>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("status", if error.is_none() { "ok" } else { "error" })?;
+    d.set_item("error", error.unwrap_or_default())?;
+    Ok(d)
 }
 
 #[pymethods]
 impl Runner {
     #[new]
     fn new(controller_fmu: &str, plant_fmu: &str) -> PyResult<Self> {
-        cosim::Runner::new(controller_fmu, plant_fmu)
-            .map(|r| Self {
-                inner: Mutex::new(r),
-            })
-            .map_err(PyValueError::new_err)
+        let inner = shared(cosim::Runner::new(controller_fmu, plant_fmu))?;
+        Ok(Self { inner })
     }
 
     /// Runs one configuration (a JSON string); see the module documentation. The GIL is
@@ -59,11 +67,9 @@ impl Runner {
     fn run<'py>(&self, py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
         let exp = cosim::Experiment::from_json(config).map_err(PyValueError::new_err)?;
         let out = py
-            .detach(|| self.lock().run(&exp))
+            .detach(|| locked(&self.inner).run(&exp))
             .map_err(PyValueError::new_err)?;
-        let d = PyDict::new(py);
-        d.set_item("status", if out.error.is_none() { "ok" } else { "error" })?;
-        d.set_item("error", out.error.unwrap_or_default())?;
+        let d = outcome(py, out.error)?;
         d.set_item("steps", out.steps)?;
         d.set_item("signals", signal_dict(py, &out.signals)?)?;
         let summaries = PyDict::new(py);
@@ -77,7 +83,7 @@ impl Runner {
     /// Instances made, resets done and runs so far: {"instantiations", "resets", "runs"}.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let s = self.lock().stats;
+        let s = locked(&self.inner).stats;
         d.set_item("instantiations", s.instantiations)?;
         d.set_item("resets", s.resets)?;
         d.set_item("runs", s.runs)?;
@@ -113,11 +119,8 @@ struct MeRunner {
 impl MeRunner {
     #[new]
     fn new(controller_fmu: &str, plant_fmu: &str) -> PyResult<Self> {
-        cosim::MeRunner::new(controller_fmu, plant_fmu)
-            .map(|r| Self {
-                inner: Mutex::new(r),
-            })
-            .map_err(PyValueError::new_err)
+        let inner = shared(cosim::MeRunner::new(controller_fmu, plant_fmu))?;
+        Ok(Self { inner })
     }
 
     /// Runs one configuration (a JSON string); see the module documentation. The GIL is
@@ -125,17 +128,9 @@ impl MeRunner {
     fn run<'py>(&self, py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
         let exp = cosim::MeExperiment::from_json(config).map_err(PyValueError::new_err)?;
         let out = py
-            .detach(|| {
-                // every run resets or re-instantiates first (see Runner::lock)
-                self.inner
-                    .lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .run(&exp)
-            })
+            .detach(|| locked(&self.inner).run(&exp))
             .map_err(PyValueError::new_err)?;
-        let d = PyDict::new(py);
-        d.set_item("status", if out.error.is_none() { "ok" } else { "error" })?;
-        d.set_item("error", out.error.unwrap_or_default())?;
+        let d = outcome(py, out.error)?;
         d.set_item("terminated", out.terminated)?;
         d.set_item("time", PyBytes::new(py, &f64_bytes(&out.time)))?;
         d.set_item("kind", PyBytes::new(py, &out.kind))?;

@@ -102,12 +102,17 @@ fn take_value(args: &mut Vec<String>, option: &str) -> Result<Option<String>, St
     Ok(Some(value))
 }
 
+/// `run()` and its wall-clock time [s].
+fn timed<T>(run: impl FnOnce() -> Result<T, String>) -> Result<(T, f64), String> {
+    let start = Instant::now();
+    let out = run()?;
+    Ok((out, start.elapsed().as_secs_f64()))
+}
+
 fn run_co_simulation(ctrl: &str, plant: &str, json: &str) -> Result<Outcome, String> {
     let exp = Experiment::from_json(json)?;
     let mut runner = Runner::new(ctrl, plant)?;
-    let start = Instant::now();
-    let out: RunOutput = runner.run(&exp)?;
-    let wall = start.elapsed().as_secs_f64();
+    let (out, wall): (RunOutput, f64) = timed(|| runner.run(&exp))?;
     let mut lines = vec![format!(
         "{} steps in {wall:.3} s ({:.0} steps/s)",
         out.steps,
@@ -134,9 +139,7 @@ fn run_co_simulation(ctrl: &str, plant: &str, json: &str) -> Result<Outcome, Str
 fn run_model_exchange(ctrl: &str, plant: &str, json: &str) -> Result<Outcome, String> {
     let exp = MeExperiment::from_json(json)?;
     let mut runner = MeRunner::new(ctrl, plant)?;
-    let start = Instant::now();
-    let out: MeRunOutput = runner.run(&exp)?;
-    let wall = start.elapsed().as_secs_f64();
+    let (out, wall): (MeRunOutput, f64) = timed(|| runner.run(&exp))?;
     let s = &out.stats;
     let mut lines = vec![format!(
         "{} rows in {wall:.3} s: {} steps, {} right-hand sides, {} time events, {} state events, \

@@ -8,11 +8,10 @@
 
 use std::ptr;
 
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 
 use crate::fmi2::*;
-use crate::harness::{self, Judged, Pool, Recorder, Report, real_value, start_values};
+use crate::harness::{self, Judged, Pool, Report, Scaffold, real_value, start_values};
 use crate::param_rules::{self, Values};
 use crate::shadow::{Interface, Shadow, rule};
 use crate::{Inst, Which, lib};
@@ -76,14 +75,13 @@ pub(crate) struct Blob {
 const MAX_LIVE: usize = 12;
 
 pub struct Harness {
-    rng: StdRng,
+    pub(crate) base: Scaffold,
     pub(crate) live: Vec<Tracked>,
     pub(crate) saved: Vec<Saved>,
     freed: Vec<(Which, usize)>,
     /// Addresses of freed components, by library.
     freed_components: Vec<(Which, usize)>,
     pub(crate) blobs: Vec<Blob>,
-    pub(crate) recorder: Recorder,
     /// Addresses of the components and FMU states live outside this harness (the mixed
     /// harness's Model Exchange ones): a freed address they reuse is not freed any more.
     pub(crate) in_use_elsewhere: Vec<usize>,
@@ -94,13 +92,12 @@ pub struct Harness {
 impl Harness {
     pub fn new(seed: u64) -> Harness {
         Harness {
-            rng: StdRng::seed_from_u64(seed),
             live: Vec::new(),
             saved: Vec::new(),
             freed: Vec::new(),
             freed_components: Vec::new(),
             blobs: Vec::new(),
-            recorder: Recorder::new("CS"),
+            base: Scaffold::new(seed, "CS"),
             in_use_elsewhere: Vec::new(),
             exclude_tiny_h: false,
         }
@@ -117,14 +114,15 @@ impl Harness {
         expect_error: bool,
         on_ok: impl FnOnce(&mut Tracked),
     ) -> String {
-        self.recorder.rec(f, s);
+        self.base.recorder.rec(f, s);
         let text = self.live[i].inst.take_text();
         if s == FATAL {
-            self.recorder
+            self.base
+                .recorder
                 .violation(format!("{f}: fatal message: {text}"));
         }
         let shadow = self.live[i].shadow;
-        self.recorder.judge(Judged {
+        self.base.recorder.judge(Judged {
             f,
             s,
             rule: rule(Interface::CoSimulation, f, shadow),
@@ -136,13 +134,16 @@ impl Harness {
         if s == DISCARD {
             if f == "fmi2DoStep" {
                 if shadow != Shadow::StepComplete && shadow != Shadow::Unknown {
-                    self.recorder
+                    self.base
+                        .recorder
                         .violation(format!("fmi2DoStep in state {shadow:?} returned Discard"));
                 }
                 self.live[i].shadow = Shadow::StepFailed;
-                self.recorder.report.discarded_steps += 1;
+                self.base.recorder.report.discarded_steps += 1;
             } else if f != "fmi2Get*Status" {
-                self.recorder.violation(format!("{f} returned Discard"));
+                self.base
+                    .recorder
+                    .violation(format!("{f} returned Discard"));
             }
         } else if s == ERROR {
             self.live[i].shadow = Shadow::Error;
@@ -157,7 +158,7 @@ impl Harness {
     }
 
     fn which(&mut self) -> Which {
-        if self.rng.gen_bool(0.5) {
+        if self.base.rng.gen_bool(0.5) {
             Which::Etsmc
         } else {
             Which::Plant
@@ -174,23 +175,23 @@ impl Harness {
             .map(|v| v.vr)
             .collect();
         let unknown = md.unknown_vr();
-        let n = match self.rng.gen_range(0..10) {
+        let n = match self.base.rng.gen_range(0..10) {
             0 => 0,
             1 => 20, // beyond the stack buffer of the getters
-            _ => self.rng.gen_range(1..4),
+            _ => self.base.rng.gen_range(1..4),
         };
         let mut bad = false;
         let mut out = Vec::with_capacity(n);
         for _ in 0..n {
-            if pool.is_empty() || self.rng.gen_bool(0.08) {
+            if pool.is_empty() || self.base.rng.gen_bool(0.08) {
                 bad = true;
-                out.push(match self.rng.gen_range(0..3) {
+                out.push(match self.base.rng.gen_range(0..3) {
                     0 => unknown,
                     1 => u32::MAX,
-                    _ => unknown + self.rng.gen_range(0..1000),
+                    _ => unknown + self.base.rng.gen_range(0..1000),
                 });
             } else {
-                out.push(pool[self.rng.gen_range(0..pool.len())]);
+                out.push(pool[self.base.rng.gen_range(0..pool.len())]);
             }
         }
         (out, bad)
@@ -199,7 +200,7 @@ impl Harness {
     fn comp(&mut self, i: usize) -> (fmi2Component, bool) {
         // Occasionally the other library's live component, a freed one or NULL (all: Error,
         // ffi.rs). A freed address that a live instance now reuses is that instance.
-        match self.rng.gen_range(0..40) {
+        match self.base.rng.gen_range(0..40) {
             0 => (ptr::null_mut(), true),
             2 | 3 => {
                 let which = self.live[i].inst.which();
@@ -216,9 +217,9 @@ impl Harness {
                 if freed.is_empty() {
                     (self.live[i].inst.c, false)
                 } else {
-                    self.recorder.report.freed_component_calls += 1;
+                    self.base.recorder.report.freed_component_calls += 1;
                     (
-                        freed[self.rng.gen_range(0..freed.len())] as fmi2Component,
+                        freed[self.base.rng.gen_range(0..freed.len())] as fmi2Component,
                         true,
                     )
                 }
@@ -265,12 +266,12 @@ impl Harness {
         let s = unsafe { self.live[i].inst.lib.table.fmi2DoStep(c, t, h, 0) };
         if bad && s == OK && self.live[i].shadow == Shadow::StepComplete {
             let (time, stop) = (self.live[i].time, self.live[i].stop);
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "fmi2DoStep(t = {t:e}, h = {h:e}) accepted; shadow time {time:e}, stop {stop:?}"
             ));
         }
         if s == FATAL {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "fmi2DoStep(t = {t:e}, h = {h:e}) panicked; before: {before}"
             ));
         }
@@ -299,7 +300,7 @@ impl Harness {
             (_, Some(Some(_))) => "read calculated in init (rule broken)",
             (_, Some(None)) => "read calculated in init (rules kept)",
         };
-        self.recorder.mark(key, status_name(s));
+        self.base.recorder.mark(key, status_name(s));
     }
 
     /// fmi2ExitInitializationMode: in initialization mode, refused exactly when a parameter
@@ -317,7 +318,7 @@ impl Harness {
         });
         self.mark_prediction("exit initialization", &known, s);
         if known == Some(None) && s != OK {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "fmi2ExitInitializationMode with parameters that break no rule returned {}: {text}",
                 status_name(s)
             ));
@@ -345,7 +346,7 @@ impl Harness {
             self.mark_prediction("read calculated in initialization", &known, s);
         }
         if known == Some(None) && !bad && s != OK {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "{f} of calculated variables in initialization mode, with parameters that break no rule, returned {}: {text}",
                 status_name(s)
             ));
@@ -418,7 +419,7 @@ impl Harness {
             self.mark_prediction("tunable change", &known, s);
         }
         if known == Some(None) && !bad && s != OK {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "{f} of a tunable change that breaks no parameter rule returned {}: {text}",
                 status_name(s)
             ));
@@ -432,7 +433,7 @@ impl Harness {
         let b = &l.table;
         if foreign {
             // Any entry point on a null/foreign/freed component: fmi2Error, nothing read.
-            let s = match self.rng.gen_range(0..8) {
+            let s = match self.base.rng.gen_range(0..8) {
                 0 => unsafe { b.fmi2DoStep(c, 0.0, 1e-3, 1) },
                 1 => unsafe { b.fmi2Reset(c) },
                 2 => {
@@ -456,9 +457,11 @@ impl Harness {
                     unsafe { b.fmi2GetFMUstate(c, &mut st) }
                 }
             };
-            self.recorder.rec("(null, foreign or freed component)", s);
+            self.base
+                .recorder
+                .rec("(null, foreign or freed component)", s);
             if s != ERROR {
-                self.recorder.violation(format!(
+                self.base.recorder.violation(format!(
                     "call on a null/foreign/freed component returned {}",
                     status_name(s)
                 ));
@@ -467,23 +470,23 @@ impl Harness {
         }
         let which = Which::of(&l);
         let shadow = self.live[i].shadow;
-        match self.rng.gen_range(0..100) {
+        match self.base.rng.gen_range(0..100) {
             0..=3 => {
-                let start = if self.rng.gen_bool(0.8) {
+                let start = if self.base.rng.gen_bool(0.8) {
                     0.0
                 } else {
-                    real_value(&mut self.rng)
+                    real_value(&mut self.base.rng)
                 };
-                let stop = match self.rng.gen_range(0..4) {
+                let stop = match self.base.rng.gen_range(0..4) {
                     0 => Some(start + 0.05),
-                    1 => Some(real_value(&mut self.rng)),
+                    1 => Some(real_value(&mut self.base.rng)),
                     _ => None,
                 };
                 let bad = !start.is_finite() || stop.is_some_and(|s| s.is_nan() || s < start);
                 let s = unsafe {
                     b.fmi2SetupExperiment(
                         c,
-                        self.rng.gen_bool(0.5) as i32,
+                        self.base.rng.gen_bool(0.5) as i32,
                         1e-6,
                         start,
                         stop.is_some() as i32,
@@ -508,14 +511,14 @@ impl Harness {
                 let (vrs, bad) = self.vrs(i, |v| v.is_integer_access());
                 let vals: Vec<i32> = vrs
                     .iter()
-                    .map(|_| match self.rng.gen_range(0..5) {
+                    .map(|_| match self.base.rng.gen_range(0..5) {
                         0 => 7,
                         1 => i32::MIN,
                         2 => 0,
-                        _ => self.rng.gen_range(1..5),
+                        _ => self.base.rng.gen_range(1..5),
                     })
                     .collect();
-                let null = self.rng.gen_bool(0.05) && !vrs.is_empty();
+                let null = self.base.rng.gen_bool(0.05) && !vrs.is_empty();
                 let s = unsafe {
                     b.fmi2SetInteger(
                         c,
@@ -532,7 +535,7 @@ impl Harness {
             }
             50..=52 => {
                 let (vrs, bad) = self.vrs(i, |v| v.ty == VarType::Boolean);
-                let vals: Vec<i32> = vrs.iter().map(|_| self.rng.gen_range(-1..3)).collect();
+                let vals: Vec<i32> = vrs.iter().map(|_| self.base.rng.gen_range(-1..3)).collect();
                 let s = unsafe { b.fmi2SetBoolean(c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) };
                 self.post(i, "fmi2SetBoolean", s, bad, |_| {});
             }
@@ -547,7 +550,7 @@ impl Harness {
             }
             55..=62 => {
                 let (vrs, bad) = self.vrs(i, |v| v.is_real());
-                let null = self.rng.gen_bool(0.05) && !vrs.is_empty();
+                let null = self.base.rng.gen_bool(0.05) && !vrs.is_empty();
                 let mut out = vec![0.0; vrs.len()];
                 let s = unsafe {
                     b.fmi2GetReal(
@@ -563,7 +566,7 @@ impl Harness {
                 };
                 self.post_read(i, "fmi2GetReal", s, bad || null, &vrs);
                 if s != OK && shadow == Shadow::Error && !bad && !null {
-                    self.recorder.violation(format!(
+                    self.base.recorder.violation(format!(
                         "fmi2GetReal in the error state returned {}",
                         status_name(s)
                     ));
@@ -581,8 +584,8 @@ impl Harness {
             }
             66..=68 => {
                 let (vrs, _) = self.vrs(i, |v| v.is_real());
-                let orders: Vec<i32> = vrs.iter().map(|_| self.rng.gen_range(0..3)).collect();
-                let vals: Vec<f64> = vrs.iter().map(|_| real_value(&mut self.rng)).collect();
+                let orders: Vec<i32> = vrs.iter().map(|_| self.base.rng.gen_range(0..3)).collect();
+                let vals: Vec<f64> = vrs.iter().map(|_| real_value(&mut self.base.rng)).collect();
                 let s = unsafe {
                     b.fmi2SetRealInputDerivatives(
                         c,
@@ -622,13 +625,13 @@ impl Harness {
                     c"logStatusError".as_ptr(),
                     c"noSuchCategory".as_ptr(),
                 ];
-                let n = self.rng.gen_range(0..=3usize);
-                let start = self.rng.gen_range(0..=(4 - n).min(3));
+                let n = self.base.rng.gen_range(0..=3usize);
+                let start = self.base.rng.gen_range(0..=(4 - n).min(3));
                 let slice = &cats[start..start + n];
                 let bad = slice.iter().any(|&p| p == cats[3]);
-                let null = n > 0 && self.rng.gen_bool(0.1);
+                let null = n > 0 && self.base.rng.gen_bool(0.1);
                 // Never switch logStatusError off for good: on with prob. 0.8.
-                let on = self.rng.gen_bool(0.8) as i32;
+                let on = self.base.rng.gen_bool(0.8) as i32;
                 let s = unsafe {
                     b.fmi2SetDebugLogging(c, on, n, if null { ptr::null() } else { slice.as_ptr() })
                 };
@@ -651,9 +654,9 @@ impl Harness {
                 self.post(i, "fmi2GetDirectionalDerivative", s, true, |_| {});
             }
             78..=79 => {
-                let kind = self.rng.gen_range(0..5);
-                let null = self.rng.gen_bool(0.1);
-                let s = match self.rng.gen_range(0..5) {
+                let kind = self.base.rng.gen_range(0..5);
+                let null = self.base.rng.gen_bool(0.1);
+                let s = match self.base.rng.gen_range(0..5) {
                     0 => {
                         let mut v: fmi2Status = 0;
                         unsafe {
@@ -674,7 +677,7 @@ impl Harness {
                             if self.live[i].shadow == Shadow::StepComplete
                                 && v.to_bits() != t.to_bits()
                             {
-                                self.recorder.violation(format!(
+                                self.base.recorder.violation(format!(
                                     "fmi2LastSuccessfulTime = {v}, expected {t}"
                                 ));
                             }
@@ -721,10 +724,10 @@ impl Harness {
     fn op_step(&mut self, i: usize, c: fmi2Component) {
         let (time, stop) = (self.live[i].time, self.live[i].stop);
         let mut bad = false;
-        let t = match self.rng.gen_range(0..12) {
+        let t = match self.base.rng.gen_range(0..12) {
             0 => time + 1.0,
             1 => time - 1e-3,
-            2 => [f64::NAN, f64::INFINITY, -f64::INFINITY][self.rng.gen_range(0..3)],
+            2 => [f64::NAN, f64::INFINITY, -f64::INFINITY][self.base.rng.gen_range(0..3)],
             3 => time + 2.0 * f64::EPSILON * time.abs(), // within the few-ulps tolerance
             _ => time,
         };
@@ -732,7 +735,7 @@ impl Harness {
         if !t.is_finite() || (t - time).abs() > 1e-9 * time.abs().max(1e-300) {
             bad = true;
         }
-        let h = match self.rng.gen_range(0..16) {
+        let h = match self.base.rng.gen_range(0..16) {
             0 => {
                 bad = true;
                 0.0
@@ -743,17 +746,17 @@ impl Harness {
             }
             2 => {
                 bad = true;
-                [f64::NAN, f64::INFINITY, -0.0][self.rng.gen_range(0..3)]
+                [f64::NAN, f64::INFINITY, -0.0][self.base.rng.gen_range(0..3)]
             }
             3 => {
-                let h = [1e300, 1e10, 5e-324, 1e-12][self.rng.gen_range(0..4)];
+                let h = [1e300, 1e10, 5e-324, 1e-12][self.base.rng.gen_range(0..4)];
                 if self.exclude_tiny_h && h == 5e-324 {
                     1e-300
                 } else {
                     h
                 }
             }
-            4 => self.rng.gen_range(1e-5..0.1),
+            4 => self.base.rng.gen_range(1e-5..0.1),
             _ => 1e-3,
         };
         if let Some(stop) = stop
@@ -772,11 +775,11 @@ impl Harness {
         let mut vals = Vec::with_capacity(vrs.len());
         let shadow = self.live[i].shadow;
         for &vr in &vrs {
-            let v = if self.rng.gen_bool(0.7) {
+            let v = if self.base.rng.gen_bool(0.7) {
                 // A plausible value: near the start value's size.
-                self.rng.gen_range(-2.0..2.0)
+                self.base.rng.gen_range(-2.0..2.0)
             } else {
-                real_value(&mut self.rng)
+                real_value(&mut self.base.rng)
             };
             if let Some(var) = md.variables.iter().find(|x| x.vr == vr)
                 && var.causality == Causality::Input
@@ -802,7 +805,7 @@ impl Harness {
                 }
             }
         }
-        let null = self.rng.gen_bool(0.05) && !vrs.is_empty();
+        let null = self.base.rng.gen_bool(0.05) && !vrs.is_empty();
         // After initialization a call that names a parameter is a tunable change: refused as
         // a whole, it must change nothing (the valid value references read as before).
         let known: Vec<u32> = vrs
@@ -830,7 +833,7 @@ impl Harness {
         {
             let (_, after) = self.live[i].inst.read_real(&known);
             if crate::bits(&before) != crate::bits(&after) {
-                self.recorder.violation(format!(
+                self.base.recorder.violation(format!(
                     "a refused tunable change of {vrs:?} changed values: {before:?} -> {after:?}"
                 ));
             }
@@ -842,11 +845,11 @@ impl Harness {
         let l = self.live[i].inst.lib.clone();
         let b = &l.table;
         let which = Which::of(&l);
-        let k = self.rng.gen_range(0..12);
+        let k = self.base.rng.gen_range(0..12);
         match k {
             0 | 1 => {
                 // fmi2GetFMUstate: new, or update an existing one (ours, foreign, freed), or NULL.
-                let mode = self.rng.gen_range(0..10);
+                let mode = self.base.rng.gen_range(0..10);
                 let mut st: fmi2FMUstate = ptr::null_mut();
                 let mut expect_error = false;
                 let mut update: Option<usize> = None;
@@ -855,7 +858,7 @@ impl Harness {
                     self.post(i, "fmi2GetFMUstate", s, true, |_| {});
                     return;
                 } else if mode == 1 && !self.saved.is_empty() {
-                    let j = self.rng.gen_range(0..self.saved.len());
+                    let j = self.base.rng.gen_range(0..self.saved.len());
                     st = self.saved[j].ptr;
                     if self.saved[j].which == which {
                         update = Some(j);
@@ -863,7 +866,7 @@ impl Harness {
                         expect_error = true;
                     }
                 } else if mode == 2 && !self.freed.is_empty() {
-                    let (w, p) = self.freed[self.rng.gen_range(0..self.freed.len())];
+                    let (w, p) = self.freed[self.base.rng.gen_range(0..self.freed.len())];
                     if !self
                         .saved
                         .iter()
@@ -889,7 +892,7 @@ impl Harness {
                         }
                         None if !expect_error => {
                             if st.is_null() {
-                                self.recorder.violation(
+                                self.base.recorder.violation(
                                     "fmi2GetFMUstate returned OK and a NULL state".into(),
                                 );
                             } else {
@@ -909,11 +912,11 @@ impl Harness {
             }
             2 | 3 => {
                 // fmi2SetFMUstate: ours (this or another instance), the other FMU's, freed, NULL.
-                let mode = self.rng.gen_range(0..10);
+                let mode = self.base.rng.gen_range(0..10);
                 let (st, known): (fmi2FMUstate, Option<Saved>) = if mode == 0 {
                     (ptr::null_mut(), None)
                 } else if mode == 1 && !self.freed.is_empty() {
-                    let (_, p) = self.freed[self.rng.gen_range(0..self.freed.len())];
+                    let (_, p) = self.freed[self.base.rng.gen_range(0..self.freed.len())];
                     if self.saved.iter().any(|s| s.ptr as usize == p)
                         || self.in_use_elsewhere.contains(&p)
                     {
@@ -921,7 +924,7 @@ impl Harness {
                     }
                     (p as fmi2FMUstate, None)
                 } else if !self.saved.is_empty() {
-                    let j = self.rng.gen_range(0..self.saved.len());
+                    let j = self.base.rng.gen_range(0..self.saved.len());
                     let sv = self.saved[j].clone();
                     if sv.which == which {
                         (sv.ptr, Some(sv))
@@ -945,7 +948,7 @@ impl Harness {
                     .is_some_and(|sv| sv.shadow != Shadow::Unknown)
                     && s != OK
                 {
-                    self.recorder.violation(format!(
+                    self.base.recorder.violation(format!(
                         "fmi2SetFMUstate with a live state of this FMU returned {}",
                         status_name(s)
                     ));
@@ -953,7 +956,7 @@ impl Harness {
             }
             4 => {
                 // fmi2FreeFMUstate: ours, foreign, NULL pointer, pointer to NULL.
-                let mode = self.rng.gen_range(0..8);
+                let mode = self.base.rng.gen_range(0..8);
                 if mode == 0 {
                     let s = unsafe { b.fmi2FreeFMUstate(c, ptr::null_mut()) };
                     self.post(i, "fmi2FreeFMUstate", s, false, |_| {});
@@ -968,14 +971,15 @@ impl Harness {
                 if self.saved.is_empty() {
                     return;
                 }
-                let j = self.rng.gen_range(0..self.saved.len());
+                let j = self.base.rng.gen_range(0..self.saved.len());
                 let mut st = self.saved[j].ptr;
                 let ours = self.saved[j].which == which;
                 let s = unsafe { b.fmi2FreeFMUstate(c, &mut st) };
                 self.post(i, "fmi2FreeFMUstate", s, !ours, |_| {});
                 if s == OK && ours {
                     if !st.is_null() {
-                        self.recorder
+                        self.base
+                            .recorder
                             .violation("fmi2FreeFMUstate did not set the state to NULL".into());
                     }
                     let sv = self.saved.swap_remove(j);
@@ -984,7 +988,7 @@ impl Harness {
                         self.freed.remove(0);
                     }
                 } else if ours && self.live[i].shadow != Shadow::Unknown {
-                    self.recorder.violation(format!(
+                    self.base.recorder.violation(format!(
                         "fmi2FreeFMUstate of a live state returned {}",
                         status_name(s)
                     ));
@@ -998,10 +1002,10 @@ impl Harness {
                     self.post(i, "fmi2SerializedFMUstateSize", s, true, |_| {});
                     return;
                 }
-                let j = self.rng.gen_range(0..self.saved.len());
+                let j = self.base.rng.gen_range(0..self.saved.len());
                 let sv = self.saved[j].clone();
                 let ours = sv.which == which;
-                let null_size = self.rng.gen_bool(0.05);
+                let null_size = self.base.rng.gen_bool(0.05);
                 let mut size = 0usize;
                 let s = unsafe {
                     b.fmi2SerializedFMUstateSize(
@@ -1024,12 +1028,12 @@ impl Harness {
                 if s != OK {
                     return;
                 }
-                let (req, mut bad) = match self.rng.gen_range(0..10) {
+                let (req, mut bad) = match self.base.rng.gen_range(0..10) {
                     0 => (size + 1, true),
                     1 => (size.saturating_sub(1), true),
                     _ => (size, false),
                 };
-                let null = self.rng.gen_bool(0.05);
+                let null = self.base.rng.gen_bool(0.05);
                 bad |= null;
                 let mut buf = vec![0u8; req];
                 let s = unsafe {
@@ -1084,19 +1088,19 @@ impl Harness {
         let base = if self.blobs.is_empty() {
             None
         } else {
-            Some(self.blobs[self.rng.gen_range(0..self.blobs.len())].clone())
+            Some(self.blobs[self.base.rng.gen_range(0..self.blobs.len())].clone())
         };
         // (bytes, must fail, restorable shadow when accepted)
         let (bytes, must_fail, known): (Vec<u8>, bool, Option<Blob>) =
-            match (self.rng.gen_range(0..8), base) {
+            match (self.base.rng.gen_range(0..8), base) {
                 (0, Some(bl)) if bl.which == which => (bl.bytes.clone(), false, Some(bl)),
                 (0 | 1, Some(bl)) if bl.which != which => (bl.bytes, true, None), // foreign
                 (1 | 2, Some(mut bl)) => {
                     // 1..3 bit flips: the CRC-32 catches all of them.
-                    let flips = self.rng.gen_range(1..=3);
+                    let flips = self.base.rng.gen_range(1..=3);
                     let mut positions = Vec::new();
                     while positions.len() < flips {
-                        let p = self.rng.gen_range(0..bl.bytes.len() * 8);
+                        let p = self.base.rng.gen_range(0..bl.bytes.len() * 8);
                         if !positions.contains(&p) {
                             positions.push(p);
                         }
@@ -1107,13 +1111,14 @@ impl Harness {
                     (bl.bytes, flips == 1, None)
                 }
                 (3, Some(mut bl)) => {
-                    let n = self.rng.gen_range(0..bl.bytes.len());
+                    let n = self.base.rng.gen_range(0..bl.bytes.len());
                     bl.bytes.truncate(n);
                     (bl.bytes, true, None)
                 }
                 (4, Some(mut bl)) => {
-                    let extra = self.rng.gen_range(1..9);
-                    bl.bytes.extend((0..extra).map(|_| self.rng.r#gen::<u8>()));
+                    let extra = self.base.rng.gen_range(1..9);
+                    bl.bytes
+                        .extend((0..extra).map(|_| self.base.rng.r#gen::<u8>()));
                     (bl.bytes, true, None)
                 }
                 (5, Some(mut bl)) => {
@@ -1123,13 +1128,13 @@ impl Harness {
                     let start = 24 + guid_len;
                     let end = bl.bytes.len() - 4;
                     if end > start {
-                        for _ in 0..self.rng.gen_range(1..4) {
-                            let p = self.rng.gen_range(start..end);
-                            bl.bytes[p] = match self.rng.gen_range(0..4) {
+                        for _ in 0..self.base.rng.gen_range(1..4) {
+                            let p = self.base.rng.gen_range(start..end);
+                            bl.bytes[p] = match self.base.rng.gen_range(0..4) {
                                 0 => 0xff,
                                 1 => 0x7f,
                                 2 => 0,
-                                _ => self.rng.r#gen(),
+                                _ => self.base.rng.r#gen(),
                             };
                         }
                         let crc = crc32fast::hash(&bl.bytes[..end]);
@@ -1138,16 +1143,16 @@ impl Harness {
                     (bl.bytes, false, None)
                 }
                 _ => {
-                    let n = self.rng.gen_range(0..300);
-                    let mut v: Vec<u8> = (0..n).map(|_| self.rng.r#gen()).collect();
-                    if self.rng.gen_bool(0.5) && v.len() >= 8 {
+                    let n = self.base.rng.gen_range(0..300);
+                    let mut v: Vec<u8> = (0..n).map(|_| self.base.rng.r#gen()).collect();
+                    if self.base.rng.gen_bool(0.5) && v.len() >= 8 {
                         v[..8].copy_from_slice(b"FMI2STAT");
                     }
                     (v, true, None)
                 }
             };
-        let null_bytes = !bytes.is_empty() && self.rng.gen_bool(0.03);
-        let null_out = self.rng.gen_bool(0.03);
+        let null_bytes = !bytes.is_empty() && self.base.rng.gen_bool(0.03);
+        let null_out = self.base.rng.gen_bool(0.03);
         let mut st: fmi2FMUstate = ptr::null_mut();
         let s = unsafe {
             l.table.fmi2DeSerializeFMUstate(
@@ -1165,7 +1170,8 @@ impl Harness {
         self.post(i, "fmi2DeSerializeFMUstate", s, expect_error, |_| {});
         if s == OK && !null_out {
             if st.is_null() {
-                self.recorder
+                self.base
+                    .recorder
                     .violation("fmi2DeSerializeFMUstate returned OK and a NULL state".into());
                 return;
             }
@@ -1183,7 +1189,7 @@ impl Harness {
             });
         }
         if known.is_some() && s != OK && !null_bytes && !null_out {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "fmi2DeSerializeFMUstate of an intact blob returned {}",
                 status_name(s)
             ));
@@ -1204,12 +1210,15 @@ impl Harness {
             .map(|v| v.vr)
             .collect();
         let set_inputs = |h: &mut Harness, i: usize| {
-            let vals: Vec<f64> = inputs.iter().map(|_| h.rng.gen_range(-1.0..1.0)).collect();
+            let vals: Vec<f64> = inputs
+                .iter()
+                .map(|_| h.base.rng.gen_range(-1.0..1.0))
+                .collect();
             let s = unsafe { b.fmi2SetReal(c, inputs.as_ptr(), inputs.len(), vals.as_ptr()) };
             h.post(i, "fmi2SetReal", s, false, |_| {});
             if s != OK && h.live[i].shadow != Shadow::Unknown {
                 let m = h.live[i].inst.last_message();
-                h.recorder.violation(format!(
+                h.base.recorder.violation(format!(
                     "fmi2SetReal of finite inputs returned {} [{m}]",
                     status_name(s)
                 ));
@@ -1217,12 +1226,12 @@ impl Harness {
         };
         match self.live[i].shadow {
             // Rare: a discarded step costs the whole work budget (tens of ms).
-            Shadow::Instantiated if which == Which::Etsmc && self.rng.gen_bool(0.002) => {
+            Shadow::Instantiated if which == Which::Etsmc && self.base.rng.gen_bool(0.002) => {
                 self.discard_probe(i);
             }
             Shadow::Instantiated => {
-                if self.rng.gen_bool(0.5) {
-                    let stop = if self.rng.gen_bool(0.3) {
+                if self.base.rng.gen_bool(0.5) {
+                    let stop = if self.base.rng.gen_bool(0.3) {
                         Some(0.5)
                     } else {
                         None
@@ -1249,28 +1258,28 @@ impl Harness {
                 }
             }
             Shadow::Init => {
-                if which == Which::Etsmc && self.rng.gen_bool(0.3) {
-                    let m = self.rng.gen_range(1..=4);
+                if which == Which::Etsmc && self.base.rng.gen_bool(0.3) {
+                    let m = self.base.rng.gen_range(1..=4);
                     let vr = crate::vr(md, "trigger");
                     let s = unsafe { b.fmi2SetInteger(c, &vr, 1, &m) };
                     self.post_parameter_set(i, "fmi2SetInteger", s, false, &[vr], &[f64::from(m)]);
-                } else if self.rng.gen_bool(0.4) {
+                } else if self.base.rng.gen_bool(0.4) {
                     set_inputs(self, i);
                 } else {
                     self.exit_init(i, c);
                 }
             }
             Shadow::StepComplete => {
-                let steps = self.rng.gen_range(1..20);
+                let steps = self.base.rng.gen_range(1..20);
                 for _ in 0..steps {
                     if self.live[i].shadow != Shadow::StepComplete {
                         break;
                     }
                     let (t, stop) = (self.live[i].time, self.live[i].stop);
-                    let h = if self.rng.gen_bool(0.8) {
+                    let h = if self.base.rng.gen_bool(0.8) {
                         1e-3
                     } else {
-                        self.rng.gen_range(1e-4..2e-2)
+                        self.base.rng.gen_range(1e-4..2e-2)
                     };
                     if stop.is_some_and(|s| t + h > s) {
                         let s = unsafe { b.fmi2Terminate(c) };
@@ -1282,10 +1291,10 @@ impl Harness {
                     set_inputs(self, i);
                     self.step_call(i, c, t, h, false);
                 }
-                if self.rng.gen_bool(0.2) {
+                if self.base.rng.gen_bool(0.2) {
                     self.op_state(i, c);
                 }
-                if self.rng.gen_bool(0.15) && self.live[i].shadow == Shadow::StepComplete {
+                if self.base.rng.gen_bool(0.15) && self.live[i].shadow == Shadow::StepComplete {
                     self.tune(i, c);
                 }
             }
@@ -1297,12 +1306,12 @@ impl Harness {
                     .filter(|s| s.which == which && s.shadow != Shadow::Unknown)
                     .cloned()
                     .collect();
-                if !own.is_empty() && self.rng.gen_bool(0.5) {
-                    let sv = own[self.rng.gen_range(0..own.len())].clone();
+                if !own.is_empty() && self.base.rng.gen_bool(0.5) {
+                    let sv = own[self.base.rng.gen_range(0..own.len())].clone();
                     let s = unsafe { b.fmi2SetFMUstate(c, sv.ptr) };
                     self.post(i, "fmi2SetFMUstate", s, false, |t| t.restore(&sv));
                     if s != OK {
-                        self.recorder.violation(format!(
+                        self.base.recorder.violation(format!(
                             "recovery by fmi2SetFMUstate returned {}",
                             status_name(s)
                         ));
@@ -1311,7 +1320,7 @@ impl Harness {
                     let s = unsafe { b.fmi2Reset(c) };
                     self.post(i, "fmi2Reset", s, false, Tracked::reset);
                     if s != OK {
-                        self.recorder.violation(format!(
+                        self.base.recorder.violation(format!(
                             "recovery by fmi2Reset returned {}",
                             status_name(s)
                         ));
@@ -1330,13 +1339,13 @@ impl Harness {
                 && v.causality == Causality::Parameter
                 && v.variability == Variability::Tunable
         });
-        let var = tunable[self.rng.gen_range(0..tunable.len())];
+        let var = tunable[self.base.rng.gen_range(0..tunable.len())];
         let held = self.live[i].params.as_ref().map_or(1.0, |p| p[&var.name]);
-        let value = match self.rng.gen_range(0..8) {
+        let value = match self.base.rng.gen_range(0..8) {
             0 => 0.0,
             1 => -held,
-            2 => real_value(&mut self.rng),
-            _ => held * self.rng.gen_range(0.5..2.0),
+            2 => real_value(&mut self.base.rng),
+            _ => held * self.base.rng.gen_range(0.5..2.0),
         };
         let s = unsafe { l.table.fmi2SetReal(c, &var.vr, 1, &value) };
         self.post_parameter_set(i, "fmi2SetReal", s, false, &[var.vr], &[value]);
@@ -1376,9 +1385,10 @@ impl Harness {
         ok &= unsafe {
             b.fmi2SetRealInputDerivatives(c, vrs.as_ptr(), 3, [1, 1, 1].as_ptr(), der.as_ptr())
         } == OK;
-        self.recorder.report.calls += 13;
+        self.base.recorder.report.calls += 13;
         if !ok {
-            self.recorder
+            self.base
+                .recorder
                 .violation("discard probe: the setup was refused".into());
             self.live[i].shadow = Shadow::Unknown;
             self.live[i].params = None;
@@ -1400,7 +1410,8 @@ impl Harness {
         self.live[i].params = Some(params);
         self.step_call(i, c, 0.0, 4.496598806216698e-4, false);
         if self.live[i].shadow != Shadow::StepFailed {
-            self.recorder
+            self.base
+                .recorder
                 .violation("discard probe: the step over budget did not return Discard".into());
             return;
         }
@@ -1414,7 +1425,7 @@ impl Harness {
         };
         self.post(i, "fmi2Get*Status", s, false, |_| {});
         if s != OK || t != 0.0 {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "discard probe: fmi2LastSuccessfulTime returned {} with {t}",
                 status_name(s)
             ));
@@ -1425,9 +1436,13 @@ impl Harness {
     pub(crate) fn drop_dead(&mut self) {
         self.live.retain(|t| !t.dead);
     }
+}
 
-    /// Frees every state and instance.
-    pub fn finish(mut self) -> Report {
+impl Pool for Harness {
+    fn base(&mut self) -> &mut Scaffold {
+        &mut self.base
+    }
+    fn finish(mut self) -> Report {
         for sv in std::mem::take(&mut self.saved) {
             let mut p = sv.ptr;
             let freed = self.live.iter().any(|t| {
@@ -1450,16 +1465,7 @@ impl Harness {
         while !self.live.is_empty() {
             self.free(0);
         }
-        self.recorder.report
-    }
-}
-
-impl Pool for Harness {
-    fn rng(&mut self) -> &mut StdRng {
-        &mut self.rng
-    }
-    fn recorder(&mut self) -> &mut Recorder {
-        &mut self.recorder
+        self.base.recorder.report
     }
     fn live(&self) -> usize {
         self.live.len()
@@ -1476,9 +1482,9 @@ impl Pool for Harness {
         let name = format!(
             "abuse-{}-{}",
             which.identifier(),
-            self.recorder.report.instances_created
+            self.base.recorder.report.instances_created
         );
-        match self.rng.gen_range(0..10) {
+        match self.base.rng.gen_range(0..10) {
             0 => {
                 guid = "{00000000-bad-guid}".to_string();
                 bad = true;
@@ -1490,12 +1496,12 @@ impl Pool for Harness {
             2 => {
                 guid = l.md.guid.clone();
                 // Neither fmi2ModelExchange nor fmi2CoSimulation.
-                fmu_type = if self.rng.gen_bool(0.5) { 2 } else { 7 };
+                fmu_type = if self.base.rng.gen_bool(0.5) { 2 } else { 7 };
                 bad = true;
             }
             _ => guid = l.md.guid.clone(),
         }
-        let logging_on = self.rng.gen_bool(0.3);
+        let logging_on = self.base.rng.gen_bool(0.3);
         let r = Inst::instantiate_with(
             which,
             InstanceOptions {
@@ -1508,11 +1514,11 @@ impl Pool for Harness {
         );
         match r {
             Ok(inst) => {
-                self.recorder.tally("fmi2Instantiate", "non-NULL");
+                self.base.recorder.tally("fmi2Instantiate", "non-NULL");
                 if bad {
-                    self.recorder.violation(format!("fmi2Instantiate with a bad GUID/fmuType returned an instance ({guid}, {fmu_type})"));
+                    self.base.recorder.violation(format!("fmi2Instantiate with a bad GUID/fmuType returned an instance ({guid}, {fmu_type})"));
                 }
-                self.recorder.report.instances_created += 1;
+                self.base.recorder.report.instances_created += 1;
                 self.live.push(Tracked {
                     dead: false,
                     inst,
@@ -1521,13 +1527,18 @@ impl Pool for Harness {
                     stop: None,
                     params: Some(start_values(which)),
                 });
-                self.recorder.report.max_live_instances =
-                    self.recorder.report.max_live_instances.max(self.live.len());
+                self.base.recorder.report.max_live_instances = self
+                    .base
+                    .recorder
+                    .report
+                    .max_live_instances
+                    .max(self.live.len());
             }
             Err(_) => {
-                self.recorder.tally("fmi2Instantiate", "NULL");
+                self.base.recorder.tally("fmi2Instantiate", "NULL");
                 if !bad {
-                    self.recorder
+                    self.base
+                        .recorder
                         .violation("fmi2Instantiate with the right GUID returned NULL".into());
                 }
             }
@@ -1539,8 +1550,8 @@ impl Pool for Harness {
             self.freed_components
                 .push((t.inst.which(), t.inst.c as usize));
         }
-        self.recorder.report.messages_logged += t.inst.log.count();
-        self.recorder.tally("fmi2FreeInstance", "void");
+        self.base.recorder.report.messages_logged += t.inst.log.count();
+        self.base.recorder.tally("fmi2FreeInstance", "void");
         drop(t); // fmi2FreeInstance
     }
     fn guided(&mut self, i: usize) {
@@ -1566,26 +1577,26 @@ impl Pool for Harness {
                 Shadow::Error => {
                     let t = self.live[i].time;
                     let s = unsafe { l.table.fmi2DoStep(c, t, 1e-3, 0) };
-                    self.recorder.rec("check: DoStep in error state", s);
+                    self.base.recorder.rec("check: DoStep in error state", s);
                     if s != ERROR {
-                        self.recorder.violation(format!(
+                        self.base.recorder.violation(format!(
                             "DoStep in the error state returned {}",
                             status_name(s)
                         ));
                     }
                     let s = unsafe { l.table.fmi2SetReal(c, &in_vr, 1, &0.25) };
-                    self.recorder.rec("check: SetReal in error state", s);
+                    self.base.recorder.rec("check: SetReal in error state", s);
                     if s != ERROR {
-                        self.recorder.violation(format!(
+                        self.base.recorder.violation(format!(
                             "SetReal in the error state returned {}",
                             status_name(s)
                         ));
                     }
                     let mut v = 0.0;
                     let s = unsafe { l.table.fmi2GetReal(c, &out_vr, 1, &mut v) };
-                    self.recorder.rec("check: GetReal in error state", s);
+                    self.base.recorder.rec("check: GetReal in error state", s);
                     if s != OK {
-                        self.recorder.violation(format!(
+                        self.base.recorder.violation(format!(
                             "GetReal in the error state returned {}",
                             status_name(s)
                         ));
@@ -1598,19 +1609,20 @@ impl Pool for Harness {
                         l.table
                             .fmi2GetRealStatus(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
                     };
-                    self.recorder
+                    self.base
+                        .recorder
                         .rec("check: LastSuccessfulTime in step failed", s);
                     if s != OK || t.to_bits() != self.live[i].time.to_bits() {
-                        self.recorder.violation(format!(
+                        self.base.recorder.violation(format!(
                             "LastSuccessfulTime in step failed: {} {t}, expected {}",
                             status_name(s),
                             self.live[i].time
                         ));
                     }
                     let s = unsafe { l.table.fmi2DoStep(c, t, 1e-3, 0) };
-                    self.recorder.rec("check: DoStep in step failed", s);
+                    self.base.recorder.rec("check: DoStep in step failed", s);
                     if s != ERROR {
-                        self.recorder.violation(format!(
+                        self.base.recorder.violation(format!(
                             "DoStep in the step-failed state returned {}",
                             status_name(s)
                         ));
@@ -1626,7 +1638,8 @@ impl Pool for Harness {
                     }
                     let mut st: fmi2FMUstate = ptr::null_mut();
                     if unsafe { l.table.fmi2GetFMUstate(c, &mut st) } != OK {
-                        self.recorder
+                        self.base
+                            .recorder
                             .violation("GetFMUstate in step complete failed".into());
                         continue;
                     }
@@ -1646,16 +1659,18 @@ impl Pool for Harness {
                         };
                         runs.push((s1, s2, s3, crate::bits(&v)));
                         let s = unsafe { l.table.fmi2SetFMUstate(c, st) };
-                        self.recorder.rec("check: SetFMUstate (determinism)", s);
+                        self.base
+                            .recorder
+                            .rec("check: SetFMUstate (determinism)", s);
                     }
                     if runs[0] != runs[1] {
-                        self.recorder.violation(format!(
+                        self.base.recorder.violation(format!(
                             "re-running a step from a saved state differs: {:?} vs {:?}",
                             runs[0].1, runs[1].1
                         ));
                     }
                     let s = unsafe { l.table.fmi2FreeFMUstate(c, &mut st) };
-                    self.recorder.rec("check: FreeFMUstate", s);
+                    self.base.recorder.rec("check: FreeFMUstate", s);
                     if s != OK {
                         // still live: track it so that its address is never taken for a freed one
                         self.saved.push(Saved {
@@ -1682,8 +1697,5 @@ pub fn run(seed: u64, sequences: u64) -> Report {
 pub fn run_with(seed: u64, sequences: u64, exclude_tiny_h: bool) -> Report {
     let mut h = Harness::new(seed);
     h.exclude_tiny_h = exclude_tiny_h;
-    for _ in 0..sequences {
-        harness::sequence(&mut h);
-    }
-    h.finish()
+    harness::run(h, sequences)
 }

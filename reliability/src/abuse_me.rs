@@ -14,11 +14,10 @@
 
 use std::ptr;
 
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 
 use crate::fmi2::*;
-use crate::harness::{self, Judged, Pool, Recorder, Report, real_value, start_values};
+use crate::harness::{self, Judged, Pool, Report, Scaffold, real_value, start_values};
 use crate::param_rules::{self, Values};
 use crate::shadow::{Interface, Shadow, rule};
 use crate::{Inst, Which};
@@ -52,12 +51,11 @@ pub(crate) struct Saved {
 const MAX_LIVE: usize = 8;
 
 pub struct Harness {
-    rng: StdRng,
+    pub(crate) base: Scaffold,
     pub(crate) live: Vec<Tracked>,
     pub(crate) saved: Vec<Saved>,
     /// Serialized states of Model Exchange instances.
     pub(crate) blobs: Vec<(Which, Vec<u8>)>,
-    pub(crate) recorder: Recorder,
 }
 
 /// (continuous states, event indicators) of an FMU, from its variable table.
@@ -77,11 +75,10 @@ fn dimensions(inst: &Inst) -> (usize, usize) {
 impl Harness {
     pub fn new(seed: u64) -> Harness {
         Harness {
-            rng: StdRng::seed_from_u64(seed),
             live: Vec::new(),
             saved: Vec::new(),
             blobs: Vec::new(),
-            recorder: Recorder::new("ME"),
+            base: Scaffold::new(seed, "ME"),
         }
     }
 
@@ -95,10 +92,10 @@ impl Harness {
         bad: bool,
         on_ok: impl FnOnce(&mut Tracked),
     ) -> String {
-        self.recorder.rec(f, s);
+        self.base.recorder.rec(f, s);
         let shadow = self.live[i].shadow;
         let text = self.live[i].inst.take_text();
-        self.recorder.judge(Judged {
+        self.base.recorder.judge(Judged {
             f,
             s,
             rule: rule(Interface::ModelExchange, f, shadow),
@@ -138,20 +135,22 @@ impl Harness {
             None
         };
         match (&broken, dwell) {
-            (None, None) if s != OK => self.recorder.violation(format!(
+            (None, None) if s != OK => self.base.recorder.violation(format!(
                 "valid fmi2ExitInitializationMode returned {}: {text}",
                 status_name(s)
             )),
             (Some(rule), _) if s != ERROR || !text.contains("fmi2ExitInitializationMode") => {
-                self.recorder.violation(format!(
+                self.base.recorder.violation(format!(
                     "fmi2ExitInitializationMode with {rule} returned {}: {text}",
                     status_name(s)
                 ))
             }
-            (None, Some(p)) if s != ERROR || !text.contains(p) => self.recorder.violation(format!(
-                "exit with a refused dwell ({p}) returned {}: {text}",
-                status_name(s)
-            )),
+            (None, Some(p)) if s != ERROR || !text.contains(p) => {
+                self.base.recorder.violation(format!(
+                    "exit with a refused dwell ({p}) returned {}: {text}",
+                    status_name(s)
+                ))
+            }
             _ => {}
         }
         self.live[i].shadow = if s == OK {
@@ -163,7 +162,7 @@ impl Harness {
 
     /// A count for an array argument: mostly right, sometimes wrong.
     fn count(&mut self, right: usize) -> (usize, bool) {
-        match self.rng.gen_range(0..12) {
+        match self.base.rng.gen_range(0..12) {
             0 => (right + 1, true),
             1 if right > 0 => (right - 1, true),
             _ => (right, false),
@@ -179,12 +178,12 @@ impl Harness {
             info.nominalsOfContinuousStatesChanged,
         ];
         if flags.iter().any(|&f| f != 0) {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "fmi2NewDiscreteStates did not settle in one call: {flags:?}"
             ));
         }
         if info.nextEventTimeDefined != 0 && !info.nextEventTime.is_finite() {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "next event time {} is not finite",
                 info.nextEventTime
             ));
@@ -196,11 +195,11 @@ impl Harness {
         let c = self.live[i].inst.c;
         let shadow = self.live[i].shadow;
         let pool: Vec<&Variable> = l.md.variables.iter().filter(|v| v.is_real()).collect();
-        let v = pool[self.rng.gen_range(0..pool.len())];
-        let value = if self.rng.gen_bool(0.7) {
-            self.rng.gen_range(-1.0..1.0)
+        let v = pool[self.base.rng.gen_range(0..pool.len())];
+        let value = if self.base.rng.gen_bool(0.7) {
+            self.base.rng.gen_range(-1.0..1.0)
         } else {
-            real_value(&mut self.rng)
+            real_value(&mut self.base.rng)
         };
         let settable = match shadow {
             Shadow::Instantiated | Shadow::Init => {
@@ -216,10 +215,10 @@ impl Harness {
         };
         let bad = !settable || (v.causality == Causality::Input && !value.is_finite());
         let s = unsafe { l.table.fmi2SetReal(c, &v.vr, 1, &value) };
-        self.recorder.rec("fmi2SetReal", s);
+        self.base.recorder.rec("fmi2SetReal", s);
         let text = self.live[i].inst.take_text();
         if bad && s != ERROR && shadow != Shadow::Error {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "fmi2SetReal of \"{}\" = {value} in {} returned {}",
                 v.name,
                 shadow.name(),
@@ -227,14 +226,14 @@ impl Harness {
             ));
         }
         if matches!(shadow, Shadow::Error | Shadow::Terminated) && s != ERROR {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "fmi2SetReal in {} returned {}",
                 shadow.name(),
                 status_name(s)
             ));
         }
         if !bad && v.causality == Causality::Input && s != OK {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "fmi2SetReal of input \"{}\" in {} refused: {text}",
                 v.name,
                 shadow.name()
@@ -252,7 +251,7 @@ impl Harness {
         let b = &l.table;
         let c = self.live[i].inst.c;
         let which = Which::of(&l);
-        match self.rng.gen_range(0..4) {
+        match self.base.rng.gen_range(0..4) {
             0 => {
                 let mut st: fmi2FMUstate = ptr::null_mut();
                 let s = unsafe { b.fmi2GetFMUstate(c, &mut st) };
@@ -276,7 +275,7 @@ impl Harness {
                 if own.is_empty() {
                     return;
                 }
-                let j = own[self.rng.gen_range(0..own.len())];
+                let j = own[self.base.rng.gen_range(0..own.len())];
                 let (p, shadow, time) =
                     (self.saved[j].ptr, self.saved[j].shadow, self.saved[j].time);
                 let params = self.saved[j].params.clone();
@@ -295,10 +294,10 @@ impl Harness {
                 if own.is_empty() {
                     return;
                 }
-                let p = self.saved[own[self.rng.gen_range(0..own.len())]].ptr;
+                let p = self.saved[own[self.base.rng.gen_range(0..own.len())]].ptr;
                 let mut size = 0usize;
                 let s = unsafe { b.fmi2SerializedFMUstateSize(c, p, &mut size) };
-                self.recorder.rec("fmi2SerializedFMUstateSize", s);
+                self.base.recorder.rec("fmi2SerializedFMUstateSize", s);
                 if s != OK {
                     return;
                 }
@@ -306,7 +305,7 @@ impl Harness {
                 let s = unsafe {
                     b.fmi2SerializeFMUstate(c, p, buf.as_mut_ptr() as *mut fmi2Byte, size)
                 };
-                self.recorder.rec("fmi2SerializeFMUstate", s);
+                self.base.recorder.rec("fmi2SerializeFMUstate", s);
                 if s == OK {
                     self.blobs.push((which, buf));
                     if self.blobs.len() > 16 {
@@ -321,11 +320,13 @@ impl Harness {
                 if own.is_empty() {
                     return;
                 }
-                let mut bytes = self.blobs[own[self.rng.gen_range(0..own.len())]].1.clone();
-                let corrupt = self.rng.gen_bool(0.5);
+                let mut bytes = self.blobs[own[self.base.rng.gen_range(0..own.len())]]
+                    .1
+                    .clone();
+                let corrupt = self.base.rng.gen_bool(0.5);
                 if corrupt {
-                    let p = self.rng.gen_range(0..bytes.len());
-                    bytes[p] ^= 1 << self.rng.gen_range(0..8);
+                    let p = self.base.rng.gen_range(0..bytes.len());
+                    bytes[p] ^= 1 << self.base.rng.gen_range(0..8);
                 }
                 let mut st: fmi2FMUstate = ptr::null_mut();
                 let s = unsafe {
@@ -340,7 +341,7 @@ impl Harness {
                 if s == OK {
                     // Shadow unknown to the harness: free it again.
                     let s = unsafe { b.fmi2FreeFMUstate(c, &mut st) };
-                    self.recorder.rec("fmi2FreeFMUstate", s);
+                    self.base.recorder.rec("fmi2FreeFMUstate", s);
                 }
             }
         }
@@ -362,7 +363,7 @@ impl Harness {
         .expect("instantiate");
         let mut p = sv.ptr;
         let s = unsafe { tmp.lib.table.fmi2FreeFMUstate(tmp.c, &mut p) };
-        self.recorder.rec("fmi2FreeFMUstate", s);
+        self.base.recorder.rec("fmi2FreeFMUstate", s);
     }
 
     /// After fmi2Error: setters and mode changes refuse, getters answer.
@@ -372,20 +373,23 @@ impl Harness {
         let nx = self.live[i].nx;
         let mut x = vec![0.0; nx];
         let s = unsafe { l.table.fmi2GetContinuousStates(c, x.as_mut_ptr(), nx) };
-        self.recorder.rec("check: GetContinuousStates in error", s);
+        self.base
+            .recorder
+            .rec("check: GetContinuousStates in error", s);
         if s != OK {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "fmi2GetContinuousStates in the error state returned {}",
                 status_name(s)
             ));
         }
         let s = unsafe { l.table.fmi2SetTime(c, 0.5) };
-        self.recorder.rec("check: SetTime in error", s);
+        self.base.recorder.rec("check: SetTime in error", s);
         let s2 = unsafe { l.table.fmi2EnterContinuousTimeMode(c) };
-        self.recorder
+        self.base
+            .recorder
             .rec("check: EnterContinuousTimeMode in error", s2);
         if s != ERROR || s2 != ERROR {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "in the error state fmi2SetTime returned {}, fmi2EnterContinuousTimeMode {}",
                 status_name(s),
                 status_name(s2)
@@ -393,24 +397,20 @@ impl Harness {
         }
         self.live[i].inst.take_text();
     }
+}
 
-    pub fn finish(mut self) -> Report {
+impl Pool for Harness {
+    fn base(&mut self) -> &mut Scaffold {
+        &mut self.base
+    }
+    fn finish(mut self) -> Report {
         while !self.saved.is_empty() {
             self.free_saved(0);
         }
         while !self.live.is_empty() {
             self.free(0);
         }
-        self.recorder.report
-    }
-}
-
-impl Pool for Harness {
-    fn rng(&mut self) -> &mut StdRng {
-        &mut self.rng
-    }
-    fn recorder(&mut self) -> &mut Recorder {
-        &mut self.recorder
+        self.base.recorder.report
     }
     fn live(&self) -> usize {
         self.live.len()
@@ -419,7 +419,7 @@ impl Pool for Harness {
         if self.live.len() >= MAX_LIVE {
             return;
         }
-        let which = if self.rng.gen_bool(0.6) {
+        let which = if self.base.rng.gen_bool(0.6) {
             Which::Etsmc
         } else {
             Which::Plant
@@ -427,22 +427,22 @@ impl Pool for Harness {
         let name = format!(
             "me-{}-{}",
             which.identifier(),
-            self.recorder.report.instances_created
+            self.base.recorder.report.instances_created
         );
         let r = Inst::instantiate_with(
             which,
             InstanceOptions {
                 name: &name,
                 fmu_type: fmi2Type_fmi2ModelExchange,
-                logging_on: self.rng.gen_bool(0.2),
+                logging_on: self.base.rng.gen_bool(0.2),
                 keep_messages: true,
                 ..Default::default()
             },
         );
         match r {
             Ok(inst) => {
-                self.recorder.tally("fmi2Instantiate", "non-NULL");
-                self.recorder.report.instances_created += 1;
+                self.base.recorder.tally("fmi2Instantiate", "non-NULL");
+                self.base.recorder.report.instances_created += 1;
                 let (nx, nz) = dimensions(&inst);
                 let params = start_values(which);
                 self.live.push(Tracked {
@@ -454,12 +454,16 @@ impl Pool for Harness {
                     nx,
                     nz,
                 });
-                self.recorder.report.max_live_instances =
-                    self.recorder.report.max_live_instances.max(self.live.len());
+                self.base.recorder.report.max_live_instances = self
+                    .base
+                    .recorder
+                    .report
+                    .max_live_instances
+                    .max(self.live.len());
             }
             Err(m) => {
-                self.recorder.tally("fmi2Instantiate", "NULL");
-                self.recorder.violation(format!(
+                self.base.recorder.tally("fmi2Instantiate", "NULL");
+                self.base.recorder.violation(format!(
                     "fmi2Instantiate(ModelExchange) returned NULL: {m:?}"
                 ))
             }
@@ -467,8 +471,8 @@ impl Pool for Harness {
     }
     fn free(&mut self, i: usize) {
         let t = self.live.swap_remove(i);
-        self.recorder.report.messages_logged += t.inst.log.count();
-        self.recorder.tally("fmi2FreeInstance", "void");
+        self.base.recorder.report.messages_logged += t.inst.log.count();
+        self.base.recorder.tally("fmi2FreeInstance", "void");
     }
     /// The next call of a valid protocol (a small explicit-Euler master with event mode at
     /// every time event and every sign change of the indicators), so that sequences reach
@@ -496,14 +500,22 @@ impl Pool for Harness {
                         .collect();
                 let vals: Vec<f64> = inputs
                     .iter()
-                    .map(|_| self.rng.gen_range(-1.0..1.0))
+                    .map(|_| self.base.rng.gen_range(-1.0..1.0))
                     .collect();
                 let s = unsafe { b.fmi2SetReal(c, inputs.as_ptr(), inputs.len(), vals.as_ptr()) };
                 self.post(i, "fmi2SetReal", s, false, |_| {});
                 if Which::of(&l) == Which::Etsmc {
-                    let trigger = self.rng.gen_range(1..=4);
-                    let tau = if self.rng.gen_bool(0.2) { 0.0 } else { 1e-3 };
-                    let period = if self.rng.gen_bool(0.2) { 0.0 } else { 2e-3 };
+                    let trigger = self.base.rng.gen_range(1..=4);
+                    let tau = if self.base.rng.gen_bool(0.2) {
+                        0.0
+                    } else {
+                        1e-3
+                    };
+                    let period = if self.base.rng.gen_bool(0.2) {
+                        0.0
+                    } else {
+                        2e-3
+                    };
                     let s1 =
                         unsafe { b.fmi2SetInteger(c, &crate::vr(&l.md, "trigger"), 1, &trigger) };
                     let s2 = unsafe { b.fmi2SetReal(c, &crate::vr(&l.md, "tauMin"), 1, &tau) };
@@ -523,7 +535,7 @@ impl Pool for Harness {
                     return;
                 }
                 let s = unsafe { b.fmi2ExitInitializationMode(c) };
-                self.recorder.rec("fmi2ExitInitializationMode", s);
+                self.base.recorder.rec("fmi2ExitInitializationMode", s);
                 let text = self.live[i].inst.take_text();
                 self.check_exit(i, s, &text);
             }
@@ -543,7 +555,7 @@ impl Pool for Harness {
             }
             Shadow::Continuous => {
                 let h = 1e-4;
-                for _ in 0..self.rng.gen_range(1..40) {
+                for _ in 0..self.base.rng.gen_range(1..40) {
                     let mut x = vec![0.0; nx];
                     let mut dx = vec![0.0; nx];
                     let mut dx2 = vec![0.0; nx];
@@ -559,7 +571,8 @@ impl Pool for Harness {
                         self.post(i, f, s, false, |_| {});
                     }
                     if crate::bits(&dx) != crate::bits(&dx2) {
-                        self.recorder
+                        self.base
+                            .recorder
                             .violation("fmi2GetDerivatives is not pure: two calls differ".into());
                     }
                     if self.live[i].shadow != Shadow::Continuous {
@@ -594,8 +607,8 @@ impl Pool for Harness {
                 let own: Vec<usize> = (0..self.saved.len())
                     .filter(|&j| self.saved[j].which == which)
                     .collect();
-                if !own.is_empty() && self.rng.gen_bool(0.5) {
-                    let j = own[self.rng.gen_range(0..own.len())];
+                if !own.is_empty() && self.base.rng.gen_bool(0.5) {
+                    let j = own[self.base.rng.gen_range(0..own.len())];
                     let (p, shadow, time) =
                         (self.saved[j].ptr, self.saved[j].shadow, self.saved[j].time);
                     let params = self.saved[j].params.clone();
@@ -628,7 +641,7 @@ impl Pool for Harness {
         let b = &l.table;
         let c = self.live[i].inst.c;
         let (nx, nz) = (self.live[i].nx, self.live[i].nz);
-        match self.rng.gen_range(0..19) {
+        match self.base.rng.gen_range(0..19) {
             0 => {
                 let s = unsafe { b.fmi2EnterEventMode(c) };
                 self.post(i, "fmi2EnterEventMode", s, false, |t| {
@@ -636,7 +649,7 @@ impl Pool for Harness {
                 });
             }
             1 => {
-                let null = self.rng.gen_bool(0.1);
+                let null = self.base.rng.gen_bool(0.1);
                 let mut info = fmi2EventInfo {
                     newDiscreteStatesNeeded: 9,
                     terminateSimulation: 9,
@@ -662,7 +675,7 @@ impl Pool for Harness {
                 });
             }
             3 => {
-                let null = self.rng.gen_bool(0.1);
+                let null = self.base.rng.gen_bool(0.1);
                 let (mut e, mut term) = (9, 9);
                 let s = unsafe {
                     b.fmi2CompletedIntegratorStep(
@@ -674,35 +687,35 @@ impl Pool for Harness {
                 };
                 self.post(i, "fmi2CompletedIntegratorStep", s, null, |_| {});
                 if s == OK && (e != 0 || term != 0) {
-                    self.recorder.violation(format!(
+                    self.base.recorder.violation(format!(
                         "fmi2CompletedIntegratorStep asked for ({e}, {term})"
                     ));
                 }
             }
             4 => {
-                let t = real_value(&mut self.rng);
+                let t = real_value(&mut self.base.rng);
                 let s = unsafe { b.fmi2SetTime(c, t) };
                 self.post(i, "fmi2SetTime", s, !t.is_finite(), |tr| tr.time = t);
             }
             5 => {
                 let (n, mut bad) = self.count(nx);
-                let vals: Vec<f64> = (0..n).map(|_| real_value(&mut self.rng)).collect();
+                let vals: Vec<f64> = (0..n).map(|_| real_value(&mut self.base.rng)).collect();
                 bad |= vals.iter().any(|v| !v.is_finite());
-                let null = n > 0 && self.rng.gen_bool(0.05);
+                let null = n > 0 && self.base.rng.gen_bool(0.05);
                 let s = unsafe {
                     b.fmi2SetContinuousStates(c, if null { ptr::null() } else { vals.as_ptr() }, n)
                 };
                 self.post(i, "fmi2SetContinuousStates", s, bad || null, |_| {});
             }
             6..=9 => {
-                let (f, right): (&'static str, usize) = match self.rng.gen_range(0..4) {
+                let (f, right): (&'static str, usize) = match self.base.rng.gen_range(0..4) {
                     0 => ("fmi2GetDerivatives", nx),
                     1 => ("fmi2GetEventIndicators", nz),
                     2 => ("fmi2GetContinuousStates", nx),
                     _ => ("fmi2GetNominalsOfContinuousStates", nx),
                 };
                 let (n, bad) = self.count(right);
-                let null = n > 0 && self.rng.gen_bool(0.05);
+                let null = n > 0 && self.base.rng.gen_bool(0.05);
                 let uncomputable =
                     f != "fmi2GetNominalsOfContinuousStates" && self.uncomputable(i).is_some();
                 let mut out = vec![0.0; n];
@@ -725,7 +738,8 @@ impl Pool for Harness {
                     && !null
                     && let Some(v) = out.iter().find(|v| !(v.is_finite() && **v > 0.0))
                 {
-                    self.recorder
+                    self.base
+                        .recorder
                         .violation(format!("nominal {v} is not positive and finite"));
                 }
             }
@@ -774,7 +788,7 @@ impl Pool for Harness {
             }
             16 => {
                 let s = unsafe { b.fmi2ExitInitializationMode(c) };
-                self.recorder.rec("fmi2ExitInitializationMode", s);
+                self.base.recorder.rec("fmi2ExitInitializationMode", s);
                 let shadow = self.live[i].shadow;
                 let text = self.live[i].inst.take_text();
                 if shadow == Shadow::Init {
@@ -782,14 +796,14 @@ impl Pool for Harness {
                     return;
                 }
                 if s != ERROR {
-                    self.recorder.violation(format!(
+                    self.base.recorder.violation(format!(
                         "fmi2ExitInitializationMode in {} returned {}",
                         shadow.name(),
                         status_name(s)
                     ));
                 }
                 if shadow != Shadow::Error && !text.contains("fmi2ExitInitializationMode") {
-                    self.recorder.violation(format!(
+                    self.base.recorder.violation(format!(
                         "fmi2ExitInitializationMode refused without naming it: {text}"
                     ));
                 }
@@ -811,9 +825,5 @@ impl Pool for Harness {
 
 /// Runs `sequences` Model Exchange sequences from `seed`.
 pub fn run(seed: u64, sequences: u64) -> Report {
-    let mut h = Harness::new(seed);
-    for _ in 0..sequences {
-        harness::sequence(&mut h);
-    }
-    h.finish()
+    harness::run(Harness::new(seed), sequences)
 }

@@ -15,11 +15,10 @@
 //!
 //! A state of the other FMU is refused whatever its interface.
 
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 
 use crate::fmi2::*;
-use crate::harness::{self, Pool, Recorder, Report};
+use crate::harness::{self, Pool, Report, Scaffold};
 use crate::shadow::{CO_SIMULATION_CALLS, Interface, MODEL_EXCHANGE_CALLS, Rule, Shadow, rule};
 use crate::{Inst, Which, abuse, abuse_me, bits};
 use fmu_host::fmi2::me_calls::cleared_event_info;
@@ -27,11 +26,10 @@ use fmu_host::fmi2::model_description::Causality;
 use fmu_host::fmi2::status::{ERROR, OK, status_name};
 
 pub struct Harness {
-    rng: StdRng,
+    /// Its recorder records the cross-interface calls (the two harnesses record their own).
+    base: Scaffold,
     cs: abuse::Harness,
     me: abuse_me::Harness,
-    /// The cross-interface calls (the two harnesses record their own).
-    recorder: Recorder,
 }
 
 /// What a cross call is made on: the instance's interface, FMU, component and state.
@@ -56,10 +54,9 @@ fn real_values(inst: &Inst, interface: Interface, shadow: Shadow) -> Option<Vec<
 impl Harness {
     pub fn new(seed: u64) -> Harness {
         Harness {
-            rng: StdRng::seed_from_u64(seed),
             cs: abuse::Harness::new(seed.wrapping_add(1)),
             me: abuse_me::Harness::new(seed.wrapping_add(2)),
-            recorder: Recorder::new("mixed"),
+            base: Scaffold::new(seed, "mixed"),
         }
     }
 
@@ -125,7 +122,7 @@ impl Harness {
         let mut x = [0.0f64; 8];
         let (f, s) = match t.interface {
             Interface::CoSimulation => {
-                let k = self.rng.gen_range(0..MODEL_EXCHANGE_CALLS.len());
+                let k = self.base.rng.gen_range(0..MODEL_EXCHANGE_CALLS.len());
                 let f = MODEL_EXCHANGE_CALLS[k];
                 let p = x.as_mut_ptr();
                 let s = unsafe {
@@ -150,7 +147,7 @@ impl Harness {
                 (f, s)
             }
             Interface::ModelExchange => {
-                let k = self.rng.gen_range(0..CO_SIMULATION_CALLS.len());
+                let k = self.base.rng.gen_range(0..CO_SIMULATION_CALLS.len());
                 let f = CO_SIMULATION_CALLS[k];
                 let vr = lib.md.filter(|v| v.causality == Causality::Input)[0].vr;
                 let s = unsafe {
@@ -174,12 +171,13 @@ impl Harness {
             }
         };
         let text = self.post(i, f, s, false);
-        self.recorder
+        self.base
+            .recorder
             .mark("call of the other interface", status_name(s));
         if !matches!(t.shadow, Shadow::Error | Shadow::Unknown)
             && !harness::names_call_and_state(&text, f, t.shadow)
         {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "{f} on a {} instance in {} refused without naming the call and the state: {text}",
                 t.interface.name(),
                 t.shadow.name()
@@ -200,7 +198,7 @@ impl Harness {
                 .collect(),
             Interface::CoSimulation => self.me.saved.iter().map(|s| (s.which, s.ptr)).collect(),
         };
-        (!pool.is_empty()).then(|| pool[self.rng.gen_range(0..pool.len())])
+        (!pool.is_empty()).then(|| pool[self.base.rng.gen_range(0..pool.len())])
     }
 
     /// A serialized state of the other interface and this FMU.
@@ -221,7 +219,7 @@ impl Harness {
                 .map(|(_, b)| b)
                 .collect(),
         };
-        (!pool.is_empty()).then(|| pool[self.rng.gen_range(0..pool.len())].clone())
+        (!pool.is_empty()).then(|| pool[self.base.rng.gen_range(0..pool.len())].clone())
     }
 
     /// fmi2SetFMUstate of a state taken by the other interface: refused, naming the
@@ -232,7 +230,8 @@ impl Harness {
         let before = real_values(self.inst(i), t.interface, t.shadow);
         let s = unsafe { self.inst(i).lib.table.fmi2SetFMUstate(t.c, st) };
         let text = self.post(i, "fmi2SetFMUstate", s, true);
-        self.recorder
+        self.base
+            .recorder
             .mark("fmi2SetFMUstate (other interface)", status_name(s));
         let other = match t.interface {
             Interface::CoSimulation => Interface::ModelExchange,
@@ -245,7 +244,7 @@ impl Harness {
                 && text.contains(other.name())
                 && text.contains(t.interface.name()))
         {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "a {} state set into a {} instance was refused without naming the interfaces: {text}",
                 other.name(),
                 t.interface.name()
@@ -256,7 +255,7 @@ impl Harness {
             && real_values(self.inst(i), t.interface, Shadow::Error)
                 .is_some_and(|after| after != before)
         {
-            self.recorder.violation(format!(
+            self.base.recorder.violation(format!(
                 "a refused {} state changed the values of a {} instance",
                 other.name(),
                 t.interface.name()
@@ -267,7 +266,7 @@ impl Harness {
     /// One call across the interfaces on instance `i`.
     fn cross(&mut self, i: usize) {
         let t = self.target(i);
-        match self.rng.gen_range(0..3) {
+        match self.base.rng.gen_range(0..3) {
             0 => self.foreign_call(i),
             1 => {
                 if let Some((which, st)) = self.foreign_state(t.interface) {
@@ -291,12 +290,13 @@ impl Harness {
                     )
                 };
                 let text = self.post(i, "fmi2DeSerializeFMUstate", s, false);
-                self.recorder
+                self.base
+                    .recorder
                     .mark("fmi2DeSerializeFMUstate (other interface)", status_name(s));
                 if s != OK {
                     // (A Model Exchange instance's own harness checks that it succeeds.)
                     if t.interface == Interface::CoSimulation && t.shadow != Shadow::Unknown {
-                        self.recorder.violation(format!(
+                        self.base.recorder.violation(format!(
                             "an intact serialized state of the other interface was refused by a {} instance in {}: {} {text}",
                             t.interface.name(),
                             t.shadow.name(),
@@ -309,7 +309,7 @@ impl Harness {
                 let s = unsafe { self.inst(i).lib.table.fmi2FreeFMUstate(t.c, &mut st) };
                 self.post(i, "fmi2FreeFMUstate", s, false);
                 if s != OK || !st.is_null() {
-                    self.recorder.violation(format!(
+                    self.base.recorder.violation(format!(
                         "fmi2FreeFMUstate of a deserialized state returned {}",
                         status_name(s)
                     ));
@@ -322,8 +322,8 @@ impl Harness {
     /// one (which passes freed components and states on purpose) the addresses that the
     /// Model Exchange instances and states now use.
     fn hand_over(&mut self) {
-        self.cs.recorder.seq = self.recorder.seq;
-        self.me.recorder.seq = self.recorder.seq;
+        self.cs.base.recorder.seq = self.base.recorder.seq;
+        self.me.base.recorder.seq = self.base.recorder.seq;
         let me = &self.me;
         self.cs.in_use_elsewhere.clear();
         self.cs.in_use_elsewhere.extend(
@@ -333,34 +333,29 @@ impl Harness {
                 .chain(me.saved.iter().map(|s| s.ptr as usize)),
         );
     }
-
-    /// Frees every state and instance; the report of the whole run.
-    pub fn finish(self) -> Report {
-        let mut report = self.recorder.report;
-        report.absorb(self.cs.finish());
-        report.absorb(self.me.finish());
-        report
-    }
 }
 
 impl Pool for Harness {
-    fn rng(&mut self) -> &mut StdRng {
-        &mut self.rng
+    fn base(&mut self) -> &mut Scaffold {
+        &mut self.base
     }
-    fn recorder(&mut self) -> &mut Recorder {
-        &mut self.recorder
+    fn finish(self) -> Report {
+        let mut report = self.base.recorder.report;
+        report.absorb(self.cs.finish());
+        report.absorb(self.me.finish());
+        report
     }
     fn live(&self) -> usize {
         self.cs.live.len() + self.me.live.len()
     }
     fn create(&mut self) {
-        if self.rng.gen_bool(0.5) {
+        if self.base.rng.gen_bool(0.5) {
             self.cs.create();
         } else {
             self.me.create();
         }
         let live = self.live();
-        let r = &mut self.recorder.report;
+        let r = &mut self.base.recorder.report;
         r.max_live_instances = r.max_live_instances.max(live);
     }
     fn free(&mut self, i: usize) {
@@ -383,7 +378,7 @@ impl Pool for Harness {
     fn op(&mut self, i: usize) {
         let n = self.cs.live.len();
         self.hand_over();
-        if self.rng.gen_bool(0.3) {
+        if self.base.rng.gen_bool(0.3) {
             self.cross(i);
             self.cs.drop_dead();
         } else if i < n {
@@ -402,9 +397,5 @@ impl Pool for Harness {
 
 /// Runs `sequences` mixed sequences from `seed`.
 pub fn run(seed: u64, sequences: u64) -> Report {
-    let mut h = Harness::new(seed);
-    for _ in 0..sequences {
-        harness::sequence(&mut h);
-    }
-    h.finish()
+    harness::run(Harness::new(seed), sequences)
 }

@@ -6,6 +6,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::sync::{Mutex, OnceLock};
 
 use rand::Rng;
+use rand::SeedableRng;
 use rand::rngs::StdRng;
 
 use crate::fmi2::*;
@@ -229,10 +230,25 @@ pub fn names_call_and_state(text: &str, f: &str, state: Shadow) -> bool {
     text.contains(f) && text.contains(&format!("state {}", state.name()))
 }
 
+/// What every harness runs on: its random generator and its recorder.
+pub struct Scaffold {
+    pub rng: StdRng,
+    pub recorder: Recorder,
+}
+
+impl Scaffold {
+    /// Seeded; `label` names the harness in the violation messages.
+    pub fn new(seed: u64, label: &'static str) -> Self {
+        Self {
+            rng: StdRng::seed_from_u64(seed),
+            recorder: Recorder::new(label),
+        }
+    }
+}
+
 /// A pool of instances that a random sequence creates, frees and calls.
 pub trait Pool {
-    fn rng(&mut self) -> &mut StdRng;
-    fn recorder(&mut self) -> &mut Recorder;
+    fn base(&mut self) -> &mut Scaffold;
     /// How many instances are live.
     fn live(&self) -> usize;
     fn create(&mut self);
@@ -245,22 +261,32 @@ pub trait Pool {
     fn guided_share(&self) -> f64;
     /// Invariants checked after each sequence.
     fn check(&mut self) {}
+    /// Frees what is left and returns the report.
+    fn finish(self) -> Report;
+}
+
+/// `sequences` random sequences on `pool`, then its report.
+pub fn run<P: Pool>(mut pool: P, sequences: u64) -> Report {
+    for _ in 0..sequences {
+        sequence(&mut pool);
+    }
+    pool.finish()
 }
 
 /// One random action: create (4 %), free (3 %), else a guided or a random call.
 pub fn action<P: Pool>(p: &mut P) {
-    let r = p.rng().gen_range(0..100);
+    let r = p.base().rng.gen_range(0..100);
     if p.live() == 0 || r < 4 {
         p.create();
     } else if r < 7 {
         let n = p.live();
-        let i = p.rng().gen_range(0..n);
+        let i = p.base().rng.gen_range(0..n);
         p.free(i);
     } else {
         let n = p.live();
-        let i = p.rng().gen_range(0..n);
+        let i = p.base().rng.gen_range(0..n);
         let share = p.guided_share();
-        if p.rng().gen_bool(share) {
+        if p.base().rng.gen_bool(share) {
             p.guided(i);
         } else {
             p.op(i);
@@ -270,13 +296,13 @@ pub fn action<P: Pool>(p: &mut P) {
 
 /// One sequence: a burst of 10 to 59 actions, then the invariant checks.
 pub fn sequence<P: Pool>(p: &mut P) {
-    p.recorder().seq += 1;
-    let n = p.rng().gen_range(10..60);
+    p.base().recorder.seq += 1;
+    let n = p.base().rng.gen_range(10..60);
     for _ in 0..n {
         action(p);
     }
     p.check();
-    p.recorder().report.sequences += 1;
+    p.base().recorder.report.sequences += 1;
 }
 
 /// A Real argument: mostly plain, often NaN, infinite, huge, subnormal or a signed zero.
