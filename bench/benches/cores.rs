@@ -1,4 +1,4 @@
-//! Criterion micro-benchmarks of the pure cores and of the export layer (issue 6).
+//! Criterion micro-benchmarks of the pure cores and of the export layer.
 //!
 //! - `controller_step/n`: `Controller::step` (V-A defaults, h = 1e-3) replaying the inputs
 //!   x(t), y(t) of the Section V-A closed loop (cores, semantics section 4 coupling, 30 s), so triggers and

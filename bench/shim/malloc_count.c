@@ -1,4 +1,4 @@
-/* LD_PRELOAD malloc counter for the FMU benchmarks (issue 6).
+/* LD_PRELOAD malloc counter for the FMU benchmarks.
  *
  * Counts every malloc, calloc, realloc, posix_memalign, aligned_alloc, memalign and valloc
  * of the process (the FMUs' Rust code allocates through the system malloc, so their

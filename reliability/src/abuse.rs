@@ -1462,18 +1462,16 @@ impl Pool for Harness {
                 unsafe { tmp.lib.table.fmi2FreeFMUstate(tmp.c, &mut p) };
             }
         }
-        while !self.live.is_empty() {
-            self.free(0);
-        }
+        self.free_all();
         self.base.recorder.report
     }
     fn live(&self) -> usize {
         self.live.len()
     }
+    fn full(&self) -> bool {
+        self.live.len() >= MAX_LIVE
+    }
     fn create(&mut self) {
-        if self.live.len() >= MAX_LIVE {
-            return;
-        }
         let which = self.which();
         let l = lib(which);
         let mut bad = false;

@@ -407,18 +407,16 @@ impl Pool for Harness {
         while !self.saved.is_empty() {
             self.free_saved(0);
         }
-        while !self.live.is_empty() {
-            self.free(0);
-        }
+        self.free_all();
         self.base.recorder.report
     }
     fn live(&self) -> usize {
         self.live.len()
     }
+    fn full(&self) -> bool {
+        self.live.len() >= MAX_LIVE
+    }
     fn create(&mut self) {
-        if self.live.len() >= MAX_LIVE {
-            return;
-        }
         let which = if self.base.rng.gen_bool(0.6) {
             Which::Etsmc
         } else {

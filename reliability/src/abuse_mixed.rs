@@ -349,10 +349,13 @@ impl Pool for Harness {
         self.cs.live.len() + self.me.live.len()
     }
     fn create(&mut self) {
-        if self.base.rng.gen_bool(0.5) {
-            self.cs.create();
+        let pool: &mut dyn Pool = if self.base.rng.gen_bool(0.5) {
+            &mut self.cs
         } else {
-            self.me.create();
+            &mut self.me
+        };
+        if !pool.full() {
+            pool.create();
         }
         let live = self.live();
         let r = &mut self.base.recorder.report;

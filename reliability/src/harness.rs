@@ -251,8 +251,18 @@ pub trait Pool {
     fn base(&mut self) -> &mut Scaffold;
     /// How many instances are live.
     fn live(&self) -> usize;
+    /// No room for another instance: `create` is not called.
+    fn full(&self) -> bool {
+        false
+    }
     fn create(&mut self);
     fn free(&mut self, i: usize);
+    /// Frees every live instance.
+    fn free_all(&mut self) {
+        while self.live() > 0 {
+            self.free(0);
+        }
+    }
     /// The next call of a valid protocol for instance `i`, so that sequences reach deep states.
     fn guided(&mut self, i: usize);
     /// One random call, with random (often invalid) arguments, on instance `i`.
@@ -262,7 +272,9 @@ pub trait Pool {
     /// Invariants checked after each sequence.
     fn check(&mut self) {}
     /// Frees what is left and returns the report.
-    fn finish(self) -> Report;
+    fn finish(self) -> Report
+    where
+        Self: Sized;
 }
 
 /// `sequences` random sequences on `pool`, then its report.
@@ -277,7 +289,9 @@ pub fn run<P: Pool>(mut pool: P, sequences: u64) -> Report {
 pub fn action<P: Pool>(p: &mut P) {
     let r = p.base().rng.gen_range(0..100);
     if p.live() == 0 || r < 4 {
-        p.create();
+        if !p.full() {
+            p.create();
+        }
     } else if r < 7 {
         let n = p.live();
         let i = p.base().rng.gen_range(0..n);

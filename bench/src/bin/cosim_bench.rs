@@ -1,6 +1,6 @@
 //! `cosim-bench CONTROLLER.fmu PLANT.fmu [--runs R] [--points P] [--point-steps S]`
 //!
-//! Benchmarks of the native runner (issue 13), printed, not asserted:
+//! Benchmarks of the native runner, printed, not asserted:
 //! - **throughput**: the closed loop at the FMUs' start values (for `etsmc` and `lti_plant`,
 //!   Section V-A: estimate sampling, 30 s at h = 1 ms) with the reference master of semantics
 //!   section 4 (nothing recorded, then recording a sweep point's signals x, y, u, yhat,
