@@ -73,6 +73,27 @@ fn dimensions(inst: &Inst) -> (usize, usize) {
 }
 
 impl Harness {
+    /// The saved states of `which`'s FMU (indices into `saved`).
+    fn own_states(&self, which: Which) -> Vec<usize> {
+        (0..self.saved.len())
+            .filter(|&j| self.saved[j].which == which)
+            .collect()
+    }
+
+    /// fmi2SetFMUstate of saved state `j` on instance `i`; on success the instance takes
+    /// over the state's shadow, time and parameters.
+    fn restore(&mut self, i: usize, j: usize) {
+        let sv = &self.saved[j];
+        let (p, shadow, time, params) = (sv.ptr, sv.shadow, sv.time, sv.params.clone());
+        let s = self.live[i].inst.set_fmu_state(p);
+        self.post(i, "fmi2SetFMUstate", s, false, |t| {
+            t.shadow = shadow;
+            t.time = time;
+            t.next_event = None;
+            t.params = params;
+        });
+    }
+
     pub fn new(seed: u64) -> Harness {
         Harness {
             live: Vec::new(),
@@ -269,28 +290,15 @@ impl Harness {
                 }
             }
             1 => {
-                let own: Vec<usize> = (0..self.saved.len())
-                    .filter(|&j| self.saved[j].which == which)
-                    .collect();
+                let own = self.own_states(which);
                 if own.is_empty() {
                     return;
                 }
                 let j = own[self.base.rng.gen_range(0..own.len())];
-                let (p, shadow, time) =
-                    (self.saved[j].ptr, self.saved[j].shadow, self.saved[j].time);
-                let params = self.saved[j].params.clone();
-                let s = unsafe { b.fmi2SetFMUstate(c, p) };
-                self.post(i, "fmi2SetFMUstate", s, false, |t| {
-                    t.shadow = shadow;
-                    t.time = time;
-                    t.next_event = None;
-                    t.params = params;
-                });
+                self.restore(i, j);
             }
             2 => {
-                let own: Vec<usize> = (0..self.saved.len())
-                    .filter(|&j| self.saved[j].which == which)
-                    .collect();
+                let own = self.own_states(which);
                 if own.is_empty() {
                     return;
                 }
@@ -602,21 +610,10 @@ impl Pool for Harness {
             // Error, terminated (the Co-Simulation states never occur here).
             _ => {
                 let which = Which::of(&l);
-                let own: Vec<usize> = (0..self.saved.len())
-                    .filter(|&j| self.saved[j].which == which)
-                    .collect();
+                let own = self.own_states(which);
                 if !own.is_empty() && self.base.rng.gen_bool(0.5) {
                     let j = own[self.base.rng.gen_range(0..own.len())];
-                    let (p, shadow, time) =
-                        (self.saved[j].ptr, self.saved[j].shadow, self.saved[j].time);
-                    let params = self.saved[j].params.clone();
-                    let s = unsafe { b.fmi2SetFMUstate(c, p) };
-                    self.post(i, "fmi2SetFMUstate", s, false, |t| {
-                        t.shadow = shadow;
-                        t.time = time;
-                        t.next_event = None;
-                        t.params = params;
-                    });
+                    self.restore(i, j);
                 } else {
                     if self.live[i].shadow == Shadow::Error {
                         self.check_error_state(i);
