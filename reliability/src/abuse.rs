@@ -303,6 +303,26 @@ impl Harness {
         self.base.recorder.mark(key, status_name(s));
     }
 
+    /// Marks a prediction of the parameter rules (`known`: whether the harness knows, and
+    /// which rule is broken), and records a violation when the call `f` that breaks no rule
+    /// did not succeed.
+    fn judge_prediction(
+        &mut self,
+        what: &'static str,
+        known: &Option<Option<String>>,
+        f: &str,
+        s: fmi2Status,
+        text: &str,
+    ) {
+        self.mark_prediction(what, known, s);
+        if *known == Some(None) && s != OK {
+            self.base.recorder.violation(format!(
+                "{f} ({what}) with parameters that break no rule returned {}: {text}",
+                status_name(s)
+            ));
+        }
+    }
+
     /// fmi2ExitInitializationMode: in initialization mode, refused exactly when a parameter
     /// rule is broken (docs/behaviour.md, "Rejected values are never stored"), accepted otherwise.
     fn exit_init(&mut self, i: usize, c: fmi2Component) {
@@ -316,13 +336,13 @@ impl Harness {
         let text = self.post(i, "fmi2ExitInitializationMode", s, refused, |t| {
             t.shadow = Shadow::StepComplete
         });
-        self.mark_prediction("exit initialization", &known, s);
-        if known == Some(None) && s != OK {
-            self.base.recorder.violation(format!(
-                "fmi2ExitInitializationMode with parameters that break no rule returned {}: {text}",
-                status_name(s)
-            ));
-        }
+        self.judge_prediction(
+            "exit initialization",
+            &known,
+            "fmi2ExitInitializationMode",
+            s,
+            &text,
+        );
     }
 
     /// A getter: in initialization mode a calculated variable is calculated from the
@@ -343,13 +363,7 @@ impl Harness {
         let refused = matches!(known, Some(Some(_)));
         let text = self.post(i, f, s, bad || refused, |_| {});
         if !bad {
-            self.mark_prediction("read calculated in initialization", &known, s);
-        }
-        if known == Some(None) && !bad && s != OK {
-            self.base.recorder.violation(format!(
-                "{f} of calculated variables in initialization mode, with parameters that break no rule, returned {}: {text}",
-                status_name(s)
-            ));
+            self.judge_prediction("read calculated in initialization", &known, f, s, &text);
         }
     }
 
@@ -416,13 +430,7 @@ impl Harness {
             }
         });
         if !bad {
-            self.mark_prediction("tunable change", &known, s);
-        }
-        if known == Some(None) && !bad && s != OK {
-            self.base.recorder.violation(format!(
-                "{f} of a tunable change that breaks no parameter rule returned {}: {text}",
-                status_name(s)
-            ));
+            self.judge_prediction("tunable change", &known, f, s, &text);
         }
     }
 

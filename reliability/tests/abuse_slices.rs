@@ -3,14 +3,16 @@
 
 use reliability::harness::Report;
 
-/// Runs `sequences` sequences of each seed; panics with the report on any violation.
-/// Returns the total calls and the total count of `(function, status)`.
+/// Runs `sequences` sequences of each seed; panics with the report on any violation, and
+/// unless more than 10,000 calls were made and `(function, status)` was counted more than
+/// `at_least` times.
 fn slice(
     run: fn(u64, u64) -> Report,
     seeds: [u64; 2],
     sequences: u64,
     count: (&str, &str),
-) -> (u64, u64) {
+    at_least: u64,
+) {
     let (mut calls, mut counted) = (0, 0);
     for seed in seeds {
         let report = run(seed, sequences);
@@ -29,36 +31,45 @@ fn slice(
             );
         }
     }
-    (calls, counted)
+    assert!(calls > 10_000, "{calls} calls");
+    assert!(
+        counted > at_least,
+        "{counted} times {} returned {}",
+        count.0,
+        count.1
+    );
 }
 
 #[test]
 fn co_simulation_slice() {
-    let (calls, steps) = slice(reliability::abuse::run, [11, 12], 400, ("fmi2DoStep", "OK"));
-    assert!(calls > 10_000, "{calls} calls");
-    assert!(steps > 1_000, "{steps} steps");
+    slice(
+        reliability::abuse::run,
+        [11, 12],
+        400,
+        ("fmi2DoStep", "OK"),
+        1_000,
+    );
 }
 
 #[test]
 fn model_exchange_slice() {
-    let (calls, events) = slice(
+    slice(
         reliability::abuse_me::run,
         [21, 22],
         300,
         ("fmi2NewDiscreteStates", "OK"),
+        100,
     );
-    assert!(calls > 10_000, "{calls} calls");
-    assert!(events > 100, "{events} event updates");
 }
 
 #[test]
 fn mixed_interfaces_slice() {
-    let (calls, refused) = slice(
+    let states_set_across = ("fmi2SetFMUstate (other interface)", "Error");
+    slice(
         reliability::abuse_mixed::run,
         [31, 32],
         300,
-        ("fmi2SetFMUstate (other interface)", "Error"),
+        states_set_across,
+        50,
     );
-    assert!(calls > 10_000, "{calls} calls");
-    assert!(refused > 50, "{refused} states set across the interfaces");
 }
