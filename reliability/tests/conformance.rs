@@ -286,22 +286,30 @@ fn many_live_components_and_frees_through_the_slot_cache() {
     }
 }
 
+/// A controller in initialization mode with a boundary layer `epsilon`, gain `rho`, the
+/// estimator tolerance `tolerance` and B[2] = 1: the cases of the adversarial search.
+fn adversarial(name: &str, epsilon: f64, rho: f64, tolerance: f64) -> Inst {
+    let c = Inst::new(Which::Etsmc, name);
+    assert_eq!(c.setup_experiment(0.0, None, None), OK);
+    assert_eq!(c.enter_initialization_mode(), OK);
+    let params = [
+        ("epsilon", epsilon),
+        ("rho", rho),
+        ("estimatorTolerance", tolerance),
+        ("B[2]", 1.0),
+    ];
+    for (name, v) in params {
+        assert_eq!(c.set_real_by(name, v), OK);
+    }
+    c
+}
+
 /// A step whose work exceeds the budget of one fmi2DoStep (a case of the adversarial
 /// search, `worst_step`: a boundary layer of 1e-9 that e keeps crossing) is discarded within
 /// a fraction of a second, with the instance intact; the master restores its saved state.
 #[test]
 fn a_step_over_budget_is_discarded_and_recoverable() {
-    let c = Inst::new(Which::Etsmc, "budget");
-    assert_eq!(c.setup_experiment(0.0, None, None), OK);
-    assert_eq!(c.enter_initialization_mode(), OK);
-    for (name, v) in [
-        ("epsilon", 1e-9),
-        ("rho", 1e3),
-        ("estimatorTolerance", 1e-6),
-        ("B[2]", 1.0),
-    ] {
-        assert_eq!(c.set_real_by(name, v), OK);
-    }
+    let c = adversarial("budget", 1e-9, 1e3, 1e-6);
     assert_eq!(c.set_integer(&[c.vr("trigger")], &[2]), OK);
     let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
     let x = [0.34211509281380525, -0.03006669364019348];
@@ -366,17 +374,7 @@ fn a_step_over_budget_is_discarded_and_recoverable() {
 /// the estimator's sub-step underflows).
 #[test]
 fn a_step_that_cannot_succeed_is_an_error() {
-    let c = Inst::new(Which::Etsmc, "tolerance");
-    assert_eq!(c.setup_experiment(0.0, None, None), OK);
-    assert_eq!(c.enter_initialization_mode(), OK);
-    for (name, v) in [
-        ("epsilon", 1e-12),
-        ("rho", 1e6),
-        ("estimatorTolerance", 1e-15),
-        ("B[2]", 1.0),
-    ] {
-        assert_eq!(c.set_real_by(name, v), OK);
-    }
+    let c = adversarial("tolerance", 1e-12, 1e6, 1e-15);
     let vrs = [c.vr("x[1]"), c.vr("x[2]"), c.vr("y")];
     let x = [553.6646427284702, 0.002630425651535152];
     let y0 = 0.8 * x[0] + 1.5 * x[1];
