@@ -1,6 +1,7 @@
 //! semantics section 7 and 9 from the importer's side, for both FMUs: every error returns
 //! fmi2Error (or NULL) and logs a sentence naming the cause.
 use fmu_host::fmi2::instance::InstanceOptions;
+use fmu_host::fmi2::logger::LogMsg;
 use fmu_host::fmi2::model_description::Causality;
 use reliability::fmi2::*;
 use reliability::sim::{drive, init_ok, outputs, record};
@@ -20,18 +21,21 @@ fn assert_logged(inst: &Inst, what: &[&str]) {
     );
 }
 
+/// What fmi2Instantiate logged when it returned NULL (panics when it made an instance).
+fn refused(w: Which, o: InstanceOptions) -> Vec<LogMsg> {
+    Inst::instantiate_with(w, o).err().expect("NULL")
+}
+
 #[test]
 fn wrong_guid_and_fmu_type_return_null_with_a_message() {
     for w in Which::BOTH {
-        let msgs = Inst::instantiate_with(
+        let msgs = refused(
             w,
             InstanceOptions {
                 guid: Some("{not-the-guid}"),
                 ..Default::default()
             },
-        )
-        .err()
-        .expect("NULL");
+        );
         assert!(
             msgs.iter().any(|m| m.message.contains("GUID")
                 && m.message.contains("{not-the-guid}")
@@ -39,25 +43,20 @@ fn wrong_guid_and_fmu_type_return_null_with_a_message() {
             "{w:?}: {msgs:?}"
         );
         let other = reliability::lib(w.other()).md.guid.clone();
-        assert!(
-            Inst::instantiate_with(
-                w,
-                InstanceOptions {
-                    guid: Some(&other),
-                    ..Default::default()
-                }
-            )
-            .is_err()
+        refused(
+            w,
+            InstanceOptions {
+                guid: Some(&other),
+                ..Default::default()
+            },
         );
-        let msgs = Inst::instantiate_with(
+        let msgs = refused(
             w,
             InstanceOptions {
                 fmu_type: 7,
                 ..Default::default()
             },
-        )
-        .err()
-        .expect("NULL");
+        );
         assert!(
             msgs.iter().any(|m| m.message.contains("fmuType 7")
                 && m.message.contains("fmi2ModelExchange")
