@@ -145,64 +145,40 @@ def test_input_derivative_of_a_non_input(etsmc_fmu):
 
 @pytest.mark.parametrize("h", [0.0, -1e-3, math.nan, math.inf], ids=["zero", "negative", "nan", "inf"])
 def test_bad_step_size(fmu, h):
-    s = _new(fmu)
-    try:
+    with _freed(_new(fmu)) as s:
         reals = [v.valueReference for v in s.md.modelVariables if v.type == "Real"]
         before = s.fmu.getReal(reals)
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.do_step(0.0, h)
-        _assert_logged(s, n, "communicationStepSize")
+        _refuses(s, lambda: s.do_step(0.0, h), "communicationStepSize")
         after = s.fmu.getReal(reals)
         np.testing.assert_array_equal(before, after)     # state unchanged (getters still answer)
-    finally:
-        s.free()
 
 
 def test_step_not_starting_where_last_ended(fmu):
-    s = _new(fmu)
-    try:
+    with _freed(_new(fmu)) as s:
         s.do_step(0.0, 1e-3)
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.do_step(2e-3, 1e-3)
-        _assert_logged(s, n, "not where the last step ended")
-    finally:
-        s.free()
+        _refuses(s, lambda: s.do_step(2e-3, 1e-3), "not where the last step ended")
 
 
 def test_step_start_within_a_few_ulps_is_accepted(fmu):
-    s = _new(fmu)
-    try:
+    with _freed(_new(fmu)) as s:
         t = 0.0
         for _ in range(10):                     # accumulated time: 10 * 0.1 != 1.0 exactly
             s.do_step(t, 0.1)
             t += 0.1
         s.do_step(1.0, 0.1)                     # a fresh product is a few ulps away: fine
         s.do_step(np.nextafter(1.1, 2.0), 0.1)  # 1 ulp off: fine
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.do_step(1.2 + 1e-12, 0.1)         # far more than a few ulps: refused
-        _assert_logged(s, n, "not where the last step ended")
-    finally:
-        s.free()
+        _refuses(s, lambda: s.do_step(1.2 + 1e-12, 0.1), "not where the last step ended")  # far more than a few ulps: refused
 
 
 def test_step_past_stop_time(fmu):
-    s = M.Slave(fmu)
-    try:
+    with _freed(M.Slave(fmu)) as s:
         s.setup(0.0, stop=1e-3)
         s.enter_init()
         if fmu.stem == "etsmc":
             s.set({"x[1]": 1.0, "x[2]": 0.0, "y": 0.8})
         s.exit_init()
         s.do_step(0.0, 1e-3)
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.do_step(1e-3, 1e-3)
-        _assert_logged(s, n, "stop time")
-    finally:
-        s.free()
+        _refuses(s, lambda: s.do_step(1e-3, 1e-3), "stop time")
 
 
 @pytest.mark.parametrize("name, value", [("lambda", 3.0), ("A[2,1]", -1.0), ("epsilon", 0.1), ("startOnSurface", True)])
@@ -229,8 +205,7 @@ def test_setting_an_output(etsmc_fmu):
     ({"A[1,1]": math.nan}, ["A[1,1]", "finite"]),
 ], ids=["CB0", "eps0", "epsneg", "rhoinf", "Anan"])
 def test_bad_parameters_at_exit_of_initialization(etsmc_fmu, params, words):
-    s = M.Slave(etsmc_fmu)
-    try:
+    with _freed(M.Slave(etsmc_fmu)) as s:
         s.setup(0.0)
         try:
             s.set(params)           # a non-finite parameter may be refused here already
@@ -238,38 +213,21 @@ def test_bad_parameters_at_exit_of_initialization(etsmc_fmu, params, words):
             _assert_logged(s, 0, *words)
             return
         s.enter_init()
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.exit_init()
-        _assert_logged(s, n, *words)
-    finally:
-        s.free()
+        _refuses(s, lambda: s.exit_init(), *words)
 
 
 def test_call_outside_its_states(fmu):
-    s = M.Slave(fmu)
-    try:
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.do_step(0.0, 1e-3)                       # instantiated, not initialized
-        _assert_logged(s, n, "fmi2DoStep", "instantiated")
+    with _freed(M.Slave(fmu)) as s:
+        _refuses(s, lambda: s.do_step(0.0, 1e-3), "fmi2DoStep", "instantiated")  # instantiated, not initialized
         with _freed(_new(fmu)) as s2:
             # already in step mode
             _refuses(s2, lambda: s2.fmu.exitInitializationMode(), "fmi2ExitInitializationMode")
-    finally:
-        s.free()
 
 
 def test_output_derivative_order_too_high(fmu):
-    s = _new(fmu)
-    try:
+    with _freed(_new(fmu)) as s:
         name = "u" if fmu.stem == "etsmc" else "y"
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.fmu.getRealOutputDerivatives([s.vr[name]], [2])
-        _assert_logged(s, n, "order")
-    finally:
-        s.free()
+        _refuses(s, lambda: s.fmu.getRealOutputDerivatives([s.vr[name]], [2]), "order")
 
 
 def _blob(s):
@@ -281,8 +239,7 @@ def _blob(s):
 
 @pytest.mark.parametrize("kind", ["truncated", "bitflip", "empty", "garbage", "padded"])
 def test_bad_state_blob(fmu, kind):
-    s = _new(fmu)
-    try:
+    with _freed(_new(fmu)) as s:
         s.do_step(0.0, 1e-3)
         blob = _blob(s)
         if kind == "truncated":
@@ -295,12 +252,7 @@ def test_bad_state_blob(fmu, kind):
             bad = bytes(range(256)) * 2
         else:
             bad = blob + b"\0"
-        n = len(s.log)
-        with pytest.raises(FMICallException):
-            s.fmu.deSerializeFMUstate(bad)
-        _assert_logged(s, n, "fmi2DeSerializeFMUstate")
-    finally:
-        s.free()
+        _refuses(s, lambda: s.fmu.deSerializeFMUstate(bad), "fmi2DeSerializeFMUstate")
 
 
 def test_state_blob_of_the_other_fmu(etsmc_fmu, plant_fmu):
