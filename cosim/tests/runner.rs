@@ -112,53 +112,55 @@ fn reset_reuse_equals_fresh_instances() {
 fn refuses_connections_that_do_not_fit() {
     let d = dist(2);
     let r = Runner::new(d.join("etsmc.fmu"), d.join("lti_plant.fmu")).unwrap();
-    let refused = |json: String| r.check(&exp(&json)).unwrap_err();
-    let m = refused(VA.replace(
-        r#"["plant.y", "controller.y"]"#,
-        r#"["plant.yy", "controller.y"]"#,
-    ));
-    assert!(
-        m.contains("plant (lti_plant) has no variable \"yy\""),
-        "{m}"
-    );
-    let m = refused(VA.replace(
-        r#"["controller.u", "plant.u"]"#,
-        r#"["controller.eventCount", "plant.u"]"#,
-    ));
-    assert!(m.contains("types differ (Integer -> Real)"), "{m}");
-    let m = refused(VA.replace(
-        r#"["controller.u", "plant.u"]"#,
-        r#"["plant.u", "controller.u"]"#,
-    ));
-    assert!(m.contains("plant.u is not an output"), "{m}");
-    let m = refused(VA.replace(
-        r#"["controller.u", "plant.u"]"#,
-        r#"["controller.u", "controller.y"]"#,
-    ));
-    assert!(m.contains("both ends are in the same FMU"), "{m}");
-    let m = refused(VA.replace(r#"["controller.u", "plant.u"]"#, r#"["controller.u", "u"]"#));
-    assert!(m.contains("write controller.NAME or plant.NAME"), "{m}");
-    let m = refused(VA.replace(
-        r#""record""#,
-        r#""start": [["controller.trigger", 2.5]], "record""#,
-    ));
-    assert!(
-        m.contains("controller.trigger is Integer: cannot take 2.5"),
-        "{m}"
-    );
-    let m = refused(VA.replace(
-        r#""record""#,
-        r#""changes": [[1.0, "controller.lambda", 10.0]], "record""#,
-    ));
-    assert!(
-        m.contains("controller.lambda cannot change during a run"),
-        "{m}"
-    );
-    let m = refused(VA.replace(
-        r#""record""#,
-        r#""start": [["controller.u", 1.0]], "record""#,
-    ));
-    assert!(m.contains("controller.u takes no start value"), "{m}");
+    const CONNECTION: &str = r#"["controller.u", "plant.u"]"#;
+    const RECORD: &str = r#""record""#;
+    // (the text of VA replaced, its replacement, what the refusal says)
+    let cases = [
+        (
+            r#"["plant.y", "controller.y"]"#,
+            r#"["plant.yy", "controller.y"]"#,
+            "plant (lti_plant) has no variable \"yy\"",
+        ),
+        (
+            CONNECTION,
+            r#"["controller.eventCount", "plant.u"]"#,
+            "types differ (Integer -> Real)",
+        ),
+        (
+            CONNECTION,
+            r#"["plant.u", "controller.u"]"#,
+            "plant.u is not an output",
+        ),
+        (
+            CONNECTION,
+            r#"["controller.u", "controller.y"]"#,
+            "both ends are in the same FMU",
+        ),
+        (
+            CONNECTION,
+            r#"["controller.u", "u"]"#,
+            "write controller.NAME or plant.NAME",
+        ),
+        (
+            RECORD,
+            r#""start": [["controller.trigger", 2.5]], "record""#,
+            "controller.trigger is Integer: cannot take 2.5",
+        ),
+        (
+            RECORD,
+            r#""changes": [[1.0, "controller.lambda", 10.0]], "record""#,
+            "controller.lambda cannot change during a run",
+        ),
+        (
+            RECORD,
+            r#""start": [["controller.u", 1.0]], "record""#,
+            "controller.u takes no start value",
+        ),
+    ];
+    for (from, to, expect) in cases {
+        let m = r.check(&exp(&VA.replace(from, to))).unwrap_err();
+        assert!(m.contains(expect), "{m}");
+    }
     assert!(
         Experiment::from_json(r#"{"h": 0.001, "steps": 1, "connections": [], "nope": 1}"#)
             .unwrap_err()
