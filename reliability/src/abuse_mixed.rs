@@ -52,6 +52,16 @@ fn real_values(inst: &Inst, interface: Interface, shadow: Shadow) -> Option<Vec<
 }
 
 impl Harness {
+    /// The harness instance `i` (counted over both) lives in, and its index there.
+    fn side(&mut self, i: usize) -> (&mut dyn Pool, usize) {
+        let n = self.cs.live.len();
+        if i < n {
+            (&mut self.cs, i)
+        } else {
+            (&mut self.me, i - n)
+        }
+    }
+
     pub fn new(seed: u64) -> Harness {
         Harness {
             cs: abuse::Harness::new(seed.wrapping_add(1)),
@@ -362,32 +372,22 @@ impl Pool for Harness {
         r.max_live_instances = r.max_live_instances.max(live);
     }
     fn free(&mut self, i: usize) {
-        let n = self.cs.live.len();
-        if i < n {
-            self.cs.free(i);
-        } else {
-            self.me.free(i - n);
-        }
+        let (pool, j) = self.side(i);
+        pool.free(j);
     }
     fn guided(&mut self, i: usize) {
-        let n = self.cs.live.len();
         self.hand_over();
-        if i < n {
-            self.cs.guided(i);
-        } else {
-            self.me.guided(i - n);
-        }
+        let (pool, j) = self.side(i);
+        pool.guided(j);
     }
     fn op(&mut self, i: usize) {
-        let n = self.cs.live.len();
         self.hand_over();
         if self.base.rng.gen_bool(0.3) {
             self.cross(i);
             self.cs.drop_dead();
-        } else if i < n {
-            self.cs.op(i);
         } else {
-            self.me.op(i - n);
+            let (pool, j) = self.side(i);
+            pool.op(j);
         }
     }
     fn guided_share(&self) -> f64 {
