@@ -36,7 +36,7 @@ import time as _time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .examples import run_example
+from .example_runs import run_example
 from .reference import ControllerConstants, sgn
 
 

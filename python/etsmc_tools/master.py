@@ -36,7 +36,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy import calloc, free
 
 from . import coupling as coupling_loop
-from .examples import TRIGGER_MODES, run_example
+from .example_runs import run_example
+from .examples import TRIGGER_MODES
 
 # The repository root is two levels above this package (python/etsmc_tools).
 DEFAULT_DIST = str(pathlib.Path(__file__).resolve().parents[2] / "dist")
@@ -121,7 +122,6 @@ def python_logger_for(target: list):
     return logger
 
 
-
 def terminate_and_free(fmu) -> None:
     """fmi2Terminate (which an FMU may refuse, e.g. after an error), then fmi2FreeInstance."""
     try:
@@ -129,6 +129,7 @@ def terminate_and_free(fmu) -> None:
     except Exception:
         pass
     fmu.freeInstance()
+
 
 class InstantiateError(RuntimeError):
     """fmi2Instantiate returned NULL; .log holds what the FMU logged."""

@@ -42,7 +42,7 @@ from ctypes import POINTER, byref
 import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2Boolean, fmi2EventInfo, fmi2Integer, fmi2Real, fmi2ValueReference
 
-from .examples import run_example
+from .example_runs import run_example
 from .master import (_COUNTER, _LOGS, _NAMES, InstantiateError, LogRecord, _sx, expand_params, fmu_path,
                      load, make_callbacks, terminate_and_free)
 from .me_solvers import SOLVERS, Cvode, RadauStepper

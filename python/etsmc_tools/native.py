@@ -22,7 +22,7 @@ import time as _time
 import numpy as np
 
 from . import master
-from .examples import run_example
+from .example_runs import run_example
 
 try:
     import etsmc_cosim

@@ -47,7 +47,7 @@ import numpy as np
 from scipy.integrate import odeint, solve_ivp
 from scipy.linalg import expm
 
-from .examples import TRIGGER_MODES, run_example
+from .examples import TRIGGER_MODES, example_params
 
 MODE_NAMES = {v: k for k, v in TRIGGER_MODES.items()}
 
@@ -444,9 +444,12 @@ def run_coupled(example: str = "va", mode: str = "estimateSampling", coupling: s
                 ctrl_derivatives: bool = False) -> dict:
     """Reference run of an example (see :mod:`etsmc_tools.examples`); same signature as
     :func:`etsmc_tools.master.run_coupled`."""
-    return run_example(run_coupled_params, example, mode, overrides, T, h, stepped=True, coupling=coupling,
-                       method=method, progress=progress, transition_scale=transition_scale,
-                       ctrl_derivatives=ctrl_derivatives)
+    ctrl, plant, T0, h0 = example_params(example, mode, overrides)
+    res = run_coupled_params(ctrl, plant, T0 if T is None else T, h0 if h is None else h,
+                             coupling, method=method, progress=progress,
+                             transition_scale=transition_scale, ctrl_derivatives=ctrl_derivatives)
+    res["meta"]["example"] = example
+    return res
 
 
 def run_controller_open_loop(ctrl_params: dict, t: np.ndarray, x: np.ndarray, y: np.ndarray,

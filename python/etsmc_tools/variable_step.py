@@ -31,7 +31,7 @@ import numpy as np
 from fmpy.fmi2 import fmi2FMUstate
 
 from . import coupling
-from .examples import run_example
+from .example_runs import run_example
 from .master import Slave, _sx, fmu_path
 
 
