@@ -1,6 +1,6 @@
 //! Event-triggered sliding mode control after Kong & Wang, and the LTI plant it is
 //! demonstrated on, as pure Rust cores. No FFI and no FMI live here: the FMI 2.0 layer is the
-//! `fmi2-export` crate, and each FMU's model crate (`fmus/<id>/model`) and shared library
+//! `fmi-export` crate, and each FMU's model crate (`fmus/<id>/model`) and shared library
 //! (`fmus/<id>`) build on these cores.
 #![forbid(unsafe_code)]
 

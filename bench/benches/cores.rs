@@ -9,7 +9,7 @@
 //!   closed loop (n = 2; the estimator is scalar, its cost does not depend on n);
 //! - `plant_step/n`: `Plant::step` (V-A defaults, cached h = 1e-3, ramp input);
 //! - `instance_cycle/{etsmc,lti_plant}`: an exchange cycle (set inputs, do_step, get outputs)
-//!   through `fmi2_export::Instance` from Rust, i.e. the export layer without the C shims.
+//!   through `fmi_export::Instance` from Rust, i.e. the export layer without the C shims.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -19,8 +19,8 @@ use etsmc::controller::estimator::{self, ErrorOde, MAX_SUBSTEPS};
 use etsmc::controller::{Controller, Inputs, Parameters};
 use etsmc::plant::{Plant, PlantParameters};
 use etsmc_model::ControllerFmu;
-use fmi2_export::logger::{Severity, Sink};
-use fmi2_export::{Instance, Model, ModelDescription};
+use fmi_export::logger::{Severity, Sink};
+use fmi_export::{Instance, Model, ModelDescription};
 use lti_plant_model::PlantFmu;
 
 const H: f64 = 1e-3;
@@ -207,11 +207,11 @@ impl Sink for Quiet {
 }
 
 /// Real variables of a causality (value reference = index), as fmu-bench selects them.
-fn reals<S>(d: &ModelDescription<S>, causality: fmi2_export::Causality) -> Vec<u32> {
+fn reals<S>(d: &ModelDescription<S>, causality: fmi_export::Causality) -> Vec<u32> {
     d.variables
         .iter()
         .enumerate()
-        .filter(|(_, v)| v.causality == causality && v.ty == fmi2_export::VarType::Real)
+        .filter(|(_, v)| v.causality == causality && v.ty == fmi_export::VarType::Real)
         .map(|(i, _)| i as u32)
         .collect()
 }
@@ -222,7 +222,7 @@ fn bench_instance_cycle<M: Model>(
     g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     name: &str,
 ) {
-    use fmi2_export::Causality;
+    use fmi_export::Causality;
     let d: &'static ModelDescription<_> = Box::leak(Box::new(M::describe(2)));
     let mut i = Instance::<M>::new(d, Box::new(Quiet), false);
     let ins = reals(d, Causality::Input);

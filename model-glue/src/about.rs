@@ -3,7 +3,7 @@
 //! derivatives of order 1, a default experiment from 0 with a 1 ms step, and the GUID as
 //! the fingerprint of the whole.
 
-use fmi2_export::{DefaultExperiment, Documentation, ModelDescription, Variable};
+use fmi_export::{DefaultExperiment, Documentation, ModelDescription, Variable};
 
 /// A model's name (also its modelIdentifier), description, pages and Model Exchange facts.
 #[derive(Clone, Copy, Debug)]

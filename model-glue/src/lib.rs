@@ -14,7 +14,7 @@ pub mod variables;
 
 // What the macros' expansions name, through `$crate`.
 #[doc(hidden)]
-pub use fmi2_export::{Model, ModelDescription, ModelResult, VarType, Variable, codec};
+pub use fmi_export::{Model, ModelDescription, ModelResult, VarType, Variable, codec};
 #[doc(hidden)]
 pub use index::Index;
 

@@ -1,7 +1,7 @@
 //! The variable table while [`variables!`](crate::variables) builds it, and the structured
 //! names of array elements.
 
-use fmi2_export::Variable;
+use fmi_export::Variable;
 
 /// The structured name of an array element (1-based indices): `x` -> `x[1]`, `A` -> `A[1,2]`,
 /// `der(x)` -> `der(x[1])`; a scalar keeps its name.

@@ -1,8 +1,8 @@
 //! The value of one variable as the code [`variables!`](crate::variables) generates passes
 //! it: of the row's FMI type, read from and written to a serialized state.
 
-use fmi2_export::Start;
-use fmi2_export::codec::{DecodeError, Reader, Writer};
+use fmi_export::Start;
+use fmi_export::codec::{DecodeError, Reader, Writer};
 
 /// The value of one variable, of its FMI type (the variants are named as the row types).
 #[derive(Clone, Copy, Debug, PartialEq)]

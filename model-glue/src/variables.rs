@@ -27,7 +27,7 @@
 /// - kinds: `parameter` (fixed, exact start), `input`, `output(ROWS)` (with the inputs it
 ///   depends on directly; `output` alone: none), `calculated` (calculated parameter),
 ///   `der(ROW)` (the derivative of that row's continuous states, element by element);
-/// - modifiers: the builder methods of `fmi2_export::Variable` (`.tunable()`,
+/// - modifiers: the builder methods of `fmi_export::Variable` (`.tunable()`,
 ///   `.with_unit("s")`, `.with_range(1, 4)`, `.with_variability(...)`);
 /// - the accessor: `= GET` (an expression of the receiver and the indices) and, for the
 ///   variables a master may set, `, set |v| SET` (`?` returns the refusal);

@@ -2,7 +2,7 @@
 //! library, and its model crate under `model/`) and an entry here; nothing else in
 //! packaging names a model.
 
-use fmi2_export::{Model, ModelDescription, Variable};
+use fmi_export::{Model, ModelDescription, Variable};
 
 /// What becomes of an FMU's archive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

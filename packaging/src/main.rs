@@ -19,7 +19,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use fmi2_export::model_description::write_model_description;
+use fmi_export::model_description::write_model_description;
 use packaging::fmus::{self, Fmu};
 use packaging::{archive, documentation, interface, ssp};
 

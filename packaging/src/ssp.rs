@@ -7,8 +7,8 @@
 use std::io::Write;
 use std::path::Path;
 
-use fmi2_export::model_description::format_real;
-use fmi2_export::{Causality, ModelDescription, Start, VarType};
+use fmi_export::model_description::format_real;
+use fmi_export::{Causality, ModelDescription, Start, VarType};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use zip::write::SimpleFileOptions;

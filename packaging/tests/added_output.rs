@@ -3,9 +3,9 @@
 //! earlier value reference, which keep theirs), in get, in the FMU state's round trip, in
 //! its documentation page and in the interface table, with no other edit.
 
-use fmi2_export::codec::{DecodeError, Reader, Writer};
-use fmi2_export::model_description::write_model_description;
-use fmi2_export::{Documentation, Log, Model, ModelDescription, ModelResult, StepFailure};
+use fmi_export::codec::{DecodeError, Reader, Writer};
+use fmi_export::model_description::write_model_description;
+use fmi_export::{Documentation, Log, Model, ModelDescription, ModelResult, StepFailure};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
 use packaging::{documentation, interface};

@@ -1,7 +1,7 @@
 //! The abuse harness: random call sequences with random (often invalid) arguments over
 //! both libraries, checked against a shadow of the FMI 2.0 state machine (semantics section 9).
 //!
-//! Null pointers are passed only where fmi2-export/src/ffi.rs documents that they are
+//! Null pointers are passed only where fmi-export/src/ffi.rs documents that they are
 //! handled: a null component, null arrays with a non-zero count, null state pointers. A
 //! component of the *other* library, and freed (and double-freed) components, are also
 //! passed (ffi.rs: the registry of live components rejects them without reading them).

@@ -1,7 +1,7 @@
 //! The abuse harness for Model Exchange instances (semantics section 10): random call
 //! sequences over both libraries instantiated with fmi2ModelExchange, with random (often
 //! invalid) arguments, checked against a shadow of the FMI 2.0 Model Exchange state
-//! machine written here from the standard (not from fmi2-export/src/state_machine_me.rs).
+//! machine written here from the standard (not from fmi-export/src/state_machine_me.rs).
 //!
 //! Invariants: no call returns fmi2Fatal (a caught panic) or an invalid status; a call
 //! outside its states returns fmi2Error with a message naming the call and the state; an

@@ -1,6 +1,6 @@
 //! The harnesses' shadow of the FMI 2.0 state machines: the state each instance is in, and
 //! for each interface which calls the standard allows in which state. Written from the
-//! standard and semantics sections 9 and 10, not from fmi2-export/src/state_machine*.rs.
+//! standard and semantics sections 9 and 10, not from fmi-export/src/state_machine*.rs.
 
 use crate::fmi2::{fmi2Type, fmi2Type_fmi2CoSimulation, fmi2Type_fmi2ModelExchange};
 

@@ -1,7 +1,7 @@
 //! `alloc-count [--n N] [--T 30] [--h 1e-3]`
 //!
 //! Heap allocations per step of both models, linked directly (the very code of the
-//! shared libraries below the C shims: `fmi2_export::Instance<ControllerFmu>` and
+//! shared libraries below the C shims: `fmi_export::Instance<ControllerFmu>` and
 //! `Instance<PlantFmu>`) and counted by a counting `#[global_allocator]` around `System`.
 //! Drives the semantics section 4 closed loop (Section V-A defaults), with logging off and, in a
 //! second run, with logEvents on (one formatted message per event is expected then).
@@ -12,8 +12,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use etsmc_model::ControllerFmu;
-use fmi2_export::logger::{Severity, Sink};
-use fmi2_export::{Instance, Model, ModelDescription, Status};
+use fmi_export::logger::{Severity, Sink};
+use fmi_export::{Instance, Model, ModelDescription, Status};
 use lti_plant_model::PlantFmu;
 
 struct Counting;

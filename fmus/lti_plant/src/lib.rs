@@ -2,7 +2,7 @@
 //! [`lti_plant_model::PlantFmu`], built for the state dimension in the environment variable
 //! `FMU_STATE_DIM` (default 2).
 
-fmi2_export::export_fmu!(
+fmi_export::export_fmu!(
     lti_plant_model::PlantFmu,
     model_glue::dimension(env!("FMU_STATE_DIM"))
 );

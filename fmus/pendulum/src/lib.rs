@@ -1,4 +1,4 @@
 //! The `pendulum` shared library: the FMI 2.0 entry points for
 //! [`pendulum_model::PendulumFmu`] (its dimension is 2 whatever `FMU_STATE_DIM` says).
 
-fmi2_export::export_fmu!(pendulum_model::PendulumFmu, 2);
+fmi_export::export_fmu!(pendulum_model::PendulumFmu, 2);

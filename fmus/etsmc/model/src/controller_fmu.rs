@@ -3,8 +3,8 @@
 
 use std::sync::Arc;
 
-use fmi2_export::codec::{DecodeError, Reader, Writer};
-use fmi2_export::{
+use fmi_export::codec::{DecodeError, Reader, Writer};
+use fmi_export::{
     DiscreteUpdate, Documentation, Log, Model, ModelExchange, ModelResult, StepFailure, Variability,
 };
 use model_glue::about::About;

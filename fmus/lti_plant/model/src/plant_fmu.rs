@@ -3,8 +3,8 @@
 
 use std::sync::Arc;
 
-use fmi2_export::codec::{DecodeError, Reader, Writer};
-use fmi2_export::{Documentation, Log, Model, ModelExchange, ModelResult, StepFailure};
+use fmi_export::codec::{DecodeError, Reader, Writer};
+use fmi_export::{Documentation, Log, Model, ModelExchange, ModelResult, StepFailure};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
 

@@ -1,8 +1,8 @@
 //! The pendulum's FMI variables and calls: parameters, the input u, the outputs x[1] (angle),
 //! x[2] (rate), y and uApplied; in Model Exchange the states x[1], x[2] (no events).
 
-use fmi2_export::codec::{DecodeError, Reader, Writer};
-use fmi2_export::{Documentation, Log, Model, ModelExchange, ModelResult, StepFailure};
+use fmi_export::codec::{DecodeError, Reader, Writer};
+use fmi_export::{Documentation, Log, Model, ModelExchange, ModelResult, StepFailure};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
 

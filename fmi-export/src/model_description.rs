@@ -74,7 +74,7 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
             ("version", d.version),
             (
                 "generationTool",
-                concat!("fmi2-export ", env!("CARGO_PKG_VERSION")),
+                concat!("fmi-export ", env!("CARGO_PKG_VERSION")),
             ),
             ("variableNamingConvention", "structured"),
             ("numberOfEventIndicators", &d.event_indicators.to_string()),
