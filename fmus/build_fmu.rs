@@ -1,5 +1,5 @@
 //! Build script shared by the FMU shared libraries: picks the state dimension n from
-//! `FMU_STATE_DIM` (default 2) and limits the exported symbols to `fmi2*`.
+//! `FMU_STATE_DIM` (default 2) and limits the exported symbols to `fmi2*` and `fmi3*`.
 
 fn main() {
     println!("cargo:rerun-if-env-changed=FMU_STATE_DIM");

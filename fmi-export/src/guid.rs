@@ -47,7 +47,16 @@ fn canonical<S>(d: &ModelDescription<S>) -> String {
 
 /// The GUID of a model description, formatted as `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`.
 pub fn fingerprint<S>(d: &ModelDescription<S>) -> String {
-    let text = canonical(d);
+    format_fingerprint(&canonical(d))
+}
+
+/// The fingerprint of a model description under another interface, named by `interface`
+/// (FMI 3.0's instantiationToken: it differs from the FMI 2.0 GUID of the same table).
+pub fn fingerprint_as<S>(interface: &str, d: &ModelDescription<S>) -> String {
+    format_fingerprint(&format!("{interface}\n{}", canonical(d)))
+}
+
+fn format_fingerprint(text: &str) -> String {
     let hi = fnv1a(0xcbf2_9ce4_8422_2325, text.as_bytes());
     let lo = fnv1a(0x84222325_cbf29ce4, text.as_bytes());
     format!(

@@ -117,6 +117,20 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// The same instance over another variable table of its model (FMI 3.0's structural
+    /// parameter changes the dimension): a new model from its start values and the
+    /// table's dispatch; interface, state, logger and its categories stay.
+    pub fn change_description(&mut self, description: &'static ModelDescription<M::Slot>) {
+        let (entries, inputs) = dispatch::entries(description);
+        self.description = description;
+        self.entries = entries;
+        self.input_derivatives = vec![0.0; inputs];
+        self.model = M::new(description.dimension);
+        self.scratch = self.model.clone();
+        self.state_count = description.state_count();
+        self.initial_values_stale = true;
+    }
+
     /// The model, for tests that drive an instance from Rust.
     pub fn model(&self) -> &M {
         &self.model

@@ -3,7 +3,7 @@
 //! `cargo run -p packaging -- --model-descriptions modelDescription`), and the generated
 //! XML must be well formed with value references equal to positions.
 
-use fmi_export::model_description::write_model_description;
+use fmi_export::fmi2::model_description::write_model_description;
 use packaging::fmus::{FMUS, shipped};
 use quick_xml::Reader;
 use quick_xml::events::Event;

@@ -15,12 +15,8 @@
 
 #![allow(clippy::missing_safety_doc)]
 
-use std::any::TypeId;
-use std::collections::BTreeMap;
-use std::ffi::{CStr, c_char};
+use std::ffi::c_char;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use fmi_sys::fmi2::*;
 
@@ -28,106 +24,13 @@ use crate::instance::{Instance, Snapshot, Status};
 use crate::logger::{Severity, Sink, to_c_string};
 use crate::model::Model;
 use crate::model_exchange::{EventInfo, ModelExchange};
+use crate::registry::{
+    c_str, component, free_component, panic_message, register_component, register_state, slice,
+    slice_mut, state as saved, unregister_state,
+};
 use crate::state_machine::Call;
 use crate::state_machine_me::Interface;
 use crate::variables::ModelDescription;
-
-/// Live addresses this library handed out, each with the model type behind it (so that a
-/// state passed as a component, or the other way round, is refused).
-type Registry = Mutex<BTreeMap<usize, TypeId>>;
-
-/// The live components (`Box<Component<M>>`).
-static LIVE_INSTANCES: Registry = Mutex::new(BTreeMap::new());
-/// The live in-memory FMU states (`Box<Snapshot<M>>`).
-static LIVE_STATES: Registry = Mutex::new(BTreeMap::new());
-
-fn lock(registry: &'static Registry) -> std::sync::MutexGuard<'static, BTreeMap<usize, TypeId>> {
-    registry
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
-/// Whether `ptr` is a live allocation of this library holding a `T`.
-fn is_live<T: 'static>(registry: &'static Registry, ptr: *const std::ffi::c_void) -> bool {
-    !ptr.is_null() && lock(registry).get(&(ptr as usize)) == Some(&TypeId::of::<T>())
-}
-
-/// Slots of the lock-free cache of live components.
-const LIVE_SLOTS: usize = 64;
-
-/// A cache of [`LIVE_INSTANCES`] on the path of every call: each slot holds 0 or the address
-/// of a live component of this library, by address bits. Slots are only filled and cleared
-/// under the registry's lock, by the lookup that found the address live and by
-/// `free_instance`, so a slot never holds a freed address. (A process-wide array of atomics,
-/// not a thread-local: in a shared library, a thread-local costs a `__tls_get_addr` call.)
-static LIVE_SLOT: [AtomicUsize; LIVE_SLOTS] = [const { AtomicUsize::new(0) }; LIVE_SLOTS];
-
-fn live_slot(address: usize) -> &'static AtomicUsize {
-    &LIVE_SLOT[(address >> 4 ^ address >> 10) % LIVE_SLOTS]
-}
-
-/// What a component points to: the instance behind a header that names its model type, at
-/// the same offset for every model (`repr(C)`), so that a cached address can be checked for
-/// the model type without knowing it.
-#[repr(C)]
-struct Component<M: Model> {
-    model_type: TypeId,
-    instance: Instance<M>,
-}
-
-/// Whether `ptr` is a live component of this library holding an `Instance<M>`: one atomic
-/// load and a type compare when cached, else the registry (which then caches it).
-#[inline]
-fn is_live_instance<M: Model>(ptr: *const std::ffi::c_void) -> bool {
-    let address = ptr as usize;
-    if address != 0 && live_slot(address).load(Ordering::Acquire) == address {
-        // SAFETY: the slot holds only live components of this library (see `LIVE_SLOT`),
-        // each a `Box<Component<_>>` whose first field is its model type.
-        return unsafe { *(ptr as *const TypeId) } == TypeId::of::<Component<M>>();
-    }
-    is_live_instance_uncached::<M>(ptr)
-}
-
-/// The registry lookup of [`is_live_instance`] on a cache miss; caches a live answer.
-#[cold]
-#[inline(never)]
-fn is_live_instance_uncached<M: Model>(ptr: *const std::ffi::c_void) -> bool {
-    let live = lock(&LIVE_INSTANCES);
-    let found = !ptr.is_null() && live.get(&(ptr as usize)) == Some(&TypeId::of::<Component<M>>());
-    if found {
-        live_slot(ptr as usize).store(ptr as usize, Ordering::Release);
-    }
-    found
-}
-
-/// Boxes `value` and registers its address as live.
-fn register<T: 'static>(registry: &'static Registry, value: T) -> *mut T {
-    let ptr = Box::into_raw(Box::new(value));
-    lock(registry).insert(ptr as usize, TypeId::of::<T>());
-    ptr
-}
-
-/// Unregisters `ptr` if it is a live `T`, handing back ownership of its box.
-fn unregister<T: 'static>(
-    registry: &'static Registry,
-    ptr: *mut std::ffi::c_void,
-) -> Option<Box<T>> {
-    let mut live = lock(registry);
-    if ptr.is_null() || live.get(&(ptr as usize)) != Some(&TypeId::of::<T>()) {
-        return None;
-    }
-    live.remove(&(ptr as usize));
-    // Under the lock, as every fill: from here on no slot holds the freed address.
-    let _ = live_slot(ptr as usize).compare_exchange(
-        ptr as usize,
-        0,
-        Ordering::AcqRel,
-        Ordering::Relaxed,
-    );
-    // SAFETY: the registry held this address for a `Box<T>` made by `register`, and
-    // removing it under the lock makes this the only owner.
-    Some(unsafe { Box::from_raw(ptr as *mut T) })
-}
 
 /// Calls the importer's logger with the message as a "%s" argument.
 struct CallbackSink {
@@ -177,25 +80,11 @@ fn to_fmi(status: Status) -> fmi2Status {
     }
 }
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".to_string()
-    }
-}
-
 /// Resolves a component to its instance, or None unless it is live (nothing is read from
 /// a pointer that is not).
 unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
-    if !is_live_instance::<M>(c) {
-        return None;
-    }
-    // SAFETY: a live box made by `instantiate`; FMI 2.0 lets one thread at a time use an
-    // instance, so this is the only reference while the call runs.
-    Some(unsafe { &mut (*(c as *mut Component<M>)).instance })
+    // SAFETY: FMI 2.0 lets one thread at a time use an instance.
+    unsafe { component::<Instance<M>>(c) }
 }
 
 /// Runs `f` on the instance behind `c`, catching panics. A fatal instance refuses all.
@@ -220,40 +109,8 @@ unsafe fn with_instance<M: Model>(
     }
 }
 
-/// A slice from a C array; None when the pointer is null but the count is not zero.
-unsafe fn slice<'a, T>(ptr: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        Some(&[])
-    } else if ptr.is_null() {
-        None
-    } else {
-        // SAFETY: the importer passes an array of n elements (FMI 2.0 argument contract).
-        Some(unsafe { std::slice::from_raw_parts(ptr, n) })
-    }
-}
-
-unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        Some(&mut [])
-    } else if ptr.is_null() {
-        None
-    } else {
-        // SAFETY: as for `slice`, for the output array.
-        Some(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
-    }
-}
-
 fn null_argument<M: Model>(instance: &mut Instance<M>, function: &str, what: &str) -> Status {
     instance.fail(&format!("{function}: {what} is a null pointer"))
-}
-
-unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a str> {
-    if s.is_null() {
-        None
-    } else {
-        // SAFETY: the importer passes NUL-terminated strings.
-        unsafe { CStr::from_ptr(s) }.to_str().ok()
-    }
 }
 
 pub fn get_types_platform() -> *const c_char {
@@ -320,11 +177,7 @@ pub unsafe fn instantiate<M: Model>(
         }
         let instance =
             Instance::<M>::with_interface(description, interface, Box::new(sink), logging_on != 0);
-        let component = Component {
-            model_type: TypeId::of::<Component<M>>(),
-            instance,
-        };
-        register(&LIVE_INSTANCES, component) as fmi2Component
+        register_component(instance) as fmi2Component
     }));
     result.unwrap_or(std::ptr::null_mut())
 }
@@ -332,9 +185,7 @@ pub unsafe fn instantiate<M: Model>(
 /// Frees a live instance; a null, foreign, freed or double-freed pointer is ignored
 /// (fmi2FreeInstance returns nothing) without being read.
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
-    if let Some(boxed) = unregister::<Component<M>>(&LIVE_INSTANCES, c) {
-        let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
-    }
+    free_component::<Instance<M>>(c);
 }
 
 pub unsafe fn set_debug_logging<M: Model>(
@@ -640,18 +491,16 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
             let existing = *state;
             if !existing.is_null() {
                 // Reuse the state the master passed in, if it is one of ours.
-                if !is_live::<Snapshot<M>>(&LIVE_STATES, existing) {
+                let Some(saved) = saved::<Snapshot<M>>(existing) else {
                     return inst.fail(&format!(
                         "{F}: *FMUstate is not a state of this FMU (pass NULL for a new one)"
                     ));
-                }
-                // SAFETY: a live box made by `register` below.
-                let saved = &mut *(existing as *mut Snapshot<M>);
+                };
                 return inst.update_fmu_state(saved);
             }
             match inst.get_fmu_state() {
                 Ok(snapshot) => {
-                    *state = register(&LIVE_STATES, snapshot) as fmi2FMUstate;
+                    *state = register_state(snapshot) as fmi2FMUstate;
                     Status::Ok
                 }
                 Err(s) => s,
@@ -662,11 +511,8 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
 
 /// Resolves a live in-memory state handed out by this library, or None.
 unsafe fn saved_state<'a, M: Model>(state: fmi2FMUstate) -> Option<&'a Snapshot<M>> {
-    if !is_live::<Snapshot<M>>(&LIVE_STATES, state) {
-        return None;
-    }
-    // SAFETY: the registry holds exactly the live boxes made by `register`.
-    Some(unsafe { &*(state as *const Snapshot<M>) })
+    // SAFETY: the importer does not use the state from another thread meanwhile.
+    unsafe { saved::<Snapshot<M>>(state) }.map(|s| &*s)
 }
 
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
@@ -691,7 +537,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
             if state.is_null() || (*state).is_null() {
                 return Status::Ok; // freeing nothing is a no-op
             }
-            let Some(saved) = unregister::<Snapshot<M>>(&LIVE_STATES, *state) else {
+            let Some(saved) = unregister_state::<Snapshot<M>>(*state) else {
                 return inst.fail(&format!(
                     "{F}: the state is already freed or not from this FMU"
                 ));
@@ -780,7 +626,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             };
             match inst.deserialize(data) {
                 Ok(snapshot) => {
-                    *state = register(&LIVE_STATES, snapshot) as fmi2FMUstate;
+                    *state = register_state(snapshot) as fmi2FMUstate;
                     Status::Ok
                 }
                 Err(s) => s,

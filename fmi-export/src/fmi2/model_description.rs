@@ -1,69 +1,11 @@
-//! Writes modelDescription.xml from the variable table (quick-xml).
+//! Writes the FMI 2.0 modelDescription.xml from the variable table.
 
-use quick_xml::Writer;
-use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
-
-use crate::logger::log_categories;
-use crate::variables::{Causality, Initial, ModelDescription, Start, VarType};
-
-/// Formats a Real so that it reads back to the same bits and stays short; infinities as
-/// XML Schema's `INF` and `-INF` (the lexical forms of xs:double).
-pub fn format_real(x: f64) -> String {
-    if x.is_infinite() {
-        (if x > 0.0 { "INF" } else { "-INF" }).to_string()
-    } else if x == 0.0 || (1e-4..1e15).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
-/// The base-unit exponent of seconds for the units the models use.
-fn seconds_exponent(unit: &str) -> Option<i32> {
-    match unit {
-        "s" => Some(1),
-        "1/s" => Some(-1),
-        _ => None,
-    }
-}
-
-struct Xml {
-    w: Writer<Vec<u8>>,
-}
-
-impl Xml {
-    fn start(&mut self, tag: &str, attrs: &[(&str, &str)]) {
-        let mut e = BytesStart::new(tag);
-        for &a in attrs {
-            e.push_attribute(a);
-        }
-        self.w
-            .write_event(Event::Start(e))
-            .expect("writing to a Vec cannot fail");
-    }
-    fn empty(&mut self, tag: &str, attrs: &[(&str, &str)]) {
-        let mut e = BytesStart::new(tag);
-        for &a in attrs {
-            e.push_attribute(a);
-        }
-        self.w
-            .write_event(Event::Empty(e))
-            .expect("writing to a Vec cannot fail");
-    }
-    fn end(&mut self, tag: &str) {
-        self.w
-            .write_event(Event::End(BytesEnd::new(tag)))
-            .expect("writing to a Vec cannot fail");
-    }
-}
+use crate::variables::{Causality, Initial, ModelDescription, VarType};
+use crate::xml::{Xml, format_start};
 
 /// The complete modelDescription.xml for a model.
 pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
-    let mut x = Xml {
-        w: Writer::new_with_indent(Vec::new(), b' ', 2),
-    };
-    x.w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
-        .expect("writing to a Vec cannot fail");
+    let mut x = Xml::new();
     x.start(
         "fmiModelDescription",
         &[
@@ -120,39 +62,7 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
         ],
     );
 
-    let mut units: Vec<&str> = d.variables.iter().filter_map(|v| v.unit).collect();
-    units.sort_unstable();
-    units.dedup();
-    if !units.is_empty() {
-        x.start("UnitDefinitions", &[]);
-        for unit in units {
-            match seconds_exponent(unit) {
-                Some(s) => {
-                    x.start("Unit", &[("name", unit)]);
-                    x.empty("BaseUnit", &[("s", &s.to_string())]);
-                    x.end("Unit");
-                }
-                None => x.empty("Unit", &[("name", unit)]),
-            }
-        }
-        x.end("UnitDefinitions");
-    }
-
-    x.start("LogCategories", &[]);
-    for (name, description) in log_categories(d.log_events) {
-        x.empty("Category", &[("name", name), ("description", description)]);
-    }
-    x.end("LogCategories");
-
-    let e = d.default_experiment;
-    x.empty(
-        "DefaultExperiment",
-        &[
-            ("startTime", &format_real(e.start_time)),
-            ("stopTime", &format_real(e.stop_time)),
-            ("stepSize", &format_real(e.step_size)),
-        ],
-    );
+    x.units_categories_experiment(d);
 
     x.start("ModelVariables", &[]);
     for (vr, v) in d.variables.iter().enumerate() {
@@ -167,11 +77,7 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
             attrs.push(("initial", i.name()));
         }
         x.start("ScalarVariable", &attrs);
-        let start = v.start.map(|s| match s {
-            Start::Real(r) => format_real(r),
-            Start::Integer(i) => i.to_string(),
-            Start::Boolean(b) => b.to_string(),
-        });
+        let start = v.start.map(format_start);
         let tag = match v.ty {
             VarType::Real => "Real",
             VarType::Integer => "Integer",
@@ -253,7 +159,5 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
     }
     x.end("ModelStructure");
     x.end("fmiModelDescription");
-    let mut text = String::from_utf8(x.w.into_inner()).expect("quick-xml writes UTF-8");
-    text.push('\n');
-    text
+    x.finish()
 }

@@ -1,0 +1,428 @@
+//! One FMI 3.0 instance: the version-neutral [`Instance`] of the current state dimension,
+//! the FMI 3.0 variables over its table ([`Layout`]) and configuration mode, in which the
+//! structural parameter `n` is set (semantics section 12).
+
+use crate::instance::{Instance, Snapshot, Status};
+use crate::model_exchange::ModelExchange;
+use crate::state_machine::FmiState;
+use crate::state_machine_me::Interface;
+use crate::variables::{Access, ModelDescription};
+
+use super::MAX_DIMENSION;
+use super::layout::{DIMENSION_VR, Layout};
+
+/// The descriptions of one model by state dimension (1..=[`MAX_DIMENSION`]), made once.
+pub type Descriptions<M> = fn(usize) -> &'static ModelDescription<<M as crate::Model>::Slot>;
+
+/// A saved FMU state of an FMI 3.0 instance: its dimension with the instance's state.
+pub struct Snapshot3<M> {
+    n: usize,
+    inner: Snapshot<M>,
+}
+
+pub struct Instance3<M: ModelExchange> {
+    pub(crate) inner: Instance<M>,
+    descriptions: Descriptions<M>,
+    layout: Layout,
+    /// The dimension the instance runs with, and the one set in configuration mode.
+    n: usize,
+    pending_n: usize,
+    /// The start value of `n` (the dimension after instantiation and reset).
+    default_n: usize,
+    configuring: bool,
+    /// The scalar value references of the call in progress (kept to reuse its allocation).
+    scalars: Vec<u32>,
+    orders: Vec<i32>,
+}
+
+impl<M: ModelExchange> Instance3<M> {
+    pub fn new(
+        descriptions: Descriptions<M>,
+        default_n: usize,
+        interface: Interface,
+        sink: Box<dyn crate::logger::Sink + Send>,
+        logging_on: bool,
+    ) -> Self {
+        let d = descriptions(default_n);
+        Self {
+            inner: Instance::with_interface(d, interface, sink, logging_on),
+            descriptions,
+            layout: Layout::of(d),
+            n: default_n,
+            pending_n: default_n,
+            default_n,
+            configuring: false,
+            scalars: Vec::new(),
+            orders: Vec::new(),
+        }
+    }
+
+    /// Refuses every call but the ones configuration mode allows.
+    pub fn check_not_configuring(&mut self, function: &str) -> Result<(), Status> {
+        if self.configuring {
+            Err(self.inner.fail(&format!(
+                "{function} is not allowed in configuration mode (call fmi3ExitConfigurationMode first)"
+            )))
+        } else {
+            Ok(())
+        }
+    }
+
+    pub fn enter_configuration_mode(&mut self) -> Status {
+        const F: &str = "fmi3EnterConfigurationMode";
+        if self.configuring || self.inner.state != FmiState::Instantiated {
+            let state = if self.configuring {
+                "configuration mode"
+            } else {
+                self.inner.state.name()
+            };
+            return self.inner.fail(&format!(
+                "{F} is not allowed in state {state} (only after instantiation)"
+            ));
+        }
+        self.configuring = true;
+        self.pending_n = self.n;
+        Status::Ok
+    }
+
+    /// Leaves configuration mode; a new `n` re-creates the model with the start values of
+    /// that dimension.
+    pub fn exit_configuration_mode(&mut self) -> Status {
+        const F: &str = "fmi3ExitConfigurationMode";
+        if !self.configuring {
+            return self.inner.fail(&format!(
+                "{F} is not allowed in state {} (not in configuration mode)",
+                self.inner.state.name()
+            ));
+        }
+        self.configuring = false;
+        if self.pending_n != self.n {
+            self.redimension(self.pending_n);
+        }
+        Status::Ok
+    }
+
+    fn redimension(&mut self, n: usize) {
+        let d = (self.descriptions)(n);
+        self.inner.change_description(d);
+        self.layout = Layout::of(d);
+        self.n = n;
+    }
+
+    pub fn reset(&mut self) -> Status {
+        self.configuring = false;
+        let status = self.inner.reset();
+        if status == Status::Ok && self.n != self.default_n {
+            self.redimension(self.default_n);
+        }
+        status
+    }
+
+    /// fmi3GetUInt64: only `n` is a UInt64.
+    pub fn get_dimension(&mut self, vrs: &[u32], values: &mut [u64]) -> Status {
+        const F: &str = "fmi3GetUInt64";
+        if let Err(s) = self.value_count(F, vrs.len(), values.len()) {
+            return s;
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            if *vr != DIMENSION_VR {
+                return self.wrong_type(F, *vr, "UInt64");
+            }
+            *value = if self.configuring {
+                self.pending_n
+            } else {
+                self.n
+            } as u64;
+        }
+        Status::Ok
+    }
+
+    /// fmi3SetUInt64: `n`, in configuration mode, from 1 to [`MAX_DIMENSION`].
+    pub fn set_dimension(&mut self, vrs: &[u32], values: &[u64]) -> Status {
+        const F: &str = "fmi3SetUInt64";
+        if let Err(s) = self.value_count(F, vrs.len(), values.len()) {
+            return s;
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            if *vr != DIMENSION_VR {
+                return self.wrong_type(F, *vr, "UInt64");
+            }
+            let instantiated = self.inner.state == FmiState::Instantiated;
+            if !self.configuring && !instantiated {
+                return self.inner.fail(&format!(
+                    "{F}: \"n\" is a structural parameter: set it in configuration mode or before initialization, not in state {}",
+                    self.inner.state.name()
+                ));
+            }
+            match usize::try_from(*value) {
+                Ok(n) if (1..=MAX_DIMENSION).contains(&n) => {
+                    self.pending_n = n;
+                    // Outside configuration mode (fmpy's simulate_fmu sets start values
+                    // right after instantiation) the new dimension applies at once.
+                    if !self.configuring && n != self.n {
+                        self.redimension(n);
+                    }
+                }
+                _ => {
+                    return self.inner.fail(&format!(
+                        "{F}: n = {value} is outside 1..={MAX_DIMENSION}: this binary serves state dimensions up to {MAX_DIMENSION}"
+                    ));
+                }
+            }
+        }
+        Status::Ok
+    }
+
+    /// The error of a call whose value array does not match its variables.
+    fn value_count(
+        &mut self,
+        function: &str,
+        expected: usize,
+        n_values: usize,
+    ) -> Result<(), Status> {
+        if expected == n_values {
+            Ok(())
+        } else {
+            Err(self.inner.fail(&format!(
+                "{function}: nValues = {n_values}, but the value references hold {expected} values"
+            )))
+        }
+    }
+
+    #[cold]
+    fn wrong_type(&mut self, function: &str, vr: u32, ty: &str) -> Status {
+        let d = self.inner.description;
+        let message = if vr == DIMENSION_VR {
+            format!("{function}: value reference {vr} is \"n\", a UInt64 variable, not {ty}")
+        } else {
+            match self.layout.get(vr) {
+                Some(g) => format!(
+                    "{function}: value reference {vr} is \"{}\", a {} variable, not {ty}",
+                    g.name,
+                    fmi3_type_name(self.layout.access(d, g))
+                ),
+                None => format!(
+                    "{function}: unknown value reference {vr} (this FMU has value references 0..={})",
+                    self.layout.variables.len()
+                ),
+            }
+        };
+        self.inner.fail(&message)
+    }
+
+    /// The scalar value references of FMI 3.0 variables `vrs` of family `access` into
+    /// `self.scalars`, checked against `n_values`.
+    fn scalars_of(
+        &mut self,
+        function: &str,
+        access: Access,
+        vrs: &[u32],
+        n_values: usize,
+    ) -> Result<(), Status> {
+        self.check_not_configuring(function)?;
+        self.scalars.clear();
+        let d = self.inner.description;
+        for &vr in vrs {
+            match self.layout.get(vr) {
+                Some(g) if self.layout.access(d, g) == access => {
+                    self.scalars.extend_from_slice(&g.elements)
+                }
+                _ => return Err(self.wrong_type(function, vr, fmi3_type_name(access))),
+            }
+        }
+        self.value_count(function, self.scalars.len(), n_values)
+    }
+
+    pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
+        let time_vr = self.layout.time_vr();
+        if vrs.contains(&time_vr) {
+            return self.get_float64_with_time(vrs, values);
+        }
+        if let Err(s) = self.scalars_of("fmi3GetFloat64", Access::Real, vrs, values.len()) {
+            return s;
+        }
+        let scalars = std::mem::take(&mut self.scalars);
+        let status = self.inner.get_real(&scalars, values);
+        self.scalars = scalars;
+        status
+    }
+
+    /// A get that includes the independent variable: one variable at a time.
+    #[cold]
+    fn get_float64_with_time(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
+        const F: &str = "fmi3GetFloat64";
+        if let Err(s) = self.check_not_configuring(F) {
+            return s;
+        }
+        let time_vr = self.layout.time_vr();
+        let mut at = 0;
+        for &vr in vrs {
+            let count = match self.layout.get(vr) {
+                _ if vr == time_vr => 1,
+                Some(g) => g.elements.len(),
+                None => return self.wrong_type(F, vr, "Float64"),
+            };
+            let Some(these) = values.get_mut(at..at + count) else {
+                return self.inner.fail(&format!(
+                    "{F}: nValues = {} is fewer than the value references hold",
+                    values.len()
+                ));
+            };
+            let status = if vr == time_vr {
+                these[0] = self.inner.time();
+                Status::Ok
+            } else {
+                self.get_float64(&[vr], these)
+            };
+            if status != Status::Ok {
+                return status;
+            }
+            at += count;
+        }
+        self.value_count(F, at, values.len())
+            .err()
+            .unwrap_or(Status::Ok)
+    }
+
+    pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        if let Err(s) = self.scalars_of("fmi3SetFloat64", Access::Real, vrs, values.len()) {
+            return s;
+        }
+        let scalars = std::mem::take(&mut self.scalars);
+        let status = self.inner.set_real(&scalars, values);
+        self.scalars = scalars;
+        status
+    }
+
+    pub fn get_int32(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
+        if let Err(s) = self.scalars_of("fmi3GetInt32", Access::Integer, vrs, values.len()) {
+            return s;
+        }
+        let scalars = std::mem::take(&mut self.scalars);
+        let status = self.inner.get_integer(&scalars, values);
+        self.scalars = scalars;
+        status
+    }
+
+    pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        if let Err(s) = self.scalars_of("fmi3SetInt32", Access::Integer, vrs, values.len()) {
+            return s;
+        }
+        let scalars = std::mem::take(&mut self.scalars);
+        let status = self.inner.set_integer(&scalars, values);
+        self.scalars = scalars;
+        status
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Status {
+        if let Err(s) = self.scalars_of("fmi3GetBoolean", Access::Boolean, vrs, values.len()) {
+            return s;
+        }
+        let scalars = std::mem::take(&mut self.scalars);
+        let status = self.inner.get_boolean(&scalars, values);
+        self.scalars = scalars;
+        status
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        if let Err(s) = self.scalars_of("fmi3SetBoolean", Access::Boolean, vrs, values.len()) {
+            return s;
+        }
+        let scalars = std::mem::take(&mut self.scalars);
+        let status = self.inner.set_boolean(&scalars, values);
+        self.scalars = scalars;
+        status
+    }
+
+    /// A get or set of a type the FMU has no variables of: refused for any value reference.
+    pub fn no_variables_of(&mut self, function: &str, ty: &str, vrs: &[u32]) -> Status {
+        match vrs.first() {
+            Some(&vr) => self.wrong_type(function, vr, ty),
+            None => Status::Ok,
+        }
+    }
+
+    /// fmi3GetOutputDerivatives: each element of an array output with the order given
+    /// for the array.
+    pub fn get_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &mut [f64],
+    ) -> Status {
+        const F: &str = "fmi3GetOutputDerivatives";
+        if let Err(s) = self.scalars_of(F, Access::Real, vrs, values.len()) {
+            return s;
+        }
+        self.orders.clear();
+        for (&vr, &order) in vrs.iter().zip(orders) {
+            let count = self.layout.get(vr).map_or(0, |g| g.elements.len());
+            self.orders.extend(std::iter::repeat_n(order, count));
+        }
+        let (scalars, orders) = (
+            std::mem::take(&mut self.scalars),
+            std::mem::take(&mut self.orders),
+        );
+        let status = self
+            .inner
+            .get_real_output_derivatives(&scalars, &orders, values);
+        (self.scalars, self.orders) = (scalars, orders);
+        status
+    }
+
+    pub fn get_fmu_state(&mut self) -> Result<Snapshot3<M>, Status> {
+        self.check_not_configuring("fmi3GetFMUState")?;
+        Ok(Snapshot3 {
+            n: self.n,
+            inner: self.inner.get_fmu_state()?,
+        })
+    }
+
+    pub fn update_fmu_state(&mut self, snapshot: &mut Snapshot3<M>) -> Status {
+        match self.get_fmu_state() {
+            Ok(s) => {
+                *snapshot = s;
+                Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+
+    pub fn set_fmu_state(&mut self, snapshot: &Snapshot3<M>) -> Status {
+        const F: &str = "fmi3SetFMUState";
+        if let Err(s) = self.check_not_configuring(F) {
+            return s;
+        }
+        if snapshot.n != self.n {
+            return self.inner.fail(&format!(
+                "{F}: the state was taken with n = {}, this instance has n = {}",
+                snapshot.n, self.n
+            ));
+        }
+        self.inner.set_fmu_state(&snapshot.inner)
+    }
+
+    pub fn serialize(&self, snapshot: &Snapshot3<M>) -> Vec<u8> {
+        self.inner.serialize(&snapshot.inner)
+    }
+
+    /// A serialized state carries the GUID of its dimension's variable table: one of
+    /// another n is refused by it.
+    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot3<M>, Status> {
+        self.check_not_configuring("fmi3DeserializeFMUState")?;
+        Ok(Snapshot3 {
+            n: self.n,
+            inner: self.inner.deserialize(bytes)?,
+        })
+    }
+}
+
+/// The FMI 3.0 type of an accessor family.
+fn fmi3_type_name(access: Access) -> &'static str {
+    match access {
+        Access::Real => "Float64",
+        Access::Integer => "Int32",
+        Access::Boolean => "Boolean",
+        Access::String => "String",
+    }
+}

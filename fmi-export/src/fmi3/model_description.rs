@@ -1,0 +1,206 @@
+//! Writes the FMI 3.0 modelDescription.xml: the model's variables grouped into arrays
+//! ([`Layout`]), each dimension that grows with the state dimension referring to the
+//! structural parameter `n`.
+
+use super::MAX_DIMENSION;
+use super::layout::{DIMENSION_VR, Grouped, Layout};
+use crate::guid::fingerprint_as;
+use crate::variables::{Causality, Initial, ModelDescription, VarType, Variable};
+use crate::xml::{Xml, format_start};
+
+/// The instantiationToken of the FMI 3.0 description whose `n` starts at `d.dimension`.
+pub fn instantiation_token<S>(d: &ModelDescription<S>) -> String {
+    fingerprint_as(&format!("FMI 3.0, n in 1..={MAX_DIMENSION}"), d)
+}
+
+fn type_name(ty: VarType) -> &'static str {
+    match ty {
+        VarType::Real => "Float64",
+        VarType::Integer => "Int32",
+        VarType::Boolean => "Boolean",
+    }
+}
+
+/// The FMI 3.0 causality: the same names as FMI 2.0's.
+fn causality<S>(v: &Variable<S>) -> &'static str {
+    v.causality.name()
+}
+
+/// The complete FMI 3.0 modelDescription.xml for `d` (the start values of its dimension,
+/// the start of `n`); `d_next`, the same model one dimension larger, tells which array
+/// dimensions are n.
+pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescription<S>) -> String {
+    let layout = Layout::of(d);
+    let next = Layout::of(d_next);
+    let token = instantiation_token(d);
+    let mut x = Xml::new();
+    x.start(
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "3.0"),
+            ("modelName", d.model_name),
+            ("instantiationToken", &token),
+            ("description", d.description),
+            ("version", d.version),
+            (
+                "generationTool",
+                concat!("fmi-export ", env!("CARGO_PKG_VERSION")),
+            ),
+            ("variableNamingConvention", "structured"),
+        ],
+    );
+    let common = [
+        ("modelIdentifier", d.model_identifier),
+        ("needsExecutionTool", "false"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canGetAndSetFMUState", "true"),
+        ("canSerializeFMUState", "true"),
+        ("providesDirectionalDerivative", "false"),
+        ("providesAdjointDerivatives", "false"),
+    ];
+    let order = d.max_output_derivative_order.to_string();
+    let mut cs = common.to_vec();
+    cs.extend([
+        ("canHandleVariableCommunicationStepSize", "true"),
+        ("maxOutputDerivativeOrder", order.as_str()),
+        ("hasEventMode", "false"),
+        ("providesIntermediateUpdate", "false"),
+    ]);
+    x.empty("CoSimulation", &cs);
+    x.units_categories_experiment(d);
+
+    x.start("ModelVariables", &[]);
+    let dimension_vr = DIMENSION_VR.to_string();
+    x.empty(
+        "UInt64",
+        &[
+            ("name", "n"),
+            ("valueReference", &dimension_vr),
+            (
+                "description",
+                "state dimension: the number of elements of x and the other per-state arrays (set in configuration mode)",
+            ),
+            ("causality", "structuralParameter"),
+            ("variability", "fixed"),
+            ("start", &d.dimension.to_string()),
+            ("min", "1"),
+            ("max", &MAX_DIMENSION.to_string()),
+        ],
+    );
+    for (k, g) in layout.variables.iter().enumerate() {
+        let grown = &next.variables[k];
+        write_variable(&mut x, d, &layout, k as u32 + 1, g, grown);
+    }
+    x.empty(
+        "Float64",
+        &[
+            ("name", "time"),
+            ("valueReference", &layout.time_vr().to_string()),
+            ("description", "simulation time"),
+            ("causality", "independent"),
+            ("variability", "continuous"),
+        ],
+    );
+    x.end("ModelVariables");
+
+    x.start("ModelStructure", &[]);
+    let groups = || {
+        layout
+            .variables
+            .iter()
+            .enumerate()
+            .map(|(k, g)| (k as u32 + 1, g, layout.row(d, g)))
+    };
+    for (vr, _, v) in groups() {
+        if v.causality != Causality::Output {
+            continue;
+        }
+        let vr = vr.to_string();
+        match &v.output_dependencies {
+            Some(deps) => {
+                let mut groups: Vec<u32> = deps.iter().map(|&s| layout.group_of(s)).collect();
+                groups.dedup();
+                let deps: Vec<String> = groups.iter().map(u32::to_string).collect();
+                x.empty(
+                    "Output",
+                    &[("valueReference", &vr), ("dependencies", &deps.join(" "))],
+                );
+            }
+            None => x.empty("Output", &[("valueReference", &vr)]),
+        }
+    }
+    for (vr, _, v) in groups() {
+        let calculated = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
+        if (v.causality == Causality::Output && calculated)
+            || v.causality == Causality::CalculatedParameter
+        {
+            x.empty("InitialUnknown", &[("valueReference", &vr.to_string())]);
+        }
+    }
+    x.end("ModelStructure");
+    x.end("fmiModelDescription");
+    x.finish()
+}
+
+/// One variable, with a `<Dimension>` per array dimension: `n` where the extent grows
+/// with the state dimension (`grown` is the variable one dimension larger), else fixed.
+fn write_variable<S>(
+    x: &mut Xml,
+    d: &ModelDescription<S>,
+    layout: &Layout,
+    vr: u32,
+    g: &Grouped,
+    grown: &Grouped,
+) {
+    let v = layout.row(d, g);
+    let vr = vr.to_string();
+    let mut attrs: Vec<(&str, &str)> = vec![("name", &g.name), ("valueReference", &vr)];
+    if !v.description.is_empty() {
+        attrs.push(("description", &v.description));
+    }
+    attrs.push(("causality", causality(v)));
+    attrs.push(("variability", v.variability.name()));
+    if let Some(i) = v.initial {
+        attrs.push(("initial", i.name()));
+    }
+    if let Some(u) = v.unit {
+        attrs.push(("unit", u));
+    }
+    let range = v.range.map(|(min, max)| (min.to_string(), max.to_string()));
+    if let Some((min, max)) = &range {
+        attrs.push(("min", min));
+        attrs.push(("max", max));
+    }
+    let starts: Vec<String> = g
+        .elements
+        .iter()
+        .filter_map(|&s| d.variables[s as usize].start.map(format_start))
+        .collect();
+    let start = starts.join(" ");
+    if !starts.is_empty() {
+        attrs.push(("start", &start));
+    }
+    let derivative = v
+        .derivative_of
+        .map(|state| layout.group_of(state).to_string());
+    if let Some(state) = &derivative {
+        attrs.push(("derivative", state));
+    }
+    let tag = type_name(v.ty);
+    if g.shape.is_empty() {
+        x.empty(tag, &attrs);
+        return;
+    }
+    x.start(tag, &attrs);
+    for (extent, grown_extent) in g.shape.iter().zip(&grown.shape) {
+        if grown_extent > extent {
+            x.empty(
+                "Dimension",
+                &[("valueReference", &DIMENSION_VR.to_string())],
+            );
+        } else {
+            x.empty("Dimension", &[("start", &extent.to_string())]);
+        }
+    }
+    x.end(tag);
+}
