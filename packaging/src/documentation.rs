@@ -1,7 +1,7 @@
 //! documentation/index.html: what the FMU does, its variables, and an fmpy example,
 //! generated from the same variable table as modelDescription.xml.
 
-use fmi_export::model_description::format_real;
+use fmi_export::xml::format_real;
 use fmi_export::{ModelDescription, Start};
 
 fn escape(s: &str) -> String {

@@ -1,7 +1,7 @@
 //! The interface at a glance: one Markdown table per FMU, generated from the same variable
 //! table as modelDescription.xml. Elements of an array (`x[1]`, `A[1,2]`) share one row.
 
-use fmi_export::model_description::format_real;
+use fmi_export::xml::format_real;
 use fmi_export::{ModelDescription, Start};
 
 /// The marker lines between which the README holds the generated tables.

@@ -14,12 +14,16 @@
 //! modelDescription.xml files (the committed copies under `modelDescription/` are made this
 //! way, for N = 2). `--interface FILE` only rewrites the generated interface tables in FILE
 //! (the README's "interface at a glance", for N = 2). `--test-fmus DIR` only builds the
-//! FMUs of the list that the tests use and dist/ does not ship (for N = 2).
+//! FMUs of the list that the tests use and dist/ does not ship (for N = 2). `--fmi3` writes
+//! FMI 3.0 archives instead (modelDescription.xml of FMI 3.0, whose structural parameter `n`
+//! starts at N; the host's libraries as `binaries/x86_64-linux`; no SSP archive): the same
+//! libraries serve both versions (docs/fmi3.md).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use fmi_export::model_description::write_model_description;
+use fmi_export::fmi2::model_description::write_model_description;
+use fmi_export::fmi3::model_description::write_model_description as write_fmi3_model_description;
 use packaging::fmus::{self, Fmu};
 use packaging::{archive, documentation, interface, ssp};
 
@@ -28,6 +32,8 @@ struct Generated {
     fmu: &'static Fmu,
     identifier: &'static str,
     xml: String,
+    /// The FMI 3.0 modelDescription.xml (`n` starting at N).
+    xml3: String,
     html: String,
 }
 
@@ -37,12 +43,15 @@ fn generate(fmu: &'static Fmu, n: usize) -> Generated {
         fmu,
         identifier: d.model_identifier,
         xml: write_model_description(&d),
+        xml3: write_fmi3_model_description(&d, &(fmu.describe)(n + 1)),
         html: documentation::index_html(&d),
     }
 }
 
 /// The host's platform directory (FMI 2.0), filled from target/release.
 const HOST_PLATFORM: &str = "linux64";
+/// The host's platform directory in FMI 3.0 archives (its platform tuple).
+const HOST_PLATFORM_FMI3: &str = "x86_64-linux";
 
 struct Options {
     n: usize,
@@ -52,6 +61,8 @@ struct Options {
     /// (binaries/ directory name, directory holding the libraries), besides the host's.
     binaries: Vec<(String, PathBuf)>,
     test_fmus_out: Option<PathBuf>,
+    /// Write FMI 3.0 archives (the same libraries, FMI 3.0 descriptions and platform names).
+    fmi3: bool,
 }
 
 fn parse_args() -> Result<Options, String> {
@@ -62,6 +73,7 @@ fn parse_args() -> Result<Options, String> {
         interface_of: None,
         binaries: Vec::new(),
         test_fmus_out: None,
+        fmi3: false,
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -92,10 +104,11 @@ fn parse_args() -> Result<Options, String> {
             }
             "--interface" => options.interface_of = Some(PathBuf::from(value()?)),
             "--test-fmus" => options.test_fmus_out = Some(PathBuf::from(value()?)),
+            "--fmi3" => options.fmi3 = true,
             "-h" | "--help" => {
                 println!(
                     "usage: packaging [--n N] [--out DIR] [--binaries PLATFORM=LIBDIR]... \
-                     [--model-descriptions DIR] [--interface FILE] [--test-fmus DIR]"
+                     [--model-descriptions DIR] [--interface FILE] [--test-fmus DIR] [--fmi3]"
                 );
                 std::process::exit(0);
             }
@@ -167,7 +180,8 @@ fn write_test_fmus(dir: &Path, n: usize) -> Result<(), String> {
         let library = archive::find_library(&release, g.fmu.library)?;
         let path = dir.join(format!("{}.fmu", g.identifier));
         let libraries = [(HOST_PLATFORM.to_string(), library)];
-        archive::write_fmu(&path, g.identifier, &g.xml, &g.html, &libraries)?;
+        let xml = if options.fmi3 { &g.xml3 } else { &g.xml };
+        archive::write_fmu(&path, g.identifier, xml, &g.html, &libraries)?;
         println!("wrote {}", path.display());
     }
     Ok(())
@@ -195,7 +209,12 @@ fn run(options: &Options) -> Result<(), String> {
             println!("wrote {}", path.display());
             continue;
         }
-        let mut binaries = vec![(HOST_PLATFORM.to_string(), target_dir().join("release"))];
+        let host = if options.fmi3 {
+            HOST_PLATFORM_FMI3
+        } else {
+            HOST_PLATFORM
+        };
+        let mut binaries = vec![(host.to_string(), target_dir().join("release"))];
         for (platform, dir) in &options.binaries {
             binaries.retain(|(p, _)| p != platform);
             binaries.push((platform.clone(), dir.clone()));
@@ -216,7 +235,7 @@ fn run(options: &Options) -> Result<(), String> {
             platforms.join(", ")
         );
     }
-    if !options.model_descriptions_only {
+    if !options.model_descriptions_only && !options.fmi3 {
         let path = options.out.join("closed_loop.ssp");
         ssp::write_ssp(&path, options.n, &options.out)?;
         println!("wrote {} (n = {})", path.display(), options.n);

@@ -7,7 +7,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use fmi_export::model_description::format_real;
+use fmi_export::xml::format_real;
 use fmi_export::{Causality, ModelDescription, Start, VarType};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
