@@ -7,6 +7,10 @@ One step from t to t + h (Gauss-Seidel, controller first):
     plant.set(u = u0);  [plant.setRealInputDerivatives(u, (u1 - u0) / h)];  plant.doStep(t, h)
 
 with the input derivative for ``coupling='derivative'`` and u held for ``'hold'``.
+FMI 3.0 instances (``fmpy.fmi3.FMU3Slave``) step the same loop through fmi3GetFloat64,
+fmi3SetFloat64 and fmi3DoStep, u held (FMI 3.0 Co-Simulation has no input derivatives:
+docs/fmi3.md); their value references are those of the arrays (``x``), so that one call
+moves x and y as the FMI 2.0 loop's call moves ``x[1]`` ... ``x[n]``, ``y``.
 ``ctrl_derivatives`` also hands the controller the plant's output derivatives x'(t), y'(t)
 (read after u0 was set on the plant) through fmi2SetRealInputDerivatives.
 
@@ -26,9 +30,68 @@ from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
 COUPLINGS = ("derivative", "hold")
 
 
-def _vrs(vr: dict, names) -> ctypes.Array:
+def _vrs(vr: dict, names, fmi3: bool = False) -> ctypes.Array:
+    """The value references of scalar ``names``; for FMI 3.0 those of their variables,
+    ``x[1]`` ... ``x[n]`` being the elements of the array ``x`` (whole arrays, in order)."""
     names = list(names)
+    if fmi3:
+        names = [s for i, s in enumerate(names)
+                 if "[" not in s or i == 0 or names[i - 1].split("[")[0] != s.split("[")[0]]
+        names = [s.split("[")[0] for s in names]
     return (fmi2ValueReference * len(names))(*[vr[s] for s in names])
+
+
+class _Fmi2Calls:
+    """The raw fmi2 functions the loop calls, on ctypes arrays."""
+
+    @staticmethod
+    def get_real(fmu, vrs, out):
+        fmu.fmi2GetReal(fmu.component, vrs, len(vrs), out)
+
+    @staticmethod
+    def set_real(fmu, vrs, values):
+        fmu.fmi2SetReal(fmu.component, vrs, len(vrs), values)
+
+    @staticmethod
+    def get_integer(fmu, vrs, out):
+        fmu.fmi2GetInteger(fmu.component, vrs, len(vrs), out)
+
+    @staticmethod
+    def get_boolean(fmu, vrs, out):
+        fmu.fmi2GetBoolean(fmu.component, vrs, len(vrs), out)
+
+    @staticmethod
+    def do_step(fmu, t, h):
+        fmu.fmi2DoStep(fmu.component, t, h, 1)
+
+
+class _Fmi3Calls:
+    """The raw fmi3 functions the loop calls: nValues is the length of the value array."""
+
+    def __init__(self):
+        self.flags = [ctypes.c_bool() for _ in range(3)]
+        self.last_time = ctypes.c_double()
+
+    @staticmethod
+    def get_real(fmu, vrs, out):
+        fmu.fmi3GetFloat64(fmu.component, vrs, len(vrs), out, len(out))
+
+    @staticmethod
+    def set_real(fmu, vrs, values):
+        fmu.fmi3SetFloat64(fmu.component, vrs, len(vrs), values, len(values))
+
+    @staticmethod
+    def get_integer(fmu, vrs, out):
+        fmu.fmi3GetInt32(fmu.component, vrs, len(vrs), out, len(out))
+
+    @staticmethod
+    def get_boolean(fmu, vrs, out):
+        fmu.fmi3GetBoolean(fmu.component, vrs, len(vrs), out, len(out))
+
+    def do_step(self, fmu, t, h):
+        event, terminate, early = (ctypes.byref(f) for f in self.flags)
+        fmu.fmi3DoStep(fmu.component, t, h, True, event, terminate, early,
+                       ctypes.byref(self.last_time))
 
 
 class Coupling:
@@ -55,9 +118,13 @@ class Coupling:
         self.n = n
         self.derivative = coupling == "derivative"
         self.ctrl_derivatives = ctrl_derivatives
+        fmi3 = hasattr(ctrl, "fmi3DoStep")
+        if fmi3 and (self.derivative or ctrl_derivatives):
+            raise ValueError("FMI 3.0 Co-Simulation has no input derivatives: use coupling='hold'")
+        self.calls = _Fmi3Calls() if fmi3 else _Fmi2Calls()
         xy_names = [f"x[{i + 1}]" for i in range(n)] + ["y"]
-        self.vr_plant_xy = _vrs(plant_vr, xy_names)
-        self.vr_ctrl_xy = _vrs(ctrl_vr, xy_names)
+        self.vr_plant_xy = _vrs(plant_vr, xy_names, fmi3)
+        self.vr_ctrl_xy = _vrs(ctrl_vr, xy_names, fmi3)
         self.xy = (fmi2Real * (n + 1))()
         self.vr_ctrl_u = _vrs(ctrl_vr, ["u"])
         self.vr_plant_u = _vrs(plant_vr, ["u"])
@@ -68,43 +135,43 @@ class Coupling:
         self.xy_der = (fmi2Real * (n + 1))()
         self.vr_real, self.reals = _vrs(ctrl_vr, after_real), (fmi2Real * len(after_real))()
         self.vr_int, self.ints = _vrs(ctrl_vr, after_int), (fmi2Integer * len(after_int))()
-        self.vr_bool, self.bools = _vrs(ctrl_vr, after_bool), (fmi2Boolean * len(after_bool))()
+        boolean = ctypes.c_bool if fmi3 else fmi2Boolean
+        self.vr_bool, self.bools = _vrs(ctrl_vr, after_bool), (boolean * len(after_bool))()
 
     def read_plant(self) -> None:
         """:attr:`xy` = the plant's x, y now."""
-        self.plant.fmi2GetReal(self.plant.component, self.vr_plant_xy, self.n + 1, self.xy)
+        self.calls.get_real(self.plant, self.vr_plant_xy, self.xy)
 
     def read_ctrl(self) -> None:
         """:attr:`reals`, :attr:`ints`, :attr:`bools` = the controller's ``after_*`` outputs now."""
-        C, cc = self.ctrl, self.ctrl.component
-        C.fmi2GetReal(cc, self.vr_real, len(self.reals), self.reals)
+        self.calls.get_real(self.ctrl, self.vr_real, self.reals)
         if len(self.ints):
-            C.fmi2GetInteger(cc, self.vr_int, len(self.ints), self.ints)
+            self.calls.get_integer(self.ctrl, self.vr_int, self.ints)
         if len(self.bools):
-            C.fmi2GetBoolean(cc, self.vr_bool, len(self.bools), self.bools)
+            self.calls.get_boolean(self.ctrl, self.vr_bool, self.bools)
 
     def feed(self) -> None:
         """The controller's inputs x, y = :attr:`xy`."""
-        self.ctrl.fmi2SetReal(self.ctrl.component, self.vr_ctrl_xy, self.n + 1, self.xy)
+        self.calls.set_real(self.ctrl, self.vr_ctrl_xy, self.xy)
 
     def advance(self, t: float, h: float) -> None:
         """The step of the module docstring from t to t + h, the controller's inputs fed."""
-        C, P = self.ctrl, self.plant
+        C, P, calls = self.ctrl, self.plant, self.calls
         cc, pc = C.component, P.component
-        C.fmi2GetReal(cc, self.vr_ctrl_u, 1, self.u0)
+        calls.get_real(C, self.vr_ctrl_u, self.u0)
         if self.ctrl_derivatives:
             P.fmi2SetReal(pc, self.vr_plant_u, 1, self.u0)
             P.fmi2GetRealOutputDerivatives(pc, self.vr_plant_xy, self.n + 1, self.order1_xy,
                                            self.xy_der)
             C.fmi2SetRealInputDerivatives(cc, self.vr_ctrl_xy, self.n + 1, self.order1_xy,
                                           self.xy_der)
-        C.fmi2DoStep(cc, t, h, 1)
+        calls.do_step(C, t, h)
         self.read_ctrl()
-        P.fmi2SetReal(pc, self.vr_plant_u, 1, self.u0)
+        calls.set_real(P, self.vr_plant_u, self.u0)
         if self.derivative:
             self.du[0] = (self.reals[0] - self.u0[0]) / h
             P.fmi2SetRealInputDerivatives(pc, self.vr_plant_u, 1, self.order1, self.du)
-        P.fmi2DoStep(pc, t, h, 1)
+        calls.do_step(P, t, h)
         self.read_plant()
 
     def step(self, t: float, h: float) -> None:

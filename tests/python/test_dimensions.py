@@ -1,10 +1,11 @@
 """Both FMUs built for several state dimensions validate cleanly, and their shared
-libraries export nothing but the fmi2 functions (issues 2 and 3)."""
+libraries export nothing but the fmi2 functions and the fmi3 ones."""
 import pathlib
 import subprocess
 import zipfile
 
 import pytest
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
 DIST = pathlib.Path(__file__).resolve().parents[2] / "dist"
@@ -27,6 +28,11 @@ FMI2_ME_FUNCTIONS = {
     "fmi2CompletedIntegratorStep", "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives",
     "fmi2GetEventIndicators", "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates",
 }
+
+# ... and every FMI 3.0 function, as fmpy's importer looks them up (the same library serves
+# the FMI 3.0 archives of dist/fmi3/: docs/fmi3.md)
+FMI3_FUNCTIONS = {name for cls in (FMU3Model, FMU3Slave) for name in dir(cls)
+                  if name.startswith("fmi3")}
 
 CASES = [("lti_plant", n) for n in (1, 2, 3, 4, 6)] + [("etsmc", n) for n in (1, 2, 3, 6)]
 
@@ -51,9 +57,9 @@ def test_dimension_is_built_in(name, n):
 
 
 @pytest.mark.parametrize("name", ["etsmc", "lti_plant"])
-def test_only_fmi2_symbols_are_exported(name, tmp_path):
+def test_only_fmi_symbols_are_exported(name, tmp_path):
     with zipfile.ZipFile(fmu_file(name, 2)) as z:
         so = z.extract(f"binaries/linux64/{name}.so", tmp_path)
     out = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True, text=True).stdout
     symbols = [line.split()[-1] for line in out.splitlines() if line.strip()]
-    assert set(symbols) == FMI2_CS_FUNCTIONS | FMI2_ME_FUNCTIONS
+    assert set(symbols) == FMI2_CS_FUNCTIONS | FMI2_ME_FUNCTIONS | FMI3_FUNCTIONS

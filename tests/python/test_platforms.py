@@ -14,13 +14,15 @@ from fmpy import read_model_description, simulate_fmu, supported_platforms
 from fmpy.validation import validate_fmu
 
 from etsmc_tools import cross_master, digest
-from test_dimensions import FMI2_CS_FUNCTIONS, FMI2_ME_FUNCTIONS
+from test_dimensions import FMI2_CS_FUNCTIONS, FMI2_ME_FUNCTIONS, FMI3_FUNCTIONS
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DIST = ROOT / "dist"
 AARCH64_DIST = DIST / "aarch64-linux"
 NAMES = ["etsmc", "lti_plant"]
 FMI2_FUNCTIONS = FMI2_CS_FUNCTIONS | FMI2_ME_FUNCTIONS
+# one library serves both versions
+EXPORTED = FMI2_FUNCTIONS | FMI3_FUNCTIONS
 
 EM_X86_64, EM_AARCH64 = 62, 183          # ELF e_machine
 PE_MACHINE_AMD64 = 0x8664                # PE/COFF Machine
@@ -121,18 +123,18 @@ def exported_pe(path):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_windows_binary_exports_the_fmi2_functions_and_one_stray_symbol(name, tmp_path):
+def test_windows_binary_exports_the_fmi_functions_and_one_stray_symbol(name, tmp_path):
     # fmi-sys defines #[no_mangle] callback_log (its importer-side logger); rustc lists every
     # such symbol in the .def file it hands MinGW's ld, which exports all of it and has no
     # version script to hide one (docs/platforms.md)
     exports = exported_pe(binary(DIST, name, f"binaries/win64/{name}.dll", tmp_path))
-    assert exports == FMI2_FUNCTIONS | {"callback_log"}
+    assert exports == EXPORTED | {"callback_log"}
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_aarch64_binary_exports_only_fmi2_functions(name, tmp_path):
+def test_aarch64_binary_exports_only_fmi_functions(name, tmp_path):
     so = binary(AARCH64_DIST, name, f"binaries/linux64/{name}.so", tmp_path)
-    assert exported_elf(so, "aarch64-linux-gnu-nm") == FMI2_FUNCTIONS
+    assert exported_elf(so, "aarch64-linux-gnu-nm") == EXPORTED
 
 
 @pytest.mark.parametrize("name", NAMES)

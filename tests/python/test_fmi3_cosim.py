@@ -1,0 +1,199 @@
+"""The FMI 3.0 FMUs (dist/fmi3/, docs/fmi3.md): valid, simulated by fmpy, and in the held-input
+closed loop through fmpy.fmi3.FMU3Slave bit for bit the FMI 2.0 pair's held-input loop
+(events, x, y, u) for every trigger mode of V-A and V-B; the state dimension n = 1, 3, 6
+set through the structural parameter of the one binary, each bit for bit the FMI 2.0 build
+for that n; n above the binary's maximum refused with a message."""
+from __future__ import annotations
+
+import pathlib
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+from etsmc_tools import coupling, master
+from etsmc_tools.examples import ALL_MODES, TRIGGER_MODES, example_params
+from test_dimensions import FMI3_FUNCTIONS
+
+DIST = pathlib.Path(__file__).resolve().parents[2] / "dist"
+FMI3 = DIST / "fmi3"
+MAX_DIMENSION = 16  # fmi_export::fmi3::MAX_DIMENSION, declared as n's max in modelDescription.xml
+
+
+def fmi3_file(name):
+    path = FMI3 / f"{name}.fmu"
+    assert path.exists(), f"{path} is missing: run scripts/build-fmus"
+    return path
+
+
+def fmi2_file(name, n):
+    path = DIST / (f"{name}.fmu" if n == 2 else f"n{n}/{name}.fmu")
+    assert path.exists(), f"{path} is missing: run scripts/build-fmus 1 3 4 6 2"
+    return path
+
+
+@pytest.mark.parametrize("name", ["etsmc", "lti_plant"])
+def test_validate_fmu_reports_no_problems(name):
+    assert validate_fmu(str(fmi3_file(name))) == []
+
+
+@pytest.mark.parametrize("name", ["etsmc", "lti_plant"])
+def test_simulate_fmu_runs_co_simulation(name):
+    result = simulate_fmu(str(fmi3_file(name)), fmi_type="CoSimulation", stop_time=0.2,
+                          output_interval=0.01)
+    assert result["time"][-1] == pytest.approx(0.2)
+
+
+@pytest.mark.parametrize("name", ["etsmc", "lti_plant"])
+def test_one_library_exports_both_versions(name, tmp_path):
+    """The FMI 3.0 archive holds the FMI 2.0 archive's library: fmi2* and fmi3* symbols."""
+    with zipfile.ZipFile(fmi3_file(name)) as z:
+        so = z.extract(f"binaries/x86_64-linux/{name}.so", tmp_path)
+    with zipfile.ZipFile(fmi2_file(name, 2)) as z:
+        so2 = z.extract(f"binaries/linux64/{name}.so", tmp_path)
+    assert pathlib.Path(so).read_bytes() == pathlib.Path(so2).read_bytes()
+    out = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True,
+                         text=True).stdout
+    symbols = {line.split()[-1] for line in out.splitlines() if "fmi3" in line}
+    assert symbols == FMI3_FUNCTIONS
+
+
+class Slave3:
+    """An FMI 3.0 Co-Simulation instance with parameters by the semantics names (arrays
+    row-major) and the structural parameter n set in configuration mode."""
+
+    def __init__(self, name, instance_name, n=None):
+        self.md, unzipdir = master.load(fmi3_file(name))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.vr = {name: v.valueReference for name, v in self.vars.items()}
+        self.log = []
+        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=unzipdir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName=instance_name)
+        self.fmu.instantiate(logMessage=self._log)
+        if n is not None:
+            self.fmu.enterConfigurationMode()
+            self.fmu.setUInt64([self.vr["n"]], [n])
+            self.fmu.exitConfigurationMode()
+
+    def _log(self, env, status, category, message):
+        self.log.append((status, category.decode(), message.decode()))
+
+    def set_params(self, params: dict):
+        for key, value in params.items():
+            v = self.vars[key]
+            if key == "trigger" and isinstance(value, str):
+                value = TRIGGER_MODES[value]
+            if v.type == "Float64":
+                flat = np.asarray(value, dtype=float).reshape(-1)
+                self.fmu.setFloat64([v.valueReference], [float(x) for x in flat])
+            elif v.type == "Int32":
+                self.fmu.setInt32([v.valueReference], [int(value)])
+            elif v.type == "Boolean":
+                self.fmu.setBoolean([v.valueReference], [bool(value)])
+            else:
+                raise TypeError(f"{key}: {v.type}")
+
+    def free(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        self.fmu.freeLibrary()
+
+
+def run_held_fmi3(ctrl_params, plant_params, T, h, n=None):
+    """The held-input loop of etsmc_tools.master.run_coupled_params(coupling='hold') over the
+    FMI 3.0 pair: x, y, u at each communication point and the event count after each step."""
+    N = int(round(T / h))
+    tgrid = h * np.arange(N + 1)
+    ctrl, plant = Slave3("etsmc", "controller", n), Slave3("lti_plant", "plant", n)
+    try:
+        nx = len(np.asarray(plant_params["x0"]).reshape(-1))
+        plant.set_params(plant_params)
+        plant.fmu.enterInitializationMode(startTime=0.0, stopTime=tgrid[-1])
+        plant.fmu.exitInitializationMode()
+        ctrl.set_params(ctrl_params)
+        ctrl.fmu.enterInitializationMode(startTime=0.0, stopTime=tgrid[-1])
+        loop = coupling.Coupling(ctrl.fmu, ctrl.vr, plant.fmu, plant.vr, nx, coupling="hold",
+                                 after_int=["eventCount"])
+        loop.read_plant()
+        loop.feed()
+        ctrl.fmu.exitInitializationMode()
+        X, Y, U = np.empty((N + 1, nx)), np.empty(N + 1), np.empty(N + 1)
+        EC = np.zeros(N + 1, np.int64)
+        vr_u = [ctrl.vr["u"]]
+        for i in range(N + 1):
+            X[i], Y[i] = list(loop.xy)[:nx], loop.xy[nx]
+            loop.feed()
+            U[i] = ctrl.fmu.getFloat64(vr_u)[0]
+            if i == N:
+                break
+            loop.advance(tgrid[i], h)
+            EC[i] = loop.ints[0]
+        EC[N] = EC[N - 1]
+    finally:
+        ctrl.free()
+        plant.free()
+    return {"x": X, "y": Y, "u": U, "eventCount": EC}
+
+
+def assert_same_run(fmi3, fmi2):
+    for key in ("x", "y", "u", "eventCount"):
+        a, b = np.asarray(fmi3[key]), np.asarray(fmi2[key])
+        assert a.shape == b.shape, key
+        assert np.array_equal(a.view(np.int64) if a.dtype == float else a,
+                              b.view(np.int64) if b.dtype == float else b), \
+            f"{key} differs first at sample {np.flatnonzero((a != b).reshape(len(a), -1).any(axis=1))[0]}"
+
+
+CASES = [("va", mode, 3.0) for mode in ALL_MODES] + [("vb", mode, None) for mode in ALL_MODES]
+
+
+@pytest.mark.parametrize("example,mode,T", CASES)
+def test_held_input_loop_is_the_fmi2_loop_bit_for_bit(example, mode, T):
+    ctrl, plant, T0, h = example_params(example, mode)
+    T = T0 if T is None else T
+    fmi2 = master.run_coupled_params(ctrl, plant, T, h, coupling="hold")
+    fmi3 = run_held_fmi3(ctrl, plant, T, h)
+    assert fmi2["eventCount"][-1] > 1
+    assert_same_run(fmi3, fmi2)
+
+
+def dimension_params(n):
+    """A stable n-dimensional chain: the V-A controller and plant generalised to n states."""
+    A = np.diag([-1.0 - 0.5 * i for i in range(n)]) + np.diag([0.5] * (n - 1), 1)
+    B = [0.0] * (n - 1) + [0.02]
+    C = [0.8] + [1.5 / n] * (n - 1) if n > 1 else [0.8]
+    ctrl, plant, _, h = example_params("va", "estimateSampling")
+    for p in (ctrl, plant):
+        p["A"], p["B"], p["C"] = A.tolist(), B, C
+    plant["x0"] = [1.0] + [0.0] * (n - 1)
+    return ctrl, plant, h
+
+
+@pytest.mark.parametrize("n", [1, 3, 6])
+def test_structural_parameter_n_is_the_fmi2_build_for_n(n):
+    ctrl, plant, h = dimension_params(n)
+    fmi2 = master.run_coupled_params(ctrl, plant, 1.0, h, coupling="hold",
+                                     ctrl_path=fmi2_file("etsmc", n),
+                                     plant_path=fmi2_file("lti_plant", n))
+    fmi3 = run_held_fmi3(ctrl, plant, 1.0, h, n=n)
+    assert fmi3["x"].shape == (int(round(1.0 / h)) + 1, n)
+    assert_same_run(fmi3, fmi2)
+
+
+def test_n_above_the_maximum_is_refused_with_a_message():
+    s = Slave3("lti_plant", "plant")
+    try:
+        s.fmu.enterConfigurationMode()
+        with pytest.raises(FMICallException):
+            s.fmu.setUInt64([s.vr["n"]], [MAX_DIMENSION + 1])
+        assert any(f"n = {MAX_DIMENSION + 1} is outside 1..={MAX_DIMENSION}" in m
+                   for _, _, m in s.log), s.log
+    finally:
+        s.fmu.freeInstance()
+        s.fmu.freeLibrary()
