@@ -1,4 +1,5 @@
-"""The FMI 3.0 FMUs (dist/fmi3/, docs/fmi3.md): valid, simulated by fmpy, and in the held-input
+"""The FMI 3.0 FMUs (dist/fmi3/, docs/fmi3.md): valid, simulated by fmpy in both interfaces as
+the FMI 2.0 FMUs are, and in the held-input
 closed loop through fmpy.fmi3.FMU3Slave bit for bit the FMI 2.0 pair's held-input loop
 (events, x, y, u) for every trigger mode of V-A and V-B; the state dimension n = 1, 3, 6
 set through the structural parameter of the one binary, each bit for bit the FMI 2.0 build
@@ -43,10 +44,23 @@ def test_validate_fmu_reports_no_problems(name):
 
 
 @pytest.mark.parametrize("name", ["etsmc", "lti_plant"])
-def test_simulate_fmu_runs_co_simulation(name):
-    result = simulate_fmu(str(fmi3_file(name)), fmi_type="CoSimulation", stop_time=0.2,
-                          output_interval=0.01)
-    assert result["time"][-1] == pytest.approx(0.2)
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_simulate_fmu_runs_as_the_fmi2_fmu(name, interface):
+    """fmpy's simulate_fmu drives the FMI 3.0 FMU alone in either interface (FMU3Slave,
+    FMU3Model with fmpy's CVODE) to the values of the FMI 2.0 FMU under the same driver."""
+    run = {v: simulate_fmu(str(path), fmi_type=interface, stop_time=1.0, output_interval=0.01)
+           for v, path in (("3", fmi3_file(name)), ("2", fmi2_file(name, 2)))}
+    assert run["3"]["time"][-1] == pytest.approx(1.0)
+    assert np.array_equal(run["3"]["time"], run["2"]["time"])
+    names = [k for k in run["3"].dtype.names if k != "time"]
+    assert len(names) >= 3
+    for key in names:
+        value = run["3"][key]
+        if value.ndim == 2:  # an array: the FMI 2.0 FMU's x[1], x[2], ...
+            fmi2 = np.stack([run["2"][f"{key}[{i + 1}]"] for i in range(value.shape[1])], axis=1)
+        else:
+            fmi2 = run["2"][key]
+        assert np.array_equal(value, fmi2), key
 
 
 @pytest.mark.parametrize("name", ["etsmc", "lti_plant"])

@@ -234,8 +234,8 @@ impl<M: ModelExchange> Instance3<M> {
     }
 
     pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
-        let time_vr = self.layout.time_vr();
-        if vrs.contains(&time_vr) {
+        let first_beyond_table = self.layout.time_vr();
+        if vrs.iter().any(|&vr| vr >= first_beyond_table) {
             return self.get_float64_with_time(vrs, values);
         }
         if let Err(s) = self.scalars_of("fmi3GetFloat64", Access::Real, vrs, values.len()) {
@@ -247,7 +247,8 @@ impl<M: ModelExchange> Instance3<M> {
         status
     }
 
-    /// A get that includes the independent variable: one variable at a time.
+    /// A get that includes the independent variable or the event indicators: one variable
+    /// at a time.
     #[cold]
     fn get_float64_with_time(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
         const F: &str = "fmi3GetFloat64";
@@ -255,10 +256,13 @@ impl<M: ModelExchange> Instance3<M> {
             return s;
         }
         let time_vr = self.layout.time_vr();
+        let indicators_vr = self.layout.event_indicators_vr();
+        let indicators = self.inner.description.event_indicators;
         let mut at = 0;
         for &vr in vrs {
             let count = match self.layout.get(vr) {
                 _ if vr == time_vr => 1,
+                _ if vr == indicators_vr && indicators > 0 => indicators,
                 Some(g) => g.elements.len(),
                 None => return self.wrong_type(F, vr, "Float64"),
             };
@@ -271,6 +275,8 @@ impl<M: ModelExchange> Instance3<M> {
             let status = if vr == time_vr {
                 these[0] = self.inner.time();
                 Status::Ok
+            } else if vr == indicators_vr {
+                self.inner.get_event_indicators(these)
             } else {
                 self.get_float64(&[vr], these)
             };

@@ -3,7 +3,8 @@
 //! `der(x)`), plus the structural parameter `n` (the state dimension).
 //!
 //! Value references: `n` is 0, the others follow in the order of their first element in
-//! the table, then the independent variable `time`, so that they do not depend on n. The elements of an array are in row-major
+//! the table, then the independent variable `time` and (Model Exchange) the array
+//! `eventIndicators`, so that they do not depend on n. The elements of an array are in row-major
 //! order (the order of FMI 3.0's serialized arrays).
 
 use crate::variables::{Access, ModelDescription, Variable};
@@ -103,6 +104,12 @@ impl Layout {
     /// The value reference of the independent variable `time`, after the others.
     pub fn time_vr(&self) -> u32 {
         self.variables.len() as u32 + 1
+    }
+
+    /// The value reference of the array `eventIndicators` (Model Exchange's indicators as a
+    /// variable, which FMI 3.0's ModelStructure refers to), after `time`.
+    pub fn event_indicators_vr(&self) -> u32 {
+        self.variables.len() as u32 + 2
     }
 
     /// The FMI 3.0 value reference of the variable holding scalar `vr`.

@@ -66,6 +66,14 @@ pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescrip
         ("hasEventMode", "false"),
         ("providesIntermediateUpdate", "false"),
     ]);
+    if d.model_exchange {
+        let mut me = common.to_vec();
+        me.extend([
+            ("needsCompletedIntegratorStep", "false"),
+            ("providesEvaluateDiscreteStates", "false"),
+        ]);
+        x.empty("ModelExchange", &me);
+    }
     x.empty("CoSimulation", &cs);
     x.units_categories_experiment(d);
 
@@ -101,6 +109,26 @@ pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescrip
             ("variability", "continuous"),
         ],
     );
+    let indicators_vr = layout.event_indicators_vr().to_string();
+    let has_indicators = d.model_exchange && d.event_indicators > 0;
+    if has_indicators {
+        x.start(
+            "Float64",
+            &[
+                ("name", "eventIndicators"),
+                ("valueReference", &indicators_vr),
+                (
+                    "description",
+                    "the event indicators of Model Exchange (a zero crossing is an event)",
+                ),
+                ("causality", "local"),
+                ("variability", "continuous"),
+                ("initial", "calculated"),
+            ],
+        );
+        x.empty("Dimension", &[("start", &d.event_indicators.to_string())]);
+        x.end("Float64");
+    }
     x.end("ModelVariables");
 
     x.start("ModelStructure", &[]);
@@ -129,13 +157,32 @@ pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescrip
             None => x.empty("Output", &[("valueReference", &vr)]),
         }
     }
+    if d.model_exchange {
+        for (vr, _, v) in groups() {
+            if v.derivative_of.is_some() {
+                x.empty(
+                    "ContinuousStateDerivative",
+                    &[("valueReference", &vr.to_string())],
+                );
+            }
+        }
+    }
+    // the continuous states and their derivatives (Model Exchange), as FMI 2.0's writer
+    let states: Vec<u32> = d
+        .continuous_states()
+        .flat_map(|(state, derivative)| [layout.group_of(state), layout.group_of(derivative)])
+        .collect();
     for (vr, _, v) in groups() {
         let calculated = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
         if (v.causality == Causality::Output && calculated)
             || v.causality == Causality::CalculatedParameter
+            || (d.model_exchange && states.contains(&vr) && calculated)
         {
             x.empty("InitialUnknown", &[("valueReference", &vr.to_string())]);
         }
+    }
+    if has_indicators {
+        x.empty("EventIndicator", &[("valueReference", &indicators_vr)]);
     }
     x.end("ModelStructure");
     x.end("fmiModelDescription");
