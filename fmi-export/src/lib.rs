@@ -21,6 +21,7 @@ pub mod logger;
 pub mod model;
 pub mod model_exchange;
 mod registry;
+mod state_abi;
 pub mod state_machine;
 pub mod state_machine_me;
 pub mod variables;

@@ -25,9 +25,9 @@ use crate::logger::{Severity, Sink, to_c_string};
 use crate::model::Model;
 use crate::model_exchange::{EventInfo, ModelExchange};
 use crate::registry::{
-    c_str, component, free_component, panic_message, register_component, register_state, slice,
-    slice_mut, state as saved, unregister_state,
+    c_str, component, free_component, panic_message, register_component, slice, slice_mut,
 };
+use crate::state_abi::{self, SavesStates};
 use crate::state_machine::Call;
 use crate::state_machine_me::Interface;
 use crate::variables::ModelDescription;
@@ -481,72 +481,47 @@ pub unsafe fn get_status<M: Model, T>(
     }
 }
 
-pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2GetFMUstate";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            if state.is_null() {
-                return null_argument(inst, F, "FMUstate");
-            }
-            let existing = *state;
-            if !existing.is_null() {
-                // Reuse the state the master passed in, if it is one of ours.
-                let Some(saved) = saved::<Snapshot<M>>(existing) else {
-                    return inst.fail(&format!(
-                        "{F}: *FMUstate is not a state of this FMU (pass NULL for a new one)"
-                    ));
-                };
-                return inst.update_fmu_state(saved);
-            }
-            match inst.get_fmu_state() {
-                Ok(snapshot) => {
-                    *state = register_state(snapshot) as fmi2FMUstate;
-                    Status::Ok
-                }
-                Err(s) => s,
-            }
-        })
+impl<M: Model> SavesStates for Instance<M> {
+    type Saved = Snapshot<M>;
+    const STATE_ARGUMENT: &'static str = "FMUstate";
+    const SIZE_FUNCTION: &'static str = "fmi2SerializedFMUstateSize";
+
+    fn check_state_call(&mut self, function: &str) -> Result<(), Status> {
+        self.check_fmu_state_call(function)
+    }
+    fn save(&mut self) -> Result<Snapshot<M>, Status> {
+        self.get_fmu_state()
+    }
+    fn save_into(&mut self, saved: &mut Snapshot<M>) -> Status {
+        self.update_fmu_state(saved)
+    }
+    fn restore(&mut self, saved: &Snapshot<M>) -> Status {
+        self.set_fmu_state(saved)
+    }
+    fn serialize(&self, saved: &Snapshot<M>) -> Vec<u8> {
+        Instance::serialize(self, saved)
+    }
+    fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
+        Instance::deserialize(self, bytes)
+    }
+    fn fail(&mut self, message: &str) -> Status {
+        Instance::fail(self, message)
     }
 }
 
-/// Resolves a live in-memory state handed out by this library, or None.
-unsafe fn saved_state<'a, M: Model>(state: fmi2FMUstate) -> Option<&'a Snapshot<M>> {
-    // SAFETY: the importer does not use the state from another thread meanwhile.
-    unsafe { saved::<Snapshot<M>>(state) }.map(|s| &*s)
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    const F: &str = "fmi2GetFMUstate";
+    unsafe { with_instance::<M>(c, F, |inst| state_abi::get(inst, F, state)) }
 }
 
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2SetFMUstate";
-    unsafe {
-        with_instance::<M>(c, F, |inst| match saved_state::<M>(state) {
-            Some(saved) => inst.set_fmu_state(saved),
-            None => inst.fail(&format!(
-                "{F}: the state is null, already freed, or not from this FMU"
-            )),
-        })
-    }
+    unsafe { with_instance::<M>(c, F, |inst| state_abi::set(inst, F, state)) }
 }
 
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2FreeFMUstate";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            if let Err(s) = inst.check_fmu_state_call(F) {
-                return s;
-            }
-            if state.is_null() || (*state).is_null() {
-                return Status::Ok; // freeing nothing is a no-op
-            }
-            let Some(saved) = unregister_state::<Snapshot<M>>(*state) else {
-                return inst.fail(&format!(
-                    "{F}: the state is already freed or not from this FMU"
-                ));
-            };
-            drop(saved);
-            *state = std::ptr::null_mut();
-            Status::Ok
-        })
-    }
+    unsafe { with_instance::<M>(c, F, |inst| state_abi::free(inst, F, state)) }
 }
 
 pub unsafe fn serialized_fmu_state_size<M: Model>(
@@ -555,25 +530,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     size: *mut usize,
 ) -> fmi2Status {
     const F: &str = "fmi2SerializedFMUstateSize";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            if let Err(s) = inst.check_fmu_state_call(F) {
-                return s;
-            }
-            if size.is_null() {
-                return null_argument(inst, F, "size");
-            }
-            match saved_state::<M>(state) {
-                Some(saved) => {
-                    *size = inst.serialize(saved).len();
-                    Status::Ok
-                }
-                None => inst.fail(&format!(
-                    "{F}: the state is null, already freed, or not from this FMU"
-                )),
-            }
-        })
-    }
+    unsafe { with_instance::<M>(c, F, |inst| state_abi::size(inst, F, state, size)) }
 }
 
 pub unsafe fn serialize_fmu_state<M: Model>(
@@ -585,26 +542,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     const F: &str = "fmi2SerializeFMUstate";
     unsafe {
         with_instance::<M>(c, F, |inst| {
-            if let Err(s) = inst.check_fmu_state_call(F) {
-                return s;
-            }
-            let Some(saved) = saved_state::<M>(state) else {
-                return inst.fail(&format!(
-                    "{F}: the state is null, already freed, or not from this FMU"
-                ));
-            };
-            let data = inst.serialize(saved);
-            if data.len() != size {
-                return inst.fail(&format!(
-                    "{F}: size {size} does not match fmi2SerializedFMUstateSize ({})",
-                    data.len()
-                ));
-            }
-            let Some(out) = slice_mut(bytes as *mut u8, size) else {
-                return null_argument(inst, F, "serializedState");
-            };
-            out.copy_from_slice(&data);
-            Status::Ok
+            state_abi::serialize(inst, F, state, bytes as *mut u8, size)
         })
     }
 }
@@ -618,19 +556,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     const F: &str = "fmi2DeSerializeFMUstate";
     unsafe {
         with_instance::<M>(c, F, |inst| {
-            if state.is_null() {
-                return null_argument(inst, F, "FMUstate");
-            }
-            let Some(data) = slice(bytes as *const u8, size) else {
-                return null_argument(inst, F, "serializedState");
-            };
-            match inst.deserialize(data) {
-                Ok(snapshot) => {
-                    *state = register_state(snapshot) as fmi2FMUstate;
-                    Status::Ok
-                }
-                Err(s) => s,
-            }
+            state_abi::deserialize(inst, F, bytes as *const u8, size, state)
         })
     }
 }

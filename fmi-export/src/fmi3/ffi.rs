@@ -10,14 +10,14 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use fmi_sys::fmi3::*;
 
-use super::instance::{Descriptions, Instance3, Snapshot3};
+use super::instance::{Descriptions, Instance3};
 use crate::instance::Status;
 use crate::logger::{Severity, Sink, to_c_string};
 use crate::model_exchange::ModelExchange;
 use crate::registry::{
-    c_str, component, free_component, panic_message, register_component, register_state, slice,
-    slice_mut, state as saved, unregister_state,
+    c_str, component, free_component, panic_message, register_component, slice, slice_mut,
 };
+use crate::state_abi;
 use crate::state_machine::FmiState;
 use crate::state_machine_me::Interface;
 
@@ -383,46 +383,12 @@ pub unsafe fn get_fmu_state<M: ModelExchange>(
     state: *mut fmi3FMUState,
 ) -> fmi3Status {
     const F: &str = "fmi3GetFMUState";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            if state.is_null() {
-                return null_argument(inst, F, "FMUState");
-            }
-            let existing = *state;
-            if !existing.is_null() {
-                let Some(saved) = saved::<Snapshot3<M>>(existing) else {
-                    return inst.inner.fail(&format!(
-                        "{F}: *FMUState is not a state of this FMU (pass NULL for a new one)"
-                    ));
-                };
-                return inst.update_fmu_state(saved);
-            }
-            match inst.get_fmu_state() {
-                Ok(snapshot) => {
-                    *state = register_state(snapshot);
-                    Status::Ok
-                }
-                Err(s) => s,
-            }
-        })
-    }
-}
-
-/// The refusal of a state that is not a live FMI 3.0 state of this library.
-fn not_a_state<M: ModelExchange>(inst: &mut Instance3<M>, function: &str) -> Status {
-    inst.inner.fail(&format!(
-        "{function}: the state is null, already freed, or not from this FMU"
-    ))
+    unsafe { with_instance::<M>(c, F, |inst| state_abi::get(inst, F, state)) }
 }
 
 pub unsafe fn set_fmu_state<M: ModelExchange>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
     const F: &str = "fmi3SetFMUState";
-    unsafe {
-        with_instance::<M>(c, F, |inst| match saved::<Snapshot3<M>>(state) {
-            Some(saved) => inst.set_fmu_state(saved),
-            None => not_a_state(inst, F),
-        })
-    }
+    unsafe { with_instance::<M>(c, F, |inst| state_abi::set(inst, F, state)) }
 }
 
 pub unsafe fn free_fmu_state<M: ModelExchange>(
@@ -430,18 +396,7 @@ pub unsafe fn free_fmu_state<M: ModelExchange>(
     state: *mut fmi3FMUState,
 ) -> fmi3Status {
     const F: &str = "fmi3FreeFMUState";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            if state.is_null() || (*state).is_null() {
-                return Status::Ok; // freeing nothing is a no-op
-            }
-            if unregister_state::<Snapshot3<M>>(*state).is_none() {
-                return not_a_state(inst, F);
-            }
-            *state = std::ptr::null_mut();
-            Status::Ok
-        })
-    }
+    unsafe { with_instance::<M>(c, F, |inst| state_abi::free(inst, F, state)) }
 }
 
 pub unsafe fn serialized_fmu_state_size<M: ModelExchange>(
@@ -450,20 +405,7 @@ pub unsafe fn serialized_fmu_state_size<M: ModelExchange>(
     size: *mut usize,
 ) -> fmi3Status {
     const F: &str = "fmi3SerializedFMUStateSize";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            if size.is_null() {
-                return null_argument(inst, F, "size");
-            }
-            match saved::<Snapshot3<M>>(state) {
-                Some(saved) => {
-                    *size = inst.serialize(saved).len();
-                    Status::Ok
-                }
-                None => not_a_state(inst, F),
-            }
-        })
-    }
+    unsafe { with_instance::<M>(c, F, |inst| state_abi::size(inst, F, state, size)) }
 }
 
 pub unsafe fn serialize_fmu_state<M: ModelExchange>(
@@ -475,21 +417,7 @@ pub unsafe fn serialize_fmu_state<M: ModelExchange>(
     const F: &str = "fmi3SerializeFMUState";
     unsafe {
         with_instance::<M>(c, F, |inst| {
-            let Some(saved) = saved::<Snapshot3<M>>(state) else {
-                return not_a_state(inst, F);
-            };
-            let data = inst.serialize(saved);
-            if data.len() != size {
-                return inst.inner.fail(&format!(
-                    "{F}: size {size} does not match fmi3SerializedFMUStateSize ({})",
-                    data.len()
-                ));
-            }
-            let Some(out) = slice_mut(bytes, size) else {
-                return null_argument(inst, F, "serializedState");
-            };
-            out.copy_from_slice(&data);
-            Status::Ok
+            state_abi::serialize(inst, F, state, bytes, size)
         })
     }
 }
@@ -503,19 +431,7 @@ pub unsafe fn deserialize_fmu_state<M: ModelExchange>(
     const F: &str = "fmi3DeserializeFMUState";
     unsafe {
         with_instance::<M>(c, F, |inst| {
-            if state.is_null() {
-                return null_argument(inst, F, "FMUState");
-            }
-            let Some(data) = slice(bytes, size) else {
-                return null_argument(inst, F, "serializedState");
-            };
-            match inst.deserialize(data) {
-                Ok(snapshot) => {
-                    *state = register_state(snapshot);
-                    Status::Ok
-                }
-                Err(s) => s,
-            }
+            state_abi::deserialize(inst, F, bytes, size, state)
         })
     }
 }

@@ -4,6 +4,7 @@
 
 use crate::instance::{Instance, Snapshot, Status};
 use crate::model_exchange::ModelExchange;
+use crate::state_abi::SavesStates;
 use crate::state_machine::FmiState;
 use crate::state_machine_me::Interface;
 use crate::variables::{Access, ModelDescription};
@@ -375,8 +376,19 @@ impl<M: ModelExchange> Instance3<M> {
         (self.scalars, self.orders) = (scalars, orders);
         status
     }
+}
 
-    pub fn get_fmu_state(&mut self) -> Result<Snapshot3<M>, Status> {
+impl<M: ModelExchange> SavesStates for Instance3<M> {
+    type Saved = Snapshot3<M>;
+    const STATE_ARGUMENT: &'static str = "FMUState";
+    const SIZE_FUNCTION: &'static str = "fmi3SerializedFMUStateSize";
+
+    fn check_state_call(&mut self, function: &str) -> Result<(), Status> {
+        self.check_not_configuring(function)?;
+        self.inner.check_fmu_state_call(function)
+    }
+
+    fn save(&mut self) -> Result<Snapshot3<M>, Status> {
         self.check_not_configuring("fmi3GetFMUState")?;
         Ok(Snapshot3 {
             n: self.n,
@@ -384,8 +396,8 @@ impl<M: ModelExchange> Instance3<M> {
         })
     }
 
-    pub fn update_fmu_state(&mut self, snapshot: &mut Snapshot3<M>) -> Status {
-        match self.get_fmu_state() {
+    fn save_into(&mut self, snapshot: &mut Snapshot3<M>) -> Status {
+        match self.save() {
             Ok(s) => {
                 *snapshot = s;
                 Status::Ok
@@ -394,7 +406,7 @@ impl<M: ModelExchange> Instance3<M> {
         }
     }
 
-    pub fn set_fmu_state(&mut self, snapshot: &Snapshot3<M>) -> Status {
+    fn restore(&mut self, snapshot: &Snapshot3<M>) -> Status {
         const F: &str = "fmi3SetFMUState";
         if let Err(s) = self.check_not_configuring(F) {
             return s;
@@ -408,18 +420,22 @@ impl<M: ModelExchange> Instance3<M> {
         self.inner.set_fmu_state(&snapshot.inner)
     }
 
-    pub fn serialize(&self, snapshot: &Snapshot3<M>) -> Vec<u8> {
+    fn serialize(&self, snapshot: &Snapshot3<M>) -> Vec<u8> {
         self.inner.serialize(&snapshot.inner)
     }
 
     /// A serialized state carries the GUID of its dimension's variable table: one of
     /// another n is refused by it.
-    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot3<M>, Status> {
+    fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot3<M>, Status> {
         self.check_not_configuring("fmi3DeserializeFMUState")?;
         Ok(Snapshot3 {
             n: self.n,
             inner: self.inner.deserialize(bytes)?,
         })
+    }
+
+    fn fail(&mut self, message: &str) -> Status {
+        self.inner.fail(message)
     }
 }
 

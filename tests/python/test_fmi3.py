@@ -114,7 +114,10 @@ class Slave3:
                 raise TypeError(f"{key}: {v.type}")
 
     def free(self):
-        self.fmu.terminate()
+        try:
+            self.fmu.terminate()
+        except FMICallException:  # an instance a test put in the error state
+            pass
         self.fmu.freeInstance()
         self.fmu.freeLibrary()
 
@@ -211,3 +214,38 @@ def test_n_above_the_maximum_is_refused_with_a_message():
     finally:
         s.fmu.freeInstance()
         s.fmu.freeLibrary()
+
+
+def test_fmu_state_restores_and_serializes_and_belongs_to_its_n():
+    """A saved state taken mid-run, restored (in memory and from its serialized form),
+    repeats the run bit for bit; a state of n = 2 is refused by an instance with n = 3."""
+    s = Slave3("lti_plant", "plant")
+    try:
+        s.fmu.enterInitializationMode(startTime=0.0)
+        s.fmu.exitInitializationMode()
+        vr_x = [s.vr["x"]]
+        s.fmu.doStep(0.0, 0.1)
+        state = s.fmu.getFMUState()
+        serialized = s.fmu.serializeFMUState(state)
+        s.fmu.doStep(0.1, 0.1)
+        after = s.fmu.getFloat64(vr_x, nValues=2)
+        s.fmu.setFMUState(state)
+        s.fmu.doStep(0.1, 0.1)
+        assert s.fmu.getFloat64(vr_x, nValues=2) == after
+        restored = s.fmu.deserializeFMUState(serialized)
+        s.fmu.setFMUState(restored)
+        s.fmu.doStep(0.1, 0.1)
+        assert s.fmu.getFloat64(vr_x, nValues=2) == after
+        s.fmu.freeFMUState(state)
+        s.fmu.freeFMUState(restored)
+    finally:
+        s.free()
+    other = Slave3("lti_plant", "plant3", n=3)
+    try:
+        other.fmu.enterInitializationMode(startTime=0.0)
+        other.fmu.exitInitializationMode()
+        with pytest.raises(FMICallException):
+            other.fmu.deserializeFMUState(serialized)
+        assert any("serialized by another FMU" in m for _, _, m in other.log), other.log
+    finally:
+        other.free()
