@@ -180,8 +180,7 @@ fn write_test_fmus(dir: &Path, n: usize) -> Result<(), String> {
         let library = archive::find_library(&release, g.fmu.library)?;
         let path = dir.join(format!("{}.fmu", g.identifier));
         let libraries = [(HOST_PLATFORM.to_string(), library)];
-        let xml = if options.fmi3 { &g.xml3 } else { &g.xml };
-        archive::write_fmu(&path, g.identifier, xml, &g.html, &libraries)?;
+        archive::write_fmu(&path, g.identifier, &g.xml, &g.html, &libraries)?;
         println!("wrote {}", path.display());
     }
     Ok(())
@@ -226,7 +225,8 @@ fn run(options: &Options) -> Result<(), String> {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let path = options.out.join(format!("{}.fmu", g.identifier));
-        archive::write_fmu(&path, g.identifier, &g.xml, &g.html, &libraries)?;
+        let xml = if options.fmi3 { &g.xml3 } else { &g.xml };
+        archive::write_fmu(&path, g.identifier, xml, &g.html, &libraries)?;
         let platforms: Vec<&str> = libraries.iter().map(|(p, _)| p.as_str()).collect();
         println!(
             "wrote {} (n = {}; {})",
