@@ -331,7 +331,7 @@ fn plant_parameter_errors_at_exit_name_the_parameter() {
 }
 
 #[test]
-fn only_fmi2_symbols_are_exported() {
+fn only_fmi2_and_fmi3_symbols_are_exported() {
     for w in Which::BOTH {
         let path = reliability::lib_path(w);
         let out = std::process::Command::new("nm")
@@ -346,10 +346,13 @@ fn only_fmi2_symbols_are_exported() {
             .filter_map(|l| l.split_whitespace().nth(2))
             .collect();
         assert!(names.len() >= 34, "{w:?}: only {} symbols", names.len());
-        let bad: Vec<&&str> = names.iter().filter(|n| !n.starts_with("fmi2")).collect();
+        let bad: Vec<&&str> = names
+            .iter()
+            .filter(|n| !n.starts_with("fmi2") && !n.starts_with("fmi3"))
+            .collect();
         assert!(
             bad.is_empty(),
-            "{}: non-fmi2 symbols {bad:?}",
+            "{}: symbols other than fmi2* and fmi3* {bad:?}",
             path.display()
         );
     }
