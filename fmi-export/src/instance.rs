@@ -48,8 +48,9 @@ pub struct Snapshot<M> {
 /// Serialized FMU state format: magic, version, GUID, payload length, payload, CRC-32.
 const STATE_MAGIC: &[u8; 8] = b"FMI2STAT";
 /// Version 2: the layer holds the input derivatives; version 3: the interface (Model
-/// Exchange or Co-Simulation).
-const STATE_FORMAT_VERSION: u32 = 3;
+/// Exchange or Co-Simulation); version 4: the model's parameters and inputs element by
+/// element in the order of its variable table.
+const STATE_FORMAT_VERSION: u32 = 4;
 
 pub struct Instance<M: Model> {
     pub(crate) description: &'static ModelDescription<M::Slot>,

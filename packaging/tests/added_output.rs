@@ -4,7 +4,8 @@
 //! its documentation page and in the interface table, with no other edit.
 
 use fmi_export::codec::{DecodeError, Reader, Writer};
-use fmi_export::model_description::write_model_description;
+use fmi_export::fmi2::model_description::write_model_description;
+use fmi_export::fmi3::model_description::write_model_description as write_fmi3_model_description;
 use fmi_export::{Documentation, Log, Model, ModelDescription, ModelResult, StepFailure};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
@@ -108,6 +109,11 @@ fn the_added_output_is_in_the_model_description_after_the_others() {
         r#"<ScalarVariable name="peak" valueReference="{vr}" description="largest element of x" causality="output" variability="continuous" initial="calculated">"#
     )));
     assert!(grown.contains(r#"<Real unit="m"/>"#));
+    // and in the FMI 3.0 description, from the same row
+    let base3 = write_fmi3_model_description(&Base::describe(N), &Base::describe(N + 1));
+    let grown3 = write_fmi3_model_description(&Grown::describe(N), &Grown::describe(N + 1));
+    assert!(!base3.contains(r#"name="peak""#));
+    assert!(grown3.contains(r#"<Float64 name="peak""#), "{grown3}");
     // the new output depends on every x, as its row says
     let deps = (1..=N)
         .map(|k| (k + 1).to_string())
