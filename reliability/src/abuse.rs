@@ -798,16 +798,18 @@ impl Harness {
             vals.push(v);
         }
         // A tunable change is validated as a whole, after all its values are written: a
-        // parameter is refused if the last value the call gives it is not finite.
+        // parameter is refused if the last value the call gives it is not finite (except an
+        // actuator limit that is no limit: uMin = -inf, uMax = +inf).
         if shadow == Shadow::StepComplete {
             for (k, vr) in vrs.iter().enumerate() {
                 let last = !vrs[k + 1..].contains(vr);
                 if last
                     && !vals[k].is_finite()
-                    && md
-                        .variables
-                        .iter()
-                        .any(|v| v.vr == *vr && v.causality == Causality::Parameter)
+                    && md.variables.iter().any(|v| {
+                        v.vr == *vr
+                            && v.causality == Causality::Parameter
+                            && param_rules::non_finite_refused(&v.name, vals[k])
+                    })
                 {
                     bad = true;
                 }

@@ -35,6 +35,17 @@ pub fn broken(which: Which, v: &Values) -> Option<String> {
     }
 }
 
+/// Whether a tunable change that sets parameter `name` to the non-finite `x` must be refused
+/// whatever the other parameters are: every non-finite value, except an actuator limit that
+/// is no limit (uMin = -inf, uMax = +inf, docs/semantics.md section 11).
+pub fn non_finite_refused(name: &str, x: f64) -> bool {
+    match name {
+        "uMin" => x != f64::NEG_INFINITY,
+        "uMax" => x != f64::INFINITY,
+        _ => true,
+    }
+}
+
 fn plant(v: &Values) -> Option<String> {
     // Every value finite (A, B, C, x0 and the disturbance).
     v.iter()
