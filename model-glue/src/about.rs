@@ -45,3 +45,17 @@ impl About {
         .with_fingerprint()
     }
 }
+
+/// The documentation of the model whose source invokes it, from two files beside the
+/// model's `src/`: `doc.html` (the model's equations and how it behaves in each interface)
+/// and `example.py` (an fmpy example that runs the FMU alone; its final line break is not
+/// part of the page's example).
+#[macro_export]
+macro_rules! documentation {
+    () => {
+        $crate::Documentation {
+            model_html: include_str!("../doc.html"),
+            example: include_str!("../example.py").trim_ascii_end(),
+        }
+    };
+}

@@ -1,7 +1,7 @@
 //! What the FMUs' models (`fmus/<id>/model`) share: the one declaration per variable
 //! ([`variables!`], [`declared_items!`]), the plant model `A`, `B`, `C` as rows
 //! ([`with_plant_model!`]), vector indices held in slots, the check of input values, the
-//! description common to the FMUs ([`about`]) and the state dimension a shared library is
+//! description common to the FMUs ([`about`], [`documentation!`]) and the state dimension a shared library is
 //! built for.
 
 pub mod about;
@@ -14,7 +14,9 @@ pub mod variables;
 
 // What the macros' expansions name, through `$crate`.
 #[doc(hidden)]
-pub use fmi_export::{Model, ModelDescription, ModelResult, VarType, Variable, codec};
+pub use fmi_export::{
+    Documentation, Model, ModelDescription, ModelResult, VarType, Variable, codec,
+};
 #[doc(hidden)]
 pub use index::Index;
 

@@ -172,9 +172,14 @@ macro_rules! variables {
 /// The `Model` items of a model declared with [`variables!`](crate::variables), inside its
 /// `impl Model` block: the slot type, typed get and set forwarded to the declaration, and
 /// `describe` from the table and the model's [`About`](crate::about::About) (for the state
-/// dimension the layer asks for, or a fixed one: `dimension = 2`).
+/// dimension the layer asks for, or a fixed one: `dimension = 2`); with a last
+/// `no_checkpoint`, also the checkpoint items of [`no_checkpoint!`](crate::no_checkpoint).
 #[macro_export]
 macro_rules! declared_items {
+    ($slot_ty:ident, $about:expr $( , dimension = $dim:expr )?, no_checkpoint) => {
+        $crate::declared_items!($slot_ty, $about $( , dimension = $dim )?);
+        $crate::no_checkpoint!();
+    };
     ($slot_ty:ident, $about:expr) => {
         fn describe(n: usize) -> $crate::ModelDescription<$slot_ty> {
             $about.describe(n, Self::declared_variables(n))

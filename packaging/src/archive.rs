@@ -39,11 +39,17 @@ pub fn write_fmu(
     html: &str,
     libraries: &[(String, PathBuf)],
 ) -> Result<(), String> {
-    let mut entries: Vec<(String, Vec<u8>)> = vec![
-        ("modelDescription.xml".to_string(), xml.as_bytes().to_vec()),
+    let deflated = deflated();
+    let mut entries = vec![
+        (
+            "modelDescription.xml".to_string(),
+            xml.as_bytes().to_vec(),
+            deflated,
+        ),
         (
             "documentation/index.html".to_string(),
             html.as_bytes().to_vec(),
+            deflated,
         ),
     ];
     for (platform, library) in libraries {
@@ -52,12 +58,29 @@ pub fn write_fmu(
             .extension()
             .and_then(|e| e.to_str())
             .ok_or(format!("{}: no file suffix", library.display()))?;
-        entries.push((format!("binaries/{platform}/{identifier}.{suffix}"), binary));
+        entries.push((
+            format!("binaries/{platform}/{identifier}.{suffix}"),
+            binary,
+            deflated,
+        ));
     }
+    write_zip(path, entries)
+}
+
+/// How the archives store their files, but for an .fmu inside an .ssp: deflated.
+pub(crate) fn deflated() -> SimpleFileOptions {
+    SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated)
+}
+
+/// Writes the zip archive `path` holding `entries` (name, contents, how it is stored), in
+/// their order.
+pub(crate) fn write_zip(
+    path: &Path,
+    entries: Vec<(String, Vec<u8>, SimpleFileOptions)>,
+) -> Result<(), String> {
     let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
-    let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    for (name, data) in entries {
+    for (name, data, options) in entries {
         zip.start_file(name.as_str(), options)
             .and_then(|()| zip.write_all(&data).map_err(Into::into))
             .map_err(|e| format!("{}: {name}: {e}", path.display()))?;

@@ -4,7 +4,6 @@
 //! the paper's Section V-A example (semantics section 8): every parameter value is the FMUs'
 //! default.
 
-use std::io::Write;
 use std::path::Path;
 
 use fmi_export::xml::format_real;
@@ -13,6 +12,7 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use zip::write::SimpleFileOptions;
 
+use crate::archive::{deflated, write_zip};
 use crate::fmus;
 
 const SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
@@ -287,28 +287,17 @@ fn system_structure(n: usize) -> (String, Vec<Component>) {
 /// and the FMUs `fmu_dir/<modelIdentifier>.fmu` as `resources/<modelIdentifier>.fmu`.
 pub fn write_ssp(path: &Path, n: usize, fmu_dir: &Path) -> Result<(), String> {
     let (ssd, components) = system_structure(n);
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let deflated =
-        SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     // An .fmu is already a zip: stored as it is.
     let stored = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
     let mut entries = vec![(
         "SystemStructure.ssd".to_string(),
         ssd.into_bytes(),
-        deflated,
+        deflated(),
     )];
     for c in &components {
         let fmu = fmu_dir.join(format!("{}.fmu", c.identifier));
         let bytes = std::fs::read(&fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
         entries.push((resource(c.identifier), bytes, stored));
     }
-    for (name, data, options) in entries {
-        zip.start_file(name.as_str(), options)
-            .and_then(|()| zip.write_all(&data).map_err(Into::into))
-            .map_err(|e| format!("{}: {name}: {e}", path.display()))?;
-    }
-    zip.finish()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(())
+    write_zip(path, entries)
 }

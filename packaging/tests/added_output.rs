@@ -34,8 +34,7 @@ macro_rules! gain_model {
         }
 
         impl Model for $model {
-            model_glue::no_checkpoint!();
-            model_glue::declared_items!($slot, ABOUT);
+            model_glue::declared_items!($slot, ABOUT, no_checkpoint);
 
             fn new(n: usize) -> Self {
                 Self {

@@ -103,18 +103,18 @@ impl ErrorOde {
 
 /// Result of one SDIRK4 step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SdirkStep {
+struct SdirkStep {
     /// The order-4 solution (the last stage: the method is stiffly accurate).
-    pub e: f64,
+    e: f64,
     /// The embedded error estimate |order-4 - order-3 solution|, filtered by
     /// (1 + dt gamma phi')^-1 (Hairer & Wanner IV.8) so that damped stiff transients do not
     /// inflate it.
-    pub err: f64,
+    err: f64,
     /// A bound on the rounding error of the step, a few ulps of the values combined.
-    pub rounding: f64,
+    rounding: f64,
     /// Whether the step's values (start, stages, end) take both signs: e crossed zero, where
     /// nu(e) turns within |e| ~ epsilon.
-    pub crosses_kink: bool,
+    crosses_kink: bool,
 }
 
 /// SDIRK4 (Hairer & Wanner, Solving ODEs II, Table IV.6.5): 5 stages, gamma = 1/4, order 4,
@@ -248,7 +248,7 @@ fn larger(a: f64, b: f64) -> f64 {
 /// known_i = e + sum_j (A_ij / gamma) d_j and the error estimate sum_i ((b - bhat)_i / gamma) d_i,
 /// with 1 / gamma = 4 exact, so no division by dt gamma is on the critical path.
 /// Returns `None` if a stage equation could not be solved.
-pub fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) -> Option<SdirkStep> {
+fn sdirk4_step(ode: &ErrorOde, tau: f64, e: f64, dt: f64, stage_tol: f64) -> Option<SdirkStep> {
     let dtg = dt * GAMMA;
     if ode.cb_rho >= 0.0 {
         let quadratic = StageQuadratic::new(ode, dtg);

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use fmi_export::codec::{DecodeError, Reader, Writer};
 use fmi_export::{
-    DiscreteUpdate, Documentation, Log, Model, ModelExchange, ModelResult, StepFailure, Variability,
+    DiscreteUpdate, Log, Model, ModelExchange, ModelResult, StepFailure, Variability,
 };
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
@@ -207,23 +207,14 @@ const ABOUT: About = About {
     // the level rule (14), the upper and the lower actuator limit
     event_indicators: 3,
     log_events: "Controller events and other discrete changes",
-    documentation: Documentation {
-        model_html: include_str!("../doc.html"),
-        example: r#"from fmpy import simulate_fmu
-# standalone: the controller with the measured state held at x = [1, 0], y = 0.8
-result = simulate_fmu('etsmc.fmu', stop_time=1.0, output_interval=1e-3,
-                      start_values={'x[1]': 1.0, 'y': 0.8, 'trigger': 3},
-                      output=['u', 'shat', 'eventCount'])
-print(result['eventCount'][-1])"#,
-    },
+    documentation: model_glue::documentation!(),
 };
 
 impl Model for ControllerFmu {
     // Nothing to save: a failed step changes nothing. The core's step works on a copy of
     // its plain state and commits it only on success (`Controller::step`: "on error nothing
     // changes"), and `do_step` below changes `inputs_fresh` only after it succeeded.
-    model_glue::no_checkpoint!();
-    model_glue::declared_items!(ControllerSlot, ABOUT);
+    model_glue::declared_items!(ControllerSlot, ABOUT, no_checkpoint);
 
     fn new(n: usize) -> Self {
         Self {

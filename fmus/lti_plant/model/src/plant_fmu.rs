@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use fmi_export::codec::{DecodeError, Reader, Writer};
-use fmi_export::{Documentation, Log, Model, ModelExchange, ModelResult, StepFailure};
+use fmi_export::{Log, Model, ModelExchange, ModelResult, StepFailure};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
 
@@ -59,14 +59,7 @@ const ABOUT: About = About {
     stop_time: 30.0,
     event_indicators: 0,
     log_events: "Controller events and other discrete changes",
-    documentation: Documentation {
-        model_html: include_str!("../doc.html"),
-        example: r#"from fmpy import simulate_fmu
-# standalone: the plant with u = 0 (the disturbance still acts)
-result = simulate_fmu('lti_plant.fmu', stop_time=5.0, output_interval=1e-3,
-                      output=['x[1]', 'x[2]', 'y', 'd'])
-print(result['y'][-1])"#,
-    },
+    documentation: model_glue::documentation!(),
 };
 
 /// The plant FMU: parameters and inputs as set by the master, and the core once its
@@ -111,8 +104,7 @@ impl Model for PlantFmu {
     // plant yet, with a wrong number of input derivatives, or when the core's exact
     // discretization is not finite; the core then changes nothing, and `do_step` below
     // changes its own fields only after the core's step.
-    model_glue::no_checkpoint!();
-    model_glue::declared_items!(PlantSlot, ABOUT);
+    model_glue::declared_items!(PlantSlot, ABOUT, no_checkpoint);
 
     fn new(n: usize) -> Self {
         Self {

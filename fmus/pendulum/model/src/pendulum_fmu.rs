@@ -2,7 +2,7 @@
 //! x[2] (rate), y and uApplied; in Model Exchange the states x[1], x[2] (no events).
 
 use fmi_export::codec::{DecodeError, Reader, Writer};
-use fmi_export::{Documentation, Log, Model, ModelExchange, ModelResult, StepFailure};
+use fmi_export::{Log, Model, ModelExchange, ModelResult, StepFailure};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
 
@@ -49,14 +49,7 @@ const ABOUT: About = About {
     stop_time: 10.0,
     event_indicators: 0,
     log_events: "Events and other discrete changes",
-    documentation: Documentation {
-        model_html: include_str!("../doc.html"),
-        example: r#"from fmpy import simulate_fmu
-# released from 2.5 rad without input: it swings down and settles at rest
-result = simulate_fmu('pendulum.fmu', stop_time=10.0, output_interval=1e-2,
-                      start_values={'x0[1]': 2.5}, output=['x[1]', 'y'])
-print(result['x[1]'][-1])"#,
-    },
+    documentation: model_glue::documentation!(),
 };
 
 /// The pendulum FMU: parameters and the input as set, the state once initialized.
@@ -76,8 +69,7 @@ pub struct PendulumFmu {
 impl Model for PendulumFmu {
     // A step changes nothing before it has succeeded; two states whatever the build's
     // dimension.
-    model_glue::no_checkpoint!();
-    model_glue::declared_items!(PendulumSlot, ABOUT, dimension = 2);
+    model_glue::declared_items!(PendulumSlot, ABOUT, dimension = 2, no_checkpoint);
 
     fn new(_n: usize) -> Self {
         Self {
