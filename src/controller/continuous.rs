@@ -124,8 +124,12 @@ impl Controller {
         let law_rate = s.omega / self.consts.cb;
         let distance = |limit: f64, d: f64| if limit.is_finite() { d } else { 1.0 };
         match s.saturation {
-            Saturation::Upper => [-law_rate, distance(p.u_min, s.u - p.u_min)],
-            Saturation::Lower => [distance(p.u_max, p.u_max - s.u), law_rate],
+            Saturation::Upper | Saturation::ReachedUpper => {
+                [-law_rate, distance(p.u_min, s.u - p.u_min)]
+            }
+            Saturation::Lower | Saturation::ReachedLower => {
+                [distance(p.u_max, p.u_max - s.u), law_rate]
+            }
             Saturation::Free | Saturation::Outside => [
                 distance(p.u_max, p.u_max - s.u),
                 distance(p.u_min, s.u - p.u_min),
@@ -147,17 +151,23 @@ impl Controller {
     }
 
     /// The event update at t with the measurements x, y (event mode): if the rule holds at
-    /// t, sample and hold as in section 2 ((13), (26), [I-3]) and update the event outputs.
-    /// One call settles it: right after a sample the rule cannot hold again at t (the dwell,
-    /// or f = -gamma in output sampling). Never fires twice at the same instant, so the
-    /// initial event iteration at t0 does not repeat event 1. Around the sample the limits
-    /// settle u ([`limits::settle`]): a u left outside by a change of the limits moves to the
-    /// nearest one first, and after the sample u is held at a limit it has reached (within
-    /// the importer's location of the crossing) while the law drives it outward, or leaves it.
+    /// t, or u has just reached a limit where that is a triggering instant (semantics section
+    /// 11, [`trigger::samples_at_limits`]), sample and hold as in
+    /// section 2 ((13), (26), [I-3]) and update the event outputs. One call settles it:
+    /// right after a sample the rule cannot hold again at t (the dwell, or f = -gamma in
+    /// output sampling). Never fires twice at the same instant, so the initial event
+    /// iteration at t0 does not repeat event 1. Around the sample the limits settle u
+    /// ([`limits::settle`]): a u left outside by a change of the limits moves to the nearest
+    /// one first (not a reached limit), a free u at the limit it moves toward (within the
+    /// importer's location of the crossing) has reached it, and after the sample u is held
+    /// at a limit while the new rate drives it outward, or leaves it.
     pub fn event_update(&mut self, t: f64, x: &[f64], y: f64) -> EventUpdate {
         let u_before = self.state.u;
+        let before = self.state.saturation;
         self.settle_limits();
-        let fired = self.sample_if_due(t, x, y);
+        let reached = trigger::samples_at_limits(&self.params)
+            && limits::reached(before, self.state.saturation);
+        let fired = self.sample_if_due(t, x, y, reached);
         self.settle_limits();
         EventUpdate {
             fired,
@@ -173,22 +183,24 @@ impl Controller {
         (s.u, s.saturation) = limits::settle(s.u, s.omega / self.consts.cb, p.u_min, p.u_max, tol);
     }
 
-    /// The trigger part of [`Controller::event_update`]: samples if the rule holds at t.
-    fn sample_if_due(&mut self, t: f64, x: &[f64], y: f64) -> bool {
+    /// The trigger part of [`Controller::event_update`]: samples if the rule holds at t or
+    /// u has `reached` a limit there.
+    fn sample_if_due(&mut self, t: f64, x: &[f64], y: f64, reached: bool) -> bool {
         let tol = time_tolerance(t);
         if t <= self.state.t_k + tol {
             return false;
         }
-        let fire = match self.params.trigger {
-            TriggerMode::Periodic => {
-                trigger::reached(t, trigger::periodic_due(&self.params, self.state.t_k), tol)
-            }
-            TriggerMode::Intermittent => trigger::reached(t, self.state.t_next, tol),
-            TriggerMode::OutputSampling | TriggerMode::EstimateSampling => {
-                // A state event lands where the indicator -f reached zero.
-                self.armed(t) && self.level(y).is_some_and(trigger::level_reached)
-            }
-        };
+        let fire = reached
+            || match self.params.trigger {
+                TriggerMode::Periodic => {
+                    trigger::reached(t, trigger::periodic_due(&self.params, self.state.t_k), tol)
+                }
+                TriggerMode::Intermittent => trigger::reached(t, self.state.t_next, tol),
+                TriggerMode::OutputSampling | TriggerMode::EstimateSampling => {
+                    // A state event lands where the indicator -f reached zero.
+                    self.armed(t) && self.level(y).is_some_and(trigger::level_reached)
+                }
+            };
         if fire {
             let shat = sample(&self.params, &self.consts, &mut self.state, t, x, y);
             let (e, dhat, _) = self.estimates_for(x, y);

@@ -286,7 +286,8 @@ impl Controller {
                 t_next: s.t_next,
                 tol: tol_t,
             };
-            let fire = trigger::fires(p, c, &monitor);
+            // A limit reached inside the last step is a triggering instant (section 11).
+            let fire = trigger::fires(p, c, &monitor) || s.saturation.sample_due();
             if fire {
                 sample(p, c, &mut s, t, x, y);
             }
@@ -427,8 +428,9 @@ pub(crate) fn requested_start(p: &Parameters, c: &Constants, x0: &[f64]) -> f64 
 /// outward); a free u that reaches a limit at tau < h within the step is held there from
 /// tau on, so the estimator's forcing p + q tau (with the affine part `forcing` = y' - CA x
 /// and CA x' = `ca_xd`) loses the ramp -CB u' = -omega_k at tau, and the estimator is
-/// integrated over [0, tau] and [tau, h] apart. Returns e(t+h); u, its saturation and the
-/// remembered sub-step are updated in `s`.
+/// integrated over [0, tau] and [tau, h] apart, and in the modes where reaching a limit is a
+/// triggering instant ([`trigger::samples_at_limits`]) the next step's start samples. Returns e(t+h); u, its saturation and the remembered
+/// sub-step are updated in `s`.
 #[cold]
 #[inline(never)]
 fn integrate_at_limits(
@@ -467,7 +469,13 @@ fn integrate_at_limits(
             ..ode
         };
         let rest = estimator::integrate(&held, first.e, h - tau, tol, first.next_dt, MAX_SUBSTEPS)?;
-        (s.u, s.saturation) = limits::settle(limit, law_rate, p.u_min, p.u_max, 0.0);
+        let (u, held) = limits::settle(limit, law_rate, p.u_min, p.u_max, 0.0);
+        s.u = u;
+        s.saturation = if trigger::samples_at_limits(p) {
+            held.reached()
+        } else {
+            held
+        };
         s.dt_sub = rest.next_dt;
         Ok(rest.e)
     } else {

@@ -58,6 +58,18 @@ pub fn level_reached(f: f64) -> bool {
     f >= 0.0
 }
 
+/// Whether reaching an actuator limit is a triggering instant in the mode (semantics
+/// section 11): in the modes that monitor their inputs continuously (the level rule), not
+/// in the clock-driven ones (periodic, intermittent), which look at their inputs only at
+/// their scheduled instants.
+#[inline]
+pub fn samples_at_limits(p: &Parameters) -> bool {
+    matches!(
+        p.trigger,
+        TriggerMode::OutputSampling | TriggerMode::EstimateSampling
+    )
+}
+
 /// t_k + max(samplePeriod, tauMin): the periodic baseline's next event, honouring the dwell.
 #[inline]
 pub fn periodic_due(p: &Parameters, t_k: f64) -> f64 {
