@@ -199,13 +199,29 @@ fn model_exchange_holds_u_at_a_limit_it_reaches() {
     let yhat = ctrl.continuous_states()[0];
     ctrl.set_continuous_states(yhat, 5.0 - 1e-12);
     assert!(ctrl.limit_indicators()[0] > 0.0);
+    // Reaching the limit is a triggering instant under output sampling: a sample with
+    // u = uMax, whose rate still points outward here (x, y as at t0), so u is held.
+    let omega0 = ctrl.outputs().omega;
     let update = ctrl.event_update(2e-4, &x, y);
-    assert!(!update.fired && update.u_moved);
+    assert!(update.fired && update.u_moved);
+    let o = ctrl.outputs();
+    assert_eq!(o.event_count, 2);
+    let ku = ctrl.constants().ku;
+    assert!(
+        (o.omega - (omega0 - ku * 5.0)).abs() < 1e-9 * omega0.abs(),
+        "omega = {} after {omega0}",
+        o.omega
+    );
     assert_eq!(ctrl.continuous_states()[1], 5.0);
     assert!(ctrl.saturated());
     assert_eq!(ctrl.derivatives(&x, y)[1], 0.0);
     // Saturated: the upper indicator is minus the outward rate, the lower u - uMin.
-    assert_eq!(ctrl.limit_indicators(), [-u_dot, 10.0]);
+    let held_rate = o.omega / ctrl.constants().cb;
+    assert!(held_rate > 0.0);
+    assert_eq!(ctrl.limit_indicators(), [-held_rate, 10.0]);
+    // At the same instant nothing more happens.
+    let again = ctrl.event_update(2e-4, &x, y);
+    assert!(!again.fired && !again.u_moved);
     // An event that turns the law lets u leave.
     let (x2, y2) = ([-1.0, 0.0], -0.8);
     let update = ctrl.event_update(2e-3, &x2, y2);
@@ -213,4 +229,42 @@ fn model_exchange_holds_u_at_a_limit_it_reaches() {
     assert!(!ctrl.saturated());
     assert!(ctrl.derivatives(&x2, y2)[1] < 0.0);
     assert_eq!(ctrl.limit_indicators()[0], 0.0);
+}
+
+#[test]
+fn reaching_a_limit_is_sampled_under_the_level_rule_only() {
+    // As in u_stops_at_the_limit_inside_the_step: u reaches uMax = 5 inside the first
+    // step. Under output and estimate sampling the next step's start samples there (event
+    // 2) with u = 5; the clock-driven modes wait for their schedule.
+    let (x, y, h) = ([1.0, 0.0], 0.8, 1e-3);
+    for trigger in TriggerMode::ALL {
+        let p = Parameters {
+            sample_period: 0.1,
+            ..limited(trigger, -5.0, 5.0)
+        };
+        let mut ctrl = Controller::new(p, 0.0, &x, y).unwrap();
+        let omega0 = ctrl.outputs().omega;
+        ctrl.step(0.0, h, &held(&x, y)).unwrap();
+        assert!(ctrl.saturated() && ctrl.outputs().u == 5.0);
+        let fired = ctrl.step(h, h, &held(&x, y)).unwrap();
+        let o = ctrl.outputs();
+        let level = matches!(
+            trigger,
+            TriggerMode::OutputSampling | TriggerMode::EstimateSampling
+        );
+        assert_eq!(fired, level, "{trigger:?}");
+        assert_eq!(o.event_count, if level { 2 } else { 1 }, "{trigger:?}");
+        if level {
+            let expected = omega0 - ctrl.constants().ku * 5.0;
+            assert!(
+                (o.omega - expected).abs() < 1e-9 * omega0.abs(),
+                "{trigger:?}"
+            );
+            assert_eq!(ctrl.last_event_time(), h);
+        } else {
+            assert_eq!(o.omega, omega0);
+        }
+        // the rate still points outward: held either way
+        assert!(ctrl.saturated() && o.u == 5.0, "{trigger:?}");
+    }
 }

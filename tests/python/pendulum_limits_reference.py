@@ -13,7 +13,8 @@ the semantics and not from the FMU code:
 * the level rule (14) of section 3: after the dwell tauMin, the first instant at which
   f = g |y - y_k| - gamma (outputSampling) or g |y - yhat_k| - gamma (estimateSampling)
   reaches 0 (solve_ivp's event location on the two smooth branches);
-* u reaching uMax or uMin while free (section 11): from there it is held.
+* u reaching uMax or uMin while free (section 11): under the level rule reaching a limit is
+  a triggering instant, whatever the dwell: a sample there, with u at the limit.
 
 A sample takes omega_k = -kx x - ku u - K sgn(shat), shat = sx x + CB (u + dhat),
 dhat = beta e / CB + nu(e) (8), (9), (13), (26) and y_k, yhat_k; then u is held at a limit it
@@ -97,7 +98,8 @@ def run(ctrl: dict, plant: dict, T: float, start=None, samples_to_take: int | No
     plant["x0"], yhat = y, u = uStart (event 1); with ``start = (t0, z0)`` the state z0 =
     [phi, w, yhat, u] there. Stops at T or after ``samples_to_take`` samples past the first.
     Returns the grid ``t``, ``y``, ``u``, the samples (``samples``: times, ``sample_states``:
-    z right after each) and the limit hits (``limit_hits``, ``hit_states``)."""
+    z right after each; a limit hit is one) and the limit hits (``limit_hits``,
+    ``hit_states``: z as u reaches the limit)."""
     loop = LimitedPendulumLoop(ctrl, plant)
     c = loop.c
     if start is None:
@@ -118,7 +120,8 @@ def run(ctrl: dict, plant: dict, T: float, start=None, samples_to_take: int | No
     def limit_hit():
         out["limit_hits"].append(t)
         out["hit_states"].append(z.copy())
-        loop.settle(z)
+        z[3] = loop.u_max if loop.omega / c.CB > 0.0 else loop.u_min   # the limit it reached
+        take_sample()
 
     def advance(tb, events):
         for ev in events:

@@ -2,10 +2,10 @@
 the FMU's limit variables and bad input, and the pendulum (fmus/pendulum: sin, damping, an
 actuator saturating at |u| = uLimit) driven by etsmc, which knows only its linearization at rest.
 Without limits the loop does not settle from a large angle; with the actuator's limits it does,
-in every trigger mode in Co-Simulation at h = 1 ms and in Model Exchange but for output sampling,
-which is caught on a periodic orbit near 2.44 rad, as the independent reference
-(pendulum_limits_reference.py, no FMU) is; and Co-Simulation converges to Model Exchange as h
-shrinks while the limits act."""
+in every trigger mode in Co-Simulation at h = 1 ms and in Model Exchange. Under output and
+estimate sampling reaching a limit is a triggering instant: the FMUs' events are those of the
+independent reference (pendulum_limits_reference.py, no FMU), which comes back too, and
+Co-Simulation converges to Model Exchange as h shrinks while the limits act."""
 
 from __future__ import annotations
 
@@ -153,11 +153,7 @@ def test_pendulum_follows_its_equations(pendulum):
     assert y == phi + p["rateWeight"] * w
 
 
-# Every case but one comes back. Model Exchange with outputSampling is caught on a periodic
-# orbit near y = 2.44 (semantics section 11, "Caught at a limit"): the tests after this one
-# show it with the independent reference, and that Co-Simulation is caught too once h is small.
-CASES = [(mode, interface) for mode in ALL_MODES for interface in ("CS", "ME")
-         if (mode, interface) != ("outputSampling", "ME")]
+CASES = [(mode, interface) for mode in ALL_MODES for interface in ("CS", "ME")]
 
 
 def _diverges_without_limits(free, what):
@@ -186,83 +182,61 @@ def test_limits_bring_the_pendulum_back(etsmc_fmu, pendulum, mode, interface):
     assert 100 <= S.events(held) <= 20_000, S.events(held)
 
 
-# --- caught at a limit: output sampling under continuous monitoring ---------------------------
-
-#: Where the output-sampling loop is caught from 2.5 rad: y over the last 2 s of 10 s stays
-#: within CAUGHT_SPREAD of a level above CAUGHT_ABOVE (the FMU: 2.426 to 2.446).
-CAUGHT_ABOVE, CAUGHT_SPREAD = 2.3, 0.03
-
-
-def _caught(run, last=2.0):
-    t, y = run["t"], run["y"]
-    y = y[t >= t[-1] - last]
-    return y.min() > CAUGHT_ABOVE and y.max() - y.min() < CAUGHT_SPREAD, (y.min(), y.max())
-
+# --- reaching a limit is a triggering instant (output and estimate sampling) -----------------
 
 def _state(run, i):
     """[phi, w, yhat, u] of the run's row i."""
     return np.array([run["x"][i][0], run["x"][i][1], run["yhat"][i], run["u"][i]])
 
 
-@pytest.fixture(scope="module")
-def me_output_sampling(etsmc_fmu, pendulum):
-    return S.run_me("outputSampling", limits=True, ctrl_path=etsmc_fmu, plant_path=pendulum)
-
-
-def test_me_output_sampling_is_caught_near_2_44_with_limits(etsmc_fmu, pendulum, me_output_sampling):
-    free = S.run_me("outputSampling", limits=False, ctrl_path=etsmc_fmu, plant_path=pendulum)
-    _diverges_without_limits(free, "outputSampling ME")
-    held = me_output_sampling
-    _u_stays_inside_and_reaches_the_limit(held)
-    caught, y_range = _caught(held)
-    assert caught, y_range
-    # the last events repeat with period two: the state after event k is the state after
-    # k + 2, and the held rate turns at every event
-    ev = held["event_index"][-8:]
-    for a, b in zip(ev[:-2], ev[2:]):
-        assert np.max(np.abs(_state(held, a) - _state(held, b))) < 1e-6
-    assert np.all(np.sign(held["omega"][ev][1:]) == -np.sign(held["omega"][ev][:-1]))
-
-
-def test_the_orbit_the_fmus_end_on_is_one_of_the_law(me_output_sampling):
-    """The FMUs' state at their sixth-last event, handed to the independent reference (the same
-    equations in scipy, no FMU): the reference's next two samples land at the FMUs' next two
-    events, and its state after them is the FMUs' (and the one it started from: an orbit)."""
-    ctrl, plant = S.params("outputSampling")
-    held = me_output_sampling
+@pytest.mark.parametrize("mode", ["outputSampling", "estimateSampling"])
+def test_the_fmus_events_are_those_of_the_reference(etsmc_fmu, pendulum, mode):
+    """The FMUs' state at an event of the Model Exchange loop, handed to the independent
+    reference (the same equations in scipy, no FMU): the reference's next four samples, among
+    them samples where u reaches a limit, land at the FMUs' next four events."""
+    ctrl, plant = S.params(mode)
+    held = S.run_me(mode, T=1.5, ctrl_path=etsmc_fmu, plant_path=pendulum)
     ev = held["event_index"]
-    k = ev[-6]
-    ref = R.run(ctrl, plant, held["t"][-1], start=(held["t"][k], _state(held, k)), samples_to_take=2)
-    assert np.max(np.abs(ref["samples"] - held["t"][ev[-6:-3]])) < 1e-6
-    end = ref["sample_states"][-1]
-    for row in (ev[-4], k):
-        assert np.max(np.abs(end[:3] - _state(held, row)[:3])) < 1e-6
-        assert abs(end[3] - held["u"][row]) < 1e-3 * S.PENDULUM["uLimit"]
-    # once a period u reaches the upper limit and is held there until the next sample
-    assert ref["limit_hits"].size == 1
-    assert abs(ref["hit_states"][0][3] - S.PENDULUM["uLimit"]) < 1e-9
+    lim = S.PENDULUM["uLimit"]
+    # three events two before one at which u sits at a limit
+    at_limit = [j for j in range(2, ev.size - 5) if abs(held["u"][ev[j]]) == lim]
+    assert len(at_limit) >= 3
+    hits = 0
+    for j in (at_limit[0] - 2, at_limit[len(at_limit) // 2] - 2, at_limit[-1] - 2):
+        k = ev[j]
+        ref = R.run(ctrl, plant, held["t"][-1], start=(held["t"][k], _state(held, k)), samples_to_take=4)
+        assert ref["samples"].size == 5
+        assert np.max(np.abs(ref["samples"] - held["t"][ev[j:j + 5]])) < 1e-6, (j, ref["samples"])
+        hits += ref["limit_hits"].size
+    assert hits > 0, "no limit was reached: the comparison does not cover the rule"
 
 
-@pytest.mark.parametrize("mode, caught", [("outputSampling", True), ("estimateSampling", False)])
-def test_the_reference_is_caught_in_output_sampling_only(mode, caught):
-    """The independent reference from 2.5 rad: with outputSampling it is caught as the FMUs are
-    (on an orbit: its states at the limit hits repeat), with estimateSampling it comes back."""
+@pytest.mark.parametrize("mode", ["outputSampling", "estimateSampling"])
+def test_the_reference_comes_back(mode):
+    """The independent reference from 2.5 rad with a sample wherever u reaches a limit: it
+    comes back into the band, and u reaches the limits many times on the way."""
     ctrl, plant = S.params(mode)
     ref = R.run(ctrl, plant, 10.0)
-    assert _caught(ref)[0] == caught, _caught(ref)[1]
-    if caught:
-        hits = ref["hit_states"][-4:]
-        assert np.max(np.abs(np.diff(hits, axis=0))) < 1e-9
-    else:
-        assert S.tail(ref) < S.BAND
+    assert S.tail(ref) < S.BAND, S.tail(ref)
+    assert ref["limit_hits"].size >= 10
+    assert set(ref["limit_hits"]) <= set(ref["samples"])
 
 
-def test_cs_is_caught_too_once_h_is_small(etsmc_fmu, pendulum):
-    """Co-Simulation converges to Model Exchange: at h = 0.1 ms its output-sampling loop is
-    caught as well (at h = 1 ms the late samples move y_k off the orbit and it comes back)."""
-    cs = S.run_cs("outputSampling", T=3.0, h=1e-4, ctrl_path=etsmc_fmu, plant_path=pendulum)
-    caught, y_range = _caught(cs, last=1.0)
-    assert caught, y_range
+@pytest.mark.parametrize("mode", ["outputSampling", "estimateSampling"])
+def test_cs_events_converge_to_me_while_the_limits_act(etsmc_fmu, pendulum, mode):
+    """The first events of the Co-Simulation loop at h = 0.1, 0.01 ms against Model Exchange
+    at a tight tolerance (the first is where u reaches uMax: a sample there): the largest
+    difference in event time shrinks with h."""
+    T, n = 0.15, 12
+    me = S.run_me(mode, T=T, ctrl_path=etsmc_fmu, plant_path=pendulum, rtol=1e-10, max_step=1e-3)
+    lim = S.PENDULUM["uLimit"]
+    assert me["u"][me["event_index"][1]] == lim
+    errors = []
+    for h in (1e-4, 1e-5):
+        cs = S.run_cs(mode, T=T, h=h, ctrl_path=etsmc_fmu, plant_path=pendulum)
+        errors.append(np.max(np.abs(cs["event_times"][:n] - me["event_times"][:n])))
+    assert errors[1] < errors[0] / 3, errors
+    assert errors[1] < 1e-4, errors
 
 
 @pytest.mark.parametrize("mode", ["periodic", "intermittent"])
