@@ -358,16 +358,20 @@ SATURATED_LINES = [
     "",
     "The paper's runs above use no limits (uMin = -inf, uMax = +inf: the paper's law, bit for bit). "
     "With limits, while `saturated` is true the law's integration is stopped (u' = 0, conditional "
-    "integration, docs/semantics.md section 11):",
+    "integration), and under output and estimate sampling reaching a limit is a triggering instant "
+    "(a sample with u at the limit; docs/semantics.md section 11):",
     "",
     "* **Theorem 1** (estimator, |e| < n1): holds. Its proof involves the plant and the estimator "
     "with the input the plant receives; the estimator gets the limited u, which is that input when "
     "the actuator's limits are the controller's (looser controller limits add the difference to d).",
     "* **Theorem 2** (reaching |s| < gamma/||A||): does not hold while saturated: its Lyapunov "
     "argument needs CB u' = omega_k (13), and with u' = 0 nothing steers s. It applies again from "
-    "the first event after u leaves the limit, with |s| as it is then.",
-    "* **Theorem 3** (T_k >= Tzeno_k, eq. (16)): holds; its bound on the sampled error's growth "
-    "does not use u'. zenoBound is computed as without limits.",
+    "the first event after u leaves the limit, with |s| as it is then (a sample where u reaches a "
+    "limit is such an event when its rate points inward).",
+    "* **Theorem 3** (T_k >= Tzeno_k, eq. (16)): holds for the events of the trigger rule; its bound "
+    "on the sampled error's growth does not use u'. zenoBound is computed as without limits. A sample "
+    "where u reaches a limit is not an event of the rule and can come sooner; the events do not "
+    "accumulate (semantics section 11).",
     "* The intermittent schedule (17)-(19) depends on y_k and yhat_k only and is unchanged.",
 ]
 

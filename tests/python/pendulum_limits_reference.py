@@ -93,10 +93,12 @@ class LimitedPendulumLoop:
 
 
 def run(ctrl: dict, plant: dict, T: float, start=None, samples_to_take: int | None = None,
-        rtol: float = 1e-10, atol: float = 1e-12, output_interval: float = 1e-3) -> dict:
+        rtol: float = 1e-10, atol: float = 1e-12, output_interval: float = 1e-3,
+        sample_at_limits: bool = True) -> dict:
     """The loop over [t0, T] from a sample at t0: without ``start`` t0 = 0, phi, w from
     plant["x0"], yhat = y, u = uStart (event 1); with ``start = (t0, z0)`` the state z0 =
     [phi, w, yhat, u] there. Stops at T or after ``samples_to_take`` samples past the first.
+    Without ``sample_at_limits`` a limit hit only holds u (conditional integration alone).
     Returns the grid ``t``, ``y``, ``u``, the samples (``samples``: times, ``sample_states``:
     z right after each; a limit hit is one) and the limit hits (``limit_hits``,
     ``hit_states``: z as u reaches the limit)."""
@@ -121,7 +123,10 @@ def run(ctrl: dict, plant: dict, T: float, start=None, samples_to_take: int | No
         out["limit_hits"].append(t)
         out["hit_states"].append(z.copy())
         z[3] = loop.u_max if loop.omega / c.CB > 0.0 else loop.u_min   # the limit it reached
-        take_sample()
+        if sample_at_limits:
+            take_sample()
+        else:
+            loop.settle(z)
 
     def advance(tb, events):
         for ev in events:

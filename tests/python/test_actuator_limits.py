@@ -222,6 +222,19 @@ def test_the_reference_comes_back(mode):
     assert set(ref["limit_hits"]) <= set(ref["samples"])
 
 
+def test_without_the_sample_at_limits_output_sampling_is_caught():
+    """Why the sample: the same reference with conditional integration alone (u held at a limit
+    until the next event of the rule) is caught under output sampling on an orbit near 2.44 rad
+    (docs/actuator-limits.md): over the last 2 s of 10 s y stays within 0.03 of a level above
+    2.3, and the states where u reaches the limit repeat."""
+    ctrl, plant = S.params("outputSampling")
+    ref = R.run(ctrl, plant, 10.0, sample_at_limits=False)
+    y = ref["y"][ref["t"] >= 8.0]
+    assert y.min() > 2.3 and y.max() - y.min() < 0.03, (y.min(), y.max())
+    hits = ref["hit_states"][-4:]
+    assert np.max(np.abs(np.diff(hits, axis=0))) < 1e-9
+
+
 @pytest.mark.parametrize("mode", ["outputSampling", "estimateSampling"])
 def test_cs_events_converge_to_me_while_the_limits_act(etsmc_fmu, pendulum, mode):
     """The first events of the Co-Simulation loop at h = 0.1, 0.01 ms against Model Exchange
