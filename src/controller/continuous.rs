@@ -152,8 +152,8 @@ impl Controller {
 
     /// The event update at t with the measurements x, y (event mode): if the rule holds at
     /// t, or u has just reached a limit where that is a triggering instant (semantics section
-    /// 11, [`trigger::samples_at_limits`]), sample and hold as in
-    /// section 2 ((13), (26), [I-3]) and update the event outputs. One call settles it:
+    /// 11, [`trigger::samples_at_limits`]), sample and hold as in section 2 ((13), (26),
+    /// [I-3]) and update the event outputs. One call settles it:
     /// right after a sample the rule cannot hold again at t (the dwell, or f = -gamma in
     /// output sampling). Never fires twice at the same instant, so the initial event
     /// iteration at t0 does not repeat event 1. Around the sample the limits settle u

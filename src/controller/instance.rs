@@ -428,9 +428,9 @@ pub(crate) fn requested_start(p: &Parameters, c: &Constants, x0: &[f64]) -> f64 
 /// outward); a free u that reaches a limit at tau < h within the step is held there from
 /// tau on, so the estimator's forcing p + q tau (with the affine part `forcing` = y' - CA x
 /// and CA x' = `ca_xd`) loses the ramp -CB u' = -omega_k at tau, and the estimator is
-/// integrated over [0, tau] and [tau, h] apart, and in the modes where reaching a limit is a
-/// triggering instant ([`trigger::samples_at_limits`]) the next step's start samples. Returns e(t+h); u, its saturation and the remembered
-/// sub-step are updated in `s`.
+/// integrated over [0, tau] and [tau, h] apart; in the modes where reaching a limit is a
+/// triggering instant ([`trigger::samples_at_limits`]) the next step's start samples there.
+/// Returns e(t+h); u, its saturation and the remembered sub-step are updated in `s`.
 #[cold]
 #[inline(never)]
 fn integrate_at_limits(

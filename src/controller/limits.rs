@@ -2,8 +2,8 @@
 //! [uMin, uMax], and the law's integrator u' = omega_k / CB (13) stops while u sits at a
 //! limit and the held rate drives it outward (conditional integration). Under the level
 //! rule (output and estimate sampling) reaching a limit is a triggering instant: the law
-//! takes a new sample there, with u at the limit. With the
-//! default limits -inf, +inf nothing here ever acts: the law is the paper's.
+//! takes a new sample there, with u at the limit. With the default limits -inf, +inf
+//! nothing here ever acts: the law is the paper's.
 //!
 //! The rule is one function for both interfaces: [`settle`] at every instant where the rate
 //! may change or u may be outside (a step's start in Co-Simulation after its trigger check,
