@@ -2,8 +2,10 @@
 
 ``python -m etsmc_tools.me_master --example va --mode estimateSampling --tau-min 1e-3``
 
-Both FMUs are instantiated as FMI 2.0 Model Exchange (``fmpy.fmi2.FMU2Model``) and integrated
-as ONE ODE in the state vector [x (plant), yhat, u (controller)] with root finding on the
+Both FMUs are instantiated in Model Exchange, FMI 2.0 (``fmpy.fmi2.FMU2Model``) or FMI 3.0
+(``fmpy.fmi3.FMU3Model``, by the version the archive declares; the fmi2 function names below
+stand for their fmi3 counterparts, ``fmi3UpdateDiscreteStates`` for ``fmi2NewDiscreteStates``),
+and integrated as ONE ODE in the state vector [x (plant), yhat, u (controller)] with root finding on the
 controller's event indicators (semantics section 10), by SUNDIALS CVODE (BDF, dense Newton,
 through fmpy's bindings ``fmpy.sundials``; the default) or scipy's Radau IIA (``solver=
 "radau"``, for the smallest global error), see :mod:`etsmc_tools.me_solvers`:
@@ -32,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import functools
 import json
 import math
 import pathlib
@@ -40,84 +43,161 @@ import time as _time
 from ctypes import POINTER, byref
 
 import numpy as np
-from fmpy.fmi2 import FMU2Model, fmi2Boolean, fmi2EventInfo, fmi2Integer, fmi2Real, fmi2ValueReference
+from fmpy.fmi2 import FMU2Model, fmi2EventInfo, fmi2Real
+from fmpy.fmi3 import FMU3Model, fmi3Boolean, fmi3Float64
 
+from .coupling import _vrs
 from .example_runs import run_example
+from .examples import TRIGGER_MODES
 from .master import (_COUNTER, _LOGS, _NAMES, InstantiateError, LogRecord, _sx, expand_params, fmu_path,
                      load, make_callbacks, terminate_and_free)
 from .me_solvers import SOLVERS, Cvode, RadauStepper
 
 
 class MEModel:
-    """An instantiated Model Exchange FMU: values by name, a captured log (``.log``), and the
-    raw fmi2 functions with preallocated arrays for the hot loop."""
+    """An instantiated Model Exchange FMU, FMI 2.0 (``fmpy.fmi2.FMU2Model``) or FMI 3.0
+    (``fmpy.fmi3.FMU3Model``, the structural parameter ``n`` set in configuration mode):
+    values by name, a captured log (``.log``), and the raw functions of its version bound to
+    preallocated arrays for the hot loop (:meth:`bind`)."""
 
-    def __init__(self, path, instance_name: str, logging_on: bool = False):
+    def __init__(self, path, instance_name: str, logging_on: bool = False, n: int | None = None):
         self.path = pathlib.Path(path)
         self.md, self.unzipdir = load(self.path)
         if self.md.modelExchange is None:
             raise ValueError(f"{self.path} has no <ModelExchange> element")
+        self.fmi3 = self.md.fmiVersion.startswith("3")
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.nx = len(self.md.derivatives)
-        self.nz = int(self.md.numberOfEventIndicators or 0)
         self.key = next(_COUNTER)
         self.name = instance_name
         self.log: list[LogRecord] = []
         _LOGS[self.key] = self.log
         _NAMES[self.name] = self.log
-        self.callbacks = make_callbacks(self.key)
-        self.fmu = FMU2Model(guid=self.md.guid, unzipDirectory=self.unzipdir,
-                             modelIdentifier=self.md.modelExchange.modelIdentifier,
-                             instanceName=self.name)
+        Model = FMU3Model if self.fmi3 else FMU2Model
+        self.fmu = Model(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                         modelIdentifier=self.md.modelExchange.modelIdentifier,
+                         instanceName=self.name)
         self._freed = False
         try:
-            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
+            if self.fmi3:
+                self.fmu.instantiate(loggingOn=logging_on, logMessage=self._log3)
+            else:
+                self.callbacks = make_callbacks(self.key)
+                self.fmu.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
         except Exception as exc:
             self._forget()
             self.fmu.freeLibrary()
             self._freed = True
-            raise InstantiateError(f"fmi2Instantiate({self.name!r}, ModelExchange) failed: {exc}. "
-                                   f"Log: {'; '.join(r.message for r in self.log)}", self.log) from exc
+            raise InstantiateError(f"{self._fn('Instantiate')}({self.name!r}, ModelExchange) failed: "
+                                   f"{exc}. Log: {'; '.join(r.message for r in self.log)}",
+                                   self.log) from exc
         self.c = self.fmu.component
-        self.event_info = fmi2EventInfo()
+        if self.fmi3:
+            structural = self.vars.get("n")
+            if n is not None and structural is not None and structural.causality == "structuralParameter":
+                self.fmu.enterConfigurationMode()
+                self.fmu.setUInt64([self.vr["n"]], [n])
+                self.fmu.exitConfigurationMode()
+            self.nx = self.fmu.getNumberOfContinuousStates()
+            self.nz = self.fmu.getNumberOfEventIndicators()
+            self._update = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Boolean(),
+                            fmi3Boolean(), fmi3Float64())
+        else:
+            self.nx = len(self.md.derivatives)
+            self.nz = int(self.md.numberOfEventIndicators or 0)
+            self.event_info = fmi2EventInfo()
+        self.new_states_needed = self.terminate = False
+        self.next_event_time = math.inf
+
+    def _log3(self, env, status, category, message):
+        self.log.append(LogRecord(int(status), category.decode(), message.decode(), self.name))
+
+    def _fn(self, name: str) -> str:
+        """The name of an FMI function in this FMU's version ("fmi2" or "fmi3" + name)."""
+        return ("fmi3" if self.fmi3 else "fmi2") + name
 
     def _forget(self):
         _LOGS.pop(self.key, None)
         _NAMES.pop(self.name, None)
 
+    def value_refs(self, names):
+        """The value references of scalar ``names``: in FMI 3.0 ``x[1]`` ... ``x[n]`` are the
+        elements of the array ``x``, one value reference."""
+        return _vrs(self.vr, names, self.fmi3)
+
+    def bind(self, function: str, vrs, values, count: int):
+        """The raw Get/Set function of the Real (FMI 3.0: Float64) values ``function``
+        ("Get" or "Set") on ``vrs`` and the array ``values`` of ``count`` values, as a
+        function of no arguments returning the status."""
+        f = self.fmu._functions[self._fn(function + ("Float64" if self.fmi3 else "Real"))]
+        if self.fmi3:
+            return functools.partial(f, self.c, vrs, len(vrs), values, count)
+        return functools.partial(f, self.c, vrs, len(vrs), values)
+
+    def raw(self, name: str):
+        """The raw function ``name`` of this FMU's version (``SetTime`` -> fmi2SetTime /
+        fmi3SetTime; ``GetDerivatives`` is fmi3GetContinuousStateDerivatives in FMI 3.0)."""
+        if self.fmi3 and name == "GetDerivatives":
+            name = "GetContinuousStateDerivatives"
+        return self.fmu._functions[self._fn(name)]
+
     def _typ(self, name):
         t = self.vars[name].type
-        return "Integer" if t == "Enumeration" else t
+        return {"Enumeration": "Integer", "Float64": "Real", "Int32": "Integer"}.get(t, t)
 
     def set(self, values: dict):
         for name, val in values.items():
             typ, vr = self._typ(name), [self.vr[name]]
-            if typ == "Real":
+            if typ == "Real" and self.fmi3:
+                self.fmu.setFloat64(vr, [float(v) for v in np.asarray(val, float).reshape(-1)])
+            elif typ == "Real":
                 self.fmu.setReal(vr, [float(val)])
             elif typ == "Integer":
-                self.fmu.setInteger(vr, [int(val)])
+                (self.fmu.setInt32 if self.fmi3 else self.fmu.setInteger)(vr, [int(val)])
             elif typ == "Boolean":
                 self.fmu.setBoolean(vr, [bool(val)])
             else:
                 self.fmu.setString(vr, [str(val)])
 
     def set_params(self, params: dict):
-        self.set(expand_params(params, self.md))
+        if self.fmi3:
+            self.set({k: TRIGGER_MODES[v] if k == "trigger" and isinstance(v, str) else v
+                      for k, v in params.items()})
+        else:
+            self.set(expand_params(params, self.md))
 
     def get(self, name):
-        typ = self._typ(name)
+        typ, vr = self._typ(name), [self.vr[name]]
+        if self.fmi3:
+            return {"Real": self.fmu.getFloat64, "Integer": self.fmu.getInt32,
+                    "Boolean": self.fmu.getBoolean, "String": self.fmu.getString}[typ](vr)[0]
         return {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger,
-                "Boolean": self.fmu.getBoolean, "String": self.fmu.getString}[typ]([self.vr[name]])[0]
+                "Boolean": self.fmu.getBoolean, "String": self.fmu.getString}[typ](vr)[0]
+
+    def enter_initialization(self, tolerance: float, start: float, stop: float):
+        if self.fmi3:
+            self.fmu.enterInitializationMode(tolerance=tolerance, startTime=start, stopTime=stop)
+        else:
+            self.fmu.setupExperiment(tolerance=tolerance, startTime=start, stopTime=stop)
+            self.fmu.enterInitializationMode()
 
     def new_discrete_states(self) -> bool:
-        """fmi2NewDiscreteStates; returns newDiscreteStatesNeeded (event_info has the rest)."""
-        self.fmu.fmi2NewDiscreteStates(self.c, byref(self.event_info))
-        return bool(self.event_info.newDiscreteStatesNeeded)
+        """fmi2NewDiscreteStates / fmi3UpdateDiscreteStates: whether more are needed (the
+        next time event and terminateSimulation in :attr:`next_event_time`, :attr:`terminate`)."""
+        if self.fmi3:
+            need, term, _, _, defined, when = self._update
+            self.fmu.fmi3UpdateDiscreteStates(self.c, *(byref(v) for v in self._update))
+            self.new_states_needed, self.terminate = bool(need.value), bool(term.value)
+            self.next_event_time = float(when.value) if defined.value else math.inf
+        else:
+            ei = self.event_info
+            self.fmu.fmi2NewDiscreteStates(self.c, byref(ei))
+            self.new_states_needed, self.terminate = bool(ei.newDiscreteStatesNeeded), bool(ei.terminateSimulation)
+            self.next_event_time = float(ei.nextEventTime) if ei.nextEventTimeDefined else math.inf
+        return self.new_states_needed
 
     def next_time_event(self) -> float:
-        ei = self.event_info
-        return float(ei.nextEventTime) if ei.nextEventTimeDefined else math.inf
+        return self.next_event_time
 
     def free(self):
         if not self._freed:
@@ -131,78 +211,68 @@ class _Loop:
 
     def __init__(self, ctrl: MEModel, plant: MEModel, n: int):
         self.ctrl, self.plant, self.n = ctrl, plant, n
-        VR = fmi2ValueReference
         self.C, self.P = ctrl.fmu, plant.fmu
         self.cc, self.pc = ctrl.c, plant.c
         p_out = [f"x[{i + 1}]" for i in range(n)] + ["y"]
-        self.vr_p_out = (VR * (n + 1))(*[plant.vr[s] for s in p_out])
-        self.vr_c_in = (VR * (n + 1))(*[ctrl.vr[s] for s in p_out])
         self.xy = (fmi2Real * (n + 1))()
-        self.vr_c_u = (VR * 1)(ctrl.vr["u"])
-        self.vr_p_u = (VR * 1)(plant.vr["u"])
         self.u = (fmi2Real * 1)()
         self.nxp, self.nxc = plant.nx, ctrl.nx
         self.nz = ctrl.nz + plant.nz
         self.rec_c = ["u", "yhat", "e", "dhat", "shat", "omega", "interEventTime", "nextEventTime", "zenoBound"]
-        self.vr_rec_c = (VR * len(self.rec_c))(*[ctrl.vr[s] for s in self.rec_c])
         self.rec_cv = (fmi2Real * len(self.rec_c))()
-        self.vr_rec_p = (VR * (n + 2))(*([plant.vr[s] for s in p_out] + [plant.vr["d"]]))
         self.rec_pv = (fmi2Real * (n + 2))()
-        self.vr_ec = (VR * 1)(ctrl.vr["eventCount"])
-        self.ec = (fmi2Integer * 1)()
-        self.vr_tr = (VR * 1)(ctrl.vr["triggered"])
-        self.tr = (fmi2Boolean * 1)()
         self.rows: dict[str, list] = {k: [] for k in ("t", "x", "y", "d", "trig", "ec", *self.rec_c)}
-        # the hot loop calls the C functions directly (fmpy's wrappers add a Python frame
-        # and a status check per call; _ok checks the status here)
-        fc, fp = ctrl.fmu._functions, plant.fmu._functions
-        self.raw = {"c_time": fc["fmi2SetTime"], "p_time": fp["fmi2SetTime"],
-                    "c_states": fc["fmi2SetContinuousStates"], "p_states": fp["fmi2SetContinuousStates"],
-                    "c_get": fc["fmi2GetReal"], "c_set": fc["fmi2SetReal"],
-                    "p_get": fp["fmi2GetReal"], "p_set": fp["fmi2SetReal"],
-                    "c_der": fc["fmi2GetDerivatives"], "p_der": fp["fmi2GetDerivatives"],
-                    "c_ind": fc["fmi2GetEventIndicators"], "p_ind": fp["fmi2GetEventIndicators"]}
+        # the hot loop calls the C functions directly, bound to their arrays (fmpy's wrappers
+        # add a Python frame and a status check per call; _ok checks the status here)
+        self.get_u = ctrl.bind("Get", ctrl.value_refs(["u"]), self.u, 1)
+        self.set_u = plant.bind("Set", plant.value_refs(["u"]), self.u, 1)
+        self.get_xy = plant.bind("Get", plant.value_refs(p_out), self.xy, n + 1)
+        self.set_xy = ctrl.bind("Set", ctrl.value_refs(p_out), self.xy, n + 1)
+        self.get_rec_c = ctrl.bind("Get", ctrl.value_refs(self.rec_c), self.rec_cv, len(self.rec_c))
+        self.get_rec_p = plant.bind("Get", plant.value_refs(p_out + ["d"]), self.rec_pv, n + 2)
+        self.raw = {f"{side}_{key}": m.raw(name) for side, m in (("c", ctrl), ("p", plant))
+                    for key, name in (("time", "SetTime"), ("states", "SetContinuousStates"),
+                                      ("der", "GetDerivatives"), ("ind", "GetEventIndicators"))}
         self.event_rows: list[int] = []
 
     def exchange(self, t: float, zp) -> None:
         """time, states (zp: pointer to [x, yhat, u]) and the coupling u -> plant, x, y -> ctrl."""
         f, cc, pc = self.raw, self.cc, self.pc
         if t is not None:
-            _ok(f["c_time"](cc, t), self.ctrl, "fmi2SetTime")
-            _ok(f["p_time"](pc, t), self.plant, "fmi2SetTime")
+            _ok(f["c_time"](cc, t), self.ctrl, "SetTime")
+            _ok(f["p_time"](pc, t), self.plant, "SetTime")
         if zp is not None:
-            _ok(f["p_states"](pc, zp, self.nxp), self.plant, "fmi2SetContinuousStates")
-            _ok(f["c_states"](cc, _offset(zp, self.nxp), self.nxc), self.ctrl, "fmi2SetContinuousStates")
-        _ok(f["c_get"](cc, self.vr_c_u, 1, self.u), self.ctrl, "fmi2GetReal")
-        _ok(f["p_set"](pc, self.vr_p_u, 1, self.u), self.plant, "fmi2SetReal")
-        _ok(f["p_get"](pc, self.vr_p_out, self.n + 1, self.xy), self.plant, "fmi2GetReal")
-        _ok(f["c_set"](cc, self.vr_c_in, self.n + 1, self.xy), self.ctrl, "fmi2SetReal")
+            _ok(f["p_states"](pc, zp, self.nxp), self.plant, "SetContinuousStates")
+            _ok(f["c_states"](cc, _offset(zp, self.nxp), self.nxc), self.ctrl, "SetContinuousStates")
+        _ok(self.get_u(), self.ctrl, "Get u")
+        _ok(self.set_u(), self.plant, "Set u")
+        _ok(self.get_xy(), self.plant, "Get x, y")
+        _ok(self.set_xy(), self.ctrl, "Set x, y")
 
     def derivatives(self, dp) -> None:
         f = self.raw
-        _ok(f["p_der"](self.pc, dp, self.nxp), self.plant, "fmi2GetDerivatives")
-        _ok(f["c_der"](self.cc, _offset(dp, self.nxp), self.nxc), self.ctrl, "fmi2GetDerivatives")
+        _ok(f["p_der"](self.pc, dp, self.nxp), self.plant, "GetDerivatives")
+        _ok(f["c_der"](self.cc, _offset(dp, self.nxp), self.nxc), self.ctrl, "GetDerivatives")
 
     def indicators(self, gp) -> None:
         if self.ctrl.nz:
-            _ok(self.raw["c_ind"](self.cc, gp, self.ctrl.nz), self.ctrl, "fmi2GetEventIndicators")
+            _ok(self.raw["c_ind"](self.cc, gp, self.ctrl.nz), self.ctrl, "GetEventIndicators")
         if self.plant.nz:
             _ok(self.raw["p_ind"](self.pc, _offset(gp, self.ctrl.nz), self.plant.nz), self.plant,
-                "fmi2GetEventIndicators")
+                "GetEventIndicators")
 
     def get_states(self, zp) -> None:
-        self.P.fmi2GetContinuousStates(self.pc, zp, self.nxp)
-        self.C.fmi2GetContinuousStates(self.cc, _offset(zp, self.nxp), self.nxc)
+        self.plant.raw("GetContinuousStates")(self.pc, zp, self.nxp)
+        self.ctrl.raw("GetContinuousStates")(self.cc, _offset(zp, self.nxp), self.nxc)
 
     def nominals(self, zp) -> None:
-        self.P.fmi2GetNominalsOfContinuousStates(self.pc, zp, self.nxp)
-        self.C.fmi2GetNominalsOfContinuousStates(self.cc, _offset(zp, self.nxp), self.nxc)
+        self.plant.raw("GetNominalsOfContinuousStates")(self.pc, zp, self.nxp)
+        self.ctrl.raw("GetNominalsOfContinuousStates")(self.cc, _offset(zp, self.nxp), self.nxc)
 
     def record(self, t: float, event: bool) -> None:
         """one row from the FMUs' current outputs (the exchange at t must have been done)."""
-        self.P.fmi2GetReal(self.pc, self.vr_rec_p, self.n + 2, self.rec_pv)
-        self.C.fmi2GetReal(self.cc, self.vr_rec_c, len(self.rec_c), self.rec_cv)
-        self.C.fmi2GetInteger(self.cc, self.vr_ec, 1, self.ec)
+        self.get_rec_p()
+        self.get_rec_c()
         r = self.rows
         if event:
             self.event_rows.append(len(r["t"]))
@@ -213,7 +283,7 @@ class _Loop:
         r["d"].append(pv[self.n + 1])
         for k, v in zip(self.rec_c, self.rec_cv):
             r[k].append(v)
-        r["ec"].append(int(self.ec[0]))
+        r["ec"].append(int(self.ctrl.get("eventCount")))
         r["trig"].append(event)
 
 
@@ -221,10 +291,13 @@ class FMUCallError(RuntimeError):
     """An fmi2 function returned fmi2Error or worse; the message has the FMU's last log line."""
 
 
-def _ok(status: int, model: MEModel, fname: str) -> None:
+def _ok(status: int, model: MEModel, call: str) -> None:
+    """Raises :class:`FMUCallError` when ``call`` (a function name without its version
+    prefix, or what a bound Get/Set moves) returned Error or worse."""
     if status > 1:
         last = model.log[-1].message if model.log else "(nothing logged)"
-        raise FMUCallError(f"{model.name}: {fname} returned status {status}: {last}")
+        raise FMUCallError(f"{model.name}: {model._fn(call) if ' ' not in call else call} "
+                           f"returned status {status}: {last}")
 
 
 def _offset(p, k: int):
@@ -257,16 +330,15 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
     wall0 = _time.perf_counter()
     n = len(np.asarray(plant_params["x0"]).reshape(-1))
     t_end = t0 + T
-    ctrl = MEModel(ctrl_path or fmu_path("etsmc"), "controller", logging_on)
-    plant = MEModel(plant_path or fmu_path("lti_plant"), "plant", logging_on)
+    ctrl = MEModel(ctrl_path or fmu_path("etsmc"), "controller", logging_on, n)
+    plant = MEModel(plant_path or fmu_path("lti_plant"), "plant", logging_on, n)
     stats = {"steps": 0, "roots": 0, "time_events": 0, "state_events": 0,
              "step_events": 0, "spurious_roots": 0, "max_iterations": 0}
     integrator = None
     try:
         for m, p in ((plant, plant_params), (ctrl, ctrl_params)):
-            m.fmu.setupExperiment(tolerance=rtol, startTime=t0, stopTime=t_end)
             m.set_params(p)
-            m.fmu.enterInitializationMode()
+            m.enter_initialization(rtol, t0, t_end)
         loop = _Loop(ctrl, plant, n)
         nz = loop.nz
         nx = plant.nx + ctrl.nx
@@ -282,7 +354,7 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
                 loop.exchange(t, None)
                 it += 1
                 need = ctrl.new_discrete_states() | plant.new_discrete_states()
-                if ctrl.event_info.terminateSimulation or plant.event_info.terminateSimulation:
+                if ctrl.terminate or plant.terminate:
                     raise RuntimeError(f"an FMU asked to terminate at t = {t}")
                 if not need:
                     break

@@ -3,7 +3,9 @@ the FMI 2.0 FMUs are, and in the held-input
 closed loop through fmpy.fmi3.FMU3Slave bit for bit the FMI 2.0 pair's held-input loop
 (events, x, y, u) for every trigger mode of V-A and V-B; the state dimension n = 1, 3, 6
 set through the structural parameter of the one binary, each bit for bit the FMI 2.0 build
-for that n; n above the binary's maximum refused with a message."""
+for that n; n above the binary's maximum refused with a message; the Model Exchange closed
+loop of both FMI 3.0 FMUs through fmpy.fmi3.FMU3Model with the events and trajectories of
+the FMI 2.0 pair's."""
 from __future__ import annotations
 
 import pathlib
@@ -17,7 +19,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from etsmc_tools import coupling, master
+from etsmc_tools import coupling, master, me_master
 from etsmc_tools.examples import ALL_MODES, TRIGGER_MODES, example_params
 from test_dimensions import FMI3_FUNCTIONS
 
@@ -249,3 +251,49 @@ def test_fmu_state_restores_and_serializes_and_belongs_to_its_n():
         assert any("serialized by another FMU" in m for _, _, m in other.log), other.log
     finally:
         other.free()
+
+
+def _me_overrides(mode):
+    # tauMin 1 ms (Model Exchange refuses 0 for the sampling modes); periodic every 10 ms
+    return {"tauMin": 1e-3, **({"samplePeriod": 1e-2} if mode == "periodic" else {})}
+
+
+def assert_same_me_run(fmi3, fmi2):
+    """Equal event counts, event times and trajectories (grid and event rows), bit for bit."""
+    assert fmi3["event_times"].size == fmi2["event_times"].size
+    assert np.array_equal(fmi3["event_times"], fmi2["event_times"])
+    for key in ("t", "x", "y", "u", "yhat", "eventCount"):
+        assert np.array_equal(fmi3[key], fmi2[key]), key
+    for key in ("steps", "rhs", "time_events", "state_events", "step_events"):
+        assert fmi3["meta"][key] == fmi2["meta"][key], key
+
+
+@pytest.mark.parametrize("example,T", [("va", 2.0), ("vb", 10.0)])
+@pytest.mark.parametrize("mode", ALL_MODES)
+def test_model_exchange_loop_is_the_fmi2_loop(example, T, mode):
+    """Both FMI 3.0 FMUs as fmpy.fmi3.FMU3Model, integrated together by the closed-loop
+    Model Exchange master (CVODE with root finding on the event indicators, fmi3SetTime,
+    fmi3SetContinuousStates, fmi3GetContinuousStateDerivatives, fmi3GetEventIndicators,
+    fmi3UpdateDiscreteStates, fmi3CompletedIntegratorStep): the events and the trajectories
+    of the same master over the FMI 2.0 pair (FMU2Model)."""
+    kw = dict(T=T, overrides=_me_overrides(mode), rtol=1e-10, max_step=1e-3)
+    fmi2 = me_master.run_me(example, mode, ctrl_path=fmi2_file("etsmc", 2),
+                            plant_path=fmi2_file("lti_plant", 2), **kw)
+    fmi3 = me_master.run_me(example, mode, ctrl_path=fmi3_file("etsmc"),
+                            plant_path=fmi3_file("lti_plant"), **kw)
+    assert fmi2["meta"]["state_events"] + fmi2["meta"]["time_events"] > 50
+    assert fmi3["eventCount"][-1] == fmi3["event_times"].size
+    assert_same_me_run(fmi3, fmi2)
+
+
+def test_model_exchange_loop_with_n_set_in_configuration_mode():
+    """n = 3 through the structural parameter in Model Exchange: the FMI 2.0 build for n = 3."""
+    ctrl, plant, _ = dimension_params(3)
+    ctrl["tauMin"] = 1e-3
+    kw = dict(T=1.0, rtol=1e-10, max_step=1e-3)
+    fmi2 = me_master.run_me_params(ctrl, plant, ctrl_path=fmi2_file("etsmc", 3),
+                                   plant_path=fmi2_file("lti_plant", 3), **kw)
+    fmi3 = me_master.run_me_params(ctrl, plant, ctrl_path=fmi3_file("etsmc"),
+                                   plant_path=fmi3_file("lti_plant"), **kw)
+    assert fmi3["x"].shape[1] == 3 and fmi3["event_times"].size > 10
+    assert_same_me_run(fmi3, fmi2)
