@@ -28,6 +28,9 @@ Table I's Model Exchange columns, fig15 (event instants of Model Exchange and Co
 V-B output sampling) and the theorem report's section on Theorem 3 under continuous
 monitoring, through the native Model Exchange runner (:mod:`etsmc_tools.native_me`) when it
 is built; its runs are cached in OUTDIR/continuous_cache.
+
+FMI 3.0 (:mod:`etsmc_tools.paper_fmi3`, when dist/fmi3/ holds the FMI 3.0 FMUs): Table I's
+columns of the FMI 3.0 pair in the held-input loop, each run compared with the FMI 2.0 pair's.
 """
 
 from __future__ import annotations
@@ -295,7 +298,7 @@ def native_vs_fmpy(runs, out: pathlib.Path) -> dict:
 
 def table_I(runs, refs, out: pathlib.Path, extra_cols=(), extra_note=()):
     """``refs``: {run key: reference.py's event count}; ``extra_cols``: [(column name,
-    {mode: count})] appended (the Model Exchange columns)."""
+    {mode: count})] appended (the Model Exchange and the FMI 3.0 columns)."""
     cols = ["Table I row", "paper (V-B)"]
     keys = []
     for ex in ("vb", "va"):
@@ -601,9 +604,17 @@ def main(argv=None):
         me = pc.run(out, a.jobs)
         me_cols, me_lines, me_note = pc.table_columns(me), pc.theorem_section(me), pc.TABLE_NOTE
         files.append(pc.figure(me, runs[("vb", "outputSampling", "derivative", False)], out))
+    fmi3_cols, fmi3_note, fmi3_same = (), (), None
+    from . import paper_fmi3
+    if engine in FMU_ENGINES and paper_fmi3.available():
+        t0 = time.perf_counter()
+        fmi3_cols, fmi3_note, fmi3_same = paper_fmi3.run(
+            {(ex, m): runs[(ex, m, "hold", False)] for ex in ("va", "vb") for m in ALL_MODES}, a.jobs)
+        print(f"FMI 3.0 held loop: {sum(fmi3_same.values())} of {len(fmi3_same)} runs equal the "
+              f"FMI 2.0 'hold' runs, {time.perf_counter() - t0:.1f} s", flush=True)
     ref_table = {k: int(r["eventCount"][-1]) for k, r in refs.items()} | ref_counts
     cols, rows = table_I(runs, ref_table if not a.no_reference or engine == "reference" else {}, out,
-                         me_cols, me_note)
+                         [*me_cols, *fmi3_cols], [*me_note, *fmi3_note])
     summary = theorems(runs, out, src, me_lines)
     # FMU vs reference agreement (event counts and largest state deviation)
     agree = {}
@@ -624,6 +635,7 @@ def main(argv=None):
                    "theorems": summary, "fmu_vs_reference": agree,
                    "fmu_vs_reference_counts": count_check,
                    "native_vs_fmpy": native_check,
+                   "fmi3_hold_equals_fmi2_hold": fmi3_same,
                    "wall_s": time.perf_counter() - wall0}, fh, indent=1, default=float)
     print()
     print((out / "table_I.md").read_text())

@@ -16,11 +16,10 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from etsmc_tools import coupling, master, me_master
-from etsmc_tools.examples import ALL_MODES, TRIGGER_MODES, example_params
+from etsmc_tools import fmi3_master, master, me_master
+from etsmc_tools.examples import ALL_MODES, example_params
 from test_dimensions import FMI3_FUNCTIONS
 
 DIST = pathlib.Path(__file__).resolve().parents[2] / "dist"
@@ -79,85 +78,16 @@ def test_one_library_exports_both_versions(name, tmp_path):
     assert symbols == FMI3_FUNCTIONS
 
 
-class Slave3:
-    """An FMI 3.0 Co-Simulation instance with parameters by the semantics names (arrays
-    row-major) and the structural parameter n set in configuration mode."""
+class Slave3(fmi3_master.Slave3):
+    """An FMI 3.0 Co-Simulation instance of dist/fmi3/NAME.fmu."""
 
     def __init__(self, name, instance_name, n=None):
-        self.md, unzipdir = master.load(fmi3_file(name))
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.vr = {name: v.valueReference for name, v in self.vars.items()}
-        self.log = []
-        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=unzipdir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName=instance_name)
-        self.fmu.instantiate(logMessage=self._log)
-        if n is not None:
-            self.fmu.enterConfigurationMode()
-            self.fmu.setUInt64([self.vr["n"]], [n])
-            self.fmu.exitConfigurationMode()
-
-    def _log(self, env, status, category, message):
-        self.log.append((status, category.decode(), message.decode()))
-
-    def set_params(self, params: dict):
-        for key, value in params.items():
-            v = self.vars[key]
-            if key == "trigger" and isinstance(value, str):
-                value = TRIGGER_MODES[value]
-            if v.type == "Float64":
-                flat = np.asarray(value, dtype=float).reshape(-1)
-                self.fmu.setFloat64([v.valueReference], [float(x) for x in flat])
-            elif v.type == "Int32":
-                self.fmu.setInt32([v.valueReference], [int(value)])
-            elif v.type == "Boolean":
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
-            else:
-                raise TypeError(f"{key}: {v.type}")
-
-    def free(self):
-        try:
-            self.fmu.terminate()
-        except FMICallException:  # an instance a test put in the error state
-            pass
-        self.fmu.freeInstance()
-        self.fmu.freeLibrary()
+        super().__init__(fmi3_file(name), instance_name, n)
 
 
 def run_held_fmi3(ctrl_params, plant_params, T, h, n=None):
-    """The held-input loop of etsmc_tools.master.run_coupled_params(coupling='hold') over the
-    FMI 3.0 pair: x, y, u at each communication point and the event count after each step."""
-    N = int(round(T / h))
-    tgrid = h * np.arange(N + 1)
-    ctrl, plant = Slave3("etsmc", "controller", n), Slave3("lti_plant", "plant", n)
-    try:
-        nx = len(np.asarray(plant_params["x0"]).reshape(-1))
-        plant.set_params(plant_params)
-        plant.fmu.enterInitializationMode(startTime=0.0, stopTime=tgrid[-1])
-        plant.fmu.exitInitializationMode()
-        ctrl.set_params(ctrl_params)
-        ctrl.fmu.enterInitializationMode(startTime=0.0, stopTime=tgrid[-1])
-        loop = coupling.Coupling(ctrl.fmu, ctrl.vr, plant.fmu, plant.vr, nx, coupling="hold",
-                                 after_int=["eventCount"])
-        loop.read_plant()
-        loop.feed()
-        ctrl.fmu.exitInitializationMode()
-        X, Y, U = np.empty((N + 1, nx)), np.empty(N + 1), np.empty(N + 1)
-        EC = np.zeros(N + 1, np.int64)
-        vr_u = [ctrl.vr["u"]]
-        for i in range(N + 1):
-            X[i], Y[i] = list(loop.xy)[:nx], loop.xy[nx]
-            loop.feed()
-            U[i] = ctrl.fmu.getFloat64(vr_u)[0]
-            if i == N:
-                break
-            loop.advance(tgrid[i], h)
-            EC[i] = loop.ints[0]
-        EC[N] = EC[N - 1]
-    finally:
-        ctrl.free()
-        plant.free()
-    return {"x": X, "y": Y, "u": U, "eventCount": EC}
+    return fmi3_master.run_held(ctrl_params, plant_params, T, h, n, ctrl_path=fmi3_file("etsmc"),
+                                plant_path=fmi3_file("lti_plant"))
 
 
 def assert_same_run(fmi3, fmi2):
