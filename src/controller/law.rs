@@ -77,6 +77,13 @@ pub fn nu(e: f64, rho: f64, epsilon: f64) -> f64 {
     rho * e / (e.abs() + epsilon)
 }
 
+/// d nu / d e = rho epsilon / (|e| + epsilon)^2, the slope of eq. (7)'s nu on both sides of
+/// e = 0 (rho / epsilon there).
+pub fn nu_slope(e: f64, rho: f64, epsilon: f64) -> f64 {
+    let denominator = e.abs() + epsilon;
+    rho * epsilon / (denominator * denominator)
+}
+
 /// CB nu(e) + beta e = CB rho e / (|e| + epsilon) + beta e: the estimator's injection in
 /// (7), with `cb_rho` = CB rho.
 pub fn estimator_injection(e: f64, cb_rho: f64, epsilon: f64, beta: f64) -> f64 {
@@ -154,6 +161,19 @@ mod tests {
                 assert_eq!(bits(of_x), bits(dot2(&r, &s, &x)));
                 assert_eq!(bits(of_z), bits(dot2(&r, &s, &z)));
             }
+        }
+    }
+
+    #[test]
+    fn nu_slope_is_the_central_difference_of_nu() {
+        for e in [-3.0_f64, -0.2, -1e-3, 0.0, 1e-3, 0.4, 7.0] {
+            let step = 1e-7 * e.abs().max(1e-3);
+            let difference = (nu(e + step, 50.0, 0.5) - nu(e - step, 50.0, 0.5)) / (2.0 * step);
+            let slope = nu_slope(e, 50.0, 0.5);
+            assert!(
+                (difference - slope).abs() <= 1e-6 * slope.abs(),
+                "{e}: {difference} {slope}"
+            );
         }
     }
 

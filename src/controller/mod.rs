@@ -6,6 +6,7 @@
 //! - [`law`]: the pointwise equations (6)-(9), (13);
 //! - [`trigger`]: the triggering rules (12), (14), (16)-(19);
 //! - [`estimator`]: the error-controlled integration of the estimator (7) over a step;
+//! - [`linearization`]: the directional derivatives of continuous monitoring's equations;
 //! - [`Controller`]: the co-simulation slave (semantics section 4), with its state serialization, and
 //!   the core of continuous monitoring in Model Exchange (semantics section 10, module
 //!   `continuous`).
@@ -16,6 +17,7 @@ pub mod estimator;
 mod instance;
 pub mod law;
 pub mod limits;
+pub mod linearization;
 pub mod parameters;
 mod snapshot;
 pub mod trigger;
