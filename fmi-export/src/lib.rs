@@ -13,6 +13,10 @@
 //! library.
 
 mod dispatch;
+/// The entry-point shim behind [`export_fmi2!`] and [`export_fmi3!`]: public only so that
+/// the macros' expansion in a model's crate can call it; not an API of its own.
+#[doc(hidden)]
+pub mod entry;
 pub mod fmi2;
 pub mod fmi3;
 pub mod guid;
@@ -21,7 +25,9 @@ pub mod logger;
 pub mod model;
 pub mod model_exchange;
 mod registry;
-mod state_abi;
+/// The FMU-state entry points behind the macros: public for the same reason as [`entry`].
+#[doc(hidden)]
+pub mod state_abi;
 pub mod state_machine;
 pub mod state_machine_me;
 pub mod variables;

@@ -1,36 +1,28 @@
-//! The C boundary: the only `unsafe` code of the project.
-//!
-//! Each generic function here converts the C arguments (null checks, pointer + length
-//! to slices), looks the instance up, and calls the safe method of [`Instance`] inside
-//! `catch_unwind`, so that no panic crosses into the importer. [`crate::export_fmu!`]
-//! emits the `#[no_mangle]` symbols that call these, once per shared library.
-//!
-//! Pointer rules (decided where the standard requires valid pointers): a component or an
-//! in-memory FMU state is only dereferenced if this library allocated it and has not
-//! freed it: two registries of live addresses (with the model type they hold) are checked
-//! before any dereference. A null, foreign, freed or double-freed component returns
-//! fmi2Error without logging (there is no logger to reach) and without touching its
-//! memory; a stale state is refused with a message. Null array arguments with a non-zero
-//! count are an error; with a zero count they are fine.
+//! The FMI 2.0 part of the C boundary: what only FMI 2.0 has (its logger callback,
+//! `fmi2Instantiate`, the status queries, input and output derivatives, `fmi2DoStep`, the
+//! event info) and the instance's [`FrontEnd`] implementation. Everything both versions
+//! share, with the pointer rules, is in [`crate::entry`]; [`crate::export_fmi2!`] emits the
+//! `#[no_mangle]` symbols that call these, once per shared library.
 
 #![allow(clippy::missing_safety_doc)]
 
-use std::ffi::c_char;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use fmi_sys::fmi2::*;
 
+use crate::entry::{self, FrontEnd, null_argument, severity_status, with_instance};
 use crate::instance::{Instance, Snapshot, Status};
 use crate::logger::{Severity, Sink, to_c_string};
 use crate::model::Model;
 use crate::model_exchange::{EventInfo, ModelExchange};
-use crate::registry::{
-    c_str, component, free_component, panic_message, register_component, slice, slice_mut,
-};
-use crate::state_abi::{self, SavesStates};
+use crate::registry::{c_str, register_component, slice, slice_mut};
+use crate::state_abi::SavesStates;
 use crate::state_machine::Call;
 use crate::state_machine_me::Interface;
 use crate::variables::ModelDescription;
+
+// fmi2GetBoolean converts on the way with `From<bool> for fmi2Boolean`, which gives these.
+const _: () = assert!(fmi2True == 1 && fmi2False == 0);
 
 /// Calls the importer's logger with the message as a "%s" argument.
 struct CallbackSink {
@@ -46,13 +38,6 @@ unsafe impl Send for CallbackSink {}
 impl Sink for CallbackSink {
     fn emit(&self, severity: Severity, category: &str, message: &str) {
         let Some(logger) = self.logger else { return };
-        let status = match severity {
-            Severity::Ok => fmi2Status_fmi2OK,
-            Severity::Warning => fmi2Status_fmi2Warning,
-            Severity::Discard => fmi2Status_fmi2Discard,
-            Severity::Error => fmi2Status_fmi2Error,
-            Severity::Fatal => fmi2Status_fmi2Fatal,
-        };
         let category = to_c_string(category);
         let message = to_c_string(message);
         // SAFETY: all strings are valid NUL-terminated C strings that outlive the call;
@@ -61,7 +46,7 @@ impl Sink for CallbackSink {
             logger(
                 self.environment,
                 self.instance_name.as_ptr(),
-                status,
+                severity_status(severity),
                 category.as_ptr(),
                 c"%s".as_ptr(),
                 message.as_ptr(),
@@ -70,59 +55,54 @@ impl Sink for CallbackSink {
     }
 }
 
-fn to_fmi(status: Status) -> fmi2Status {
-    match status {
-        Status::Ok => fmi2Status_fmi2OK,
-        Status::Warning => fmi2Status_fmi2Warning,
-        Status::Discard => fmi2Status_fmi2Discard,
-        Status::Error => fmi2Status_fmi2Error,
-        Status::Fatal => fmi2Status_fmi2Fatal,
+impl<M: ModelExchange> FrontEnd for Instance<M> {
+    type Model = M;
+    const VALUE_ARGUMENTS: &'static str = "vr or value";
+
+    #[inline]
+    fn core(&mut self) -> &mut Instance<M> {
+        self
+    }
+    #[inline]
+    fn check_configured(&mut self, _function: &str) -> Result<(), Status> {
+        Ok(())
+    }
+    #[inline]
+    fn admit(&mut self, call: Call, function: &str) -> Result<(), Status> {
+        self.enter(call, function)
+    }
+    fn reset(&mut self) -> Status {
+        Instance::reset(self)
     }
 }
 
-/// Resolves a component to its instance, or None unless it is live (nothing is read from
-/// a pointer that is not).
-unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
-    // SAFETY: FMI 2.0 lets one thread at a time use an instance.
-    unsafe { component::<Instance<M>>(c) }
-}
+impl<M: Model> SavesStates for Instance<M> {
+    type Saved = Snapshot<M>;
+    const STATE_ARGUMENT: &'static str = "FMUstate";
+    const SIZE_FUNCTION: &'static str = "fmi2SerializedFMUstateSize";
 
-/// Runs `f` on the instance behind `c`, catching panics. A fatal instance refuses all.
-unsafe fn with_instance<M: Model>(
-    c: fmi2Component,
-    function: &str,
-    f: impl FnOnce(&mut Instance<M>) -> Status,
-) -> fmi2Status {
-    // SAFETY: forwarded contract of `instance`.
-    let Some(instance) = (unsafe { instance::<M>(c) }) else {
-        return fmi2Status_fmi2Error;
-    };
-    if instance.state == crate::state_machine::FmiState::Fatal {
-        return fmi2Status_fmi2Fatal;
+    fn check_state_call(&mut self, function: &str) -> Result<(), Status> {
+        self.check_fmu_state_call(function)
     }
-    match catch_unwind(AssertUnwindSafe(|| f(&mut *instance))) {
-        Ok(status) => to_fmi(status),
-        Err(payload) => {
-            let message = format!("{function}: internal error: {}", panic_message(&*payload));
-            to_fmi(instance.fatal(&message))
-        }
+    fn save(&mut self) -> Result<Snapshot<M>, Status> {
+        self.get_fmu_state()
     }
-}
-
-fn null_argument<M: Model>(instance: &mut Instance<M>, function: &str, what: &str) -> Status {
-    instance.fail(&format!("{function}: {what} is a null pointer"))
-}
-
-pub fn get_types_platform() -> *const c_char {
-    fmi2TypesPlatform.as_ptr() as *const c_char
-}
-
-pub fn get_version() -> *const c_char {
-    fmi2Version.as_ptr() as *const c_char
+    fn save_into(&mut self, saved: &mut Snapshot<M>) -> Status {
+        self.update_fmu_state(saved)
+    }
+    fn restore(&mut self, saved: &Snapshot<M>) -> Status {
+        self.set_fmu_state(saved)
+    }
+    fn serialize(&self, saved: &Snapshot<M>) -> Vec<u8> {
+        Instance::serialize(self, saved)
+    }
+    fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
+        Instance::deserialize(self, bytes)
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
-pub unsafe fn instantiate<M: Model>(
+pub unsafe fn instantiate<M: ModelExchange>(
     description: &'static ModelDescription<M::Slot>,
     instance_name: fmi2String,
     fmu_type: fmi2Type,
@@ -182,208 +162,28 @@ pub unsafe fn instantiate<M: Model>(
     result.unwrap_or(std::ptr::null_mut())
 }
 
-/// Frees a live instance; a null, foreign, freed or double-freed pointer is ignored
-/// (fmi2FreeInstance returns nothing) without being read.
-pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
-    free_component::<Instance<M>>(c);
-}
-
-pub unsafe fn set_debug_logging<M: Model>(
+pub unsafe fn setup_experiment<M: ModelExchange>(
     c: fmi2Component,
-    logging_on: fmi2Boolean,
-    n: usize,
-    categories: *const fmi2String,
-) -> fmi2Status {
-    const F: &str = "fmi2SetDebugLogging";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            let Some(names) = slice(categories, n) else {
-                return null_argument(inst, F, "categories");
-            };
-            let mut parsed = Vec::with_capacity(names.len());
-            for &p in names {
-                match c_str(p) {
-                    Some(s) => parsed.push(s),
-                    None => return null_argument(inst, F, "a category name"),
-                }
-            }
-            inst.set_debug_logging(logging_on != 0, &parsed)
-        })
-    }
-}
-
-pub unsafe fn setup_experiment<M: Model>(
-    c: fmi2Component,
-    _tolerance_defined: fmi2Boolean,
-    _tolerance: fmi2Real,
     start_time: fmi2Real,
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, "fmi2SetupExperiment", |inst| {
+        with_instance::<Instance<M>>(c, "fmi2SetupExperiment", |inst| {
             inst.setup_experiment(start_time, (stop_time_defined != 0).then_some(stop_time))
         })
     }
 }
 
-pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn enter_initialization_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, "fmi2EnterInitializationMode", |i| {
+        with_instance::<Instance<M>>(c, "fmi2EnterInitializationMode", |i| {
             i.enter_initialization_mode()
         })
     }
 }
 
-pub unsafe fn exit_initialization_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2ExitInitializationMode", |i| i.exit_initialization()) }
-}
-
-pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2Terminate", |i| i.terminate()) }
-}
-
-pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2Reset", |i| i.reset()) }
-}
-
-/// Shared shape of the fmi2Get* functions: the instance writes straight into the C array
-/// (Booleans converted on the way by `From<bool> for fmi2Boolean`), so nothing is allocated.
-unsafe fn get<M: Model, C>(
-    c: fmi2Component,
-    function: &'static str,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut C,
-    read: impl FnOnce(&mut Instance<M>, &[u32], &mut [C]) -> Status,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, function, |inst| {
-            let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
-                return null_argument(inst, function, "vr or value");
-            };
-            read(inst, vrs, out)
-        })
-    }
-}
-
-pub unsafe fn get_real<M: Model>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    unsafe { get::<M, _>(c, "fmi2GetReal", vr, nvr, value, |i, v, o| i.get_real(v, o)) }
-}
-
-pub unsafe fn get_integer<M: Model>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        get::<M, _>(c, "fmi2GetInteger", vr, nvr, value, |i, v, o| {
-            i.get_integer(v, o)
-        })
-    }
-}
-
-pub unsafe fn get_boolean<M: Model>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    const _: () = assert!(fmi2True == 1 && fmi2False == 0); // what From<bool> for i32 gives
-    unsafe {
-        get::<M, _>(c, "fmi2GetBoolean", vr, nvr, value, |i, v, o| {
-            i.get_boolean(v, o)
-        })
-    }
-}
-
-pub unsafe fn get_string<M: Model>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    unsafe {
-        get::<M, _>(c, "fmi2GetString", vr, nvr, value, |i, v, _| {
-            i.get_string(v)
-        })
-    }
-}
-
-/// Shared shape of the fmi2Set* functions.
-unsafe fn set<M: Model, C: Copy>(
-    c: fmi2Component,
-    function: &'static str,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const C,
-    write: impl FnOnce(&mut Instance<M>, &[u32], &[C]) -> Status,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, function, |inst| {
-            let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
-                return null_argument(inst, function, "vr or value");
-            };
-            write(inst, vrs, values)
-        })
-    }
-}
-
-pub unsafe fn set_real<M: Model>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    unsafe { set::<M, f64>(c, "fmi2SetReal", vr, nvr, value, |i, v, x| i.set_real(v, x)) }
-}
-
-pub unsafe fn set_integer<M: Model>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        set::<M, i32>(c, "fmi2SetInteger", vr, nvr, value, |i, v, x| {
-            i.set_integer(v, x)
-        })
-    }
-}
-
-pub unsafe fn set_boolean<M: Model>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        set::<M, fmi2Boolean>(c, "fmi2SetBoolean", vr, nvr, value, |i, v, x| {
-            i.set_boolean(v, x)
-        })
-    }
-}
-
-pub unsafe fn set_string<M: Model>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const fmi2String,
-) -> fmi2Status {
-    unsafe {
-        set::<M, fmi2String>(c, "fmi2SetString", vr, nvr, value, |i, v, _| {
-            i.set_string(v)
-        })
-    }
-}
-
-pub unsafe fn set_real_input_derivatives<M: Model>(
+pub unsafe fn set_real_input_derivatives<M: ModelExchange>(
     c: fmi2Component,
     vr: *const u32,
     nvr: usize,
@@ -392,7 +192,7 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
 ) -> fmi2Status {
     const F: &str = "fmi2SetRealInputDerivatives";
     unsafe {
-        with_instance::<M>(c, F, |inst| {
+        with_instance::<Instance<M>>(c, F, |inst| {
             let (Some(vrs), Some(orders), Some(values)) =
                 (slice(vr, nvr), slice(order, nvr), slice(value, nvr))
             else {
@@ -403,7 +203,7 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
     }
 }
 
-pub unsafe fn get_real_output_derivatives<M: Model>(
+pub unsafe fn get_real_output_derivatives<M: ModelExchange>(
     c: fmi2Component,
     vr: *const u32,
     nvr: usize,
@@ -412,7 +212,7 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
 ) -> fmi2Status {
     const F: &str = "fmi2GetRealOutputDerivatives";
     unsafe {
-        with_instance::<M>(c, F, |inst| {
+        with_instance::<Instance<M>>(c, F, |inst| {
             let (Some(vrs), Some(orders), Some(values)) =
                 (slice(vr, nvr), slice(order, nvr), slice_mut(value, nvr))
             else {
@@ -423,34 +223,9 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
     }
 }
 
-pub unsafe fn do_step<M: Model>(
-    c: fmi2Component,
-    t: fmi2Real,
-    h: fmi2Real,
-    _no_set_prior: fmi2Boolean,
-) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2DoStep", |i| i.do_step(t, h)) }
-}
-
-pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, "fmi2CancelStep", |i| {
-            i.fail("fmi2CancelStep: no step is in progress (fmi2DoStep runs synchronously)")
-        })
-    }
-}
-
-pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, "fmi2GetDirectionalDerivative", |i| {
-            i.get_directional_derivative()
-        })
-    }
-}
-
 /// fmi2GetStatus/GetRealStatus/...: only fmi2LastSuccessfulTime (Real) and fmi2Terminated
 /// (Boolean, always false) are available; the rest answer fmi2Discard, as the standard asks.
-pub unsafe fn get_status<M: Model, T>(
+pub unsafe fn get_status<M: ModelExchange, T>(
     c: fmi2Component,
     function: &'static str,
     kind: fmi2StatusKind,
@@ -458,7 +233,7 @@ pub unsafe fn get_status<M: Model, T>(
     answer: impl FnOnce(&Instance<M>, fmi2StatusKind) -> Option<T>,
 ) -> fmi2Status {
     unsafe {
-        with_instance::<M>(c, function, |inst| {
+        with_instance::<Instance<M>>(c, function, |inst| {
             if let Err(s) = inst.enter_status_call(function) {
                 return s;
             }
@@ -481,276 +256,29 @@ pub unsafe fn get_status<M: Model, T>(
     }
 }
 
-impl<M: Model> SavesStates for Instance<M> {
-    type Saved = Snapshot<M>;
-    const STATE_ARGUMENT: &'static str = "FMUstate";
-    const SIZE_FUNCTION: &'static str = "fmi2SerializedFMUstateSize";
-
-    fn check_state_call(&mut self, function: &str) -> Result<(), Status> {
-        self.check_fmu_state_call(function)
-    }
-    fn save(&mut self) -> Result<Snapshot<M>, Status> {
-        self.get_fmu_state()
-    }
-    fn save_into(&mut self, saved: &mut Snapshot<M>) -> Status {
-        self.update_fmu_state(saved)
-    }
-    fn restore(&mut self, saved: &Snapshot<M>) -> Status {
-        self.set_fmu_state(saved)
-    }
-    fn serialize(&self, saved: &Snapshot<M>) -> Vec<u8> {
-        Instance::serialize(self, saved)
-    }
-    fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
-        Instance::deserialize(self, bytes)
-    }
-    fn fail(&mut self, message: &str) -> Status {
-        Instance::fail(self, message)
-    }
-}
-
-pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2GetFMUstate";
-    unsafe { with_instance::<M>(c, F, |inst| state_abi::get(inst, F, state)) }
-}
-
-pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2SetFMUstate";
-    unsafe { with_instance::<M>(c, F, |inst| state_abi::set(inst, F, state)) }
-}
-
-pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2FreeFMUstate";
-    unsafe { with_instance::<M>(c, F, |inst| state_abi::free(inst, F, state)) }
-}
-
-pub unsafe fn serialized_fmu_state_size<M: Model>(
-    c: fmi2Component,
-    state: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
-    const F: &str = "fmi2SerializedFMUstateSize";
-    unsafe { with_instance::<M>(c, F, |inst| state_abi::size(inst, F, state, size)) }
-}
-
-pub unsafe fn serialize_fmu_state<M: Model>(
-    c: fmi2Component,
-    state: fmi2FMUstate,
-    bytes: *mut fmi2Byte,
-    size: usize,
-) -> fmi2Status {
-    const F: &str = "fmi2SerializeFMUstate";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            state_abi::serialize(inst, F, state, bytes as *mut u8, size)
-        })
-    }
-}
-
-pub unsafe fn deserialize_fmu_state<M: Model>(
-    c: fmi2Component,
-    bytes: *const fmi2Byte,
-    size: usize,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    const F: &str = "fmi2DeSerializeFMUstate";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            state_abi::deserialize(inst, F, bytes as *const u8, size, state)
-        })
-    }
-}
-
-// ---- Model Exchange (semantics section 10) ----
-
-pub unsafe fn enter_event_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2EnterEventMode", |i| i.enter_event_mode()) }
-}
-
 pub unsafe fn new_discrete_states<M: ModelExchange>(
     c: fmi2Component,
     event_info: *mut fmi2EventInfo,
 ) -> fmi2Status {
-    const F: &str = "fmi2NewDiscreteStates";
+    let given = !event_info.is_null();
     unsafe {
-        with_instance::<M>(c, F, |inst| {
-            if let Err(s) = inst.enter(Call::NewDiscreteStates, F) {
-                return s;
-            }
-            if event_info.is_null() {
-                return null_argument(inst, F, "fmi2EventInfo");
-            }
-            match inst.new_discrete_states() {
-                Ok(info) => {
-                    *event_info = to_fmi_event_info(&info);
-                    Status::Ok
-                }
-                Err(s) => s,
-            }
-        })
+        entry::new_discrete_states::<Instance<M>>(
+            c,
+            "fmi2NewDiscreteStates",
+            "fmi2EventInfo",
+            given,
+            |info| *event_info = to_fmi_event_info(info),
+        )
     }
-}
-
-fn to_fmi_bool(b: bool) -> fmi2Boolean {
-    fmi2Boolean::from(b)
 }
 
 fn to_fmi_event_info(info: &EventInfo) -> fmi2EventInfo {
     fmi2EventInfo {
-        newDiscreteStatesNeeded: to_fmi_bool(info.new_discrete_states_needed),
-        terminateSimulation: to_fmi_bool(info.terminate_simulation),
-        nominalsOfContinuousStatesChanged: to_fmi_bool(info.nominals_of_continuous_states_changed),
-        valuesOfContinuousStatesChanged: to_fmi_bool(info.values_of_continuous_states_changed),
-        nextEventTimeDefined: to_fmi_bool(info.next_event_time.is_some()),
+        newDiscreteStatesNeeded: info.new_discrete_states_needed.into(),
+        terminateSimulation: info.terminate_simulation.into(),
+        nominalsOfContinuousStatesChanged: info.nominals_of_continuous_states_changed.into(),
+        valuesOfContinuousStatesChanged: info.values_of_continuous_states_changed.into(),
+        nextEventTimeDefined: info.next_event_time.is_some().into(),
         nextEventTime: info.next_event_time.unwrap_or(0.0),
-    }
-}
-
-pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, "fmi2EnterContinuousTimeMode", |i| {
-            i.enter_continuous_time_mode()
-        })
-    }
-}
-
-pub unsafe fn completed_integrator_step<M: ModelExchange>(
-    c: fmi2Component,
-    _no_set_fmu_state_prior: fmi2Boolean,
-    enter_event_mode: *mut fmi2Boolean,
-    terminate_simulation: *mut fmi2Boolean,
-) -> fmi2Status {
-    const F: &str = "fmi2CompletedIntegratorStep";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            if let Err(s) = inst.enter(Call::CompletedIntegratorStep, F) {
-                return s;
-            }
-            if enter_event_mode.is_null() || terminate_simulation.is_null() {
-                return null_argument(inst, F, "enterEventMode or terminateSimulation");
-            }
-            match inst.completed_integrator_step() {
-                Ok((event, terminate)) => {
-                    *enter_event_mode = to_fmi_bool(event);
-                    *terminate_simulation = to_fmi_bool(terminate);
-                    Status::Ok
-                }
-                Err(s) => s,
-            }
-        })
-    }
-}
-
-pub unsafe fn set_time<M: ModelExchange>(c: fmi2Component, time: fmi2Real) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2SetTime", |i| i.set_time(time)) }
-}
-
-pub unsafe fn set_continuous_states<M: ModelExchange>(
-    c: fmi2Component,
-    x: *const fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    const F: &str = "fmi2SetContinuousStates";
-    unsafe {
-        with_instance::<M>(c, F, |inst| {
-            if let Err(s) = inst.enter(Call::SetContinuousStates, F) {
-                return s;
-            }
-            match slice(x, nx) {
-                Some(states) => inst.set_continuous_states(states),
-                None => null_argument(inst, F, "x"),
-            }
-        })
-    }
-}
-
-/// Shared shape of the getters of state- or indicator-sized arrays: the instance writes
-/// straight into the C array.
-unsafe fn get_array<M: ModelExchange>(
-    c: fmi2Component,
-    function: &'static str,
-    call: Call,
-    out: *mut fmi2Real,
-    n: usize,
-    read: impl FnOnce(&mut Instance<M>, &mut [f64]) -> Status,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(c, function, |inst| {
-            if let Err(s) = inst.enter(call, function) {
-                return s;
-            }
-            match slice_mut(out, n) {
-                Some(values) => read(inst, values),
-                None => null_argument(inst, function, "the array"),
-            }
-        })
-    }
-}
-
-pub unsafe fn get_continuous_states<M: ModelExchange>(
-    c: fmi2Component,
-    x: *mut fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    unsafe {
-        get_array::<M>(
-            c,
-            "fmi2GetContinuousStates",
-            Call::GetContinuousStates,
-            x,
-            nx,
-            |i, v| i.get_continuous_states(v),
-        )
-    }
-}
-
-pub unsafe fn get_derivatives<M: ModelExchange>(
-    c: fmi2Component,
-    derivatives: *mut fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    unsafe {
-        get_array::<M>(
-            c,
-            "fmi2GetDerivatives",
-            Call::GetContinuousStates,
-            derivatives,
-            nx,
-            |i, v| i.get_derivatives(v),
-        )
-    }
-}
-
-pub unsafe fn get_event_indicators<M: ModelExchange>(
-    c: fmi2Component,
-    indicators: *mut fmi2Real,
-    ni: usize,
-) -> fmi2Status {
-    unsafe {
-        get_array::<M>(
-            c,
-            "fmi2GetEventIndicators",
-            Call::GetContinuousStates,
-            indicators,
-            ni,
-            |i, v| i.get_event_indicators(v),
-        )
-    }
-}
-
-pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
-    c: fmi2Component,
-    nominals: *mut fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    unsafe {
-        get_array::<M>(
-            c,
-            "fmi2GetNominalsOfContinuousStates",
-            Call::GetNominalsOfContinuousStates,
-            nominals,
-            nx,
-            |i, v| i.get_nominals_of_continuous_states(v),
-        )
     }
 }

@@ -10,6 +10,10 @@ pub mod model_description;
 
 /// Emits every FMI 2.0 entry point (Co-Simulation and Model Exchange) for `$model` with
 /// state dimension `$n`. [`crate::export_fmu!`] calls it.
+///
+/// Each entry point is its C signature and one call: of [`crate::entry`] for what both
+/// versions share, of [`ffi`] for what only FMI 2.0 has. In the call, `F` is the function's
+/// name and `I` the instance type.
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty, $n:expr) => {
@@ -19,9 +23,10 @@ macro_rules! export_fmi2 {
             use std::os::raw::c_char;
             use $crate::fmi_sys::fmi2::*;
             use $crate::fmi2::ffi;
-            use $crate::model::Model as _;
+            use $crate::{entry, state_abi};
 
             type M = $model;
+            type I = $crate::Instance<M>;
 
             fn description() -> &'static $crate::ModelDescription<<M as $crate::Model>::Slot> {
                 static DESCRIPTION: std::sync::OnceLock<
@@ -32,20 +37,11 @@ macro_rules! export_fmi2 {
 
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-                ffi::get_types_platform()
+                fmi2TypesPlatform.as_ptr() as *const c_char
             }
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetVersion() -> *const c_char {
-                ffi::get_version()
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(
-                c: fmi2Component,
-                on: fmi2Boolean,
-                n: usize,
-                cats: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { ffi::set_debug_logging::<M>(c, on, n, cats) }
+                fmi2Version.as_ptr() as *const c_char
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Instantiate(
@@ -69,344 +65,98 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                unsafe { ffi::free_instance::<M>(c) }
+                unsafe { entry::free_instance::<I>(c) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetupExperiment(
-                c: fmi2Component,
-                tol_defined: fmi2Boolean,
-                tol: fmi2Real,
-                start: fmi2Real,
-                stop_defined: fmi2Boolean,
-                stop: fmi2Real,
-            ) -> fmi2Status {
-                unsafe {
-                    ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
-                }
+
+            $crate::export_fmi2! { @entries
+                fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String)
+                    => entry::set_debug_logging::<I>(c, F, on != 0, n, cats);
+                fmi2SetupExperiment(c: fmi2Component, _tol_defined: fmi2Boolean, _tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real)
+                    => ffi::setup_experiment::<M>(c, start, stop_defined, stop);
+                fmi2EnterInitializationMode(c: fmi2Component) => ffi::enter_initialization_mode::<M>(c);
+                fmi2ExitInitializationMode(c: fmi2Component) => entry::exit_initialization_mode::<I>(c, F);
+                fmi2Terminate(c: fmi2Component) => entry::terminate::<I>(c, F);
+                fmi2Reset(c: fmi2Component) => entry::reset::<I>(c, F);
+
+
+                fmi2GetFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) => state_abi::get::<I>(c, F, state);
+                fmi2SetFMUstate(c: fmi2Component, state: fmi2FMUstate) => state_abi::set::<I>(c, F, state);
+                fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) => state_abi::free::<I>(c, F, state);
+                fmi2SerializedFMUstateSize(c: fmi2Component, state: fmi2FMUstate, size: *mut usize)
+                    => state_abi::size::<I>(c, F, state, size);
+                fmi2SerializeFMUstate(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize)
+                    => state_abi::serialize::<I>(c, F, state, bytes as *mut u8, size);
+                fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate)
+                    => state_abi::deserialize::<I>(c, F, bytes as *const u8, size, state);
+
+                fmi2GetDirectionalDerivative(c: fmi2Component, _vu: *const fmi2ValueReference, _nu: usize, _vk: *const fmi2ValueReference, _nk: usize, _dvk: *const fmi2Real, _dvu: *mut fmi2Real)
+                    => entry::with_instance::<I>(c, F, |i| i.get_directional_derivative());
+                fmi2SetRealInputDerivatives(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *const fmi2Real)
+                    => ffi::set_real_input_derivatives::<M>(c, vr, nvr, order, value);
+                fmi2GetRealOutputDerivatives(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *mut fmi2Real)
+                    => ffi::get_real_output_derivatives::<M>(c, vr, nvr, order, value);
+                fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean)
+                    => entry::with_instance::<I>(c, F, |i| i.do_step(t, h));
+                fmi2CancelStep(c: fmi2Component)
+                    => entry::with_instance::<I>(c, F, |i| i.fail("fmi2CancelStep: no step is in progress (fmi2DoStep runs synchronously)"));
+
+                fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status)
+                    => ffi::get_status::<M, _>(c, F, s, value, |_, _| None);
+                fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real)
+                    => ffi::get_status::<M, _>(c, F, s, value, |i, k| (k == fmi2StatusKind_fmi2LastSuccessfulTime).then(|| i.time()));
+                fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer)
+                    => ffi::get_status::<M, _>(c, F, s, value, |_, _| None);
+                fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean)
+                    => ffi::get_status::<M, _>(c, F, s, value, |_, k| (k == fmi2StatusKind_fmi2Terminated).then_some(fmi2False as fmi2Boolean));
+                fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String)
+                    => ffi::get_status::<M, _>(c, F, s, value, |_, _| None);
+
+                fmi2EnterEventMode(c: fmi2Component) => entry::enter_event_mode::<I>(c, F);
+                fmi2NewDiscreteStates(c: fmi2Component, event_info: *mut fmi2EventInfo)
+                    => ffi::new_discrete_states::<M>(c, event_info);
+                fmi2EnterContinuousTimeMode(c: fmi2Component) => entry::enter_continuous_time_mode::<I>(c, F);
+                fmi2CompletedIntegratorStep(c: fmi2Component, _no_set_prior: fmi2Boolean, enter_event_mode: *mut fmi2Boolean, terminate_simulation: *mut fmi2Boolean)
+                    => entry::completed_integrator_step::<I, _>(c, F, enter_event_mode, terminate_simulation);
+                fmi2SetTime(c: fmi2Component, time: fmi2Real) => entry::set_time::<I>(c, F, time);
+                fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: usize)
+                    => entry::set_continuous_states::<I>(c, F, "x", x, nx);
+                fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize)
+                    => entry::get_array::<I>(c, F, $crate::state_machine::Call::GetContinuousStates, derivatives, nx, |i, v| i.get_derivatives(v));
+                fmi2GetEventIndicators(c: fmi2Component, indicators: *mut fmi2Real, ni: usize)
+                    => entry::get_array::<I>(c, F, $crate::state_machine::Call::GetContinuousStates, indicators, ni, |i, v| i.get_event_indicators(v));
+                fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: usize)
+                    => entry::get_array::<I>(c, F, $crate::state_machine::Call::GetContinuousStates, x, nx, |i, v| i.get_continuous_states(v));
+                fmi2GetNominalsOfContinuousStates(c: fmi2Component, nominals: *mut fmi2Real, nx: usize)
+                    => entry::get_array::<I>(c, F, $crate::state_machine::Call::GetNominalsOfContinuousStates, nominals, nx, |i, v| i.get_nominals_of_continuous_states(v));
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::enter_initialization_mode::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::exit_initialization_mode::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::terminate::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::reset::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::get_real::<M>(c, vr, nvr, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { ffi::get_integer::<M>(c, vr, nvr, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { ffi::get_boolean::<M>(c, vr, nvr, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { ffi::get_string::<M>(c, vr, nvr, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::set_real::<M>(c, vr, nvr, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *const fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { ffi::set_integer::<M>(c, vr, nvr, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *const fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { ffi::set_boolean::<M>(c, vr, nvr, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { ffi::set_string::<M>(c, vr, nvr, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(
-                c: fmi2Component,
-                state: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { ffi::get_fmu_state::<M>(c, state) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetFMUstate(
-                c: fmi2Component,
-                state: fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { ffi::set_fmu_state::<M>(c, state) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(
-                c: fmi2Component,
-                state: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { ffi::free_fmu_state::<M>(c, state) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-                c: fmi2Component,
-                state: fmi2FMUstate,
-                size: *mut usize,
-            ) -> fmi2Status {
-                unsafe { ffi::serialized_fmu_state_size::<M>(c, state, size) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(
-                c: fmi2Component,
-                state: fmi2FMUstate,
-                bytes: *mut fmi2Byte,
-                size: usize,
-            ) -> fmi2Status {
-                unsafe { ffi::serialize_fmu_state::<M>(c, state, bytes, size) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-                c: fmi2Component,
-                bytes: *const fmi2Byte,
-                size: usize,
-                state: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { ffi::deserialize_fmu_state::<M>(c, bytes, size, state) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-                c: fmi2Component,
-                _vu: *const fmi2ValueReference,
-                _nu: usize,
-                _vk: *const fmi2ValueReference,
-                _nk: usize,
-                _dvk: *const fmi2Real,
-                _dvu: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::get_directional_derivative::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                order: *const fmi2Integer,
-                value: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::set_real_input_derivatives::<M>(c, vr, nvr, order, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                order: *const fmi2Integer,
-                value: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::get_real_output_derivatives::<M>(c, vr, nvr, order, value) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DoStep(
-                c: fmi2Component,
-                t: fmi2Real,
-                h: fmi2Real,
-                no_set_prior: fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { ffi::do_step::<M>(c, t, h, no_set_prior) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::cancel_step::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                value: *mut fmi2Status,
-            ) -> fmi2Status {
-                unsafe {
-                    ffi::get_status::<M, fmi2Status>(c, "fmi2GetStatus", s, value, |_, _| None)
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                value: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe {
-                    ffi::get_status::<M, fmi2Real>(c, "fmi2GetRealStatus", s, value, |i, k| {
-                        (k == fmi2StatusKind_fmi2LastSuccessfulTime).then(|| i.time())
-                    })
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                value: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe {
-                    ffi::get_status::<M, fmi2Integer>(
-                        c,
-                        "fmi2GetIntegerStatus",
-                        s,
-                        value,
-                        |_, _| None,
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                value: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe {
-                    ffi::get_status::<M, fmi2Boolean>(
-                        c,
-                        "fmi2GetBooleanStatus",
-                        s,
-                        value,
-                        |_, k| {
-                            (k == fmi2StatusKind_fmi2Terminated).then_some(fmi2False as fmi2Boolean)
-                        },
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStringStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                value: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe {
-                    ffi::get_status::<M, fmi2String>(c, "fmi2GetStringStatus", s, value, |_, _| {
-                        None
-                    })
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::enter_event_mode::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2NewDiscreteStates(
-                c: fmi2Component,
-                event_info: *mut fmi2EventInfo,
-            ) -> fmi2Status {
-                unsafe { ffi::new_discrete_states::<M>(c, event_info) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::enter_continuous_time_mode::<M>(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
-                c: fmi2Component,
-                no_set_prior: fmi2Boolean,
-                enter_event_mode: *mut fmi2Boolean,
-                terminate_simulation: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe {
-                    ffi::completed_integrator_step::<M>(
-                        c,
-                        no_set_prior,
-                        enter_event_mode,
-                        terminate_simulation,
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
-                unsafe { ffi::set_time::<M>(c, time) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetContinuousStates(
-                c: fmi2Component,
-                x: *const fmi2Real,
-                nx: usize,
-            ) -> fmi2Status {
-                unsafe { ffi::set_continuous_states::<M>(c, x, nx) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDerivatives(
-                c: fmi2Component,
-                derivatives: *mut fmi2Real,
-                nx: usize,
-            ) -> fmi2Status {
-                unsafe { ffi::get_derivatives::<M>(c, derivatives, nx) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetEventIndicators(
-                c: fmi2Component,
-                indicators: *mut fmi2Real,
-                ni: usize,
-            ) -> fmi2Status {
-                unsafe { ffi::get_event_indicators::<M>(c, indicators, ni) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetContinuousStates(
-                c: fmi2Component,
-                x: *mut fmi2Real,
-                nx: usize,
-            ) -> fmi2Status {
-                unsafe { ffi::get_continuous_states::<M>(c, x, nx) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
-                c: fmi2Component,
-                nominals: *mut fmi2Real,
-                nx: usize,
-            ) -> fmi2Status {
-                unsafe { ffi::get_nominals_of_continuous_states::<M>(c, nominals, nx) }
+            $crate::export_fmi2! { @values
+                fmi2GetReal fmi2SetReal fmi2Real: |i, v, o| i.get_real(v, o), |i, v, x| i.set_real(v, x);
+                fmi2GetInteger fmi2SetInteger fmi2Integer: |i, v, o| i.get_integer(v, o), |i, v, x| i.set_integer(v, x);
+                fmi2GetBoolean fmi2SetBoolean fmi2Boolean: |i, v, o| i.get_boolean(v, o), |i, v, x| i.set_boolean(v, x);
+                fmi2GetString fmi2SetString fmi2String: |i, v, _| i.get_string(v), |i, v, _| i.set_string(v);
             }
         }
+    };
+    // One `#[no_mangle]` entry point per row: its C signature (the return type is fmi2Status
+    // unless the row names none) and the call it makes, with `F` its name.
+    (@entries $( $name:ident ( $($arg:ident : $ty:ty),* ) => $call:expr ; )*) => {
+        $(
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $name($($arg: $ty),*) -> fmi2Status {
+                #[allow(dead_code)]
+                const F: &str = stringify!($name);
+                unsafe { $call }
+            }
+        )*
+    };
+    // The getter and setter of one C type by value reference, per row: their names, the
+    // C type and what each does with the instance, the value references and the values.
+    (@values $( $get:ident $set:ident $c_type:ty : $read:expr, $write:expr ; )*) => {
+        $crate::export_fmi2! { @entries $(
+            $get(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut $c_type)
+                => entry::get::<I, _>(c, F, vr, nvr, value, nvr, $read);
+            $set(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const $c_type)
+                => entry::set::<I, _>(c, F, vr, nvr, value, nvr, $write);
+        )* }
     };
 }

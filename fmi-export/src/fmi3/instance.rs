@@ -2,10 +2,11 @@
 //! the FMI 3.0 variables over its table ([`Layout`]) and configuration mode, in which the
 //! structural parameter `n` is set (semantics section 12).
 
+use crate::entry::FrontEnd;
 use crate::instance::{Instance, Snapshot, Status};
 use crate::model_exchange::ModelExchange;
 use crate::state_abi::SavesStates;
-use crate::state_machine::FmiState;
+use crate::state_machine::{Call, FmiState};
 use crate::state_machine_me::Interface;
 use crate::variables::{Access, ModelDescription};
 
@@ -433,9 +434,26 @@ impl<M: ModelExchange> SavesStates for Instance3<M> {
             inner: self.inner.deserialize(bytes)?,
         })
     }
+}
 
-    fn fail(&mut self, message: &str) -> Status {
-        self.inner.fail(message)
+impl<M: ModelExchange> FrontEnd for Instance3<M> {
+    type Model = M;
+    const VALUE_ARGUMENTS: &'static str = "valueReferences or values";
+
+    #[inline]
+    fn core(&mut self) -> &mut Instance<M> {
+        &mut self.inner
+    }
+    #[inline]
+    fn check_configured(&mut self, function: &str) -> Result<(), Status> {
+        self.check_not_configuring(function)
+    }
+    #[inline]
+    fn admit(&mut self, _call: Call, function: &str) -> Result<(), Status> {
+        self.check_not_configuring(function)
+    }
+    fn reset(&mut self) -> Status {
+        Instance3::reset(self)
     }
 }
 

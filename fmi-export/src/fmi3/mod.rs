@@ -18,6 +18,10 @@ pub const MAX_DIMENSION: usize = 16;
 
 /// Emits every FMI 3.0 entry point (Co-Simulation and Model Exchange) for `$model`, whose
 /// structural parameter `n` starts at `$n`. [`crate::export_fmu!`] calls it.
+///
+/// Each entry point is its C signature and one call: of [`crate::entry`] for what both
+/// versions share, of [`ffi`] for what only FMI 3.0 has. In the call, `F` is the function's
+/// name and `I` the instance type.
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty, $n:expr) => {
@@ -27,8 +31,11 @@ macro_rules! export_fmi3 {
             use std::os::raw::c_char;
             use $crate::fmi_sys::fmi3::*;
             use $crate::fmi3::ffi;
+            use $crate::state_machine::Call;
+            use $crate::{entry, state_abi};
 
             type M = $model;
+            type I = $crate::fmi3::instance::Instance3<M>;
             type Description = $crate::ModelDescription<<M as $crate::Model>::Slot>;
 
             /// The variable table of dimension n (1..=MAX_DIMENSION), made once.
@@ -46,16 +53,7 @@ macro_rules! export_fmi3 {
 
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi3GetVersion() -> *const c_char {
-                ffi::get_version()
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetDebugLogging(
-                instance: fmi3Instance,
-                on: fmi3Boolean,
-                n: usize,
-                cats: *const fmi3String
-            ) -> fmi3Status {
-                unsafe { ffi::set_debug_logging::<M>(instance, on, n, cats) }
+                fmi3Version.as_ptr() as *const c_char
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateModelExchange(
@@ -104,640 +102,143 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
-                unsafe { ffi::free_instance::<M>(instance) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterInitializationMode(
-                instance: fmi3Instance,
-                tol_defined: fmi3Boolean,
-                tol: fmi3Float64,
-                start: fmi3Float64,
-                stop_defined: fmi3Boolean,
-                stop: fmi3Float64
-            ) -> fmi3Status {
-                unsafe { ffi::enter_initialization_mode::<M>(instance, tol_defined, tol, start, stop_defined, stop) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ExitInitializationMode(
-                instance: fmi3Instance
-            ) -> fmi3Status {
-                unsafe { ffi::exit_initialization_mode::<M>(instance) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3Terminate(
-                instance: fmi3Instance
-            ) -> fmi3Status {
-                unsafe { ffi::terminate::<M>(instance) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3Reset(
-                instance: fmi3Instance
-            ) -> fmi3Status {
-                unsafe { ffi::reset::<M>(instance) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterConfigurationMode(
-                instance: fmi3Instance
-            ) -> fmi3Status {
-                unsafe { ffi::enter_configuration_mode::<M>(instance) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ExitConfigurationMode(
-                instance: fmi3Instance
-            ) -> fmi3Status {
-                unsafe { ffi::exit_configuration_mode::<M>(instance) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterEventMode(
-                instance: fmi3Instance
-            ) -> fmi3Status {
-                unsafe { ffi::enter_event_mode::<M>(instance) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(
-                instance: fmi3Instance
-            ) -> fmi3Status {
-                unsafe { ffi::enter_continuous_time_mode::<M>(instance) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetFloat32(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *mut fmi3Float32,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetFloat32", "Float32", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetFloat32(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *const fmi3Float32,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetFloat32", "Float32", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetFloat64(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                value: *mut fmi3Float64,
-                n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::get::<M, _>(instance, "fmi3GetFloat64", vr, nvr, value, n_values, |i, v, o| i.get_float64(v, o)) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetFloat64(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                value: *const fmi3Float64,
-                n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::set::<M, _>(instance, "fmi3SetFloat64", vr, nvr, value, n_values, |i, v, o| i.set_float64(v, o)) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetInt8(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *mut fmi3Int8,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetInt8", "Int8", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetInt8(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *const fmi3Int8,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetInt8", "Int8", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetUInt8(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *mut fmi3UInt8,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetUInt8", "UInt8", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetUInt8(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *const fmi3UInt8,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetUInt8", "UInt8", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetInt16(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *mut fmi3Int16,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetInt16", "Int16", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetInt16(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *const fmi3Int16,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetInt16", "Int16", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetUInt16(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *mut fmi3UInt16,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetUInt16", "UInt16", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetUInt16(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *const fmi3UInt16,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetUInt16", "UInt16", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetInt32(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                value: *mut fmi3Int32,
-                n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::get::<M, _>(instance, "fmi3GetInt32", vr, nvr, value, n_values, |i, v, o| i.get_int32(v, o)) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetInt32(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                value: *const fmi3Int32,
-                n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::set::<M, _>(instance, "fmi3SetInt32", vr, nvr, value, n_values, |i, v, o| i.set_int32(v, o)) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetUInt32(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *mut fmi3UInt32,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetUInt32", "UInt32", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetUInt32(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *const fmi3UInt32,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetUInt32", "UInt32", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetInt64(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *mut fmi3Int64,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetInt64", "Int64", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetInt64(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *const fmi3Int64,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetInt64", "Int64", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetUInt64(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                value: *mut fmi3UInt64,
-                n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::get::<M, _>(instance, "fmi3GetUInt64", vr, nvr, value, n_values, |i, v, o| i.get_dimension(v, o)) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetUInt64(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                value: *const fmi3UInt64,
-                n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::set::<M, _>(instance, "fmi3SetUInt64", vr, nvr, value, n_values, |i, v, o| i.set_dimension(v, o)) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetBoolean(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                value: *mut fmi3Boolean,
-                n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::get::<M, _>(instance, "fmi3GetBoolean", vr, nvr, value, n_values, |i, v, o| i.get_boolean(v, o)) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetBoolean(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                value: *const fmi3Boolean,
-                n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::set::<M, _>(instance, "fmi3SetBoolean", vr, nvr, value, n_values, |i, v, o| i.set_boolean(v, o)) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetString(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *mut fmi3String,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetString", "String", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetString(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *const fmi3String,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetString", "String", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetBinary(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _sizes: *mut usize,
-                _value: *mut fmi3Binary,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetBinary", "Binary", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetBinary(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _sizes: *const usize,
-                _value: *const fmi3Binary,
-                _n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetBinary", "Binary", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetClock(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *mut fmi3Clock
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3GetClock", "Clock", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetClock(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                _value: *const fmi3Clock
-            ) -> fmi3Status {
-                unsafe { ffi::other_type::<M>(instance, "fmi3SetClock", "Clock", vr, nvr) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalDecimal(
-                instance: fmi3Instance,
-                _vr: *const fmi3ValueReference,
-                _nvr: usize,
-                _intervals: *mut fmi3Float64,
-                _qualifiers: *mut fmi3IntervalQualifier
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3GetIntervalDecimal", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalFraction(
-                instance: fmi3Instance,
-                _vr: *const fmi3ValueReference,
-                _nvr: usize,
-                _counters: *mut fmi3UInt64,
-                _resolutions: *mut fmi3UInt64,
-                _qualifiers: *mut fmi3IntervalQualifier
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3GetIntervalFraction", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftDecimal(
-                instance: fmi3Instance,
-                _vr: *const fmi3ValueReference,
-                _nvr: usize,
-                _shifts: *mut fmi3Float64
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3GetShiftDecimal", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftFraction(
-                instance: fmi3Instance,
-                _vr: *const fmi3ValueReference,
-                _nvr: usize,
-                _counters: *mut fmi3UInt64,
-                _resolutions: *mut fmi3UInt64
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3GetShiftFraction", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalDecimal(
-                instance: fmi3Instance,
-                _vr: *const fmi3ValueReference,
-                _nvr: usize,
-                _intervals: *const fmi3Float64
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3SetIntervalDecimal", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalFraction(
-                instance: fmi3Instance,
-                _vr: *const fmi3ValueReference,
-                _nvr: usize,
-                _counters: *const fmi3UInt64,
-                _resolutions: *const fmi3UInt64
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3SetIntervalFraction", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftDecimal(
-                instance: fmi3Instance,
-                _vr: *const fmi3ValueReference,
-                _nvr: usize,
-                _shifts: *const fmi3Float64
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3SetShiftDecimal", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftFraction(
-                instance: fmi3Instance,
-                _vr: *const fmi3ValueReference,
-                _nvr: usize,
-                _counters: *const fmi3UInt64,
-                _resolutions: *const fmi3UInt64
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3SetShiftFraction", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
-                instance: fmi3Instance,
-                _vr: fmi3ValueReference,
-                _n: *mut usize
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3GetNumberOfVariableDependencies", "the dependencies are those of modelDescription.xml's ModelStructure") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetVariableDependencies(
-                instance: fmi3Instance,
-                _dependent: fmi3ValueReference,
-                _element_dependent: *mut usize,
-                _independents: *mut fmi3ValueReference,
-                _element_independents: *mut usize,
-                _kinds: *mut fmi3DependencyKind,
-                _n: usize
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3GetVariableDependencies", "the dependencies are those of modelDescription.xml's ModelStructure") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetFMUState(
-                instance: fmi3Instance,
-                state: *mut fmi3FMUState
-            ) -> fmi3Status {
-                unsafe { ffi::get_fmu_state::<M>(instance, state) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetFMUState(
-                instance: fmi3Instance,
-                state: fmi3FMUState
-            ) -> fmi3Status {
-                unsafe { ffi::set_fmu_state::<M>(instance, state) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3FreeFMUState(
-                instance: fmi3Instance,
-                state: *mut fmi3FMUState
-            ) -> fmi3Status {
-                unsafe { ffi::free_fmu_state::<M>(instance, state) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
-                instance: fmi3Instance,
-                state: fmi3FMUState,
-                size: *mut usize
-            ) -> fmi3Status {
-                unsafe { ffi::serialized_fmu_state_size::<M>(instance, state, size) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SerializeFMUState(
-                instance: fmi3Instance,
-                state: fmi3FMUState,
-                bytes: *mut fmi3Byte,
-                size: usize
-            ) -> fmi3Status {
-                unsafe { ffi::serialize_fmu_state::<M>(instance, state, bytes, size) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3DeserializeFMUState(
-                instance: fmi3Instance,
-                bytes: *const fmi3Byte,
-                size: usize,
-                state: *mut fmi3FMUState
-            ) -> fmi3Status {
-                unsafe { ffi::deserialize_fmu_state::<M>(instance, bytes, size, state) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
-                instance: fmi3Instance,
-                _unknowns: *const fmi3ValueReference,
-                _n_unknowns: usize,
-                _knowns: *const fmi3ValueReference,
-                _n_knowns: usize,
-                _seed: *const fmi3Float64,
-                _n_seed: usize,
-                _sensitivity: *mut fmi3Float64,
-                _n_sensitivity: usize
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3GetDirectionalDerivative", "not supported (providesDirectionalDerivative and providesAdjointDerivative are false)") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetAdjointDerivative(
-                instance: fmi3Instance,
-                _unknowns: *const fmi3ValueReference,
-                _n_unknowns: usize,
-                _knowns: *const fmi3ValueReference,
-                _n_knowns: usize,
-                _seed: *const fmi3Float64,
-                _n_seed: usize,
-                _sensitivity: *mut fmi3Float64,
-                _n_sensitivity: usize
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3GetAdjointDerivative", "not supported (providesDirectionalDerivative and providesAdjointDerivative are false)") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(
-                instance: fmi3Instance
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3EvaluateDiscreteStates", "this FMU has no clocked partitions") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
-                instance: fmi3Instance,
-                needs_update: *mut fmi3Boolean,
-                terminate: *mut fmi3Boolean,
-                nominals_changed: *mut fmi3Boolean,
-                values_changed: *mut fmi3Boolean,
-                next_defined: *mut fmi3Boolean,
-                next_time: *mut fmi3Float64
-            ) -> fmi3Status {
-                unsafe { ffi::update_discrete_states::<M>(instance, needs_update, terminate, nominals_changed, values_changed, next_defined, next_time) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
-                instance: fmi3Instance,
-                _no_set_prior: fmi3Boolean,
-                enter_event_mode: *mut fmi3Boolean,
-                terminate: *mut fmi3Boolean
-            ) -> fmi3Status {
-                unsafe { ffi::completed_integrator_step::<M>(instance, enter_event_mode, terminate) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetTime(
-                instance: fmi3Instance,
-                time: fmi3Float64
-            ) -> fmi3Status {
-                unsafe { ffi::set_time::<M>(instance, time) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetContinuousStates(
-                instance: fmi3Instance,
-                x: *const fmi3Float64,
-                nx: usize
-            ) -> fmi3Status {
-                unsafe { ffi::set_continuous_states::<M>(instance, x, nx) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
-                instance: fmi3Instance,
-                values: *mut fmi3Float64,
-                n: usize
-            ) -> fmi3Status {
-                unsafe { ffi::get_derivatives::<M>(instance, values, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetEventIndicators(
-                instance: fmi3Instance,
-                values: *mut fmi3Float64,
-                n: usize
-            ) -> fmi3Status {
-                unsafe { ffi::get_event_indicators::<M>(instance, values, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetContinuousStates(
-                instance: fmi3Instance,
-                values: *mut fmi3Float64,
-                n: usize
-            ) -> fmi3Status {
-                unsafe { ffi::get_continuous_states::<M>(instance, values, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
-                instance: fmi3Instance,
-                values: *mut fmi3Float64,
-                n: usize
-            ) -> fmi3Status {
-                unsafe { ffi::get_nominals_of_continuous_states::<M>(instance, values, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
-                instance: fmi3Instance,
-                n: *mut usize
-            ) -> fmi3Status {
-                unsafe { ffi::get_number_of_event_indicators::<M>(instance, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
-                instance: fmi3Instance,
-                n: *mut usize
-            ) -> fmi3Status {
-                unsafe { ffi::get_number_of_continuous_states::<M>(instance, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterStepMode(
-                instance: fmi3Instance
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3EnterStepMode", "this FMU has no event mode in Co-Simulation (hasEventMode=false): it is in step mode after initialization") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetOutputDerivatives(
-                instance: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                nvr: usize,
-                orders: *const fmi3Int32,
-                values: *mut fmi3Float64,
-                n_values: usize
-            ) -> fmi3Status {
-                unsafe { ffi::get_output_derivatives::<M>(instance, vr, nvr, orders, values, n_values) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3DoStep(
-                instance: fmi3Instance,
-                t: fmi3Float64,
-                h: fmi3Float64,
-                _no_set_prior: fmi3Boolean,
-                event_handling_needed: *mut fmi3Boolean,
-                terminate: *mut fmi3Boolean,
-                early_return: *mut fmi3Boolean,
-                last_successful_time: *mut fmi3Float64
-            ) -> fmi3Status {
-                unsafe { ffi::do_step::<M>(instance, t, h, event_handling_needed, terminate, early_return, last_successful_time) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ActivateModelPartition(
-                instance: fmi3Instance,
-                _clock: fmi3ValueReference,
-                _time: fmi3Float64
-            ) -> fmi3Status {
-                unsafe { ffi::unsupported::<M>(instance, "fmi3ActivateModelPartition", "this FMU offers no Scheduled Execution") }
+                unsafe { entry::free_instance::<I>(instance) }
+            }
+
+            $crate::export_fmi3! { @entries
+                fmi3SetDebugLogging(c: fmi3Instance, on: fmi3Boolean, n: usize, cats: *const fmi3String)
+                    => entry::set_debug_logging::<I>(c, F, on, n, cats);
+                fmi3EnterInitializationMode(c: fmi3Instance, _tol_defined: fmi3Boolean, _tol: fmi3Float64, start: fmi3Float64, stop_defined: fmi3Boolean, stop: fmi3Float64)
+                    => ffi::enter_initialization_mode::<M>(c, start, stop_defined, stop);
+                fmi3ExitInitializationMode(c: fmi3Instance) => entry::exit_initialization_mode::<I>(c, F);
+                fmi3Terminate(c: fmi3Instance) => entry::terminate::<I>(c, F);
+                fmi3Reset(c: fmi3Instance) => entry::reset::<I>(c, F);
+                fmi3EnterConfigurationMode(c: fmi3Instance) => entry::with_instance::<I>(c, F, |i| i.enter_configuration_mode());
+                fmi3ExitConfigurationMode(c: fmi3Instance) => entry::with_instance::<I>(c, F, |i| i.exit_configuration_mode());
+                fmi3EnterEventMode(c: fmi3Instance) => entry::enter_event_mode::<I>(c, F);
+                fmi3EnterContinuousTimeMode(c: fmi3Instance) => entry::enter_continuous_time_mode::<I>(c, F);
+
+                fmi3GetBinary(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _sizes: *mut usize, _value: *mut fmi3Binary, _n_values: usize)
+                    => ffi::other_type::<M>(c, F, "Binary", vr, nvr);
+                fmi3SetBinary(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _sizes: *const usize, _value: *const fmi3Binary, _n_values: usize)
+                    => ffi::other_type::<M>(c, F, "Binary", vr, nvr);
+                fmi3GetClock(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _value: *mut fmi3Clock)
+                    => ffi::other_type::<M>(c, F, "Clock", vr, nvr);
+                fmi3SetClock(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _value: *const fmi3Clock)
+                    => ffi::other_type::<M>(c, F, "Clock", vr, nvr);
+
+                fmi3GetIntervalDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _intervals: *mut fmi3Float64, _qualifiers: *mut fmi3IntervalQualifier)
+                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                fmi3GetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _counters: *mut fmi3UInt64, _resolutions: *mut fmi3UInt64, _qualifiers: *mut fmi3IntervalQualifier)
+                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                fmi3GetShiftDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _shifts: *mut fmi3Float64)
+                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                fmi3GetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _counters: *mut fmi3UInt64, _resolutions: *mut fmi3UInt64)
+                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                fmi3SetIntervalDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _intervals: *const fmi3Float64)
+                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                fmi3SetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _counters: *const fmi3UInt64, _resolutions: *const fmi3UInt64)
+                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                fmi3SetShiftDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _shifts: *const fmi3Float64)
+                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                fmi3SetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _counters: *const fmi3UInt64, _resolutions: *const fmi3UInt64)
+                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                fmi3GetNumberOfVariableDependencies(c: fmi3Instance, _vr: fmi3ValueReference, _n: *mut usize)
+                    => ffi::unsupported::<M>(c, F, "the dependencies are those of modelDescription.xml's ModelStructure");
+                fmi3GetVariableDependencies(c: fmi3Instance, _dependent: fmi3ValueReference, _element_dependent: *mut usize, _independents: *mut fmi3ValueReference, _element_independents: *mut usize, _kinds: *mut fmi3DependencyKind, _n: usize)
+                    => ffi::unsupported::<M>(c, F, "the dependencies are those of modelDescription.xml's ModelStructure");
+
+                fmi3GetFMUState(c: fmi3Instance, state: *mut fmi3FMUState) => state_abi::get::<I>(c, F, state);
+                fmi3SetFMUState(c: fmi3Instance, state: fmi3FMUState) => state_abi::set::<I>(c, F, state);
+                fmi3FreeFMUState(c: fmi3Instance, state: *mut fmi3FMUState) => state_abi::free::<I>(c, F, state);
+                fmi3SerializedFMUStateSize(c: fmi3Instance, state: fmi3FMUState, size: *mut usize)
+                    => state_abi::size::<I>(c, F, state, size);
+                fmi3SerializeFMUState(c: fmi3Instance, state: fmi3FMUState, bytes: *mut fmi3Byte, size: usize)
+                    => state_abi::serialize::<I>(c, F, state, bytes, size);
+                fmi3DeserializeFMUState(c: fmi3Instance, bytes: *const fmi3Byte, size: usize, state: *mut fmi3FMUState)
+                    => state_abi::deserialize::<I>(c, F, bytes, size, state);
+
+                fmi3GetDirectionalDerivative(c: fmi3Instance, _unknowns: *const fmi3ValueReference, _n_unknowns: usize, _knowns: *const fmi3ValueReference, _n_knowns: usize, _seed: *const fmi3Float64, _n_seed: usize, _sensitivity: *mut fmi3Float64, _n_sensitivity: usize)
+                    => ffi::unsupported::<M>(c, F, "not supported (providesDirectionalDerivative and providesAdjointDerivative are false)");
+                fmi3GetAdjointDerivative(c: fmi3Instance, _unknowns: *const fmi3ValueReference, _n_unknowns: usize, _knowns: *const fmi3ValueReference, _n_knowns: usize, _seed: *const fmi3Float64, _n_seed: usize, _sensitivity: *mut fmi3Float64, _n_sensitivity: usize)
+                    => ffi::unsupported::<M>(c, F, "not supported (providesDirectionalDerivative and providesAdjointDerivative are false)");
+                fmi3EvaluateDiscreteStates(c: fmi3Instance) => ffi::unsupported::<M>(c, F, "this FMU has no clocked partitions");
+                fmi3UpdateDiscreteStates(c: fmi3Instance, needs_update: *mut fmi3Boolean, terminate: *mut fmi3Boolean, nominals_changed: *mut fmi3Boolean, values_changed: *mut fmi3Boolean, next_defined: *mut fmi3Boolean, next_time: *mut fmi3Float64)
+                    => ffi::update_discrete_states::<M>(c, needs_update, terminate, nominals_changed, values_changed, next_defined, next_time);
+                fmi3CompletedIntegratorStep(c: fmi3Instance, _no_set_prior: fmi3Boolean, enter_event_mode: *mut fmi3Boolean, terminate: *mut fmi3Boolean)
+                    => entry::completed_integrator_step::<I, _>(c, F, enter_event_mode, terminate);
+                fmi3SetTime(c: fmi3Instance, time: fmi3Float64) => entry::set_time::<I>(c, F, time);
+                fmi3SetContinuousStates(c: fmi3Instance, x: *const fmi3Float64, nx: usize)
+                    => entry::set_continuous_states::<I>(c, F, "continuousStates", x, nx);
+                fmi3GetContinuousStateDerivatives(c: fmi3Instance, values: *mut fmi3Float64, n: usize)
+                    => entry::get_array::<I>(c, F, Call::GetContinuousStates, values, n, |i, v| i.get_derivatives(v));
+                fmi3GetEventIndicators(c: fmi3Instance, values: *mut fmi3Float64, n: usize)
+                    => entry::get_array::<I>(c, F, Call::GetContinuousStates, values, n, |i, v| i.get_event_indicators(v));
+                fmi3GetContinuousStates(c: fmi3Instance, values: *mut fmi3Float64, n: usize)
+                    => entry::get_array::<I>(c, F, Call::GetContinuousStates, values, n, |i, v| i.get_continuous_states(v));
+                fmi3GetNominalsOfContinuousStates(c: fmi3Instance, values: *mut fmi3Float64, n: usize)
+                    => entry::get_array::<I>(c, F, Call::GetNominalsOfContinuousStates, values, n, |i, v| i.get_nominals_of_continuous_states(v));
+                fmi3GetNumberOfEventIndicators(c: fmi3Instance, n: *mut usize)
+                    => ffi::get_number_of_event_indicators::<M>(c, n);
+                fmi3GetNumberOfContinuousStates(c: fmi3Instance, n: *mut usize)
+                    => ffi::get_number_of_continuous_states::<M>(c, n);
+                fmi3EnterStepMode(c: fmi3Instance)
+                    => ffi::unsupported::<M>(c, F, "this FMU has no event mode in Co-Simulation (hasEventMode=false): it is in step mode after initialization");
+                fmi3GetOutputDerivatives(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, orders: *const fmi3Int32, values: *mut fmi3Float64, n_values: usize)
+                    => ffi::get_output_derivatives::<M>(c, vr, nvr, orders, values, n_values);
+                fmi3DoStep(c: fmi3Instance, t: fmi3Float64, h: fmi3Float64, _no_set_prior: fmi3Boolean, event_handling_needed: *mut fmi3Boolean, terminate: *mut fmi3Boolean, early_return: *mut fmi3Boolean, last_successful_time: *mut fmi3Float64)
+                    => ffi::do_step::<M>(c, t, h, event_handling_needed, terminate, early_return, last_successful_time);
+                fmi3ActivateModelPartition(c: fmi3Instance, _clock: fmi3ValueReference, _time: fmi3Float64)
+                    => ffi::unsupported::<M>(c, F, "this FMU offers no Scheduled Execution");
+            }
+            $crate::export_fmi3! { @no_variables
+                fmi3GetFloat32 fmi3SetFloat32 "Float32" fmi3Float32;
+                fmi3GetInt8 fmi3SetInt8 "Int8" fmi3Int8;
+                fmi3GetUInt8 fmi3SetUInt8 "UInt8" fmi3UInt8;
+                fmi3GetInt16 fmi3SetInt16 "Int16" fmi3Int16;
+                fmi3GetUInt16 fmi3SetUInt16 "UInt16" fmi3UInt16;
+                fmi3GetUInt32 fmi3SetUInt32 "UInt32" fmi3UInt32;
+                fmi3GetInt64 fmi3SetInt64 "Int64" fmi3Int64;
+                fmi3GetString fmi3SetString "String" fmi3String;
+            }
+            $crate::export_fmi3! { @values
+                fmi3GetFloat64 fmi3SetFloat64 fmi3Float64: |i, v, o| i.get_float64(v, o), |i, v, x| i.set_float64(v, x);
+                fmi3GetInt32 fmi3SetInt32 fmi3Int32: |i, v, o| i.get_int32(v, o), |i, v, x| i.set_int32(v, x);
+                fmi3GetUInt64 fmi3SetUInt64 fmi3UInt64: |i, v, o| i.get_dimension(v, o), |i, v, x| i.set_dimension(v, x);
+                fmi3GetBoolean fmi3SetBoolean fmi3Boolean: |i, v, o| i.get_boolean(v, o), |i, v, x| i.set_boolean(v, x);
             }
         }
+    };
+    // One `#[no_mangle]` entry point per row: its C signature and the call it makes, with
+    // `F` its name.
+    (@entries $( $name:ident ( $($arg:ident : $ty:ty),* ) => $call:expr ; )*) => {
+        $(
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $name($($arg: $ty),*) -> fmi3Status {
+                #[allow(dead_code)]
+                const F: &str = stringify!($name);
+                unsafe { $call }
+            }
+        )*
+    };
+    // The getter and setter of a scalar type the FMU has no variables of, refused for any
+    // value reference: per row, their names, the type's name in messages and the C type.
+    (@no_variables $( $get:ident $set:ident $name:literal $c_type:ty ; )*) => {
+        $crate::export_fmi3! { @entries $(
+            $get(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _value: *mut $c_type, _n_values: usize)
+                => ffi::other_type::<M>(c, F, $name, vr, nvr);
+            $set(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _value: *const $c_type, _n_values: usize)
+                => ffi::other_type::<M>(c, F, $name, vr, nvr);
+        )* }
+    };
+    // The getter and setter of one C type by value reference, per row: their names, the
+    // C type and what each does with the instance, the value references and the values.
+    (@values $( $get:ident $set:ident $c_type:ty : $read:expr, $write:expr ; )*) => {
+        $crate::export_fmi3! { @entries $(
+            $get(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, value: *mut $c_type, n_values: usize)
+                => entry::get::<I, _>(c, F, vr, nvr, value, n_values, $read);
+            $set(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, value: *const $c_type, n_values: usize)
+                => entry::set::<I, _>(c, F, vr, nvr, value, n_values, $write);
+        )* }
     };
 }
