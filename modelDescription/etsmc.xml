@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="etsmc" guid="{27fe9df1-f6d2-8607-24b1-eeaa7fb42624}" description="Event-triggered sliding mode controller (Kong &amp; Wang) with an output estimator and four triggering rules" version="0.1.0" generationTool="fmi-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="3">
-  <ModelExchange modelIdentifier="etsmc" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <ModelExchange modelIdentifier="etsmc" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="etsmc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -147,12 +147,12 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="25" dependencies=""/>
+      <Unknown index="25" dependencies="25 29"/>
       <Unknown index="26" dependencies=""/>
-      <Unknown index="27" dependencies="22 23 24"/>
-      <Unknown index="28" dependencies="24"/>
-      <Unknown index="29" dependencies=""/>
-      <Unknown index="30" dependencies="24"/>
+      <Unknown index="27" dependencies="22 23 24 25 29"/>
+      <Unknown index="28" dependencies="24 25 29"/>
+      <Unknown index="29" dependencies="25 29"/>
+      <Unknown index="30" dependencies="24 25 29"/>
       <Unknown index="31" dependencies=""/>
       <Unknown index="32" dependencies=""/>
       <Unknown index="33" dependencies=""/>

@@ -195,6 +195,38 @@ pub unsafe fn get<I: FrontEnd, C>(
     }
 }
 
+/// fmi2GetDirectionalDerivative and fmi3GetDirectionalDerivative: the value references,
+/// the seed and the sensitivity as slices of their lengths (FMI 2.0 passes one seed per
+/// known and one sensitivity per unknown), then `compute` on the version's instance.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn get_directional_derivative<I: FrontEnd>(
+    c: *mut c_void,
+    function: &'static str,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    seed: *const f64,
+    n_seed: usize,
+    sensitivity: *mut f64,
+    n_sensitivity: usize,
+    compute: impl FnOnce(&mut I, &[u32], &[u32], &[f64], &mut [f64]) -> Status,
+) -> CStatus {
+    unsafe {
+        with_configured::<I>(c, function, |inst| {
+            let (Some(unknowns), Some(knowns), Some(seed), Some(sensitivity)) = (
+                slice(unknowns, n_unknowns),
+                slice(knowns, n_knowns),
+                slice(seed, n_seed),
+                slice_mut(sensitivity, n_sensitivity),
+            ) else {
+                return null_argument(inst, function, "unknowns, knowns, seed or sensitivity");
+            };
+            compute(inst, unknowns, knowns, seed, sensitivity)
+        })
+    }
+}
+
 /// Shared shape of the setters of values by value reference.
 pub unsafe fn set<I: FrontEnd, C>(
     c: *mut c_void,

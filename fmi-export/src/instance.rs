@@ -689,17 +689,6 @@ impl<M: Model> Instance<M> {
         self.enter(Call::GetStatus, function)
     }
 
-    /// `fmi2GetDirectionalDerivative`: in the table, and unsupported where allowed.
-    pub fn get_directional_derivative(&mut self) -> Status {
-        const F: &str = "fmi2GetDirectionalDerivative";
-        if let Err(s) = self.enter(Call::GetDirectionalDerivative, F) {
-            return s;
-        }
-        self.fail(&format!(
-            "{F} is not supported (providesDirectionalDerivative=false)"
-        ))
-    }
-
     pub fn get_fmu_state(&mut self) -> Result<Snapshot<M>, Status> {
         self.enter(Call::FmuState, "fmi2GetFMUstate")?;
         Ok(Snapshot {

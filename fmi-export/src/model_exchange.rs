@@ -49,6 +49,22 @@ pub trait ModelExchange: Model {
         out.fill(1.0);
     }
 
+    /// The Jacobian along a direction (`fmi2GetDirectionalDerivative`): writes into
+    /// `out[j]` the sum over `known` of the partial derivative of `unknown[j]` with respect
+    /// to the known's variable times its seed, at the current time, states and inputs. The
+    /// layer has checked that every known is a continuous state or a continuous Real input
+    /// and every unknown a state derivative or a Real output, and calls it only for models
+    /// whose description says `provides_directional_derivative`. An error names why
+    /// it cannot be computed now.
+    fn directional_derivative(
+        &self,
+        _known: &[(Self::Slot, f64)],
+        _unknown: &[Self::Slot],
+        _out: &mut [f64],
+    ) -> ModelResult<()> {
+        Err("the model does not provide directional derivatives".into())
+    }
+
     /// `fmi2NewDiscreteStates` at the current time: handles whatever event is due now, in
     /// one call (the model has no event iteration loops). Returns the next time event, if
     /// there is one, and whether the continuous states changed. On an error the layer

@@ -193,6 +193,10 @@ pub struct ModelDescription<S> {
     pub model_exchange: bool,
     /// `numberOfEventIndicators` (Model Exchange).
     pub event_indicators: usize,
+    /// Whether the model gives its Model Exchange Jacobian along a direction
+    /// ([`crate::ModelExchange::directional_derivative`]): `providesDirectionalDerivative`
+    /// of `<ModelExchange>` in both versions.
+    pub provides_directional_derivative: bool,
     /// What the model logs in the category logEvents (its description in
     /// modelDescription.xml).
     pub log_events: &'static str,
@@ -209,6 +213,21 @@ impl<S> ModelDescription<S> {
             .iter()
             .enumerate()
             .filter_map(|(vr, v)| v.derivative_of.map(|state| (state, vr as u32)))
+    }
+
+    /// The knowns an output depends on, for the ModelStructure: the inputs the model
+    /// declared (direct feedthrough) and, under Model Exchange, every continuous state
+    /// for a continuous output (a superset where an output depends on some of them only,
+    /// which the standard allows: those partial derivatives are 0). `None`: undeclared.
+    pub fn output_dependencies(&self, vr: usize) -> Option<Vec<u32>> {
+        let v = &self.variables[vr];
+        let mut deps = v.output_dependencies.clone()?;
+        if self.model_exchange && v.variability == Variability::Continuous {
+            deps.extend(self.continuous_states().map(|(state, _)| state));
+            deps.sort_unstable();
+            deps.dedup();
+        }
+        Some(deps)
     }
 
     /// The number of continuous states.

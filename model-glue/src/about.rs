@@ -16,6 +16,8 @@ pub struct About {
     pub event_indicators: usize,
     /// What the model logs in the category logEvents.
     pub log_events: &'static str,
+    /// Whether its Model Exchange implements `ModelExchange::directional_derivative`.
+    pub directional_derivatives: bool,
     pub documentation: Documentation,
 }
 
@@ -38,6 +40,7 @@ impl About {
             max_output_derivative_order: 1,
             model_exchange: true,
             event_indicators: self.event_indicators,
+            provides_directional_derivative: self.directional_derivatives,
             log_events: self.log_events,
             documentation: self.documentation,
             guid: String::new(),

@@ -85,6 +85,7 @@ fn describe<M: Model>(n: usize) -> ModelDescription<()> {
         max_output_derivative_order: d.max_output_derivative_order,
         model_exchange: d.model_exchange,
         event_indicators: d.event_indicators,
+        provides_directional_derivative: d.provides_directional_derivative,
         log_events: d.log_events,
         documentation: d.documentation,
         guid: d.guid,

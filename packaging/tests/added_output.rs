@@ -71,6 +71,7 @@ const ABOUT: About = About {
     description: "y = k sum(x)",
     stop_time: 1.0,
     event_indicators: 0,
+    directional_derivatives: false,
     log_events: "nothing",
     documentation: Documentation {
         model_html: "",

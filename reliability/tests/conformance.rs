@@ -188,7 +188,7 @@ fn status_calls_are_refused_outside_their_states() {
                 }
                 let (name, s) = status_call(&inst, k);
                 if name == "fmi2GetDirectionalDerivative" && state == "initialization mode" {
-                    continue; // allowed there (and refused as unsupported)
+                    continue; // allowed there by the table (and refused: provided from event mode on)
                 }
                 assert_eq!(s, ERROR, "{which:?}: {name} in {state}");
                 let text = inst.take_text();

@@ -80,9 +80,11 @@ def test_controller_interface(etsmc_fmu):
     assert v["eventCount"].type == "Integer" and v["eventCount"].causality == "output"
     for name in ["CB", "g", "sBand"]:
         assert v[name].causality == "calculatedParameter", name
-    # u: no direct feedthrough from the inputs (semantics section 4)
+    # u: no direct feedthrough from the inputs (semantics section 4); in Model Exchange it
+    # is a continuous state, and the continuous outputs depend on the states
     u_unknown = [o for o in md.outputs if o.variable.name == "u"][0]
-    assert u_unknown.dependencies == []
+    assert not [d for d in u_unknown.dependencies if d.causality == "input"]
+    assert {d.name for d in u_unknown.dependencies} == {"yhat", "u"}
     assert "x[3]" not in v and "A[3,3]" not in v   # default n = 2
 
 

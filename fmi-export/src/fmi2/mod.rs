@@ -89,8 +89,8 @@ macro_rules! export_fmi2 {
                 fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate)
                     => state_abi::deserialize::<I>(c, F, bytes as *const u8, size, state);
 
-                fmi2GetDirectionalDerivative(c: fmi2Component, _vu: *const fmi2ValueReference, _nu: usize, _vk: *const fmi2ValueReference, _nk: usize, _dvk: *const fmi2Real, _dvu: *mut fmi2Real)
-                    => entry::with_instance::<I>(c, F, |i| i.get_directional_derivative());
+                fmi2GetDirectionalDerivative(c: fmi2Component, vu: *const fmi2ValueReference, nu: usize, vk: *const fmi2ValueReference, nk: usize, dvk: *const fmi2Real, dvu: *mut fmi2Real)
+                    => entry::get_directional_derivative::<I>(c, F, vu, nu, vk, nk, dvk, nk, dvu, nu, |i, u, k, s, o| i.directional_derivative(F, u, k, s, o));
                 fmi2SetRealInputDerivatives(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *const fmi2Real)
                     => ffi::set_real_input_derivatives::<M>(c, vr, nvr, order, value);
                 fmi2GetRealOutputDerivatives(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *mut fmi2Real)

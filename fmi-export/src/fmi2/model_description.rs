@@ -33,7 +33,14 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
                 ("canNotUseMemoryManagementFunctions", "true"),
                 ("canGetAndSetFMUstate", "true"),
                 ("canSerializeFMUstate", "true"),
-                ("providesDirectionalDerivative", "false"),
+                (
+                    "providesDirectionalDerivative",
+                    if d.provides_directional_derivative {
+                        "true"
+                    } else {
+                        "false"
+                    },
+                ),
             ],
         );
     }
@@ -113,7 +120,7 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
         x.start("Outputs", &[]);
         for &i in &outputs {
             let index = (i + 1).to_string();
-            match &d.variables[i].output_dependencies {
+            match &d.output_dependencies(i) {
                 Some(deps) => {
                     let deps: Vec<String> = deps.iter().map(|vr| (vr + 1).to_string()).collect();
                     x.empty(

@@ -235,6 +235,31 @@ impl<M: ModelExchange> Instance3<M> {
         self.value_count(function, self.scalars.len(), n_values)
     }
 
+    /// fmi3GetDirectionalDerivative: the variables `knowns` and `unknowns` spread into
+    /// their elements (row-major), as many as `seed` and `sensitivity` hold.
+    pub fn get_directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Status {
+        const F: &str = "fmi3GetDirectionalDerivative";
+        if let Err(s) = self.scalars_of(F, Access::Real, knowns, seed.len()) {
+            return s;
+        }
+        let known = std::mem::take(&mut self.scalars);
+        if let Err(s) = self.scalars_of(F, Access::Real, unknowns, sensitivity.len()) {
+            return s;
+        }
+        let unknown = std::mem::take(&mut self.scalars);
+        let status = self
+            .inner
+            .directional_derivative(F, &unknown, &known, seed, sensitivity);
+        self.scalars = unknown;
+        status
+    }
+
     pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
         let first_beyond_table = self.layout.time_vr();
         if vrs.iter().any(|&vr| vr >= first_beyond_table) {

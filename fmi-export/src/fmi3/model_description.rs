@@ -68,6 +68,13 @@ pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescrip
     ]);
     if d.model_exchange {
         let mut me = common.to_vec();
+        if d.provides_directional_derivative {
+            for (attribute, value) in me.iter_mut() {
+                if *attribute == "providesDirectionalDerivative" {
+                    *value = "true";
+                }
+            }
+        }
         me.extend([
             ("needsCompletedIntegratorStep", "false"),
             ("providesEvaluateDiscreteStates", "false"),
@@ -139,12 +146,12 @@ pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescrip
             .enumerate()
             .map(|(k, g)| (k as u32 + 1, g, layout.row(d, g)))
     };
-    for (vr, _, v) in groups() {
+    for (vr, g, v) in groups() {
         if v.causality != Causality::Output {
             continue;
         }
         let vr = vr.to_string();
-        match &v.output_dependencies {
+        match &d.output_dependencies(g.elements[0] as usize) {
             Some(deps) => {
                 let mut groups: Vec<u32> = deps.iter().map(|&s| layout.group_of(s)).collect();
                 groups.dedup();

@@ -10,6 +10,7 @@ use fmi_export::{
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
 
+use etsmc::controller::linearization::Direction;
 use etsmc::controller::{
     Constants, Controller, Inputs, Outputs, Parameters, StepError, TriggerMode,
 };
@@ -206,6 +207,7 @@ const ABOUT: About = About {
     stop_time: 30.0,
     // the level rule (14), the upper and the lower actuator limit
     event_indicators: 3,
+    directional_derivatives: true,
     log_events: "Controller events and other discrete changes",
     documentation: model_glue::documentation!(),
 };
@@ -381,6 +383,50 @@ impl ModelExchange for ControllerFmu {
             .as_ref()
             .map_or([0.0; 2], |c| c.derivatives(&self.x, self.y));
         out.copy_from_slice(&d);
+    }
+
+    /// The Jacobian of (7), (13), (6), (8), (9) along the seed
+    /// ([`Controller::tangent`]); the discrete outputs are held between events (0).
+    fn directional_derivative(
+        &self,
+        known: &[(ControllerSlot, f64)],
+        unknown: &[ControllerSlot],
+        out: &mut [f64],
+    ) -> ModelResult<()> {
+        let Some(controller) = &self.controller else {
+            return Err("the controller is not initialized".into());
+        };
+        let mut dx = vec![0.0; self.x.len()];
+        let (mut dy, mut dyhat, mut du) = (0.0, 0.0, 0.0);
+        for &(slot, seed) in known {
+            match slot {
+                ControllerSlot::X(i) => dx[i.get()] += seed,
+                ControllerSlot::Y => dy += seed,
+                ControllerSlot::Yhat => dyhat += seed,
+                ControllerSlot::U => du += seed,
+                other => return Err(format!("{other:?} is not a known of the controller")),
+            }
+        }
+        let direction = Direction {
+            x: &dx,
+            y: dy,
+            yhat: dyhat,
+            u: du,
+        };
+        let tangent = controller.tangent(self.y, &direction);
+        for (slot, value) in unknown.iter().zip(out) {
+            *value = match slot {
+                ControllerSlot::DerYhat => tangent.yhat_dot,
+                ControllerSlot::DerU => tangent.u_dot,
+                ControllerSlot::E => tangent.e,
+                ControllerSlot::Dhat => tangent.dhat,
+                ControllerSlot::Shat => tangent.shat,
+                ControllerSlot::U => du,
+                ControllerSlot::Yhat => dyhat,
+                _ => 0.0,
+            };
+        }
+        Ok(())
     }
 
     fn event_indicators(&self, out: &mut [f64]) {

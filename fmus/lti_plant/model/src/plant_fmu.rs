@@ -58,6 +58,7 @@ const ABOUT: About = About {
     description: "LTI plant x' = A x + B (u + d), y = C x with a sinusoidal matched disturbance, integrated exactly for held or ramp inputs",
     stop_time: 30.0,
     event_indicators: 0,
+    directional_derivatives: true,
     log_events: "Controller events and other discrete changes",
     documentation: model_glue::documentation!(),
 };
@@ -223,6 +224,43 @@ impl ModelExchange for PlantFmu {
         if let Some(plant) = &mut self.plant {
             plant.set_state(states);
         }
+    }
+
+    /// The exact Jacobian of x' = A x + B (u + d(t) + dIn), y = C x, d = d(t) + dIn along
+    /// the seed: d x' = A dx + B (du + d dIn), dy = C dx, dd = d dIn.
+    fn directional_derivative(
+        &self,
+        known: &[(PlantSlot, f64)],
+        unknown: &[PlantSlot],
+        out: &mut [f64],
+    ) -> ModelResult<()> {
+        let p = &self.params;
+        let mut dx = vec![0.0; p.x0.len()];
+        let (mut du, mut d_din) = (0.0, 0.0);
+        for &(slot, seed) in known {
+            match slot {
+                PlantSlot::X(i) => dx[i.get()] += seed,
+                PlantSlot::U => du += seed,
+                PlantSlot::DIn => d_din += seed,
+                other => return Err(format!("{other:?} is not a known of the plant")),
+            }
+        }
+        let row_times_dx = |row: &mut dyn Iterator<Item = f64>| -> f64 {
+            row.zip(&dx).map(|(a, dxj)| a * dxj).sum()
+        };
+        for (slot, value) in unknown.iter().zip(out) {
+            *value = match *slot {
+                PlantSlot::DerX(i) => {
+                    let r = i.get();
+                    row_times_dx(&mut p.a.row(r).iter().copied()) + p.b[r] * (du + d_din)
+                }
+                PlantSlot::X(i) => dx[i.get()],
+                PlantSlot::Y => row_times_dx(&mut p.c.iter().copied()),
+                PlantSlot::D => d_din,
+                _ => 0.0,
+            };
+        }
+        Ok(())
     }
 
     /// x' = A x + B (u + d(t)) with u and dIn as set (Model Exchange inputs are values).

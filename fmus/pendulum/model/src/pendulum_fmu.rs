@@ -48,6 +48,7 @@ const ABOUT: About = About {
     description: "Damped pendulum with a saturating actuator, phi'' = -gravity sin(phi) - damping phi' + gain sat(u), y = phi + rateWeight phi' (a nonlinear test plant)",
     stop_time: 10.0,
     event_indicators: 0,
+    directional_derivatives: false,
     log_events: "Events and other discrete changes",
     documentation: model_glue::documentation!(),
 };
