@@ -71,18 +71,19 @@ impl Saturation {
         }
     }
 
+    /// Every saturation, in the order of their codes.
+    pub const ALL: [Saturation; 6] = [
+        Saturation::Free,
+        Saturation::Upper,
+        Saturation::Lower,
+        Saturation::Outside,
+        Saturation::ReachedUpper,
+        Saturation::ReachedLower,
+    ];
+
     /// The saturation of serialization code `code`, if it is one.
     pub fn from_code(code: u8) -> Option<Self> {
-        [
-            Saturation::Free,
-            Saturation::Upper,
-            Saturation::Lower,
-            Saturation::Outside,
-            Saturation::ReachedUpper,
-            Saturation::ReachedLower,
-        ]
-        .into_iter()
-        .find(|s| s.code() == code)
+        Self::ALL.into_iter().find(|s| s.code() == code)
     }
 }
 
@@ -192,16 +193,11 @@ mod tests {
 
     #[test]
     fn codes_round_trip() {
-        for s in [
-            Saturation::Free,
-            Saturation::Upper,
-            Saturation::Lower,
-            Saturation::Outside,
-            Saturation::ReachedUpper,
-            Saturation::ReachedLower,
-        ] {
+        for s in Saturation::ALL {
             assert_eq!(Saturation::from_code(s.code()), Some(s));
         }
+        let codes: Vec<u8> = Saturation::ALL.iter().map(|s| s.code()).collect();
+        assert_eq!(codes, [0, 1, 2, 3, 4, 5]);
         assert_eq!(Saturation::from_code(6), None);
     }
 }
