@@ -9,21 +9,37 @@ use crate::state_machine::{Call, FmiState};
 use crate::state_machine_me::Interface;
 use crate::variables::{Access, Causality, Variability};
 
+/// What an importer asks of `fmi2GetDirectionalDerivative` (and of
+/// `fmi3GetDirectionalDerivative`, its arrays spread into elements): scalar value references.
+pub struct Request<'a> {
+    pub unknowns: &'a [u32],
+    pub knowns: &'a [u32],
+    pub seed: &'a [f64],
+    pub sensitivity: &'a mut [f64],
+}
+
+/// What a model gets ([`ModelExchange::directional_derivative`]): each known's slot with
+/// its seed, the unknowns' slots, and where their derivatives go (one per unknown).
+pub struct Seeds<'a, S> {
+    pub known: &'a [(S, f64)],
+    pub unknown: &'a [S],
+    pub out: &'a mut [f64],
+}
+
 impl<M: ModelExchange> Instance<M> {
     /// `sensitivity[j]` = the derivative of the variable `unknowns[j]` along the direction
-    /// `seed` of the variables `knowns` (scalar value references), at the current time,
+    /// `seed` of the variables `knowns` (of the [`Request`]), at the current time,
     /// states and inputs. Knowns: continuous states and continuous Real inputs; unknowns:
     /// state derivatives and Real outputs. Refused before initialization is done (the
     /// models' equations hold from then on), in Co-Simulation, and for a model that does not
     /// provide them.
-    pub fn directional_derivative(
-        &mut self,
-        function: &str,
-        unknowns: &[u32],
-        knowns: &[u32],
-        seed: &[f64],
-        sensitivity: &mut [f64],
-    ) -> Status {
+    pub fn directional_derivative(&mut self, function: &str, request: Request) -> Status {
+        let Request {
+            unknowns,
+            knowns,
+            seed,
+            sensitivity,
+        } = request;
         if let Err(s) = self.enter(Call::GetDirectionalDerivative, function) {
             return s;
         }
@@ -95,10 +111,12 @@ impl<M: ModelExchange> Instance<M> {
                 }
             }
         }
-        match self
-            .model
-            .directional_derivative(&known, &unknown, sensitivity)
-        {
+        let seeds = Seeds {
+            known: &known,
+            unknown: &unknown,
+            out: sensitivity,
+        };
+        match self.model.directional_derivative(seeds) {
             Ok(()) => Status::Ok,
             Err(message) => self.fail(&format!("{function}: {message}")),
         }

@@ -21,6 +21,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use fmi_sys::{fmi2, fmi3};
 
+use crate::directional::Request;
 use crate::instance::{Instance, Status};
 use crate::logger::Severity;
 use crate::model_exchange::{EventInfo, ModelExchange};
@@ -210,7 +211,7 @@ pub unsafe fn get_directional_derivative<I: FrontEnd>(
     n_seed: usize,
     sensitivity: *mut f64,
     n_sensitivity: usize,
-    compute: impl FnOnce(&mut I, &[u32], &[u32], &[f64], &mut [f64]) -> Status,
+    compute: impl FnOnce(&mut I, Request) -> Status,
 ) -> CStatus {
     unsafe {
         with_configured::<I>(c, function, |inst| {
@@ -222,7 +223,13 @@ pub unsafe fn get_directional_derivative<I: FrontEnd>(
             ) else {
                 return null_argument(inst, function, "unknowns, knowns, seed or sensitivity");
             };
-            compute(inst, unknowns, knowns, seed, sensitivity)
+            let request = Request {
+                unknowns,
+                knowns,
+                seed,
+                sensitivity,
+            };
+            compute(inst, request)
         })
     }
 }

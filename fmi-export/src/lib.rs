@@ -12,7 +12,7 @@
 //! [`export_fmu!`] emits the `fmi2*` and `fmi3*` symbols for one model, once per shared
 //! library.
 
-mod directional;
+pub mod directional;
 mod dispatch;
 /// The entry-point shim behind [`export_fmi2!`] and [`export_fmi3!`]: public only so that
 /// the macros' expansion in a model's crate can call it; not an API of its own.

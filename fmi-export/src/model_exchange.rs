@@ -6,6 +6,7 @@
 //! array sizes and the checks of what the importer passes; the model only computes its
 //! states, derivatives, event indicators and its event update.
 
+use crate::directional::Seeds;
 use crate::instance::{Instance, Status};
 use crate::logger::Log;
 use crate::model::{Model, ModelResult};
@@ -50,18 +51,13 @@ pub trait ModelExchange: Model {
     }
 
     /// The Jacobian along a direction (`fmi2GetDirectionalDerivative`): writes into
-    /// `out[j]` the sum over `known` of the partial derivative of `unknown[j]` with respect
-    /// to the known's variable times its seed, at the current time, states and inputs. The
-    /// layer has checked that every known is a continuous state or a continuous Real input
-    /// and every unknown a state derivative or a Real output, and calls it only for models
-    /// whose description says `provides_directional_derivative`. An error names why
-    /// it cannot be computed now.
-    fn directional_derivative(
-        &self,
-        _known: &[(Self::Slot, f64)],
-        _unknown: &[Self::Slot],
-        _out: &mut [f64],
-    ) -> ModelResult<()> {
+    /// `seeds.out[j]` the sum over `seeds.known` of the partial derivative of
+    /// `seeds.unknown[j]` with respect to the known's variable times its seed, at the
+    /// current time, states and inputs. The layer has checked that every known is a
+    /// continuous state or a continuous Real input and every unknown a state derivative or
+    /// a Real output, and calls it only for models whose description says
+    /// `provides_directional_derivative`. An error names why it cannot be computed now.
+    fn directional_derivative(&self, _seeds: Seeds<'_, Self::Slot>) -> ModelResult<()> {
         Err("the model does not provide directional derivatives".into())
     }
 

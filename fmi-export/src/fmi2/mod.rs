@@ -90,7 +90,7 @@ macro_rules! export_fmi2 {
                     => state_abi::deserialize::<I>(c, F, bytes as *const u8, size, state);
 
                 fmi2GetDirectionalDerivative(c: fmi2Component, vu: *const fmi2ValueReference, nu: usize, vk: *const fmi2ValueReference, nk: usize, dvk: *const fmi2Real, dvu: *mut fmi2Real)
-                    => entry::get_directional_derivative::<I>(c, F, vu, nu, vk, nk, dvk, nk, dvu, nu, |i, u, k, s, o| i.directional_derivative(F, u, k, s, o));
+                    => entry::get_directional_derivative::<I>(c, F, vu, nu, vk, nk, dvk, nk, dvu, nu, |i, request| i.directional_derivative(F, request));
                 fmi2SetRealInputDerivatives(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *const fmi2Real)
                     => ffi::set_real_input_derivatives::<M>(c, vr, nvr, order, value);
                 fmi2GetRealOutputDerivatives(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, order: *const fmi2Integer, value: *mut fmi2Real)

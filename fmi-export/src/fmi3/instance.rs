@@ -2,6 +2,7 @@
 //! the FMI 3.0 variables over its table ([`Layout`]) and configuration mode, in which the
 //! structural parameter `n` is set (semantics section 12).
 
+use crate::directional::Request;
 use crate::entry::FrontEnd;
 use crate::instance::{Instance, Snapshot, Status};
 use crate::model_exchange::ModelExchange;
@@ -237,25 +238,27 @@ impl<M: ModelExchange> Instance3<M> {
 
     /// fmi3GetDirectionalDerivative: the variables `knowns` and `unknowns` spread into
     /// their elements (row-major), as many as `seed` and `sensitivity` hold.
-    pub fn get_directional_derivative(
-        &mut self,
-        unknowns: &[u32],
-        knowns: &[u32],
-        seed: &[f64],
-        sensitivity: &mut [f64],
-    ) -> Status {
+    pub fn get_directional_derivative(&mut self, request: Request) -> Status {
         const F: &str = "fmi3GetDirectionalDerivative";
-        if let Err(s) = self.scalars_of(F, Access::Real, knowns, seed.len()) {
-            return s;
-        }
-        let known = std::mem::take(&mut self.scalars);
-        if let Err(s) = self.scalars_of(F, Access::Real, unknowns, sensitivity.len()) {
-            return s;
-        }
-        let unknown = std::mem::take(&mut self.scalars);
-        let status = self
-            .inner
-            .directional_derivative(F, &unknown, &known, seed, sensitivity);
+        let spread = |this: &mut Self, vrs: &[u32], count: usize| {
+            this.scalars_of(F, Access::Real, vrs, count)
+                .map(|()| std::mem::take(&mut this.scalars))
+        };
+        let known = match spread(self, request.knowns, request.seed.len()) {
+            Ok(known) => known,
+            Err(s) => return s,
+        };
+        let unknown = match spread(self, request.unknowns, request.sensitivity.len()) {
+            Ok(unknown) => unknown,
+            Err(s) => return s,
+        };
+        let scalar = Request {
+            unknowns: &unknown,
+            knowns: &known,
+            seed: request.seed,
+            sensitivity: request.sensitivity,
+        };
+        let status = self.inner.directional_derivative(F, scalar);
         self.scalars = unknown;
         status
     }

@@ -159,7 +159,7 @@ macro_rules! export_fmi3 {
                     => state_abi::deserialize::<I>(c, F, bytes, size, state);
 
                 fmi3GetDirectionalDerivative(c: fmi3Instance, unknowns: *const fmi3ValueReference, n_unknowns: usize, knowns: *const fmi3ValueReference, n_knowns: usize, seed: *const fmi3Float64, n_seed: usize, sensitivity: *mut fmi3Float64, n_sensitivity: usize)
-                    => entry::get_directional_derivative::<I>(c, F, unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity, |i, u, k, s, o| i.get_directional_derivative(u, k, s, o));
+                    => entry::get_directional_derivative::<I>(c, F, unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity, |i, request| i.get_directional_derivative(request));
                 fmi3GetAdjointDerivative(c: fmi3Instance, _unknowns: *const fmi3ValueReference, _n_unknowns: usize, _knowns: *const fmi3ValueReference, _n_knowns: usize, _seed: *const fmi3Float64, _n_seed: usize, _sensitivity: *mut fmi3Float64, _n_sensitivity: usize)
                     => ffi::unsupported::<M>(c, F, "not supported (providesAdjointDerivatives is false)");
                 fmi3EvaluateDiscreteStates(c: fmi3Instance) => ffi::unsupported::<M>(c, F, "this FMU has no clocked partitions");

@@ -4,6 +4,7 @@
 use std::sync::Arc;
 
 use fmi_export::codec::{DecodeError, Reader, Writer};
+use fmi_export::directional::Seeds;
 use fmi_export::{
     DiscreteUpdate, Log, Model, ModelExchange, ModelResult, StepFailure, Variability,
 };
@@ -387,18 +388,13 @@ impl ModelExchange for ControllerFmu {
 
     /// The Jacobian of (7), (13), (6), (8), (9) along the seed
     /// ([`Controller::tangent`]); the discrete outputs are held between events (0).
-    fn directional_derivative(
-        &self,
-        known: &[(ControllerSlot, f64)],
-        unknown: &[ControllerSlot],
-        out: &mut [f64],
-    ) -> ModelResult<()> {
+    fn directional_derivative(&self, seeds: Seeds<'_, ControllerSlot>) -> ModelResult<()> {
         let Some(controller) = &self.controller else {
             return Err("the controller is not initialized".into());
         };
         let mut dx = vec![0.0; self.x.len()];
         let (mut dy, mut dyhat, mut du) = (0.0, 0.0, 0.0);
-        for &(slot, seed) in known {
+        for &(slot, seed) in seeds.known {
             match slot {
                 ControllerSlot::X(i) => dx[i.get()] += seed,
                 ControllerSlot::Y => dy += seed,
@@ -414,7 +410,7 @@ impl ModelExchange for ControllerFmu {
             u: du,
         };
         let tangent = controller.tangent(self.y, &direction);
-        for (slot, value) in unknown.iter().zip(out) {
+        for (slot, value) in seeds.unknown.iter().zip(seeds.out) {
             *value = match slot {
                 ControllerSlot::DerYhat => tangent.yhat_dot,
                 ControllerSlot::DerU => tangent.u_dot,

@@ -4,6 +4,7 @@
 use std::sync::Arc;
 
 use fmi_export::codec::{DecodeError, Reader, Writer};
+use fmi_export::directional::Seeds;
 use fmi_export::{Log, Model, ModelExchange, ModelResult, StepFailure};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
@@ -228,16 +229,11 @@ impl ModelExchange for PlantFmu {
 
     /// The exact Jacobian of x' = A x + B (u + d(t) + dIn), y = C x, d = d(t) + dIn along
     /// the seed: d x' = A dx + B (du + d dIn), dy = C dx, dd = d dIn.
-    fn directional_derivative(
-        &self,
-        known: &[(PlantSlot, f64)],
-        unknown: &[PlantSlot],
-        out: &mut [f64],
-    ) -> ModelResult<()> {
+    fn directional_derivative(&self, seeds: Seeds<'_, PlantSlot>) -> ModelResult<()> {
         let p = &self.params;
         let mut dx = vec![0.0; p.x0.len()];
         let (mut du, mut d_din) = (0.0, 0.0);
-        for &(slot, seed) in known {
+        for &(slot, seed) in seeds.known {
             match slot {
                 PlantSlot::X(i) => dx[i.get()] += seed,
                 PlantSlot::U => du += seed,
@@ -248,7 +244,7 @@ impl ModelExchange for PlantFmu {
         let row_times_dx = |row: &mut dyn Iterator<Item = f64>| -> f64 {
             row.zip(&dx).map(|(a, dxj)| a * dxj).sum()
         };
-        for (slot, value) in unknown.iter().zip(out) {
+        for (slot, value) in seeds.unknown.iter().zip(seeds.out) {
             *value = match *slot {
                 PlantSlot::DerX(i) => {
                     let r = i.get();
