@@ -175,24 +175,21 @@ pub unsafe fn reset<I: FrontEnd>(c: *mut c_void, function: &'static str) -> CSta
     unsafe { with_instance::<I>(c, function, |i| i.reset()) }
 }
 
-/// Shared shape of the getters of values by value reference: the instance writes straight
-/// into the C array of `n_values` elements, so nothing is allocated.
-pub unsafe fn get<I: FrontEnd, C>(
-    c: *mut c_void,
-    function: &'static str,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut C,
-    n_values: usize,
-    read: impl FnOnce(&mut I, &[u32], &mut [C]) -> Status,
-) -> CStatus {
-    unsafe {
-        with_instance::<I>(c, function, |inst| {
-            let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, n_values)) else {
-                return null_argument(inst, function, I::VALUE_ARGUMENTS);
-            };
-            read(inst, vrs, out)
-        })
+/// A C array argument (`*const T` of an input, `*mut T` of an output) as a Rust slice.
+pub trait CArray<'a> {
+    type Slice;
+    /// The slice of `n` elements; None when the pointer is null but `n` is not zero.
+    ///
+    /// # Safety
+    /// A non-null pointer points to `n` elements (the FMI argument contract).
+    unsafe fn to_slice(self, n: usize) -> Option<Self::Slice>;
+}
+
+impl<'a, T: 'a> CArray<'a> for *const T {
+    type Slice = &'a [T];
+    unsafe fn to_slice(self, n: usize) -> Option<&'a [T]> {
+        // SAFETY: forwarded contract.
+        unsafe { slice(self, n) }
     }
 }
 
@@ -234,22 +231,74 @@ pub unsafe fn get_directional_derivative<I: FrontEnd>(
     }
 }
 
-/// Shared shape of the setters of values by value reference.
-pub unsafe fn set<I: FrontEnd, C>(
+impl<'a, T: 'a> CArray<'a> for *mut T {
+    type Slice = &'a mut [T];
+    unsafe fn to_slice(self, n: usize) -> Option<&'a mut [T]> {
+        // SAFETY: forwarded contract.
+        unsafe { slice_mut(self, n) }
+    }
+}
+
+/// The getter and the setter of values by value reference have one shape: the instance
+/// reads or writes the C array of `n_values` elements in place, so nothing is allocated.
+/// (Two functions, not one over [`CArray`]: the exchange cycle's get and set compile to
+/// fewer instructions this way.)
+macro_rules! value_access {
+    ($(#[$doc:meta])* $name:ident, $pointer:ty, $values:ty, $to_slice:ident) => {
+        $(#[$doc])*
+        pub unsafe fn $name<I: FrontEnd, C>(
+            c: *mut c_void,
+            function: &'static str,
+            vr: *const u32,
+            nvr: usize,
+            value: $pointer,
+            n_values: usize,
+            access: impl FnOnce(&mut I, &[u32], $values) -> Status,
+        ) -> CStatus {
+            unsafe {
+                with_instance::<I>(c, function, |inst| {
+                    let (Some(vrs), Some(values)) = (slice(vr, nvr), $to_slice(value, n_values))
+                    else {
+                        return null_argument(inst, function, I::VALUE_ARGUMENTS);
+                    };
+                    access(inst, vrs, values)
+                })
+            }
+        }
+    };
+}
+
+value_access!(
+    /// fmi2Get*, fmi3Get*: the values into the importer's array.
+    get, *mut C, &mut [C], slice_mut
+);
+value_access!(
+    /// fmi2Set*, fmi3Set*: the values from the importer's array.
+    set, *const C, &[C], slice
+);
+
+/// Shared shape of the input and output derivatives: one order per value reference, the
+/// values in place; `what` names the three arguments in the version's words.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn derivatives<'a, I: FrontEnd, A: CArray<'a>>(
     c: *mut c_void,
     function: &'static str,
+    what: &str,
     vr: *const u32,
     nvr: usize,
-    value: *const C,
+    order: *const i32,
+    value: A,
     n_values: usize,
-    write: impl FnOnce(&mut I, &[u32], &[C]) -> Status,
+    access: impl FnOnce(&mut I, &[u32], &[i32], A::Slice) -> Status,
 ) -> CStatus {
     unsafe {
         with_instance::<I>(c, function, |inst| {
-            let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, n_values)) else {
-                return null_argument(inst, function, I::VALUE_ARGUMENTS);
+            let (Some(vrs), Some(orders), Some(values)) =
+                (slice(vr, nvr), slice(order, nvr), value.to_slice(n_values))
+            else {
+                return null_argument(inst, function, what);
             };
-            write(inst, vrs, values)
+            access(inst, vrs, orders, values)
         })
     }
 }

@@ -3,6 +3,7 @@
 
 use crate::codec::{Reader, Writer};
 use crate::dispatch::{self, Entry, Phase};
+use crate::function_names::FunctionNames;
 use crate::logger::{Categories, Log, Severity, Sink};
 use crate::model::{Model, ModelResult, StepFailure};
 use crate::state_machine::{Call, FmiState};
@@ -57,6 +58,8 @@ pub struct Instance<M: Model> {
     /// Chosen by fmi2Instantiate's fmuType; decides which state machine table applies.
     pub(crate) interface: Interface,
     pub(crate) state: FmiState,
+    /// The names of the version's functions, for messages.
+    pub(crate) names: &'static FunctionNames,
     categories: Categories,
     sink: Box<dyn Sink + Send>,
     pub(crate) time: f64,
@@ -77,19 +80,27 @@ pub struct Instance<M: Model> {
 }
 
 impl<M: Model> Instance<M> {
-    /// A Co-Simulation instance.
+    /// A Co-Simulation instance whose messages name the FMI 2.0 functions.
     pub fn new(
         description: &'static ModelDescription<M::Slot>,
         sink: Box<dyn Sink + Send>,
         logging_on: bool,
     ) -> Self {
-        Self::with_interface(description, Interface::CoSimulation, sink, logging_on)
+        Self::with_interface(
+            description,
+            Interface::CoSimulation,
+            &crate::fmi2::FUNCTION_NAMES,
+            sink,
+            logging_on,
+        )
     }
 
-    /// An instance of the given interface (fmi2Instantiate's fmuType).
+    /// An instance of the given interface (the instantiation's fmuType), whose messages
+    /// name the functions by `names`.
     pub fn with_interface(
         description: &'static ModelDescription<M::Slot>,
         interface: Interface,
+        names: &'static FunctionNames,
         sink: Box<dyn Sink + Send>,
         logging_on: bool,
     ) -> Self {
@@ -104,6 +115,7 @@ impl<M: Model> Instance<M> {
             description,
             interface,
             state: FmiState::Instantiated,
+            names,
             categories,
             sink,
             time: 0.0,
@@ -179,6 +191,42 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// Ok when `holds`; else reports `message()` as an error (formatted only then, out of
+    /// the hot path).
+    #[inline]
+    pub(crate) fn require(
+        &mut self,
+        holds: bool,
+        message: impl FnOnce() -> String,
+    ) -> Result<(), Status> {
+        if holds {
+            Ok(())
+        } else {
+            Err(self.refuse(message))
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse(&mut self, message: impl FnOnce() -> String) -> Status {
+        self.fail(&message())
+    }
+
+    /// As [`Instance::enter`], for the value paths: the function's name (`name` of the
+    /// version's names) is looked up only for the message.
+    #[inline]
+    fn enter_named(
+        &mut self,
+        call: Call,
+        name: &impl Fn(&FunctionNames) -> &'static str,
+    ) -> Result<(), Status> {
+        if self.interface.allows(call, self.state) {
+            Ok(())
+        } else {
+            Err(self.not_allowed(name(self.names)))
+        }
+    }
+
     /// The error of [`Instance::enter`], kept out of the hot path.
     #[cold]
     #[inline(never)]
@@ -206,7 +254,8 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> Status {
-        if let Err(s) = self.enter(Call::SetDebugLogging, "fmi2SetDebugLogging") {
+        let f = self.names.set_debug_logging;
+        if let Err(s) = self.enter(Call::SetDebugLogging, f) {
             return s;
         }
         if categories.is_empty() {
@@ -216,7 +265,7 @@ impl<M: Model> Instance<M> {
         for name in categories {
             if !self.categories.set(name, logging_on) {
                 return self.fail(&format!(
-                    "fmi2SetDebugLogging: unknown log category \"{name}\" (known: logEvents, logStatusWarning, logStatusError, logAll)"
+                    "{f}: unknown log category \"{name}\" (known: logEvents, logStatusWarning, logStatusError, logAll)"
                 ));
             }
         }
@@ -224,19 +273,18 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Status {
-        if let Err(s) = self.enter(Call::SetupExperiment, "fmi2SetupExperiment") {
+        let f = self.names.setup_experiment;
+        if let Err(s) = self.enter(Call::SetupExperiment, f) {
             return s;
         }
         if !start_time.is_finite() {
-            return self.fail(&format!(
-                "fmi2SetupExperiment: startTime = {start_time} is not finite"
-            ));
+            return self.fail(&format!("{f}: startTime = {start_time} is not finite"));
         }
         if let Some(stop) = stop_time
             && (stop.is_nan() || stop < start_time)
         {
             return self.fail(&format!(
-                "fmi2SetupExperiment: stopTime = {stop} is before startTime = {start_time}"
+                "{f}: stopTime = {stop} is before startTime = {start_time}"
             ));
         }
         self.start_time = start_time;
@@ -247,40 +295,59 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn enter_initialization_mode(&mut self) -> Status {
-        if let Err(s) = self.enter(Call::EnterInitializationMode, "fmi2EnterInitializationMode") {
+        let f = self.names.enter_initialization_mode;
+        self.transition(
+            Call::EnterInitializationMode,
+            f,
+            FmiState::InitializationMode,
+        )
+    }
+
+    /// Checks `call` against the state machine and, where allowed, moves to `to`.
+    pub(crate) fn transition(&mut self, call: Call, function: &str, to: FmiState) -> Status {
+        if let Err(s) = self.enter(call, function) {
             return s;
         }
-        self.state = FmiState::InitializationMode;
+        self.state = to;
         Status::Ok
     }
 
+    /// fmi2ExitInitializationMode in Co-Simulation.
     pub fn exit_initialization_mode(&mut self) -> Status {
-        if let Err(s) = self.enter(Call::ExitInitializationMode, "fmi2ExitInitializationMode") {
+        self.leave_initialization(FmiState::StepComplete, M::exit_initialization)
+    }
+
+    /// Leaves initialization mode: `exit` is the model's rule for the interface, applied to
+    /// a copy that is kept only on success; the instance then is in state `next`.
+    pub(crate) fn leave_initialization(
+        &mut self,
+        next: FmiState,
+        exit: impl FnOnce(&mut M, f64, &Log) -> ModelResult<()>,
+    ) -> Status {
+        let f = self.names.exit_initialization_mode;
+        if let Err(s) = self.enter(Call::ExitInitializationMode, f) {
             return s;
         }
         let start_time = self.start_time;
         let mut model = self.model.clone();
-        match model.exit_initialization(start_time, &self.log()) {
+        match exit(&mut model, start_time, &self.log()) {
             Ok(()) => {
                 self.model = model;
                 self.time = start_time;
-                self.state = FmiState::StepComplete;
+                self.state = next;
                 Status::Ok
             }
-            Err(message) => self.fail(&format!("fmi2ExitInitializationMode: {message}")),
+            Err(message) => self.fail(&format!("{f}: {message}")),
         }
     }
 
     pub fn terminate(&mut self) -> Status {
-        if let Err(s) = self.enter(Call::Terminate, "fmi2Terminate") {
-            return s;
-        }
-        self.state = FmiState::Terminated;
-        Status::Ok
+        let f = self.names.terminate;
+        self.transition(Call::Terminate, f, FmiState::Terminated)
     }
 
     pub fn reset(&mut self) -> Status {
-        if let Err(s) = self.enter(Call::Reset, "fmi2Reset") {
+        if let Err(s) = self.enter(Call::Reset, self.names.reset) {
             return s;
         }
         self.model = M::new(self.description.dimension);
@@ -366,26 +433,26 @@ impl<M: Model> Instance<M> {
 
     fn get_values<T, O: From<T>>(
         &mut self,
-        function: &str,
+        name: impl Fn(&FunctionNames) -> &'static str,
         access: Access,
         vrs: &[u32],
         values: &mut [O],
         read: impl Fn(&M, M::Slot) -> T,
     ) -> Status {
-        if let Err(s) = self.enter(Call::GetVariable, function) {
+        if let Err(s) = self.enter_named(Call::GetVariable, &name) {
             return s;
         }
         // Values can only be stale in initialization mode: elsewhere the loop reads straight.
         if self.initial_values_stale
             && self.state == FmiState::InitializationMode
-            && let Err(s) = self.refresh_initial_values(function, access, vrs)
+            && let Err(s) = self.refresh_initial_values(name(self.names), access, vrs)
         {
             return s;
         }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
             match self.entries.get(*vr as usize) {
                 Some(e) if e.access == access => *value = O::from(read(&self.model, e.slot)),
-                _ => return self.unknown_variable(function, *vr, access),
+                _ => return self.unknown_variable(name(self.names), *vr, access),
             }
         }
         Status::Ok
@@ -427,20 +494,20 @@ impl<M: Model> Instance<M> {
 
     fn set_values<T: Copy>(
         &mut self,
-        function: &str,
+        name: impl Fn(&FunctionNames) -> &'static str,
         access: Access,
         vrs: &[u32],
         values: &[T],
         write: impl Fn(&mut M, M::Slot, T) -> Result<(), String>,
     ) -> Status {
-        if let Err(s) = self.enter(Call::SetVariable, function) {
+        if let Err(s) = self.enter_named(Call::SetVariable, &name) {
             return s;
         }
         let phase = Phase::of(self.state);
         if phase == Phase::BEFORE_INITIALIZATION {
             self.initial_values_stale = true;
         } else if self.sets_parameter(vrs) {
-            return self.set_tunables(function, access, vrs, values, write);
+            return self.set_tunables(name(self.names), access, vrs, values, write);
         }
         for (vr, value) in vrs.iter().zip(values.iter()) {
             // The entry borrowed in place (no copy): it and the model are separate fields.
@@ -449,13 +516,13 @@ impl<M: Model> Instance<M> {
                 .get(*vr as usize)
                 .filter(|e| e.access == access)
             else {
-                return self.unknown_variable(function, *vr, access);
+                return self.unknown_variable(name(self.names), *vr, access);
             };
             if !e.settable_in(phase) {
-                return self.not_settable(function, *vr);
+                return self.not_settable(name(self.names), *vr);
             }
             if let Err(message) = write(&mut self.model, e.slot, *value) {
-                return self.refused(function, *vr, &message);
+                return self.refused(name(self.names), *vr, &message);
             }
             // A new value of an input: its own derivative no longer applies.
             if let Some(k) = e.input_position() {
@@ -512,47 +579,77 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
-        self.get_values("fmi2GetReal", Access::Real, vrs, values, |m, s| {
-            m.get_real(s)
-        })
+        self.get_values(
+            |n| n.get_real,
+            Access::Real,
+            vrs,
+            values,
+            |m, s| m.get_real(s),
+        )
     }
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
-        self.get_values("fmi2GetInteger", Access::Integer, vrs, values, |m, s| {
-            m.get_integer(s)
-        })
+        self.get_values(
+            |n| n.get_integer,
+            Access::Integer,
+            vrs,
+            values,
+            |m, s| m.get_integer(s),
+        )
     }
     /// Into `bool`s, or straight into C `fmi2Boolean`s (`From<bool> for i32`: 1 and 0).
     pub fn get_boolean<O: From<bool>>(&mut self, vrs: &[u32], values: &mut [O]) -> Status {
-        self.get_values("fmi2GetBoolean", Access::Boolean, vrs, values, |m, s| {
-            m.get_boolean(s)
-        })
+        self.get_values(
+            |n| n.get_boolean,
+            Access::Boolean,
+            vrs,
+            values,
+            |m, s| m.get_boolean(s),
+        )
     }
     /// The models have no String variables: every value reference is refused by type,
     /// so no string pointer is ever handed out.
     pub fn get_string(&mut self, vrs: &[u32]) -> Status {
         let mut none = vec![(); vrs.len()]; // zero-sized: no allocation
-        self.get_values("fmi2GetString", Access::String, vrs, &mut none, |_, _| ())
+        self.get_values(
+            |_| "fmi2GetString",
+            Access::String,
+            vrs,
+            &mut none,
+            |_, _| (),
+        )
     }
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        self.set_values("fmi2SetReal", Access::Real, vrs, values, |m, s, v| {
-            m.set_real(s, v)
-        })
+        self.set_values(
+            |n| n.set_real,
+            Access::Real,
+            vrs,
+            values,
+            |m, s, v| m.set_real(s, v),
+        )
     }
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        self.set_values("fmi2SetInteger", Access::Integer, vrs, values, |m, s, v| {
-            m.set_integer(s, v)
-        })
+        self.set_values(
+            |n| n.set_integer,
+            Access::Integer,
+            vrs,
+            values,
+            |m, s, v| m.set_integer(s, v),
+        )
     }
     /// From `bool`s, or straight from C `fmi2Boolean`s (non-zero is true).
     pub fn set_boolean<I: Copy + Into<i64>>(&mut self, vrs: &[u32], values: &[I]) -> Status {
-        self.set_values("fmi2SetBoolean", Access::Boolean, vrs, values, |m, s, v| {
-            m.set_boolean(s, v.into() != 0)
-        })
+        self.set_values(
+            |n| n.set_boolean,
+            Access::Boolean,
+            vrs,
+            values,
+            |m, s, v| m.set_boolean(s, v.into() != 0),
+        )
     }
     pub fn set_string(&mut self, vrs: &[u32]) -> Status {
         let none: Vec<()> = vec![(); vrs.len()];
         self.set_values(
-            "fmi2SetString",
+            |_| "fmi2SetString",
             Access::String,
             vrs,
             &none,
@@ -607,47 +704,48 @@ impl<M: Model> Instance<M> {
         orders: &[i32],
         values: &mut [f64],
     ) -> Status {
-        const F: &str = "fmi2GetRealOutputDerivatives";
-        if let Err(s) = self.enter(Call::GetRealOutputDerivatives, F) {
+        let f = self.names.get_real_output_derivatives;
+        if let Err(s) = self.enter(Call::GetRealOutputDerivatives, f) {
             return s;
         }
         let max_order = self.description.max_output_derivative_order as i32;
         for ((vr, order), value) in vrs.iter().zip(orders).zip(values.iter_mut()) {
-            let v = match self.variable(F, *vr, Access::Real) {
+            let v = match self.variable(f, *vr, Access::Real) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
             if v.causality != Causality::Output {
-                return self.fail(&format!("{F}: \"{}\" is not an output", v.name));
+                return self.fail(&format!("{f}: \"{}\" is not an output", v.name));
             }
             if *order < 1 || *order > max_order {
                 return self.fail(&format!(
-                    "{F}: \"{}\": derivative order {order} is outside 1..={max_order} (maxOutputDerivativeOrder)",
+                    "{f}: \"{}\": derivative order {order} is outside 1..={max_order} (maxOutputDerivativeOrder)",
                     v.name
                 ));
             }
             match self.model.output_derivative(v.slot, *order) {
                 Ok(d) => *value = d,
-                Err(message) => return self.fail(&format!("{F}: \"{}\": {message}", v.name)),
+                Err(message) => return self.fail(&format!("{f}: \"{}\": {message}", v.name)),
             }
         }
         Status::Ok
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
-        const F: &str = "fmi2DoStep";
-        if let Err(s) = self.enter(Call::DoStep, F) {
+        if let Err(s) = self.enter_named(Call::DoStep, &|n| n.do_step) {
             return s;
         }
         if !(h > 0.0 && h < f64::INFINITY) {
             return self.fail(&format!(
-                "{F}: communicationStepSize = {h} must be positive and finite"
+                "{f}: communicationStepSize = {h} must be positive and finite",
+                f = self.names.do_step
             ));
         }
         if !within_ulps(t, self.time) {
             return self.fail(&format!(
-                "{F}: currentCommunicationPoint = {t} is not where the last step ended ({})",
-                self.time
+                "{f}: currentCommunicationPoint = {t} is not where the last step ended ({})",
+                self.time,
+                f = self.names.do_step
             ));
         }
         let end = t + h;
@@ -656,7 +754,8 @@ impl<M: Model> Instance<M> {
             && !within_ulps(end, stop)
         {
             return self.fail(&format!(
-                "{F}: the step to {end} passes the stop time {stop}"
+                "{f}: the step to {end} passes the stop time {stop}",
+                f = self.names.do_step
             ));
         }
         // The model steps in place from a checkpoint of what its step changes, and is rolled
@@ -674,13 +773,15 @@ impl<M: Model> Instance<M> {
             }
             Err(StepFailure::Discard(message)) => {
                 log.discard(&format!(
-                    "{F} from t = {t} with h = {h} discarded, the instance stays at t = {t}: {message}; \
-                     restore a saved FMU state and retry with a smaller step"
-                ));
+                    "{f} from t = {t} with h = {h} discarded, the instance stays at t = {t}: {message}; \
+                     restore a saved FMU state and retry with a smaller step", f = self.names.do_step));
                 self.state = FmiState::StepFailed;
                 Status::Discard
             }
-            Err(StepFailure::Error(message)) => self.fail(&format!("{F} at t = {t}: {message}")),
+            Err(StepFailure::Error(message)) => self.fail(&format!(
+                "{f} at t = {t}: {message}",
+                f = self.names.do_step
+            )),
         }
     }
 
@@ -690,7 +791,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn get_fmu_state(&mut self) -> Result<Snapshot<M>, Status> {
-        self.enter(Call::FmuState, "fmi2GetFMUstate")?;
+        self.enter(Call::FmuState, self.names.get_fmu_state)?;
         Ok(Snapshot {
             interface: self.interface,
             state: self.state,
@@ -714,12 +815,13 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn set_fmu_state(&mut self, snapshot: &Snapshot<M>) -> Status {
-        if let Err(s) = self.enter(Call::FmuState, "fmi2SetFMUstate") {
+        let f = self.names.set_fmu_state;
+        if let Err(s) = self.enter(Call::FmuState, f) {
             return s;
         }
         if snapshot.interface != self.interface {
             return self.fail(&format!(
-                "fmi2SetFMUstate: the state was taken from a {} instance, this one is {}",
+                "{f}: the state was taken from a {} instance, this one is {}",
                 snapshot.interface.name(),
                 self.interface.name()
             ));
@@ -768,11 +870,11 @@ impl<M: Model> Instance<M> {
 
     /// Parses a serialized state; every inconsistency is an error naming what is wrong.
     pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
-        const F: &str = "fmi2DeSerializeFMUstate";
-        self.enter(Call::FmuState, F)?;
+        let f = self.names.deserialize_fmu_state;
+        self.enter(Call::FmuState, f)?;
         match self.parse_state(bytes) {
             Ok(s) => Ok(s),
-            Err(message) => Err(self.fail(&format!("{F}: {message}"))),
+            Err(message) => Err(self.fail(&format!("{f}: {message}"))),
         }
     }
 

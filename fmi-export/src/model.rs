@@ -21,6 +21,9 @@ pub enum StepFailure {
     Error(String),
 }
 
+/// What [`Model::do_step`] returns: the model advanced, or why not.
+pub type StepResult = Result<(), StepFailure>;
+
 /// A model behind the FMI 2.0 layer.
 ///
 /// The layer has already checked the call's state, the value reference, the variable's
@@ -100,13 +103,7 @@ pub trait Model: Clone + Send + 'static {
     /// value-reference order) as set by `fmi2SetRealInputDerivatives`, 0 when none was set
     /// or the input was set again since (a derivative belongs to its input). On failure the
     /// layer rolls the model back to the [`Model::checkpoint`] it took before the call.
-    fn do_step(
-        &mut self,
-        t: f64,
-        h: f64,
-        input_derivatives: &[f64],
-        log: &Log,
-    ) -> Result<(), StepFailure>;
+    fn do_step(&mut self, t: f64, h: f64, input_derivatives: &[f64], log: &Log) -> StepResult;
 
     /// `fmi2GetRealOutputDerivatives` for one output.
     fn output_derivative(&self, slot: Self::Slot, order: i32) -> ModelResult<f64>;

@@ -102,36 +102,23 @@ impl<M: ModelExchange> Instance<M> {
         }
     }
 
+    /// The model's exit rule in Model Exchange; the model is at the start time after it.
     fn exit_initialization_model_exchange(&mut self) -> Status {
-        const F: &str = "fmi2ExitInitializationMode";
-        if let Err(s) = self.enter(Call::ExitInitializationMode, F) {
-            return s;
-        }
-        let start_time = self.start_time;
-        let mut model = self.model.clone();
-        match model.exit_initialization_model_exchange(start_time, &self.log()) {
-            Ok(()) => {
-                model.set_time(start_time);
-                self.model = model;
-                self.time = start_time;
-                self.state = FmiState::EventMode;
-                Status::Ok
-            }
-            Err(message) => self.fail(&format!("{F}: {message}")),
-        }
+        self.leave_initialization(FmiState::EventMode, |model, start_time, log| {
+            model.exit_initialization_model_exchange(start_time, log)?;
+            model.set_time(start_time);
+            Ok(())
+        })
     }
 
     pub fn enter_event_mode(&mut self) -> Status {
-        if let Err(s) = self.enter(Call::EnterEventMode, "fmi2EnterEventMode") {
-            return s;
-        }
-        self.state = FmiState::EventMode;
-        Status::Ok
+        let f = self.names.enter_event_mode;
+        self.transition(Call::EnterEventMode, f, FmiState::EventMode)
     }
 
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, Status> {
-        const F: &str = "fmi2NewDiscreteStates";
-        self.enter(Call::NewDiscreteStates, F)?;
+        let f = self.names.new_discrete_states;
+        self.enter(Call::NewDiscreteStates, f)?;
         match self.change_atomically(M::update_discrete_states) {
             Ok(update) => Ok(EventInfo {
                 new_discrete_states_needed: false,
@@ -142,30 +129,32 @@ impl<M: ModelExchange> Instance<M> {
             }),
             Err(message) => {
                 let t = self.time;
-                Err(self.fail(&format!("{F} at t = {t}: {message}")))
+                Err(self.fail(&format!("{f} at t = {t}: {message}")))
             }
         }
     }
 
     pub fn enter_continuous_time_mode(&mut self) -> Status {
-        const F: &str = "fmi2EnterContinuousTimeMode";
-        if let Err(s) = self.enter(Call::EnterContinuousTimeMode, F) {
-            return s;
-        }
-        self.state = FmiState::ContinuousTimeMode;
-        Status::Ok
+        let f = self.names.enter_continuous_time_mode;
+        self.transition(
+            Call::EnterContinuousTimeMode,
+            f,
+            FmiState::ContinuousTimeMode,
+        )
     }
 
     /// fmi2CompletedIntegratorStep: (enterEventMode, terminateSimulation). The models have
     /// no step events, so both are false.
     pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Status> {
-        self.enter(Call::CompletedIntegratorStep, "fmi2CompletedIntegratorStep")?;
+        self.enter(
+            Call::CompletedIntegratorStep,
+            self.names.completed_integrator_step,
+        )?;
         Ok((false, false))
     }
 
     pub fn set_time(&mut self, time: f64) -> Status {
-        const F: &str = "fmi2SetTime";
-        if let Err(s) = self.enter(Call::SetTime, F) {
+        if let Err(s) = self.enter(Call::SetTime, self.names.set_time) {
             return s;
         }
         if !time.is_finite() {
@@ -179,7 +168,8 @@ impl<M: ModelExchange> Instance<M> {
     #[cold]
     #[inline(never)]
     fn time_not_finite(&mut self, time: f64) -> Status {
-        self.fail(&format!("fmi2SetTime: time = {time} is not finite"))
+        let f = self.names.set_time;
+        self.fail(&format!("{f}: time = {time} is not finite"))
     }
 
     /// Checks that the importer's array has one entry per continuous state (or event
@@ -192,33 +182,22 @@ impl<M: ModelExchange> Instance<M> {
         given: usize,
         expected: usize,
     ) -> Result<(), Status> {
-        if given == expected {
-            Ok(())
-        } else {
-            Err(self.wrong_count(function, what, given, expected))
-        }
-    }
-
-    /// The error of [`Instance::check_count`], kept out of the hot path.
-    #[cold]
-    #[inline(never)]
-    fn wrong_count(&mut self, function: &str, what: &str, given: usize, expected: usize) -> Status {
-        self.fail(&format!(
-            "{function}: {given} {what} passed, this FMU has {expected}"
-        ))
+        self.require(given == expected, || {
+            format!("{function}: {given} {what} passed, this FMU has {expected}")
+        })
     }
 
     pub fn set_continuous_states(&mut self, states: &[f64]) -> Status {
-        const F: &str = "fmi2SetContinuousStates";
-        if let Err(s) = self.enter(Call::SetContinuousStates, F) {
+        let f = self.names.set_continuous_states;
+        if let Err(s) = self.enter(Call::SetContinuousStates, f) {
             return s;
         }
         let expected = self.state_count;
-        if let Err(s) = self.check_count(F, "states", states.len(), expected) {
+        if let Err(s) = self.check_count(f, "states", states.len(), expected) {
             return s;
         }
         if let Some(i) = states.iter().position(|x| !x.is_finite()) {
-            return self.state_not_finite(F, i, states[i]);
+            return self.state_not_finite(f, i, states[i]);
         }
         self.model.set_continuous_states(states);
         Status::Ok
@@ -279,7 +258,7 @@ impl<M: ModelExchange> Instance<M> {
     pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Status {
         let n = self.state_count;
         self.get_array(
-            "fmi2GetContinuousStates",
+            self.names.get_continuous_states,
             Call::GetContinuousStates,
             "states",
             n,
@@ -291,7 +270,7 @@ impl<M: ModelExchange> Instance<M> {
     pub fn get_derivatives(&mut self, out: &mut [f64]) -> Status {
         let n = self.state_count;
         self.get_array(
-            "fmi2GetDerivatives",
+            self.names.get_derivatives,
             Call::GetContinuousStates,
             "derivatives",
             n,
@@ -303,7 +282,7 @@ impl<M: ModelExchange> Instance<M> {
     pub fn get_event_indicators(&mut self, out: &mut [f64]) -> Status {
         let n = self.description.event_indicators;
         self.get_array(
-            "fmi2GetEventIndicators",
+            self.names.get_event_indicators,
             Call::GetContinuousStates,
             "event indicators",
             n,
@@ -315,7 +294,7 @@ impl<M: ModelExchange> Instance<M> {
     pub fn get_nominals_of_continuous_states(&mut self, out: &mut [f64]) -> Status {
         let n = self.state_count;
         self.get_array(
-            "fmi2GetNominalsOfContinuousStates",
+            self.names.get_nominals_of_continuous_states,
             Call::GetNominalsOfContinuousStates,
             "nominals",
             n,

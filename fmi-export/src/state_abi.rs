@@ -1,8 +1,9 @@
 //! The FMU-state functions of the C ABI (get, set, free, serialized size, serialize,
 //! deserialize), shared by both front ends: each version's instance says how it saves and
-//! restores itself ([`SavesStates`]); the states live in the registry, typed by the
-//! version's saved state, so that a state of the other version is refused. Each function
-//! is the whole entry point: it looks the instance up and runs inside `catch_unwind` ([`with_instance`]).
+//! restores itself ([`crate::state_abi::SavesStates`]); the states live in the registry,
+//! typed by the version's saved state, so that a state of the other version is refused.
+//! Each function is the whole entry point: it looks the instance up and runs inside
+//! `catch_unwind` ([`crate::entry::with_instance`]).
 
 use std::ffi::c_void;
 

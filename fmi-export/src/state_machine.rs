@@ -1,6 +1,7 @@
-//! The FMI 2.0 Co-Simulation state machine as one declarative table: for each entry
-//! point, the mask of states it may be called in (semantics section 9). The Model Exchange
-//! table beside it is in [`crate::state_machine_me`].
+//! The FMI 2.0 state machines of Co-Simulation (semantics section 9) and Model Exchange
+//! (section 10; FMI 2.0.4, section 3.2.3) as one declarative table: for each entry point,
+//! the masks of states it may be called in, one per interface ([`Call::allowed`]). The
+//! Model Exchange states' masks and the interface are in [`crate::state_machine_me`].
 
 /// The states of a Co-Simulation slave or a Model Exchange instance, as bits so that a set
 /// of states is a mask.
@@ -63,6 +64,7 @@ pub(crate) const ALL_STATES: [FmiState; 11] = [
     FmiState::ContinuousTimeMode,
 ];
 
+use crate::state_machine_me::{ALIVE as ME_ALIVE, READABLE as ME_READABLE};
 use FmiState::*;
 
 pub(crate) const fn mask(states: &[FmiState]) -> u16 {
@@ -129,73 +131,146 @@ pub enum Call {
 }
 
 impl Call {
-    /// The states in which the call is allowed in Co-Simulation: the whole table.
-    pub const fn allowed(self) -> u16 {
+    /// The states in which the call is allowed, as masks (Co-Simulation, Model Exchange):
+    /// the whole table of both interfaces. The Co-Simulation-only calls (fmi2DoStep, the
+    /// input and output derivatives, the status functions) are allowed nowhere in Model
+    /// Exchange, the Model Exchange calls nowhere in Co-Simulation.
+    pub const fn allowed(self) -> (u16, u16) {
         match self {
-            Call::SetDebugLogging => ALIVE,
-            Call::SetupExperiment | Call::EnterInitializationMode => mask(&[Instantiated]),
-            Call::ExitInitializationMode => mask(&[InitializationMode]),
-            Call::Terminate => mask(&[StepComplete, StepFailed]),
-            Call::Reset | Call::FmuState => NOT_STEPPING,
-            Call::GetVariable => READABLE,
-            Call::SetVariable => mask(&[Instantiated, InitializationMode, StepComplete]),
+            Call::SetDebugLogging => (ALIVE, ME_ALIVE),
+            Call::SetupExperiment | Call::EnterInitializationMode => {
+                (mask(&[Instantiated]), mask(&[Instantiated]))
+            }
+            Call::ExitInitializationMode => {
+                (mask(&[InitializationMode]), mask(&[InitializationMode]))
+            }
+            Call::Terminate => (
+                mask(&[StepComplete, StepFailed]),
+                mask(&[EventMode, ContinuousTimeMode]),
+            ),
+            Call::Reset | Call::FmuState => (NOT_STEPPING, ME_ALIVE),
+            Call::GetVariable | Call::GetDirectionalDerivative => (READABLE, ME_READABLE),
+            // Which variables may be set in which state is decided per variable.
+            Call::SetVariable => (
+                mask(&[Instantiated, InitializationMode, StepComplete]),
+                mask(&[
+                    Instantiated,
+                    InitializationMode,
+                    EventMode,
+                    ContinuousTimeMode,
+                ]),
+            ),
             Call::SetRealInputDerivatives => {
-                mask(&[Instantiated, InitializationMode, StepComplete])
+                (mask(&[Instantiated, InitializationMode, StepComplete]), 0)
             }
-            Call::GetRealOutputDerivatives => {
-                mask(&[StepComplete, StepFailed, StepCanceled, Terminated, Error])
-            }
-            Call::DoStep => mask(&[StepComplete]),
+            Call::GetRealOutputDerivatives => (
+                mask(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]),
+                0,
+            ),
+            Call::DoStep => (mask(&[StepComplete]), 0),
             // fmi2DoStep is synchronous: a step is never in progress when the master can call.
-            Call::CancelStep => mask(&[StepInProgress]),
-            Call::GetDirectionalDerivative => READABLE,
-            Call::GetStatus => mask(&[
-                StepComplete,
-                StepInProgress,
-                StepFailed,
-                StepCanceled,
-                Terminated,
-            ]),
-            Call::EnterEventMode
-            | Call::NewDiscreteStates
-            | Call::EnterContinuousTimeMode
-            | Call::CompletedIntegratorStep
-            | Call::SetTime
-            | Call::SetContinuousStates
-            | Call::GetContinuousStates
-            | Call::GetNominalsOfContinuousStates => 0,
+            Call::CancelStep => (mask(&[StepInProgress]), 0),
+            Call::GetStatus => (
+                mask(&[
+                    StepComplete,
+                    StepInProgress,
+                    StepFailed,
+                    StepCanceled,
+                    Terminated,
+                ]),
+                0,
+            ),
+            Call::EnterEventMode | Call::SetTime => (0, mask(&[EventMode, ContinuousTimeMode])),
+            Call::NewDiscreteStates | Call::EnterContinuousTimeMode => (0, mask(&[EventMode])),
+            Call::CompletedIntegratorStep | Call::SetContinuousStates => {
+                (0, mask(&[ContinuousTimeMode]))
+            }
+            Call::GetContinuousStates => (0, ME_READABLE),
+            Call::GetNominalsOfContinuousStates => (
+                0,
+                mask(&[
+                    Instantiated,
+                    EventMode,
+                    ContinuousTimeMode,
+                    Terminated,
+                    Error,
+                ]),
+            ),
         }
-    }
-
-    pub fn is_allowed_in(self, state: FmiState) -> bool {
-        self.allowed() & state.code() != 0
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::state_machine_me::Interface::{self, CoSimulation as CS, ModelExchange as ME};
 
+    /// Rows of both tables (interface, call, state, allowed).
     #[test]
-    fn spec_table_rows() {
-        assert!(Call::DoStep.is_allowed_in(StepComplete));
-        assert!(!Call::DoStep.is_allowed_in(InitializationMode));
-        assert!(!Call::DoStep.is_allowed_in(Error));
-        assert!(Call::GetVariable.is_allowed_in(Error));
-        assert!(!Call::GetVariable.is_allowed_in(Instantiated));
-        assert!(!Call::SetVariable.is_allowed_in(Error));
-        assert!(!Call::SetVariable.is_allowed_in(Terminated));
-        assert!(Call::Reset.is_allowed_in(Error));
-        assert!(!Call::Reset.is_allowed_in(Fatal));
-        assert!(Call::FmuState.is_allowed_in(Instantiated));
-        assert!(!Call::CancelStep.is_allowed_in(StepComplete));
-        assert!(!Call::SetDebugLogging.is_allowed_in(Fatal));
-        assert!(!Call::GetStatus.is_allowed_in(Instantiated));
-        assert!(!Call::GetStatus.is_allowed_in(InitializationMode));
-        assert!(Call::GetStatus.is_allowed_in(StepFailed));
-        assert!(!Call::GetDirectionalDerivative.is_allowed_in(Instantiated));
+    fn table_rows() {
+        let rows = [
+            (CS, Call::DoStep, StepComplete, true),
+            (CS, Call::DoStep, InitializationMode, false),
+            (CS, Call::DoStep, Error, false),
+            (CS, Call::GetVariable, Error, true),
+            (CS, Call::GetVariable, Instantiated, false),
+            (CS, Call::SetVariable, Error, false),
+            (CS, Call::SetVariable, Terminated, false),
+            (CS, Call::Reset, Error, true),
+            (CS, Call::Reset, Fatal, false),
+            (CS, Call::FmuState, Instantiated, true),
+            (CS, Call::CancelStep, StepComplete, false),
+            (CS, Call::SetDebugLogging, Fatal, false),
+            (CS, Call::GetStatus, Instantiated, false),
+            (CS, Call::GetStatus, InitializationMode, false),
+            (CS, Call::GetStatus, StepFailed, true),
+            (CS, Call::GetDirectionalDerivative, Instantiated, false),
+            (ME, Call::NewDiscreteStates, EventMode, true),
+            (ME, Call::NewDiscreteStates, ContinuousTimeMode, false),
+            (ME, Call::CompletedIntegratorStep, ContinuousTimeMode, true),
+            (ME, Call::CompletedIntegratorStep, EventMode, false),
+            (ME, Call::SetTime, EventMode, true),
+            (ME, Call::SetTime, InitializationMode, false),
+            (ME, Call::SetContinuousStates, EventMode, false),
+            (ME, Call::GetContinuousStates, Error, true),
+            (ME, Call::SetVariable, Error, false),
+            (ME, Call::SetVariable, Terminated, false),
+            (ME, Call::DoStep, EventMode, false),
+            (ME, Call::GetStatus, ContinuousTimeMode, false),
+            (ME, Call::Reset, Fatal, false),
+            (ME, Call::GetNominalsOfContinuousStates, Instantiated, true),
+            (
+                ME,
+                Call::GetNominalsOfContinuousStates,
+                InitializationMode,
+                false,
+            ),
+        ];
+        for (interface, call, state, expected) in rows {
+            let allowed = interface.allows(call, state);
+            assert_eq!(allowed, expected, "{interface:?}: {call:?} in {state:?}");
+        }
         for s in ALL_STATES {
             assert_eq!(FmiState::from_code(s.code()), Some(s));
+        }
+    }
+
+    /// No Co-Simulation state is reachable in Model Exchange, and the other way round.
+    #[test]
+    fn the_interfaces_share_no_stepping_state() {
+        let calls = [
+            Call::GetVariable,
+            Call::SetVariable,
+            Call::FmuState,
+            Call::Terminate,
+        ];
+        for s in [StepComplete, StepInProgress, StepFailed, StepCanceled] {
+            for c in calls {
+                assert!(!Interface::ModelExchange.allows(c, s));
+            }
+        }
+        for s in [EventMode, ContinuousTimeMode] {
+            assert!(!Interface::CoSimulation.allows(Call::GetVariable, s));
         }
     }
 }

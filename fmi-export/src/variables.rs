@@ -267,24 +267,49 @@ impl<S> VariableTable<S> {
     }
 }
 
-/// Shorthand constructors for the common kinds of variables.
+impl Start {
+    /// The type of a variable with this start value.
+    fn var_type(self) -> VarType {
+        match self {
+            Start::Real(_) => VarType::Real,
+            Start::Integer(_) => VarType::Integer,
+            Start::Boolean(_) => VarType::Boolean,
+        }
+    }
+}
+
+impl VarType {
+    /// The variability of an input or output of this type unless declared otherwise: a
+    /// Real varies continuously, the others change at events only.
+    fn signal_variability(self) -> Variability {
+        if self == VarType::Real {
+            Variability::Continuous
+        } else {
+            Variability::Discrete
+        }
+    }
+}
+
+/// Shorthand constructors for the common kinds of variables: each is the variable of its
+/// causality and variability (`Variable::of_kind`) with what that kind declares.
 impl<S> Variable<S> {
-    fn base(
-        name: String,
+    /// A variable of `kind` (causality, variability) with nothing else declared.
+    fn of_kind(
+        name: impl Into<String>,
         slot: S,
         ty: VarType,
         (causality, variability): (Causality, Variability),
-        description: String,
+        description: impl Into<String>,
     ) -> Self {
         Self {
-            name,
+            name: name.into(),
             slot,
             ty,
             causality,
             variability,
             initial: None,
             start: None,
-            description,
+            description: description.into(),
             unit: None,
             range: None,
             output_dependencies: None,
@@ -297,63 +322,33 @@ impl<S> Variable<S> {
         name: impl Into<String>,
         slot: S,
         start: Start,
-        description: impl Into<String>,
+        text: impl Into<String>,
     ) -> Self {
-        let ty = match start {
-            Start::Real(_) => VarType::Real,
-            Start::Integer(_) => VarType::Integer,
-            Start::Boolean(_) => VarType::Boolean,
-        };
-        let mut v = Self::base(
-            name.into(),
-            slot,
-            ty,
-            (Causality::Parameter, Variability::Fixed),
-            description.into(),
-        );
-        v.initial = Some(Initial::Exact);
-        v.start = Some(start);
-        v
+        let kind = (Causality::Parameter, Variability::Fixed);
+        Self {
+            initial: Some(Initial::Exact),
+            start: Some(start),
+            ..Self::of_kind(name, slot, start.var_type(), kind, text)
+        }
     }
 
     /// A calculated parameter of type Real (computed at the end of initialization).
-    pub fn calculated_parameter(
-        name: impl Into<String>,
-        slot: S,
-        description: impl Into<String>,
-    ) -> Self {
-        let mut v = Self::base(
-            name.into(),
-            slot,
-            VarType::Real,
-            (Causality::CalculatedParameter, Variability::Fixed),
-            description.into(),
-        );
-        v.initial = Some(Initial::Calculated);
-        v
+    pub fn calculated_parameter(name: impl Into<String>, slot: S, text: impl Into<String>) -> Self {
+        let kind = (Causality::CalculatedParameter, Variability::Fixed);
+        Self {
+            initial: Some(Initial::Calculated),
+            ..Self::of_kind(name, slot, VarType::Real, kind, text)
+        }
     }
 
     /// An input with a start value.
-    pub fn input(
-        name: impl Into<String>,
-        slot: S,
-        start: Start,
-        description: impl Into<String>,
-    ) -> Self {
-        let (ty, variability) = match start {
-            Start::Real(_) => (VarType::Real, Variability::Continuous),
-            Start::Integer(_) => (VarType::Integer, Variability::Discrete),
-            Start::Boolean(_) => (VarType::Boolean, Variability::Discrete),
-        };
-        let mut v = Self::base(
-            name.into(),
-            slot,
-            ty,
-            (Causality::Input, variability),
-            description.into(),
-        );
-        v.start = Some(start);
-        v
+    pub fn input(name: impl Into<String>, slot: S, start: Start, text: impl Into<String>) -> Self {
+        let ty = start.var_type();
+        let kind = (Causality::Input, ty.signal_variability());
+        Self {
+            start: Some(start),
+            ..Self::of_kind(name, slot, ty, kind, text)
+        }
     }
 
     /// An output computed by the model, with the inputs it depends on directly.
@@ -364,41 +359,23 @@ impl<S> Variable<S> {
         depends_on: Vec<u32>,
         description: impl Into<String>,
     ) -> Self {
-        let variability = if ty == VarType::Real {
-            Variability::Continuous
-        } else {
-            Variability::Discrete
-        };
-        let mut v = Self::base(
-            name.into(),
-            slot,
-            ty,
-            (Causality::Output, variability),
-            description.into(),
-        );
-        v.initial = Some(Initial::Calculated);
-        v.output_dependencies = Some(depends_on);
-        v
+        let kind = (Causality::Output, ty.signal_variability());
+        Self {
+            initial: Some(Initial::Calculated),
+            output_dependencies: Some(depends_on),
+            ..Self::of_kind(name, slot, ty, kind, description)
+        }
     }
 
-    /// The derivative of the continuous state with value reference `state` (a local
+    /// The derivative of the continuous state with value reference `of` (a local
     /// continuous Real, calculated; Model Exchange's `der(...)`).
-    pub fn derivative(
-        name: impl Into<String>,
-        slot: S,
-        state: u32,
-        description: impl Into<String>,
-    ) -> Self {
-        let mut v = Self::base(
-            name.into(),
-            slot,
-            VarType::Real,
-            (Causality::Local, Variability::Continuous),
-            description.into(),
-        );
-        v.initial = Some(Initial::Calculated);
-        v.derivative_of = Some(state);
-        v
+    pub fn derivative(name: impl Into<String>, slot: S, of: u32, text: impl Into<String>) -> Self {
+        let kind = (Causality::Local, Variability::Continuous);
+        Self {
+            initial: Some(Initial::Calculated),
+            derivative_of: Some(of),
+            ..Self::of_kind(name, slot, VarType::Real, kind, text)
+        }
     }
 
     /// Sets the variability (e.g. a discrete Real output).

@@ -5,7 +5,7 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 
 use crate::logger::log_categories;
-use crate::variables::{ModelDescription, Start};
+use crate::variables::{ModelDescription, Start, Variable};
 
 /// Formats a Real so that it reads back to the same bits and stays short; infinities as
 /// XML Schema's `INF` and `-INF` (the lexical forms of xs:double).
@@ -37,6 +37,36 @@ pub fn format_start(start: Start) -> String {
     }
 }
 
+/// The `unit`, `min` and `max` attributes of a variable, written alike by both versions;
+/// `range` holds the text of the range ([`range_text`]) the attributes borrow.
+pub(crate) fn push_unit_and_range<'a, S>(
+    attrs: &mut Vec<(&'a str, &'a str)>,
+    v: &'a Variable<S>,
+    range: &'a Option<(String, String)>,
+) {
+    if let Some(u) = v.unit {
+        attrs.push(("unit", u));
+    }
+    if let Some((min, max)) = range {
+        attrs.push(("min", min));
+        attrs.push(("max", max));
+    }
+}
+
+/// The `min` and `max` of an Integer variable as text.
+pub(crate) fn range_text<S>(v: &Variable<S>) -> Option<(String, String)> {
+    v.range.map(|(min, max)| (min.to_string(), max.to_string()))
+}
+
+/// A start tag with its attributes.
+fn tag_with<'a>(tag: &'a str, attrs: &[(&str, &str)]) -> BytesStart<'a> {
+    let mut e = BytesStart::new(tag);
+    for &a in attrs {
+        e.push_attribute(a);
+    }
+    e
+}
+
 pub(crate) struct Xml {
     w: Writer<Vec<u8>>,
 }
@@ -56,26 +86,17 @@ impl Xml {
         text
     }
     pub(crate) fn start(&mut self, tag: &str, attrs: &[(&str, &str)]) {
-        let mut e = BytesStart::new(tag);
-        for &a in attrs {
-            e.push_attribute(a);
-        }
-        self.w
-            .write_event(Event::Start(e))
-            .expect("writing to a Vec cannot fail");
+        self.write(Event::Start(tag_with(tag, attrs)));
     }
     pub(crate) fn empty(&mut self, tag: &str, attrs: &[(&str, &str)]) {
-        let mut e = BytesStart::new(tag);
-        for &a in attrs {
-            e.push_attribute(a);
-        }
-        self.w
-            .write_event(Event::Empty(e))
-            .expect("writing to a Vec cannot fail");
+        self.write(Event::Empty(tag_with(tag, attrs)));
     }
     pub(crate) fn end(&mut self, tag: &str) {
+        self.write(Event::End(BytesEnd::new(tag)));
+    }
+    fn write(&mut self, event: Event) {
         self.w
-            .write_event(Event::End(BytesEnd::new(tag)))
+            .write_event(event)
             .expect("writing to a Vec cannot fail");
     }
 

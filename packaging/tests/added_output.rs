@@ -6,7 +6,7 @@
 use fmi_export::codec::{DecodeError, Reader, Writer};
 use fmi_export::fmi2::model_description::write_model_description;
 use fmi_export::fmi3::model_description::write_model_description as write_fmi3_model_description;
-use fmi_export::{Documentation, Log, Model, ModelDescription, ModelResult, StepFailure};
+use fmi_export::{Documentation, Log, Model, ModelDescription, ModelResult, StepResult};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
 use packaging::{documentation, interface};
@@ -47,7 +47,7 @@ macro_rules! gain_model {
                 Ok(())
             }
 
-            fn do_step(&mut self, _t: f64, _h: f64, _d: &[f64], _log: &Log) -> Result<(), StepFailure> {
+            fn do_step(&mut self, _t: f64, _h: f64, _d: &[f64], _log: &Log) -> StepResult {
                 Ok(())
             }
 

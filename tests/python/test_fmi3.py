@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3Model
 from fmpy.validation import validate_fmu
 
 from etsmc_tools import fmi3_master, master, me_master
@@ -227,3 +228,43 @@ def test_model_exchange_loop_with_n_set_in_configuration_mode():
                                    plant_path=fmi3_file("lti_plant"), **kw)
     assert fmi3["x"].shape[1] == 3 and fmi3["event_times"].size > 10
     assert_same_me_run(fmi3, fmi2)
+
+
+def test_refused_calls_name_the_fmi3_function():
+    """What the instance refuses is logged with the FMI 3.0 function's name, never an
+    FMI 2.0 one (the version-neutral instance's messages are spelled per version):
+    fmi3DoStep before initialization, fmi3EnterInitializationMode with a start time that is
+    not finite, and in Model Exchange fmi3SetTime with a time that is not finite."""
+    early = Slave3("lti_plant", "early")
+    try:
+        with pytest.raises(FMICallException):
+            early.fmu.doStep(0.0, 0.1)
+    finally:
+        early.free()
+    start = Slave3("lti_plant", "start")
+    try:
+        with pytest.raises(FMICallException):
+            start.fmu.enterInitializationMode(startTime=float("inf"))
+    finally:
+        start.free()
+    md, unzipdir = master.load(fmi3_file("lti_plant"))
+    me_log = []
+    me = FMU3Model(guid=md.guid, unzipDirectory=unzipdir,
+                   modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+    me.instantiate(logMessage=lambda env, status, category, message:
+                   me_log.append(message.decode()))
+    try:
+        me.enterInitializationMode(startTime=0.0)
+        me.exitInitializationMode()
+        me.enterContinuousTimeMode()
+        with pytest.raises(FMICallException):
+            me.setTime(float("inf"))
+    finally:
+        me.freeInstance()
+        me.freeLibrary()
+    messages = [m for _, _, m in early.log + start.log] + me_log
+    for expected in ("fmi3DoStep is not allowed in state",
+                     "fmi3EnterInitializationMode: startTime = inf is not finite",
+                     "fmi3SetTime: time = inf is not finite"):
+        assert any(m.startswith(expected) for m in messages), messages
+    assert not any("fmi2" in m for m in messages), messages

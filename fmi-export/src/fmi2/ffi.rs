@@ -1,6 +1,6 @@
 //! The FMI 2.0 part of the C boundary: what only FMI 2.0 has (its logger callback,
 //! `fmi2Instantiate`, the status queries, input and output derivatives, `fmi2DoStep`, the
-//! event info) and the instance's [`FrontEnd`] implementation. Everything both versions
+//! event info) and the instance's [`crate::entry::FrontEnd`] implementation. Everything both versions
 //! share, with the pointer rules, is in [`crate::entry`]; [`crate::export_fmi2!`] emits the
 //! `#[no_mangle]` symbols that call these, once per shared library.
 
@@ -15,7 +15,7 @@ use crate::instance::{Instance, Snapshot, Status};
 use crate::logger::{Severity, Sink, to_c_string};
 use crate::model::Model;
 use crate::model_exchange::{EventInfo, ModelExchange};
-use crate::registry::{c_str, register_component, slice, slice_mut};
+use crate::registry::{c_str, register_component};
 use crate::state_abi::SavesStates;
 use crate::state_machine::Call;
 use crate::state_machine_me::Interface;
@@ -155,72 +155,16 @@ pub unsafe fn instantiate<M: ModelExchange>(
                 description.guid
             ));
         }
-        let instance =
-            Instance::<M>::with_interface(description, interface, Box::new(sink), logging_on != 0);
+        let instance = Instance::<M>::with_interface(
+            description,
+            interface,
+            &super::FUNCTION_NAMES,
+            Box::new(sink),
+            logging_on != 0,
+        );
         register_component(instance) as fmi2Component
     }));
     result.unwrap_or(std::ptr::null_mut())
-}
-
-pub unsafe fn setup_experiment<M: ModelExchange>(
-    c: fmi2Component,
-    start_time: fmi2Real,
-    stop_time_defined: fmi2Boolean,
-    stop_time: fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<Instance<M>>(c, "fmi2SetupExperiment", |inst| {
-            inst.setup_experiment(start_time, (stop_time_defined != 0).then_some(stop_time))
-        })
-    }
-}
-
-pub unsafe fn enter_initialization_mode<M: ModelExchange>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance::<Instance<M>>(c, "fmi2EnterInitializationMode", |i| {
-            i.enter_initialization_mode()
-        })
-    }
-}
-
-pub unsafe fn set_real_input_derivatives<M: ModelExchange>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    order: *const fmi2Integer,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    const F: &str = "fmi2SetRealInputDerivatives";
-    unsafe {
-        with_instance::<Instance<M>>(c, F, |inst| {
-            let (Some(vrs), Some(orders), Some(values)) =
-                (slice(vr, nvr), slice(order, nvr), slice(value, nvr))
-            else {
-                return null_argument(inst, F, "vr, order or value");
-            };
-            inst.set_real_input_derivatives(vrs, orders, values)
-        })
-    }
-}
-
-pub unsafe fn get_real_output_derivatives<M: ModelExchange>(
-    c: fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    order: *const fmi2Integer,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    const F: &str = "fmi2GetRealOutputDerivatives";
-    unsafe {
-        with_instance::<Instance<M>>(c, F, |inst| {
-            let (Some(vrs), Some(orders), Some(values)) =
-                (slice(vr, nvr), slice(order, nvr), slice_mut(value, nvr))
-            else {
-                return null_argument(inst, F, "vr, order or value");
-            };
-            inst.get_real_output_derivatives(vrs, orders, values)
-        })
-    }
 }
 
 /// fmi2GetStatus/GetRealStatus/...: only fmi2LastSuccessfulTime (Real) and fmi2Terminated

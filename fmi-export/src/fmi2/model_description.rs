@@ -1,7 +1,7 @@
 //! Writes the FMI 2.0 modelDescription.xml from the variable table.
 
 use crate::variables::{Causality, Initial, ModelDescription, VarType};
-use crate::xml::{Xml, format_start};
+use crate::xml::{Xml, format_start, push_unit_and_range, range_text};
 
 /// The complete modelDescription.xml for a model.
 pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
@@ -91,14 +91,8 @@ pub fn write_model_description<S>(d: &ModelDescription<S>) -> String {
             VarType::Boolean => "Boolean",
         };
         let mut type_attrs: Vec<(&str, &str)> = Vec::new();
-        if let Some(u) = v.unit {
-            type_attrs.push(("unit", u));
-        }
-        let range = v.range.map(|(min, max)| (min.to_string(), max.to_string()));
-        if let Some((min, max)) = &range {
-            type_attrs.push(("min", min));
-            type_attrs.push(("max", max));
-        }
+        let range = range_text(v);
+        push_unit_and_range(&mut type_attrs, v, &range);
         let state_index = v.derivative_of.map(|state| (state + 1).to_string());
         if let Some(i) = &state_index {
             type_attrs.push(("derivative", i));

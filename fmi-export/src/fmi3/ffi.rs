@@ -17,7 +17,7 @@ use crate::entry::{
 use crate::instance::{Instance, Status};
 use crate::logger::{Severity, Sink, to_c_string};
 use crate::model_exchange::ModelExchange;
-use crate::registry::{c_str, register_component, slice, slice_mut};
+use crate::registry::{c_str, register_component, slice};
 use crate::state_machine_me::Interface;
 /// Calls the importer's logMessage.
 struct CallbackSink {
@@ -107,25 +107,6 @@ pub unsafe fn instantiate<M: ModelExchange>(
     result.unwrap_or(std::ptr::null_mut())
 }
 
-pub unsafe fn enter_initialization_mode<M: ModelExchange>(
-    c: fmi3Instance,
-    start_time: fmi3Float64,
-    stop_time_defined: fmi3Boolean,
-    stop_time: fmi3Float64,
-) -> fmi3Status {
-    unsafe {
-        with_configured::<Instance3<M>>(c, "fmi3EnterInitializationMode", |i| {
-            match i
-                .inner
-                .setup_experiment(start_time, stop_time_defined.then_some(stop_time))
-            {
-                Status::Ok => i.inner.enter_initialization_mode(),
-                s => s,
-            }
-        })
-    }
-}
-
 /// fmi3Get*/fmi3Set* of a type the FMU has no variables of (`ty`): refused for any value
 /// reference; no value is read or written.
 pub unsafe fn other_type<M: ModelExchange>(
@@ -187,29 +168,6 @@ pub unsafe fn do_step<M: ModelExchange>(
             *early_return = false;
             *last_successful_time = inst.inner.time();
             status
-        })
-    }
-}
-
-pub unsafe fn get_output_derivatives<M: ModelExchange>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-    orders: *const fmi3Int32,
-    values: *mut fmi3Float64,
-    n_values: usize,
-) -> fmi3Status {
-    const F: &str = "fmi3GetOutputDerivatives";
-    unsafe {
-        with_instance::<Instance3<M>>(c, F, |inst| {
-            let (Some(vrs), Some(orders), Some(out)) = (
-                slice(vr, nvr),
-                slice(orders, nvr),
-                slice_mut(values, n_values),
-            ) else {
-                return null_argument(inst, F, "valueReferences, orders or values");
-            };
-            inst.get_output_derivatives(vrs, orders, out)
         })
     }
 }

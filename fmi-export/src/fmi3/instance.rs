@@ -48,7 +48,7 @@ impl<M: ModelExchange> Instance3<M> {
     ) -> Self {
         let d = descriptions(default_n);
         Self {
-            inner: Instance::with_interface(d, interface, sink, logging_on),
+            inner: Instance::with_interface(d, interface, &super::FUNCTION_NAMES, sink, logging_on),
             descriptions,
             layout: Layout::of(d),
             n: default_n,
@@ -68,6 +68,15 @@ impl<M: ModelExchange> Instance3<M> {
             )))
         } else {
             Ok(())
+        }
+    }
+
+    /// fmi3EnterInitializationMode: FMI 2.0's fmi2SetupExperiment and
+    /// fmi2EnterInitializationMode in one call.
+    pub fn enter_initialization_mode(&mut self, start_time: f64, stop_time: Option<f64>) -> Status {
+        match self.inner.setup_experiment(start_time, stop_time) {
+            Status::Ok => self.inner.enter_initialization_mode(),
+            s => s,
         }
     }
 
@@ -123,54 +132,63 @@ impl<M: ModelExchange> Instance3<M> {
 
     /// fmi3GetUInt64: only `n` is a UInt64.
     pub fn get_dimension(&mut self, vrs: &[u32], values: &mut [u64]) -> Status {
-        const F: &str = "fmi3GetUInt64";
-        if let Err(s) = self.value_count(F, vrs.len(), values.len()) {
-            return s;
-        }
-        for (vr, value) in vrs.iter().zip(values) {
-            if *vr != DIMENSION_VR {
-                return self.wrong_type(F, *vr, "UInt64");
-            }
-            *value = if self.configuring {
-                self.pending_n
+        self.dimension_values("fmi3GetUInt64", vrs, values.iter_mut(), |inst, value| {
+            *value = if inst.configuring {
+                inst.pending_n
             } else {
-                self.n
+                inst.n
             } as u64;
-        }
-        Status::Ok
+            Ok(())
+        })
     }
 
     /// fmi3SetUInt64: `n`, in configuration mode, from 1 to [`MAX_DIMENSION`].
     pub fn set_dimension(&mut self, vrs: &[u32], values: &[u64]) -> Status {
         const F: &str = "fmi3SetUInt64";
-        if let Err(s) = self.value_count(F, vrs.len(), values.len()) {
-            return s;
-        }
-        for (vr, value) in vrs.iter().zip(values) {
-            if *vr != DIMENSION_VR {
-                return self.wrong_type(F, *vr, "UInt64");
-            }
-            let instantiated = self.inner.state == FmiState::Instantiated;
-            if !self.configuring && !instantiated {
-                return self.inner.fail(&format!(
+        self.dimension_values(F, vrs, values.iter(), |inst, &value| {
+            let instantiated = inst.inner.state == FmiState::Instantiated;
+            if !inst.configuring && !instantiated {
+                return Err(inst.inner.fail(&format!(
                     "{F}: \"n\" is a structural parameter: set it in configuration mode or before initialization, not in state {}",
-                    self.inner.state.name()
-                ));
+                    inst.inner.state.name()
+                )));
             }
-            match usize::try_from(*value) {
+            match usize::try_from(value) {
                 Ok(n) if (1..=MAX_DIMENSION).contains(&n) => {
-                    self.pending_n = n;
+                    inst.pending_n = n;
                     // Outside configuration mode (fmpy's simulate_fmu sets start values
                     // right after instantiation) the new dimension applies at once.
-                    if !self.configuring && n != self.n {
-                        self.redimension(n);
+                    if !inst.configuring && n != inst.n {
+                        inst.redimension(n);
                     }
+                    Ok(())
                 }
-                _ => {
-                    return self.inner.fail(&format!(
-                        "{F}: n = {value} is outside 1..={MAX_DIMENSION}: this binary serves state dimensions up to {MAX_DIMENSION}"
-                    ));
-                }
+                _ => Err(inst.inner.fail(&format!(
+                    "{F}: n = {value} is outside 1..={MAX_DIMENSION}: this binary serves state dimensions up to {MAX_DIMENSION}"
+                ))),
+            }
+        })
+    }
+
+    /// The shared shape of fmi3GetUInt64 and fmi3SetUInt64: one value per value reference,
+    /// each of which must be `n`'s; `each` handles the values in turn, and the first error
+    /// ends the call.
+    fn dimension_values<V>(
+        &mut self,
+        function: &str,
+        vrs: &[u32],
+        values: impl ExactSizeIterator<Item = V>,
+        mut each: impl FnMut(&mut Self, V) -> Result<(), Status>,
+    ) -> Status {
+        if let Err(s) = self.value_count(function, vrs.len(), values.len()) {
+            return s;
+        }
+        for (&vr, value) in vrs.iter().zip(values) {
+            if vr != DIMENSION_VR {
+                return self.wrong_type(function, vr, "UInt64");
+            }
+            if let Err(s) = each(self, value) {
+                return s;
             }
         }
         Status::Ok
@@ -183,13 +201,11 @@ impl<M: ModelExchange> Instance3<M> {
         expected: usize,
         n_values: usize,
     ) -> Result<(), Status> {
-        if expected == n_values {
-            Ok(())
-        } else {
-            Err(self.inner.fail(&format!(
+        self.inner.require(expected == n_values, || {
+            format!(
                 "{function}: nValues = {n_values}, but the value references hold {expected} values"
-            )))
-        }
+            )
+        })
     }
 
     #[cold]
@@ -263,18 +279,35 @@ impl<M: ModelExchange> Instance3<M> {
         status
     }
 
+    /// The shared shape of the typed getters and setters: the scalar value references of
+    /// FMI 3.0 variables `vrs` (checked against `n_values`), then `access` of the
+    /// version-neutral instance over them.
+    #[inline]
+    fn on_scalars(
+        &mut self,
+        function: &str,
+        family: Access,
+        vrs: &[u32],
+        n_values: usize,
+        access: impl FnOnce(&mut Instance<M>, &[u32]) -> Status,
+    ) -> Status {
+        if let Err(s) = self.scalars_of(function, family, vrs, n_values) {
+            return s;
+        }
+        let scalars = std::mem::take(&mut self.scalars);
+        let status = access(&mut self.inner, &scalars);
+        self.scalars = scalars;
+        status
+    }
+
     pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
         let first_beyond_table = self.layout.time_vr();
         if vrs.iter().any(|&vr| vr >= first_beyond_table) {
             return self.get_float64_with_time(vrs, values);
         }
-        if let Err(s) = self.scalars_of("fmi3GetFloat64", Access::Real, vrs, values.len()) {
-            return s;
-        }
-        let scalars = std::mem::take(&mut self.scalars);
-        let status = self.inner.get_real(&scalars, values);
-        self.scalars = scalars;
-        status
+        self.on_scalars("fmi3GetFloat64", Access::Real, vrs, values.len(), |i, s| {
+            i.get_real(s, values)
+        })
     }
 
     /// A get that includes the independent variable or the event indicators: one variable
@@ -321,53 +354,49 @@ impl<M: ModelExchange> Instance3<M> {
     }
 
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        if let Err(s) = self.scalars_of("fmi3SetFloat64", Access::Real, vrs, values.len()) {
-            return s;
-        }
-        let scalars = std::mem::take(&mut self.scalars);
-        let status = self.inner.set_real(&scalars, values);
-        self.scalars = scalars;
-        status
+        self.on_scalars("fmi3SetFloat64", Access::Real, vrs, values.len(), |i, s| {
+            i.set_real(s, values)
+        })
     }
 
     pub fn get_int32(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
-        if let Err(s) = self.scalars_of("fmi3GetInt32", Access::Integer, vrs, values.len()) {
-            return s;
-        }
-        let scalars = std::mem::take(&mut self.scalars);
-        let status = self.inner.get_integer(&scalars, values);
-        self.scalars = scalars;
-        status
+        self.on_scalars(
+            "fmi3GetInt32",
+            Access::Integer,
+            vrs,
+            values.len(),
+            |i, s| i.get_integer(s, values),
+        )
     }
 
     pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        if let Err(s) = self.scalars_of("fmi3SetInt32", Access::Integer, vrs, values.len()) {
-            return s;
-        }
-        let scalars = std::mem::take(&mut self.scalars);
-        let status = self.inner.set_integer(&scalars, values);
-        self.scalars = scalars;
-        status
+        self.on_scalars(
+            "fmi3SetInt32",
+            Access::Integer,
+            vrs,
+            values.len(),
+            |i, s| i.set_integer(s, values),
+        )
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Status {
-        if let Err(s) = self.scalars_of("fmi3GetBoolean", Access::Boolean, vrs, values.len()) {
-            return s;
-        }
-        let scalars = std::mem::take(&mut self.scalars);
-        let status = self.inner.get_boolean(&scalars, values);
-        self.scalars = scalars;
-        status
+        self.on_scalars(
+            "fmi3GetBoolean",
+            Access::Boolean,
+            vrs,
+            values.len(),
+            |i, s| i.get_boolean(s, values),
+        )
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
-        if let Err(s) = self.scalars_of("fmi3SetBoolean", Access::Boolean, vrs, values.len()) {
-            return s;
-        }
-        let scalars = std::mem::take(&mut self.scalars);
-        let status = self.inner.set_boolean(&scalars, values);
-        self.scalars = scalars;
-        status
+        self.on_scalars(
+            "fmi3SetBoolean",
+            Access::Boolean,
+            vrs,
+            values.len(),
+            |i, s| i.set_boolean(s, values),
+        )
     }
 
     /// A get or set of a type the FMU has no variables of: refused for any value reference.

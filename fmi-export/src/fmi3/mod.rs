@@ -12,6 +12,39 @@ pub mod instance;
 pub mod layout;
 pub mod model_description;
 
+use crate::function_names::FunctionNames;
+
+/// The FMI 3.0 names of the functions the version-neutral instance serves.
+pub const FUNCTION_NAMES: FunctionNames = FunctionNames {
+    set_debug_logging: "fmi3SetDebugLogging",
+    setup_experiment: "fmi3EnterInitializationMode",
+    enter_initialization_mode: "fmi3EnterInitializationMode",
+    exit_initialization_mode: "fmi3ExitInitializationMode",
+    terminate: "fmi3Terminate",
+    reset: "fmi3Reset",
+    get_real: "fmi3GetFloat64",
+    get_integer: "fmi3GetInt32",
+    get_boolean: "fmi3GetBoolean",
+    set_real: "fmi3SetFloat64",
+    set_integer: "fmi3SetInt32",
+    set_boolean: "fmi3SetBoolean",
+    get_real_output_derivatives: "fmi3GetOutputDerivatives",
+    do_step: "fmi3DoStep",
+    get_fmu_state: "fmi3GetFMUState",
+    set_fmu_state: "fmi3SetFMUState",
+    deserialize_fmu_state: "fmi3DeserializeFMUState",
+    enter_event_mode: "fmi3EnterEventMode",
+    new_discrete_states: "fmi3UpdateDiscreteStates",
+    enter_continuous_time_mode: "fmi3EnterContinuousTimeMode",
+    completed_integrator_step: "fmi3CompletedIntegratorStep",
+    set_time: "fmi3SetTime",
+    set_continuous_states: "fmi3SetContinuousStates",
+    get_continuous_states: "fmi3GetContinuousStates",
+    get_derivatives: "fmi3GetContinuousStateDerivatives",
+    get_event_indicators: "fmi3GetEventIndicators",
+    get_nominals_of_continuous_states: "fmi3GetNominalsOfContinuousStates",
+};
+
 /// The largest state dimension `n` one binary serves (its descriptions are made on first
 /// use, one per n).
 pub const MAX_DIMENSION: usize = 16;
@@ -20,8 +53,7 @@ pub const MAX_DIMENSION: usize = 16;
 /// structural parameter `n` starts at `$n`. [`crate::export_fmu!`] calls it.
 ///
 /// Each entry point is its C signature and one call: of [`crate::entry`] for what both
-/// versions share, of [`ffi`] for what only FMI 3.0 has. In the call, `F` is the function's
-/// name and `I` the instance type.
+/// versions share, of [`ffi`] for what only FMI 3.0 has (see `export_fmu!`'s `@entries`).
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty, $n:expr) => {
@@ -31,8 +63,7 @@ macro_rules! export_fmi3 {
             use std::os::raw::c_char;
             use $crate::fmi_sys::fmi3::*;
             use $crate::fmi3::ffi;
-            use $crate::state_machine::Call;
-            use $crate::{entry, state_abi};
+            use $crate::entry;
 
             type M = $model;
             type I = $crate::fmi3::instance::Instance3<M>;
@@ -105,11 +136,11 @@ macro_rules! export_fmi3 {
                 unsafe { entry::free_instance::<I>(instance) }
             }
 
-            $crate::export_fmi3! { @entries
+            $crate::export_fmu! { @entries
                 fmi3SetDebugLogging(c: fmi3Instance, on: fmi3Boolean, n: usize, cats: *const fmi3String)
                     => entry::set_debug_logging::<I>(c, F, on, n, cats);
                 fmi3EnterInitializationMode(c: fmi3Instance, _tol_defined: fmi3Boolean, _tol: fmi3Float64, start: fmi3Float64, stop_defined: fmi3Boolean, stop: fmi3Float64)
-                    => ffi::enter_initialization_mode::<M>(c, start, stop_defined, stop);
+                    => entry::with_configured::<I>(c, F, |i| i.enter_initialization_mode(start, stop_defined.then_some(stop)));
                 fmi3ExitInitializationMode(c: fmi3Instance) => entry::exit_initialization_mode::<I>(c, F);
                 fmi3Terminate(c: fmi3Instance) => entry::terminate::<I>(c, F);
                 fmi3Reset(c: fmi3Instance) => entry::reset::<I>(c, F);
@@ -148,16 +179,6 @@ macro_rules! export_fmi3 {
                 fmi3GetVariableDependencies(c: fmi3Instance, _dependent: fmi3ValueReference, _element_dependent: *mut usize, _independents: *mut fmi3ValueReference, _element_independents: *mut usize, _kinds: *mut fmi3DependencyKind, _n: usize)
                     => ffi::unsupported::<M>(c, F, "the dependencies are those of modelDescription.xml's ModelStructure");
 
-                fmi3GetFMUState(c: fmi3Instance, state: *mut fmi3FMUState) => state_abi::get::<I>(c, F, state);
-                fmi3SetFMUState(c: fmi3Instance, state: fmi3FMUState) => state_abi::set::<I>(c, F, state);
-                fmi3FreeFMUState(c: fmi3Instance, state: *mut fmi3FMUState) => state_abi::free::<I>(c, F, state);
-                fmi3SerializedFMUStateSize(c: fmi3Instance, state: fmi3FMUState, size: *mut usize)
-                    => state_abi::size::<I>(c, F, state, size);
-                fmi3SerializeFMUState(c: fmi3Instance, state: fmi3FMUState, bytes: *mut fmi3Byte, size: usize)
-                    => state_abi::serialize::<I>(c, F, state, bytes, size);
-                fmi3DeserializeFMUState(c: fmi3Instance, bytes: *const fmi3Byte, size: usize, state: *mut fmi3FMUState)
-                    => state_abi::deserialize::<I>(c, F, bytes, size, state);
-
                 fmi3GetDirectionalDerivative(c: fmi3Instance, unknowns: *const fmi3ValueReference, n_unknowns: usize, knowns: *const fmi3ValueReference, n_knowns: usize, seed: *const fmi3Float64, n_seed: usize, sensitivity: *mut fmi3Float64, n_sensitivity: usize)
                     => entry::get_directional_derivative::<I>(c, F, unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity, |i, request| i.get_directional_derivative(request));
                 fmi3GetAdjointDerivative(c: fmi3Instance, _unknowns: *const fmi3ValueReference, _n_unknowns: usize, _knowns: *const fmi3ValueReference, _n_knowns: usize, _seed: *const fmi3Float64, _n_seed: usize, _sensitivity: *mut fmi3Float64, _n_sensitivity: usize)
@@ -165,19 +186,6 @@ macro_rules! export_fmi3 {
                 fmi3EvaluateDiscreteStates(c: fmi3Instance) => ffi::unsupported::<M>(c, F, "this FMU has no clocked partitions");
                 fmi3UpdateDiscreteStates(c: fmi3Instance, needs_update: *mut fmi3Boolean, terminate: *mut fmi3Boolean, nominals_changed: *mut fmi3Boolean, values_changed: *mut fmi3Boolean, next_defined: *mut fmi3Boolean, next_time: *mut fmi3Float64)
                     => ffi::update_discrete_states::<M>(c, needs_update, terminate, nominals_changed, values_changed, next_defined, next_time);
-                fmi3CompletedIntegratorStep(c: fmi3Instance, _no_set_prior: fmi3Boolean, enter_event_mode: *mut fmi3Boolean, terminate: *mut fmi3Boolean)
-                    => entry::completed_integrator_step::<I, _>(c, F, enter_event_mode, terminate);
-                fmi3SetTime(c: fmi3Instance, time: fmi3Float64) => entry::set_time::<I>(c, F, time);
-                fmi3SetContinuousStates(c: fmi3Instance, x: *const fmi3Float64, nx: usize)
-                    => entry::set_continuous_states::<I>(c, F, "continuousStates", x, nx);
-                fmi3GetContinuousStateDerivatives(c: fmi3Instance, values: *mut fmi3Float64, n: usize)
-                    => entry::get_array::<I>(c, F, Call::GetContinuousStates, values, n, |i, v| i.get_derivatives(v));
-                fmi3GetEventIndicators(c: fmi3Instance, values: *mut fmi3Float64, n: usize)
-                    => entry::get_array::<I>(c, F, Call::GetContinuousStates, values, n, |i, v| i.get_event_indicators(v));
-                fmi3GetContinuousStates(c: fmi3Instance, values: *mut fmi3Float64, n: usize)
-                    => entry::get_array::<I>(c, F, Call::GetContinuousStates, values, n, |i, v| i.get_continuous_states(v));
-                fmi3GetNominalsOfContinuousStates(c: fmi3Instance, values: *mut fmi3Float64, n: usize)
-                    => entry::get_array::<I>(c, F, Call::GetNominalsOfContinuousStates, values, n, |i, v| i.get_nominals_of_continuous_states(v));
                 fmi3GetNumberOfEventIndicators(c: fmi3Instance, n: *mut usize)
                     => ffi::get_number_of_event_indicators::<M>(c, n);
                 fmi3GetNumberOfContinuousStates(c: fmi3Instance, n: *mut usize)
@@ -185,7 +193,7 @@ macro_rules! export_fmi3 {
                 fmi3EnterStepMode(c: fmi3Instance)
                     => ffi::unsupported::<M>(c, F, "this FMU has no event mode in Co-Simulation (hasEventMode=false): it is in step mode after initialization");
                 fmi3GetOutputDerivatives(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, orders: *const fmi3Int32, values: *mut fmi3Float64, n_values: usize)
-                    => ffi::get_output_derivatives::<M>(c, vr, nvr, orders, values, n_values);
+                    => entry::derivatives::<I, _>(c, F, "valueReferences, orders or values", vr, nvr, orders, values, n_values, |i, v, o, x| i.get_output_derivatives(v, o, x));
                 fmi3DoStep(c: fmi3Instance, t: fmi3Float64, h: fmi3Float64, _no_set_prior: fmi3Boolean, event_handling_needed: *mut fmi3Boolean, terminate: *mut fmi3Boolean, early_return: *mut fmi3Boolean, last_successful_time: *mut fmi3Float64)
                     => ffi::do_step::<M>(c, t, h, event_handling_needed, terminate, early_return, last_successful_time);
                 fmi3ActivateModelPartition(c: fmi3Instance, _clock: fmi3ValueReference, _time: fmi3Float64)
@@ -201,7 +209,9 @@ macro_rules! export_fmi3 {
                 fmi3GetInt64 fmi3SetInt64 "Int64" fmi3Int64;
                 fmi3GetString fmi3SetString "String" fmi3String;
             }
-            $crate::export_fmi3! { @values
+            $crate::export_fmu! { @fmu_state fmi3GetFMUState fmi3SetFMUState fmi3FreeFMUState fmi3SerializedFMUStateSize fmi3SerializeFMUState fmi3DeserializeFMUState fmi3Byte }
+            $crate::export_fmu! { @model_exchange fmi3CompletedIntegratorStep fmi3SetTime fmi3SetContinuousStates "continuousStates" fmi3GetContinuousStateDerivatives fmi3GetEventIndicators fmi3GetContinuousStates fmi3GetNominalsOfContinuousStates fmi3Boolean }
+            $crate::export_fmu! { @values [, n_values: usize] ;
                 fmi3GetFloat64 fmi3SetFloat64 fmi3Float64: |i, v, o| i.get_float64(v, o), |i, v, x| i.set_float64(v, x);
                 fmi3GetInt32 fmi3SetInt32 fmi3Int32: |i, v, o| i.get_int32(v, o), |i, v, x| i.set_int32(v, x);
                 fmi3GetUInt64 fmi3SetUInt64 fmi3UInt64: |i, v, o| i.get_dimension(v, o), |i, v, x| i.set_dimension(v, x);
@@ -209,36 +219,14 @@ macro_rules! export_fmi3 {
             }
         }
     };
-    // One `#[no_mangle]` entry point per row: its C signature and the call it makes, with
-    // `F` its name.
-    (@entries $( $name:ident ( $($arg:ident : $ty:ty),* ) => $call:expr ; )*) => {
-        $(
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn $name($($arg: $ty),*) -> fmi3Status {
-                #[allow(dead_code)]
-                const F: &str = stringify!($name);
-                unsafe { $call }
-            }
-        )*
-    };
     // The getter and setter of a scalar type the FMU has no variables of, refused for any
     // value reference: per row, their names, the type's name in messages and the C type.
     (@no_variables $( $get:ident $set:ident $name:literal $c_type:ty ; )*) => {
-        $crate::export_fmi3! { @entries $(
+        $crate::export_fmu! { @entries $(
             $get(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _value: *mut $c_type, _n_values: usize)
                 => ffi::other_type::<M>(c, F, $name, vr, nvr);
             $set(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _value: *const $c_type, _n_values: usize)
                 => ffi::other_type::<M>(c, F, $name, vr, nvr);
-        )* }
-    };
-    // The getter and setter of one C type by value reference, per row: their names, the
-    // C type and what each does with the instance, the value references and the values.
-    (@values $( $get:ident $set:ident $c_type:ty : $read:expr, $write:expr ; )*) => {
-        $crate::export_fmi3! { @entries $(
-            $get(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, value: *mut $c_type, n_values: usize)
-                => entry::get::<I, _>(c, F, vr, nvr, value, n_values, $read);
-            $set(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, value: *const $c_type, n_values: usize)
-                => entry::set::<I, _>(c, F, vr, nvr, value, n_values, $write);
         )* }
     };
 }

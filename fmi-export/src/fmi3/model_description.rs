@@ -6,7 +6,7 @@ use super::MAX_DIMENSION;
 use super::layout::{DIMENSION_VR, Grouped, Layout};
 use crate::guid::fingerprint_as;
 use crate::variables::{Causality, Initial, ModelDescription, VarType, Variable};
-use crate::xml::{Xml, format_start};
+use crate::xml::{Xml, format_start, push_unit_and_range, range_text};
 
 /// The instantiationToken of the FMI 3.0 description whose `n` starts at `d.dimension`.
 pub fn instantiation_token<S>(d: &ModelDescription<S>) -> String {
@@ -217,14 +217,8 @@ fn write_variable<S>(
     if let Some(i) = v.initial {
         attrs.push(("initial", i.name()));
     }
-    if let Some(u) = v.unit {
-        attrs.push(("unit", u));
-    }
-    let range = v.range.map(|(min, max)| (min.to_string(), max.to_string()));
-    if let Some((min, max)) = &range {
-        attrs.push(("min", min));
-        attrs.push(("max", max));
-    }
+    let range = range_text(v);
+    push_unit_and_range(&mut attrs, v, &range);
     let starts: Vec<String> = g
         .elements
         .iter()

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use fmi_export::codec::{DecodeError, Reader, Writer};
 use fmi_export::directional::Seeds;
 use fmi_export::{
-    DiscreteUpdate, Log, Model, ModelExchange, ModelResult, StepFailure, Variability,
+    DiscreteUpdate, Log, Model, ModelExchange, ModelResult, StepFailure, StepResult, Variability,
 };
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
@@ -270,13 +270,7 @@ impl Model for ControllerFmu {
         }
     }
 
-    fn do_step(
-        &mut self,
-        t: f64,
-        h: f64,
-        input_derivatives: &[f64],
-        log: &Log,
-    ) -> Result<(), StepFailure> {
+    fn do_step(&mut self, t: f64, h: f64, input_derivatives: &[f64], log: &Log) -> StepResult {
         let controller = self
             .controller
             .as_mut()

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use fmi_export::codec::{DecodeError, Reader, Writer};
 use fmi_export::directional::Seeds;
-use fmi_export::{Log, Model, ModelExchange, ModelResult, StepFailure};
+use fmi_export::{Log, Model, ModelExchange, ModelResult, StepFailure, StepResult};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
 
@@ -139,13 +139,7 @@ impl Model for PlantFmu {
 
     /// Exact over the step for ramps of u and dIn: both enter as B (u + dIn), so dIn's ramp
     /// joins u's and its value at t is held in the disturbance.
-    fn do_step(
-        &mut self,
-        t: f64,
-        h: f64,
-        input_derivatives: &[f64],
-        _log: &Log,
-    ) -> Result<(), StepFailure> {
+    fn do_step(&mut self, t: f64, h: f64, input_derivatives: &[f64], _log: &Log) -> StepResult {
         // Inputs in value-reference order: u, dIn.
         let [u_dot, d_in_dot] = input_derivatives else {
             return Err(StepFailure::Error(format!(

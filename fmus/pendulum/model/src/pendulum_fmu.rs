@@ -2,7 +2,7 @@
 //! x[2] (rate), y and uApplied; in Model Exchange the states x[1], x[2] (no events).
 
 use fmi_export::codec::{DecodeError, Reader, Writer};
-use fmi_export::{Log, Model, ModelExchange, ModelResult, StepFailure};
+use fmi_export::{Log, Model, ModelExchange, ModelResult, StepFailure, StepResult};
 use model_glue::about::About;
 use model_glue::inputs::finite_input;
 
@@ -89,13 +89,7 @@ impl Model for PendulumFmu {
         Ok(())
     }
 
-    fn do_step(
-        &mut self,
-        t: f64,
-        h: f64,
-        input_derivatives: &[f64],
-        _log: &Log,
-    ) -> Result<(), StepFailure> {
+    fn do_step(&mut self, t: f64, h: f64, input_derivatives: &[f64], _log: &Log) -> StepResult {
         let x = self
             .x
             .ok_or_else(|| StepFailure::Error("the pendulum is not initialized".into()))?;
