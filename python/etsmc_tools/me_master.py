@@ -125,11 +125,12 @@ class MEModel:
         elements of the array ``x``, one value reference."""
         return _vrs(self.vr, names, self.fmi3)
 
-    def bind(self, function: str, vrs, values, count: int):
-        """The raw Get/Set function of the Real (FMI 3.0: Float64) values ``function``
-        ("Get" or "Set") on ``vrs`` and the array ``values`` of ``count`` values, as a
-        function of no arguments returning the status."""
-        f = self.fmu._functions[self._fn(function + ("Float64" if self.fmi3 else "Real"))]
+    def bind(self, function: str, vrs, values, count: int, integer: bool = False):
+        """The raw Get/Set function ``function`` ("Get" or "Set") of the Real (FMI 3.0:
+        Float64) or, with ``integer``, Integer (Int32) values on ``vrs`` and the array
+        ``values`` of ``count`` values, as a function of no arguments returning the status."""
+        ty = ("Int32" if self.fmi3 else "Integer") if integer else ("Float64" if self.fmi3 else "Real")
+        f = self.fmu._functions[self._fn(function + ty)]
         if self.fmi3:
             return functools.partial(f, self.c, vrs, len(vrs), values, count)
         return functools.partial(f, self.c, vrs, len(vrs), values)
@@ -229,6 +230,8 @@ class _Loop:
         self.get_xy = plant.bind("Get", plant.value_refs(p_out), self.xy, n + 1)
         self.set_xy = ctrl.bind("Set", ctrl.value_refs(p_out), self.xy, n + 1)
         self.get_rec_c = ctrl.bind("Get", ctrl.value_refs(self.rec_c), self.rec_cv, len(self.rec_c))
+        self.ec = (ctypes.c_int32 * 1)()
+        self.get_ec = ctrl.bind("Get", ctrl.value_refs(["eventCount"]), self.ec, 1, integer=True)
         self.get_rec_p = plant.bind("Get", plant.value_refs(p_out + ["d"]), self.rec_pv, n + 2)
         self.raw = {f"{side}_{key}": m.raw(name) for side, m in (("c", ctrl), ("p", plant))
                     for key, name in (("time", "SetTime"), ("states", "SetContinuousStates"),
@@ -283,7 +286,8 @@ class _Loop:
         r["d"].append(pv[self.n + 1])
         for k, v in zip(self.rec_c, self.rec_cv):
             r[k].append(v)
-        r["ec"].append(int(self.ctrl.get("eventCount")))
+        self.get_ec()
+        r["ec"].append(int(self.ec[0]))
         r["trig"].append(event)
 
 
