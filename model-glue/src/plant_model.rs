@@ -15,14 +15,11 @@ macro_rules! with_plant_model {
         $crate::variables! {
             $(#[$meta])*
             $vis enum $slot_ty for $model ($this, $n = $n_of) {
-                A(i < $n, j < $n): parameter Real "A"
-                    = $this.params.a[(i, j)], set |v| $this.params_mut().a[(i, j)] = v;
+                A(i < $n, j < $n): parameter Real "A" in params.a[(i, j)];
                     "system matrix of x' = A x + B (u + d)";
-                B(i < $n): parameter Real "B"
-                    = $this.params.b[i], set |v| $this.params_mut().b[i] = v;
+                B(i < $n): parameter Real "B" in params.b[i];
                     "input vector of x' = A x + B (u + d)";
-                C(j < $n): parameter Real "C"
-                    = $this.params.c[j], set |v| $this.params_mut().c[j] = v;
+                C(j < $n): parameter Real "C" in params.c[j];
                     "output row of y = C x";
                 $( $rows )*
             }

@@ -30,7 +30,10 @@
 /// - modifiers: the builder methods of `fmi_export::Variable` (`.tunable()`,
 ///   `.with_unit("s")`, `.with_range(1, 4)`, `.with_variability(...)`);
 /// - the accessor: `= GET` (an expression of the receiver and the indices) and, for the
-///   variables a master may set, `, set |v| SET` (`?` returns the refusal);
+///   variables a master may set, `, set |v| SET` (`?` returns the refusal); for a field of
+///   the model's parameters, `in params.FIELD` (or `in params.FIELD[INDEX]`) stands for
+///   `= self.params.FIELD, set |v| self.params_mut().FIELD = v` (the model has
+///   `params_mut()`, which gives its parameters to be written);
 /// - the start value of parameters and inputs is what GET gives on a fresh instance
 ///   (`Model::new(n)`), so that it is written once, where the instance is made;
 /// - dimensions are expressions of `n`, the receiver's state dimension; indices are
@@ -50,7 +53,8 @@ macro_rules! variables {
                 $slot:ident $( ( $( $idx:ident < $dim:expr ),+ ) )? :
                 $kind:ident $( ( $( $kind_arg:ident ),* ) )? $ty:ident $name:literal
                 $( . $modifier:ident ( $( $modifier_arg:expr ),* ) )*
-                = $get:expr $( , set | $v:ident | $set:expr )? ;
+                $( in params . $field:ident $( [ $index:expr ] )? )?
+                $( = $get:expr $( , set | $v:ident | $set:expr )? )? ;
                 $desc:expr ;
             )*
         }
@@ -90,7 +94,9 @@ macro_rules! variables {
                     $(
                         $slot_ty::$slot $( ( $( $idx ),+ ) )? => {
                             $( $( let $idx = $idx.get(); )+ )?
-                            $crate::value::Value::$ty($get)
+                            $crate::value::Value::$ty($crate::__get!(
+                                $this, [$( $get )?] [$( $field $( [$index] )? )?]
+                            ))
                         }
                     )*
                 }
@@ -107,7 +113,8 @@ macro_rules! variables {
                 match slot {
                     $(
                         $slot_ty::$slot $( ( $( $idx ),+ ) )? => $crate::__set_input!(
-                            $kind, $this, slot, value, $ty, [$( $( $idx ),+ )?] $( , | $v | $set )?
+                            $kind, $this, slot, value, $ty, [$( $( $idx ),+ )?],
+                            [$( $( | $v | $set )? )? $( in params . $field $( [$index] )? )?]
                         ),
                     )*
                 }
@@ -123,7 +130,8 @@ macro_rules! variables {
                 match slot {
                     $(
                         $slot_ty::$slot $( ( $( $idx ),+ ) )? => $crate::__set_parameter!(
-                            $kind, value, $ty, [$( $( $idx ),+ )?] $( , | $v | $set )?
+                            $kind, $this, value, $ty, [$( $( $idx ),+ )?],
+                            [$( $( | $v | $set )? )? $( in params . $field $( [$index] )? )?]
                         ),
                     )*
                 }
@@ -306,18 +314,34 @@ macro_rules! __variable {
     };
 }
 
-/// The setter arm of one row: the row's own, or none (outputs, calculated values).
+/// The getter of one row: its own, or the field of the model's parameters.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __get {
+    ($this:tt, [$get:expr] []) => {
+        $get
+    };
+    ($this:tt, [] [$field:ident $( [$index:expr] )?]) => {
+        $this.params.$field $( [$index] )?
+    };
+}
+
+/// The setter arm of one row: the row's own, that of a field of the model's parameters, or
+/// none (outputs, calculated values).
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __set {
-    ($value:ident, $ty:ident, [$( $idx:ident ),*], | $v:ident | $set:expr) => {{
+    ($this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], [| $v:ident | $set:expr]) => {{
         $( let $idx = $idx.get(); )*
         let $v = $crate::value::FromValue::from_value($value);
         $crate::__typed!($ty, $v);
         $set;
         Ok(())
     }};
-    ($value:ident, $ty:ident, [$( $idx:ident ),*]) => {{
+    ($this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], [in params . $field:ident $( [$index:expr] )?]) => {
+        $crate::__set!($this, $value, $ty, [$( $idx ),*], [|v| $this.params_mut().$field $( [$index] )? = v])
+    };
+    ($this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], []) => {{
         $( let _ = $idx; )*
         unreachable!("the layer sets only parameters and inputs")
     }};
@@ -328,15 +352,15 @@ macro_rules! __set {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __set_input {
-    (input, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], | $v:ident | $set:expr) => {
-        $crate::__set!($value, $ty, [$( $idx ),*], | $v | $set)
+    (input, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {
+        $crate::__set!($this, $value, $ty, [$( $idx ),*], $setter)
     };
-    (parameter, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], | $v:ident | $set:expr) => {{
+    (parameter, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {{
         $( let _ = $idx; )*
         $this.set_declared_parameter($slot, $value)
     }};
-    ($kind:ident, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*]) => {
-        $crate::__set!($value, $ty, [$( $idx ),*])
+    ($kind:ident, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {
+        $crate::__set!($this, $value, $ty, [$( $idx ),*], [])
     };
 }
 
@@ -344,11 +368,11 @@ macro_rules! __set_input {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __set_parameter {
-    (parameter, $value:ident, $ty:ident, [$( $idx:ident ),*], | $v:ident | $set:expr) => {
-        $crate::__set!($value, $ty, [$( $idx ),*], | $v | $set)
+    (parameter, $this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {
+        $crate::__set!($this, $value, $ty, [$( $idx ),*], $setter)
     };
-    ($kind:ident, $value:ident, $ty:ident, [$( $idx:ident ),*] $( , | $v:ident | $set:expr )?) => {
-        $crate::__set!($value, $ty, [$( $idx ),*])
+    ($kind:ident, $this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {
+        $crate::__set!($this, $value, $ty, [$( $idx ),*], [])
     };
 }
 

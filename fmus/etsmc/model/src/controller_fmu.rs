@@ -20,43 +20,35 @@ model_glue::with_plant_model! {
     /// The variables of `etsmc`, in value-reference order after the plant model (semantics
     /// section 5).
     pub enum ControllerSlot for ControllerFmu(self, n = self.x.len()) {
-        Lambda: parameter Real "lambda" = self.params.lambda,
-            set |v| self.params_mut().lambda = v;
+        Lambda: parameter Real "lambda" in params.lambda;
             "sliding variable s = y' + lambda y, eq. (9)";
-        K: parameter Real "K" .tunable() = self.params.k, set |v| self.params_mut().k = v;
+        K: parameter Real "K" .tunable() in params.k;
             "switching gain of the law (13)";
-        Beta: parameter Real "beta" = self.params.beta, set |v| self.params_mut().beta = v;
+        Beta: parameter Real "beta" in params.beta;
             "estimator gain of (7)";
-        Rho: parameter Real "rho" = self.params.rho, set |v| self.params_mut().rho = v;
+        Rho: parameter Real "rho" in params.rho;
             "estimator gain of nu (7)";
-        Epsilon: parameter Real "epsilon" = self.params.epsilon,
-            set |v| self.params_mut().epsilon = v;
+        Epsilon: parameter Real "epsilon" in params.epsilon;
             "boundary layer of nu (7), > 0";
-        Gamma: parameter Real "gamma" .tunable() = self.params.gamma,
-            set |v| self.params_mut().gamma = v;
+        Gamma: parameter Real "gamma" .tunable() in params.gamma;
             "triggering threshold of (14)";
-        Theta: parameter Real "theta" .tunable() = self.params.theta,
-            set |v| self.params_mut().theta = v;
+        Theta: parameter Real "theta" .tunable() in params.theta;
             "intermittent rule (19)";
         Trigger: parameter Integer "trigger" .with_range(TRIGGER_CODES.0, TRIGGER_CODES.1)
             .tunable() = self.params.trigger as i32,
             set |v| self.params_mut().trigger = trigger_mode(v)?;
             trigger_description();
         SamplePeriod: parameter Real "samplePeriod" .with_unit("s") .tunable()
-            = self.params.sample_period, set |v| self.params_mut().sample_period = v;
+            in params.sample_period;
             "periodic mode: period (0: every communication point)";
-        TauMin: parameter Real "tauMin" .with_unit("s") .tunable() = self.params.tau_min,
-            set |v| self.params_mut().tau_min = v;
+        TauMin: parameter Real "tauMin" .with_unit("s") .tunable() in params.tau_min;
             "minimum inter-event time, every mode";
-        UStart: parameter Real "uStart" = self.params.u_start,
-            set |v| self.params_mut().u_start = v;
+        UStart: parameter Real "uStart" in params.u_start;
             "u(t0) unless startOnSurface";
-        StartOnSurface: parameter Boolean "startOnSurface" = self.params.start_on_surface,
-            set |v| self.params_mut().start_on_surface = v;
+        StartOnSurface: parameter Boolean "startOnSurface" in params.start_on_surface;
             "start with u(t0) = -sx x(t0) / CB, so that shat(t0) = 0";
         EstimatorTolerance: parameter Real "estimatorTolerance" .tunable()
-            = self.params.estimator_tolerance,
-            set |v| self.params_mut().estimator_tolerance = v;
+            in params.estimator_tolerance;
             "local error bound of the estimator's integration, in units of y";
         X(i < n): input Real "x" = self.x[i],
             set |v| (self.x[i], self.inputs_fresh) = (finite_input(v)?, true);
@@ -104,11 +96,9 @@ model_glue::with_plant_model! {
             "u' = omega / CB, eq. (13); 0 while saturated";
         // The actuator limits (semantics section 11), after every earlier variable so that
         // their value references keep theirs.
-        UMin: parameter Real "uMin" .tunable() = self.params.u_min,
-            set |v| self.params_mut().u_min = v;
+        UMin: parameter Real "uMin" .tunable() in params.u_min;
             "lower actuator limit of u (-inf: none), < uMax; conditional integration";
-        UMax: parameter Real "uMax" .tunable() = self.params.u_max,
-            set |v| self.params_mut().u_max = v;
+        UMax: parameter Real "uMax" .tunable() in params.u_max;
             "upper actuator limit of u (+inf: none), > uMin; conditional integration";
         Saturated: output Boolean "saturated"
             = self.controller.as_ref().is_some_and(Controller::saturated);

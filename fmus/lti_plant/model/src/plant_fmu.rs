@@ -18,20 +18,16 @@ model_glue::with_plant_model! {
     /// The variables of `lti_plant`, in value-reference order after the plant model
     /// (semantics section 6).
     pub enum PlantSlot for PlantFmu(self, n = self.params.x0.len()) {
-        X0(i < n): parameter Real "x0" = self.params.x0[i],
-            set |v| self.params_mut().x0[i] = v;
+        X0(i < n): parameter Real "x0" in params.x0[i];
             "initial state";
-        DAmplitude: parameter Real "dAmplitude" .tunable() = self.params.d_amplitude,
-            set |v| self.params_mut().d_amplitude = v;
+        DAmplitude: parameter Real "dAmplitude" .tunable() in params.d_amplitude;
             DISTURBANCE;
         DFrequency: parameter Real "dFrequency" .with_unit("1/s") .tunable()
-            = self.params.d_frequency, set |v| self.params_mut().d_frequency = v;
+            in params.d_frequency;
             DISTURBANCE;
-        DPhase: parameter Real "dPhase" .tunable() = self.params.d_phase,
-            set |v| self.params_mut().d_phase = v;
+        DPhase: parameter Real "dPhase" .tunable() in params.d_phase;
             DISTURBANCE;
-        DOffset: parameter Real "dOffset" .tunable() = self.params.d_offset,
-            set |v| self.params_mut().d_offset = v;
+        DOffset: parameter Real "dOffset" .tunable() in params.d_offset;
             DISTURBANCE;
         U: input Real "u" = self.u, set |v| (self.u, self.u_now) = (finite_input(v)?, v);
             "control (held, or a ramp given its derivative)";

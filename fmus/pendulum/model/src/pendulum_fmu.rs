@@ -11,21 +11,17 @@ use crate::dynamics::PendulumParameters;
 model_glue::variables! {
     /// The variables of `pendulum`.
     pub enum PendulumSlot for PendulumFmu(self, n = 2) {
-        Gravity: parameter Real "gravity" .with_unit("1/s2") = self.params.gravity,
-            set |v| self.params.gravity = v;
+        Gravity: parameter Real "gravity" .with_unit("1/s2") in params.gravity;
             "g / l in w' = -gravity sin(phi) - damping w + gain sat(u)";
-        Damping: parameter Real "damping" .with_unit("1/s") = self.params.damping,
-            set |v| self.params.damping = v;
+        Damping: parameter Real "damping" .with_unit("1/s") in params.damping;
             "viscous damping";
-        Gain: parameter Real "gain" = self.params.gain, set |v| self.params.gain = v;
+        Gain: parameter Real "gain" in params.gain;
             "angular acceleration per unit of applied input";
-        ULimit: parameter Real "uLimit" = self.params.u_limit,
-            set |v| self.params.u_limit = v;
+        ULimit: parameter Real "uLimit" in params.u_limit;
             "actuator limit: the applied input is u clamped to [-uLimit, uLimit]";
-        RateWeight: parameter Real "rateWeight" = self.params.rate_weight,
-            set |v| self.params.rate_weight = v;
+        RateWeight: parameter Real "rateWeight" in params.rate_weight;
             "y = phi + rateWeight w";
-        X0(i < n): parameter Real "x0" = self.params.x0[i], set |v| self.params.x0[i] = v;
+        X0(i < n): parameter Real "x0" in params.x0[i];
             ["initial angle phi(t0)", "initial rate w(t0)"][i];
         U: input Real "u" = self.u, set |v| (self.u, self.u_now) = (finite_input(v)?, v);
             "commanded input (held, or a ramp given its derivative)";
@@ -166,6 +162,11 @@ impl ModelExchange for PendulumFmu {
 }
 
 impl PendulumFmu {
+    /// The parameters, to be written.
+    fn params_mut(&mut self) -> &mut PendulumParameters {
+        &mut self.params
+    }
+
     /// (phi, w): the state once initialized, else its initial value.
     fn state(&self) -> [f64; 2] {
         self.x.unwrap_or(self.params.x0)
