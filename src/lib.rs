@@ -19,3 +19,29 @@ pub fn share<T>(dst: &mut Arc<T>, src: &Arc<T>) {
         *dst = Arc::clone(src);
     }
 }
+
+/// `Clone` for a core whose copies share its `Arc` fields (`shared`, through [`share`]),
+/// copy its plain ones (`copied`) and clone the others into the copy's own buffers
+/// (`cloned`, through `clone_from`): the FMI layer's scratch copy allocates nothing. Every
+/// field is named, so that a field left out does not compile.
+macro_rules! clone_sharing {
+    ($ty:ident { shared: [$($s:ident),*], copied: [$($c:ident),*], cloned: [$($k:ident),*] }) => {
+        impl Clone for $ty {
+            fn clone(&self) -> Self {
+                Self {
+                    $($s: std::sync::Arc::clone(&self.$s),)*
+                    $($c: self.$c,)*
+                    $($k: self.$k.clone(),)*
+                }
+            }
+
+            fn clone_from(&mut self, source: &Self) {
+                let Self { $($s,)* $($c,)* $($k,)* } = source;
+                $(crate::share(&mut self.$s, $s);)*
+                $(self.$c = *$c;)*
+                $(self.$k.clone_from($k);)*
+            }
+        }
+    };
+}
+pub(crate) use clone_sharing;

@@ -103,29 +103,11 @@ pub struct Controller {
     pub(crate) estimates: Estimates,
 }
 
-impl Clone for Controller {
-    fn clone(&self) -> Self {
-        Self {
-            params: Arc::clone(&self.params),
-            consts: Arc::clone(&self.consts),
-            state: self.state,
-            estimates: self.estimates,
-        }
-    }
-
-    fn clone_from(&mut self, source: &Self) {
-        let Self {
-            params,
-            consts,
-            state,
-            estimates,
-        } = source;
-        crate::share(&mut self.params, params);
-        crate::share(&mut self.consts, consts);
-        self.state = *state;
-        self.estimates = *estimates;
-    }
-}
+crate::clone_sharing!(Controller {
+    shared: [params, consts],
+    copied: [state, estimates],
+    cloned: []
+});
 
 fn check_len(what: &'static str, len: usize, n: usize) -> Result<(), StepError> {
     if len == n {

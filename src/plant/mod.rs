@@ -39,41 +39,11 @@ pub struct Plant {
     cache: DiscretizationCache,
 }
 
-impl Clone for Plant {
-    fn clone(&self) -> Self {
-        Self {
-            params: self.params.clone(),
-            x: self.x.clone(),
-            x_next: self.x_next.clone(),
-            t: self.t,
-            ca: self.ca.clone(),
-            cb: self.cb,
-            generator: self.generator.clone(),
-            cache: self.cache.clone(),
-        }
-    }
-
-    fn clone_from(&mut self, source: &Self) {
-        let Self {
-            params,
-            x,
-            x_next,
-            t,
-            ca,
-            cb,
-            generator,
-            cache,
-        } = source;
-        crate::share(&mut self.params, params);
-        self.x.clone_from(x);
-        self.x_next.clone_from(x_next);
-        self.t = *t;
-        self.ca.clone_from(ca);
-        self.cb = *cb;
-        crate::share(&mut self.generator, generator);
-        self.cache.clone_from(cache);
-    }
-}
+crate::clone_sharing!(Plant {
+    shared: [params, generator],
+    copied: [t, cb],
+    cloned: [x, x_next, ca, cache]
+});
 
 impl Plant {
     /// A plant with `x = x0` at `t0`, after validating `params`.
