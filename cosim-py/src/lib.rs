@@ -46,6 +46,16 @@ fn shared<T>(new: Result<T, String>) -> PyResult<Mutex<T>> {
     new.map(Mutex::new).map_err(PyValueError::new_err)
 }
 
+/// A dictionary of fields of `s` under their own names: `{"a": s.a, "b": s.b}` for
+/// `counters!(py, s: a, b)`.
+macro_rules! counters {
+    ($py:expr, $s:ident: $($field:ident),*) => {{
+        let d = PyDict::new($py);
+        $( d.set_item(stringify!($field), $s.$field)?; )*
+        d
+    }};
+}
+
 /// A run's result dictionary, with "status" ("ok" or "error") and "error" ("" when none).
 fn outcome(py: Python<'_>, error: Option<String>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
@@ -82,12 +92,8 @@ impl Runner {
 
     /// Instances made, resets done and runs so far: {"instantiations", "resets", "runs"}.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
         let s = locked(&self.inner).stats;
-        d.set_item("instantiations", s.instantiations)?;
-        d.set_item("resets", s.resets)?;
-        d.set_item("runs", s.runs)?;
-        Ok(d)
+        Ok(counters!(py, s: instantiations, resets, runs))
     }
 }
 
@@ -136,19 +142,17 @@ impl MeRunner {
         d.set_item("kind", PyBytes::new(py, &out.kind))?;
         d.set_item("signals", signal_dict(py, &out.signals)?)?;
         let s = out.stats;
-        let st = PyDict::new(py);
-        for (k, v) in [
-            ("steps", s.steps),
-            ("rhs", s.rhs),
-            ("roots", s.roots),
-            ("time_events", s.time_events),
-            ("state_events", s.state_events),
-            ("step_events", s.step_events),
-            ("max_iterations", s.max_iterations),
-        ] {
-            st.set_item(k, v)?;
-        }
-        d.set_item("stats", st)?;
+        let stats = counters!(
+            py,
+            s: steps,
+            rhs,
+            roots,
+            time_events,
+            state_events,
+            step_events,
+            max_iterations
+        );
+        d.set_item("stats", stats)?;
         Ok(d)
     }
 }

@@ -16,6 +16,16 @@ pub enum Role {
     Plant,
 }
 
+impl Role {
+    /// `ctrl` for the controller, `plant` for the plant.
+    pub(crate) fn pick<T>(self, ctrl: T, plant: T) -> T {
+        match self {
+            Role::Controller => ctrl,
+            Role::Plant => plant,
+        }
+    }
+}
+
 /// A value for one variable, already of its type.
 #[derive(Clone, Debug)]
 pub enum Setting {
@@ -161,11 +171,7 @@ fn setting(full: &str, var: &Var, value: &Value) -> Result<Setting, String> {
 /// The variable `full` (`controller.NAME` or `plant.NAME`) and its FMU's role.
 fn lookup<'a>(ctrl: &'a Fmu, plant: &'a Fmu, full: &str) -> Result<(Role, &'a Var), String> {
     let (role, name) = role_of(full)?;
-    let fmu = if role == Role::Controller {
-        ctrl
-    } else {
-        plant
-    };
+    let fmu = role.pick(ctrl, plant);
     Ok((role, fmu.var(name)?))
 }
 
@@ -205,11 +211,7 @@ fn links(
                 type_name(vt.ty)
             ));
         }
-        let links = if rt == Role::Controller {
-            &mut to_ctrl
-        } else {
-            &mut to_plant
-        };
+        let links = rt.pick(&mut to_ctrl, &mut to_plant);
         let (src, dst) = match vf.ty {
             VarType::Real => (&mut links.real_src, &mut links.real_dst),
             VarType::Integer => (&mut links.int_src, &mut links.int_dst),
@@ -252,12 +254,7 @@ fn starts(
             ));
         }
         let s = setting(full, var, value)?;
-        if role == Role::Controller {
-            &mut ctrl_start
-        } else {
-            &mut plant_start
-        }
-        .push(s);
+        role.pick(&mut ctrl_start, &mut plant_start).push(s);
     }
     Ok((ctrl_start, plant_start))
 }
@@ -268,11 +265,7 @@ fn probes(ctrl: &Fmu, plant: &Fmu, record: &[String]) -> Result<(Probe, Probe), 
     let mut plant_probe = Probe::default();
     for (col, full) in record.iter().enumerate() {
         let (role, var) = lookup(ctrl, plant, full)?;
-        let probe = if role == Role::Controller {
-            &mut ctrl_probe
-        } else {
-            &mut plant_probe
-        };
+        let probe = role.pick(&mut ctrl_probe, &mut plant_probe);
         let (vrs, cols) = match var.ty {
             VarType::Real => (&mut probe.real, &mut probe.real_col),
             VarType::Integer => (&mut probe.int, &mut probe.int_col),

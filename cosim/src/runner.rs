@@ -26,7 +26,7 @@ use fmu_host::fmi2::library::Interface;
 
 use crate::fmu::Fmu;
 use crate::model::{Model, Stats};
-use crate::plan::{Plan, Probe, Role};
+use crate::plan::{Plan, Probe};
 use crate::summary::Fold;
 
 /// The outcome of one run.
@@ -139,11 +139,7 @@ impl Runner {
         for i in 0..=n {
             let t = t0 + h * i as f64;
             while let Some(ch) = change.next_if(|ch| ch.t <= t + 1e-9 * h) {
-                let s = if ch.role == Role::Controller {
-                    &mut *c
-                } else {
-                    &mut *p
-                };
+                let s = ch.role.pick(&mut *c, &mut *p);
                 apply(s, std::slice::from_ref(&ch.setting))?;
             }
             y.set(c, to_c)?;
