@@ -284,6 +284,14 @@ def _cached(cache: pathlib.Path) -> dict:
     return {f.stem: json.loads(f.read_text()) for f in cache.glob("*.json")} if cache.is_dir() else {}
 
 
+def _first_of_each(part: list[dict]) -> list[dict]:
+    """The specs of ``part``, the first of each (example, mode, tauMin): a report row each."""
+    first = {}
+    for s in part:
+        first.setdefault((s["example"], s["mode"], s["over"]["tauMin"]), s)
+    return list(first.values())
+
+
 def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dict:
     lines = ["# Continuous monitoring: the closed loop in Model Exchange", "",
              "Output of `scripts/study-continuous` (`python -m etsmc_tools.continuous_study`). Both FMUs in",
@@ -300,12 +308,7 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
               "over the last three tolerances.", "",
               "| example | mode | tauMin | " + " | ".join(f"rtol {t:g}" for t in ME_TOLS) + f" | rtol {REF_ME[0][1]:g} | spread |",
               "|---|---|---|" + "---|" * len(ME_TOLS) + "---|---|"]
-    seen = set()
-    for s in parts["tolerance"]:
-        key = (s["example"], s["mode"], s["over"]["tauMin"])
-        if key in seen:
-            continue
-        seen.add(key)
+    for s in _first_of_each(parts["tolerance"]):
         cnt = [_events(results, **{**s, "rtol": r}) for r in ME_TOLS]
         have = [c for c in cnt if c is not None][-3:]
         spread = f"{100.0 * (max(have) - min(have)) / have[-1]:.2f} %" if len(have) > 1 else "-"
@@ -323,12 +326,7 @@ def report(parts: dict, results: dict, out: pathlib.Path, note: str = "") -> dic
               f"{ME_CMP_RTOL:g}. The deviation is (CS - ME) / ME.", "",
               "| example | mode | tauMin | ME | " + " | ".join(f"CS h={h:g}" for h in CS_H + CS_H_FINE) + " |",
               "|---|---|---|---|" + "---|" * (len(CS_H) + len(CS_H_FINE))]
-    seen = set()
-    for s in parts["cs"]:
-        key = (s["example"], s["mode"], s["over"]["tauMin"])
-        if key in seen:
-            continue
-        seen.add(key)
+    for s in _first_of_each(parts["cs"]):
         me = _events(results, kind="me", example=s["example"], mode=s["mode"], T=s["T"],
                      over=me_over(s["mode"], s["over"]["tauMin"]), rtol=ME_CMP_RTOL)
         cells, row = [], {}

@@ -41,57 +41,38 @@ def _vrs(vr: dict, names, fmi3: bool = False) -> ctypes.Array:
     return (fmi2ValueReference * len(names))(*[vr[s] for s in names])
 
 
-class _Fmi2Calls:
-    """The raw fmi2 functions the loop calls, on ctypes arrays."""
-
-    @staticmethod
-    def get_real(fmu, vrs, out):
-        fmu.fmi2GetReal(fmu.component, vrs, len(vrs), out)
-
-    @staticmethod
-    def set_real(fmu, vrs, values):
-        fmu.fmi2SetReal(fmu.component, vrs, len(vrs), values)
-
-    @staticmethod
-    def get_integer(fmu, vrs, out):
-        fmu.fmi2GetInteger(fmu.component, vrs, len(vrs), out)
-
-    @staticmethod
-    def get_boolean(fmu, vrs, out):
-        fmu.fmi2GetBoolean(fmu.component, vrs, len(vrs), out)
-
-    @staticmethod
-    def do_step(fmu, t, h):
-        fmu.fmi2DoStep(fmu.component, t, h, 1)
+# The value accessors the loop calls, by FMI version (FMI 3.0's also take nValues, the
+# length of the value array).
+_ACCESSORS = {
+    2: {"get_real": "fmi2GetReal", "set_real": "fmi2SetReal",
+        "get_integer": "fmi2GetInteger", "get_boolean": "fmi2GetBoolean"},
+    3: {"get_real": "fmi3GetFloat64", "set_real": "fmi3SetFloat64",
+        "get_integer": "fmi3GetInt32", "get_boolean": "fmi3GetBoolean"},
+}
 
 
-class _Fmi3Calls:
-    """The raw fmi3 functions the loop calls: nValues is the length of the value array."""
+class _Calls:
+    """The raw fmi2 or fmi3 functions the loop calls, on ctypes arrays."""
 
-    def __init__(self):
+    def __init__(self, fmi3: bool):
+        self.fmi3 = fmi3
+        self.names = _ACCESSORS[3 if fmi3 else 2]
         self.flags = [ctypes.c_bool() for _ in range(3)]
         self.last_time = ctypes.c_double()
 
-    @staticmethod
-    def get_real(fmu, vrs, out):
-        fmu.fmi3GetFloat64(fmu.component, vrs, len(vrs), out, len(out))
-
-    @staticmethod
-    def set_real(fmu, vrs, values):
-        fmu.fmi3SetFloat64(fmu.component, vrs, len(vrs), values, len(values))
-
-    @staticmethod
-    def get_integer(fmu, vrs, out):
-        fmu.fmi3GetInt32(fmu.component, vrs, len(vrs), out, len(out))
-
-    @staticmethod
-    def get_boolean(fmu, vrs, out):
-        fmu.fmi3GetBoolean(fmu.component, vrs, len(vrs), out, len(out))
+    def values(self, accessor: str, fmu, vrs, values) -> None:
+        """``fmu``'s ``accessor`` (``get_real``, ``set_real``, ``get_integer`` or
+        ``get_boolean``) of ``vrs`` on the array ``values``."""
+        sized = (len(values),) if self.fmi3 else ()
+        getattr(fmu, self.names[accessor])(fmu.component, vrs, len(vrs), values, *sized)
 
     def do_step(self, fmu, t, h):
-        event, terminate, early = (ctypes.byref(f) for f in self.flags)
-        fmu.fmi3DoStep(fmu.component, t, h, True, event, terminate, early,
-                       ctypes.byref(self.last_time))
+        if self.fmi3:
+            event, terminate, early = (ctypes.byref(f) for f in self.flags)
+            fmu.fmi3DoStep(fmu.component, t, h, True, event, terminate, early,
+                           ctypes.byref(self.last_time))
+        else:
+            fmu.fmi2DoStep(fmu.component, t, h, 1)
 
 
 class Coupling:
@@ -121,7 +102,7 @@ class Coupling:
         fmi3 = hasattr(ctrl, "fmi3DoStep")
         if fmi3 and (self.derivative or ctrl_derivatives):
             raise ValueError("FMI 3.0 Co-Simulation has no input derivatives: use coupling='hold'")
-        self.calls = _Fmi3Calls() if fmi3 else _Fmi2Calls()
+        self.calls = _Calls(fmi3)
         xy_names = [f"x[{i + 1}]" for i in range(n)] + ["y"]
         self.vr_plant_xy = _vrs(plant_vr, xy_names, fmi3)
         self.vr_ctrl_xy = _vrs(ctrl_vr, xy_names, fmi3)
@@ -140,25 +121,25 @@ class Coupling:
 
     def read_plant(self) -> None:
         """:attr:`xy` = the plant's x, y now."""
-        self.calls.get_real(self.plant, self.vr_plant_xy, self.xy)
+        self.calls.values("get_real", self.plant, self.vr_plant_xy, self.xy)
 
     def read_ctrl(self) -> None:
         """:attr:`reals`, :attr:`ints`, :attr:`bools` = the controller's ``after_*`` outputs now."""
-        self.calls.get_real(self.ctrl, self.vr_real, self.reals)
+        self.calls.values("get_real", self.ctrl, self.vr_real, self.reals)
         if len(self.ints):
-            self.calls.get_integer(self.ctrl, self.vr_int, self.ints)
+            self.calls.values("get_integer", self.ctrl, self.vr_int, self.ints)
         if len(self.bools):
-            self.calls.get_boolean(self.ctrl, self.vr_bool, self.bools)
+            self.calls.values("get_boolean", self.ctrl, self.vr_bool, self.bools)
 
     def feed(self) -> None:
         """The controller's inputs x, y = :attr:`xy`."""
-        self.calls.set_real(self.ctrl, self.vr_ctrl_xy, self.xy)
+        self.calls.values("set_real", self.ctrl, self.vr_ctrl_xy, self.xy)
 
     def advance(self, t: float, h: float) -> None:
         """The step of the module docstring from t to t + h, the controller's inputs fed."""
         C, P, calls = self.ctrl, self.plant, self.calls
         cc, pc = C.component, P.component
-        calls.get_real(C, self.vr_ctrl_u, self.u0)
+        calls.values("get_real", C, self.vr_ctrl_u, self.u0)
         if self.ctrl_derivatives:
             P.fmi2SetReal(pc, self.vr_plant_u, 1, self.u0)
             P.fmi2GetRealOutputDerivatives(pc, self.vr_plant_xy, self.n + 1, self.order1_xy,
@@ -167,7 +148,7 @@ class Coupling:
                                           self.xy_der)
         calls.do_step(C, t, h)
         self.read_ctrl()
-        calls.set_real(P, self.vr_plant_u, self.u0)
+        calls.values("set_real", P, self.vr_plant_u, self.u0)
         if self.derivative:
             self.du[0] = (self.reals[0] - self.u0[0]) / h
             P.fmi2SetRealInputDerivatives(pc, self.vr_plant_u, 1, self.order1, self.du)
