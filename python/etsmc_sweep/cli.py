@@ -43,6 +43,12 @@ EXIT_CANNOT_RUN = 2
 EXIT_POINTS_FAILED = 3
 EXIT_INTERRUPTED = 130
 
+# The embedded LocalCluster's Dask settings.  A worker's statistical profiler samples the
+# stacks of its threads 100 times a second for a dashboard this cluster does not have; on a
+# machine whose cores the workers fill, those wake-ups are taken from the points
+# (docs/sweeps.md).  Workers of a cluster started elsewhere keep their own settings.
+LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
+
 
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(prog="scripts/sweep", description=__doc__.split("\n\n")[1],
@@ -168,14 +174,16 @@ def main(argv=None, timings: dict | None = None) -> int:
     submitted = set()
     try:
         if todo:
+            import dask
             from distributed import Client, LocalCluster
             if args.scheduler:
                 client = Client(args.scheduler)
             else:
                 n = args.workers or os.cpu_count() or 1
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, host="127.0.0.1",
-                                       silence_logs=40)
+                with dask.config.set(LOCAL_CLUSTER_CONFIG):   # the nannies pass it on
+                    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                           dashboard_address=None, host="127.0.0.1",
+                                           silence_logs=40)
                 client = Client(cluster)
             try:
                 client.register_plugin(code_plugin)

@@ -1,11 +1,12 @@
 """Points to tasks and results to rows: several points per Dask task, rows committed in groups.
 
-A point of the V-A example takes about 20 ms on the native runner, the same order as what
+A point of the V-A example takes about 10 ms on the native runner, the same order as what
 one Dask task costs around it (scheduling, a round trip, the result's transfer) and as one
-``fsync`` of the table.  So the sweep sends the points in batches (:func:`batch_size`: a
-few per worker's share, so that the last tasks still spread over the workers) and commits
-every group of results that arrived together with one write and one ``fsync``
-(:meth:`etsmc_sweep.store.ResultStore.append_rows`).
+``fsync`` of the table.  So the sweep sends the points in batches that shrink as the sweep
+goes (:func:`batch_sizes`, guided self-scheduling: each task takes a fixed share of the
+points left, so the first tasks are large and the last ones small enough that every worker
+is busy to the end) and commits every group of results that arrived together with one write
+and one ``fsync`` (:meth:`etsmc_sweep.store.ResultStore.append_rows`).
 
 Crash safety is unchanged: a row reaches the table only once its point has finished, in
 one write with the other rows of its group, so a crash loses no point that is in the table;
@@ -27,21 +28,35 @@ import math
 
 from . import me_points, shipping
 
-MAX_BATCH = 16          # points per task at most (about 0.3 s of V-A work)
-TASKS_PER_WORKER = 8    # at least this many tasks per worker (load balance at the tail)
+MAX_BATCH = 128            # points per task at most (about 1.3 s of V-A work)
+SHARE = 4                  # a task takes at most 1 / (SHARE x workers) of the points left
+MIN_TASK_STEPS = 120_000   # a batch steps at least this much (about 40 ms) while points last
 
 
-def batch_size(n_points: int, n_workers: int) -> int:
-    return max(1, min(MAX_BATCH, n_points // (max(n_workers, 1) * TASKS_PER_WORKER)))
+def batch_sizes(n_points: int, n_workers: int, steps_per_point: int) -> list[int]:
+    """The sizes of the batches of ``n_points`` Co-Simulation points, in submission order:
+    each the points left over ``SHARE`` times the workers, at most ``MAX_BATCH`` and at least
+    what steps ``MIN_TASK_STEPS`` (so that a task's cost around it stays small against its
+    work; a small study of long points still gets a task per point)."""
+    smallest = max(1, MIN_TASK_STEPS // max(steps_per_point, 1))
+    share = max(n_workers, 1) * SHARE
+    sizes, left = [], n_points
+    while left > 0:
+        k = min(left, max(smallest, min(MAX_BATCH, left // share)))
+        sizes.append(k)
+        left -= k
+    return sizes
 
 
-def chunks(todo: list[dict], n_workers: int) -> list[list[dict]]:
-    """The tasks' points: the Co-Simulation points in batches of :func:`batch_size`, every
+def chunks(todo: list[dict], n_workers: int, steps_per_point: int) -> list[list[dict]]:
+    """The tasks' points: the Co-Simulation points in batches of :func:`batch_sizes`, every
     continuous point alone, the two kinds interleaved."""
     cs = [p for p in todo if p.get("coupling") != me_points.CONTINUOUS]
     me = [[p] for p in todo if p.get("coupling") == me_points.CONTINUOUS]
-    k = batch_size(len(cs), n_workers)
-    batches = [cs[i:i + k] for i in range(0, len(cs), k)]
+    batches, start = [], 0
+    for k in batch_sizes(len(cs), n_workers, steps_per_point):
+        batches.append(cs[start:start + k])
+        start += k
     out = []
     for i in range(max(len(batches), len(me))):
         out.extend(kind[i] for kind in (me, batches) if i < len(kind))
@@ -74,7 +89,8 @@ def run_points(client, todo: list[dict], settings: dict, store, n_workers: int,
         futures.append(fut)
         return fut
 
-    for chunk in chunks(todo, n_workers):
+    steps = int(round(settings["T"] / settings["h"]))
+    for chunk in chunks(todo, n_workers, steps):
         submit(chunk, f"etsmc-points-{chunk[0]['id']}-{len(chunk)}")
     done = as_completed(list(futures))
     # the points of failed batches, run one task at a time: a worker that one of them kills

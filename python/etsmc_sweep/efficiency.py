@@ -1,11 +1,14 @@
 """``scripts/sweep benchmark`` (``python -m etsmc_sweep.efficiency [--study FILE]
-[--workers 1,2] [--raw-every K] [--large FILE] [--write FILE]``)
+[--continuous FILE] [--workers 1,2] [--raw-every K] [--large FILE] [--write FILE]``)
 
 How much of the native runner's speed a sweep keeps, and what a large study costs.
 
 * The raw throughput is the runner stepping the study's points in this process with nothing
   recorded and nothing else done (the stepping work of a point and no more), over every K-th
   point, measured before and after the sweeps (the machine may be shared: its load drifts).
+  A continuous point's raw time is the native Model Exchange runner's run with its rows
+  (:func:`etsmc_sweep.me_points.simulate`: the figures' numpy reductions, a few
+  milliseconds against a second of integration, included).
 * The path of one point without Dask: the task body (:func:`etsmc_sweep.runner.run_point`:
   the point's parameters, the runner's configuration, the folded figures, the row) over the
   same points, in this process, against the raw time.
@@ -14,6 +17,8 @@ How much of the native runner's speed a sweep keeps, and what a large study cost
   its throughput per worker, its efficiency (that throughput over the raw one), the CPU per
   point of the workers and of the client with the scheduler, and the speedup from the first
   to the last worker count.
+* ``--continuous FILE`` (default ``studies/va_continuous.toml``; ``''`` leaves it out): the
+  same figures for a study with continuous-monitoring points (both FMUs in Model Exchange).
 * ``--large FILE`` (default ``studies/va_random_10k.toml``; ``--large ''`` leaves it out): a
   10,000-point study with the last worker count, run first, while this process holds nothing
   else: its wall time, and the peak resident memory of the client (with the scheduler) and of
@@ -37,12 +42,13 @@ import time
 from etsmc_tools import master, native
 from etsmc_tools.examples import example_params
 
-from . import cli, runner
+from . import cli, me_points, runner
 from .identity import file_sha256
 from .store import read_table
 from .study import Study
 
 DEFAULT_LARGE = "studies/va_random_10k.toml"
+DEFAULT_CONTINUOUS = "studies/va_continuous.toml"
 
 
 def cpu_model() -> str:
@@ -66,12 +72,17 @@ def load() -> str:
 
 
 def raw_seconds(study: Study, points: list[dict], ctrl_path, plant_path) -> tuple[float, float]:
-    """Mean (wall, CPU) seconds per point of the runner alone (nothing recorded)."""
+    """Mean (wall, CPU) seconds per point of the runners alone: a Co-Simulation point with
+    nothing recorded, a continuous one through the native Model Exchange runner."""
     wall = cpu = 0.0
     for p in points:
         ctrl, plant, T, h = example_params(study.example, None, p["overrides"])
         t, c = time.perf_counter(), time.process_time()
-        native.run(ctrl, plant, T, h, [], p["coupling"], 0.0, ctrl_path, plant_path)
+        if p["coupling"] == me_points.CONTINUOUS:
+            me_points.simulate(ctrl, plant, T, h, 0.0, study.solver, ctrl_path, plant_path,
+                               "native")
+        else:
+            native.run(ctrl, plant, T, h, [], p["coupling"], 0.0, ctrl_path, plant_path)
         wall += time.perf_counter() - t
         cpu += time.process_time() - c
     n = max(len(points), 1)
@@ -111,66 +122,31 @@ def sweep(study_file: str, workers: int, dist: pathlib.Path) -> tuple[int, dict]
     return rc, timings
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="scripts/sweep benchmark",
-                                 description=__doc__.split("\n\n")[1],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--study", default="studies/va_gamma_theta_mode.toml")
-    ap.add_argument("--workers", default="1,2", help="comma-separated worker counts")
-    ap.add_argument("--raw-every", type=int, default=5,
-                    help="time every K-th point for the raw throughput")
-    ap.add_argument("--large", default=DEFAULT_LARGE,
-                    help="a large study to run once with the last worker count ('' : none)")
-    ap.add_argument("--write", default=None, help="also write the report (Markdown) here")
-    a = ap.parse_args(argv)
-    if not native.available():
-        print(f"the native runner is not available: {native.IMPORT_ERROR}")
-        return 2
-    lines: list[str] = []
-
-    def say(text=""):
-        print(text, flush=True)
-        lines.append(text)
-
-    cp, pp = master.fmu_path("etsmc").resolve(), master.fmu_path("lti_plant").resolve()
-    study = Study.load(a.study)
-    if study.solver is not None:
-        print(f"{a.study}: the raw runner steps Co-Simulation points only; this study has "
-              f"continuous ones")
-        return 2
+def measure(study_file: str, workers: list[int], raw_every: int, cp, pp, say) -> int:
+    """The raw throughput, the task body and the sweeps of one study; says the figures."""
+    study = Study.load(study_file)
     points = study.points({"controller": file_sha256(cp), "plant": file_sha256(pp)})
-    sample = points[:: max(a.raw_every, 1)]
-    workers = [int(w) for w in a.workers.split(",")]
-    say(f"machine: {cpu_model()}, {os.cpu_count()} cores; {load()} at the start")
-    if a.large:
-        large = Study.load(a.large)
-        rc, t = sweep(a.large, workers[-1], cp.parent)
-        if rc != cli.EXIT_OK:
-            say(f"the sweep of {a.large} exited with {rc}")
-            return rc
-        rss = ", ".join(f"{kb / 1024:.0f}" for kb in t["worker_peak_rss_kb"])
-        say(f"{a.large}: {t['points']} points (T = {large.T:g} s, h = {large.h:g} s) with "
-            f"{t['workers']} workers: whole {t['wall_s']:.1f} s (points {t['points_s']:.1f} s "
-            f"= {t['points'] / t['points_s']:.0f} points/s, cluster start {t['cluster_s']:.1f} "
-            f"s); peak resident memory: client with the scheduler {t['client_peak_rss_kb'] / 1024:.0f} MiB, "
-            f"workers {rss} MiB; table {t['table_bytes'] / 1e6:.1f} MB ({t['load_start']} at "
-            f"the start, {t['load_end']} at the end)")
+    sample = points[:: max(raw_every, 1)]
     raw_before = raw_seconds(study, sample, cp, pp)
     load_raw_before = load()
     body = task_body_seconds(study, sample, cp, pp)
     load_body = load()
     runs = {}
     for w in workers:
-        rc, runs[w] = sweep(a.study, w, cp.parent)
+        rc, runs[w] = sweep(study_file, w, cp.parent)
         if rc != cli.EXIT_OK:
-            say(f"the sweep with {w} workers exited with {rc}")
+            say(f"the sweep of {study_file} with {w} workers exited with {rc}")
             return rc
     raw_after = raw_seconds(study, sample, cp, pp)
     raw = 0.5 * (raw_before[0] + raw_after[0])
     raw_cpu = 0.5 * (raw_before[1] + raw_after[1])
-    say(f"study {study.name}: {len(points)} points, T = {study.T:g} s, h = {study.h:g} s, "
-        f"{' and '.join(study.couplings)} coupling")
-    say(f"raw runner (nothing recorded, every {a.raw_every}th point): wall "
+    kinds = {c: sum(p["coupling"] == c for p in points) for c in study.couplings}
+    say(f"study {study.name}: {len(points)} points ("
+        + ", ".join(f"{k} {c}" for c, k in kinds.items())
+        + f"), T = {study.T:g} s, h = {study.h:g} s")
+    what = "nothing recorded" if study.solver is None else \
+        "Co-Simulation: nothing recorded; continuous: Model Exchange with its rows"
+    say(f"raw runner ({what}; every {raw_every}th point): wall "
         f"{1e3 * raw_before[0]:.2f} ms/point before the sweeps ({load_raw_before}), "
         f"{1e3 * raw_after[0]:.2f} after ({load()}); mean {1e3 * raw:.2f} ms = "
         f"{1 / raw:.1f} points/s per worker; CPU {1e3 * raw_cpu:.2f} ms/point")
@@ -192,6 +168,53 @@ def main(argv=None) -> int:
         say(f"speedup {workers[0]} -> {workers[-1]} workers: points "
             f"{first['points_s'] / last['points_s']:.2f}x, whole "
             f"{first['wall_s'] / last['wall_s']:.2f}x")
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="scripts/sweep benchmark",
+                                 description=__doc__.split("\n\n")[1],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--study", default="studies/va_gamma_theta_mode.toml")
+    ap.add_argument("--continuous", default=DEFAULT_CONTINUOUS,
+                    help="a study with continuous points, measured the same way ('' : none)")
+    ap.add_argument("--workers", default="1,2", help="comma-separated worker counts")
+    ap.add_argument("--raw-every", type=int, default=5,
+                    help="time every K-th point for the raw throughput")
+    ap.add_argument("--large", default=DEFAULT_LARGE,
+                    help="a large study to run once with the last worker count ('' : none)")
+    ap.add_argument("--write", default=None, help="also write the report (Markdown) here")
+    a = ap.parse_args(argv)
+    if not native.available():
+        print(f"the native runner is not available: {native.IMPORT_ERROR}")
+        return 2
+    lines: list[str] = []
+
+    def say(text=""):
+        print(text, flush=True)
+        lines.append(text)
+
+    cp, pp = master.fmu_path("etsmc").resolve(), master.fmu_path("lti_plant").resolve()
+    workers = [int(w) for w in a.workers.split(",")]
+    say(f"machine: {cpu_model()}, {os.cpu_count()} cores; {load()} at the start")
+    if a.large:
+        large = Study.load(a.large)
+        rc, t = sweep(a.large, workers[-1], cp.parent)
+        if rc != cli.EXIT_OK:
+            say(f"the sweep of {a.large} exited with {rc}")
+            return rc
+        rss = ", ".join(f"{kb / 1024:.0f}" for kb in t["worker_peak_rss_kb"])
+        say(f"{a.large}: {t['points']} points (T = {large.T:g} s, h = {large.h:g} s) with "
+            f"{t['workers']} workers: whole {t['wall_s']:.1f} s (points {t['points_s']:.1f} s "
+            f"= {t['points'] / t['points_s']:.0f} points/s, cluster start {t['cluster_s']:.1f} "
+            f"s); peak resident memory: client with the scheduler {t['client_peak_rss_kb'] / 1024:.0f} MiB, "
+            f"workers {rss} MiB; table {t['table_bytes'] / 1e6:.1f} MB ({t['load_start']} at "
+            f"the start, {t['load_end']} at the end)")
+    for study_file, every in ((a.study, a.raw_every), (a.continuous, 1)):
+        if study_file:
+            rc = measure(study_file, workers, every, cp, pp, say)
+            if rc:
+                return rc
     say(f"{load()} at the end")
     if a.write:
         command = "scripts/sweep benchmark " + " ".join(sys.argv[1:] if argv is None else argv)

@@ -43,25 +43,35 @@ def _study(path, T, gammas, modes=("outputSampling", "estimateSampling", "interm
     return path
 
 
-def test_batch_size_keeps_every_worker_busy_to_the_end():
-    assert dispatch.batch_size(10, 2) == 1                       # small studies: one per task
-    assert dispatch.batch_size(1000, 1) == dispatch.MAX_BATCH
-    for n, w in ((200, 2), (1000, 2), (1000, 8), (50, 1)):
-        k = dispatch.batch_size(n, w)
-        assert 1 <= k <= dispatch.MAX_BATCH
-        assert -(-n // k) >= min(n, w * dispatch.TASKS_PER_WORKER)   # enough tasks to share
+def test_batches_shrink_so_that_every_worker_is_busy_to_the_end():
+    va = 30_000                                       # steps of a V-A point (T = 30 s, h = 1 ms)
+    for n, w in ((1000, 1), (1000, 2), (1000, 8), (10_000, 2), (37, 2)):
+        sizes = dispatch.batch_sizes(n, w, va)
+        assert sum(sizes) == n
+        assert sizes == sorted(sizes, reverse=True)   # large tasks first, small ones last
+        left = n
+        for k in sizes[:-1]:                          # no task holds more than its share
+            assert k <= max(4, left // (w * dispatch.SHARE)) and k <= dispatch.MAX_BATCH
+            left -= k
+        # the last tasks are small (a few points each: about 40 ms of work), and there are
+        # far fewer tasks than points
+        assert max(sizes[-w:]) <= 4
+        assert len(sizes) <= n // 8 + 10
+    assert dispatch.batch_sizes(1000, 2, va)[0] == 1000 // (2 * dispatch.SHARE)
+    # a small study of long points: a task per point
+    assert dispatch.batch_sizes(10, 2, 200_000) == [1] * 10
 
 
 def test_continuous_points_are_tasks_of_their_own_between_the_batches():
     pts = [{"id": f"c{i}", "coupling": "derivative"} for i in range(48)] + \
           [{"id": f"m{i}", "coupling": "continuous"} for i in range(5)]
-    tasks = dispatch.chunks(pts, 2)
+    tasks = dispatch.chunks(pts, 2, 10_000)
     assert sorted(p["id"] for t in tasks for p in t) == sorted(p["id"] for p in pts)
     kinds = [{p["coupling"] for p in t} for t in tasks]
     assert all(len(k) == 1 for k in kinds)                       # one kind per task
-    assert [len(t) for t in tasks if kinds[tasks.index(t)] == {"continuous"}] == [1] * 5
-    assert {len(t) for t in tasks if "derivative" in kinds[tasks.index(t)]} == \
-        {dispatch.batch_size(48, 2)}
+    assert [len(t) for t, k in zip(tasks, kinds) if k == {"continuous"}] == [1] * 5
+    assert [len(t) for t, k in zip(tasks, kinds) if k == {"derivative"}] == \
+        dispatch.batch_sizes(48, 2, 10_000)
     assert [k.pop() for k in kinds[:4]] == ["continuous", "derivative"] * 2   # interleaved
 
 
@@ -92,7 +102,7 @@ def test_a_point_that_kills_its_workers_fails_alone(tmp_path, etsmc_fmu, plant_f
     fmus = {"controller": file_sha256(etsmc_fmu), "plant": file_sha256(plant_fmu)}
     points = Study.load(study).points(fmus)
     assert len(points) == 16
-    assert dispatch.batch_size(len(points), 1) == 2   # the crash hits a batch
+    assert dispatch.batch_sizes(len(points), 1, 1000)[0] > 1   # the crash hits a batch
     crashing = points[5]["id"]
     out = tmp_path / "out"
     # a task fails at its worker's first death (KilledWorker); one worker that holds only the
@@ -121,8 +131,8 @@ def test_a_point_that_kills_its_workers_fails_alone(tmp_path, etsmc_fmu, plant_f
 def test_a_worker_killed_mid_sweep_loses_no_point(tmp_path, etsmc_fmu, plant_fmu):
     study = _study(tmp_path / "long.toml", 10.0, [0.25 * 1.5 ** k for k in range(16)],
                    couplings=("derivative", "continuous"))
-    n = 96                     # 48 Co-Simulation points in batches of 3, 48 continuous ones
-    assert dispatch.batch_size(n // 2, 2) == 3
+    n = 96                     # 48 Co-Simulation points in batches of 12, 48 continuous ones
+    assert dispatch.batch_sizes(n // 2, 2, 10_000) == [12] * 4
     lc = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None, host="127.0.0.1", silence_logs=50)
     out = tmp_path / "out"
