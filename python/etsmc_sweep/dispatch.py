@@ -37,9 +37,11 @@ def batch_sizes(n_points: int, n_workers: int, steps_per_point: int) -> list[int
     """The sizes of the batches of ``n_points`` Co-Simulation points, in submission order:
     each the points left over ``SHARE`` times the workers, at most ``MAX_BATCH`` and at least
     what steps ``MIN_TASK_STEPS`` (so that a task's cost around it stays small against its
-    work; a small study of long points still gets a task per point)."""
-    smallest = max(1, MIN_TASK_STEPS // max(steps_per_point, 1))
-    share = max(n_workers, 1) * SHARE
+    work), but never so large that a worker gets fewer than two tasks (a small study of
+    short points still spreads over the workers, one of long points gets a task per point)."""
+    workers = max(n_workers, 1)
+    smallest = max(1, min(MIN_TASK_STEPS // max(steps_per_point, 1), n_points // (2 * workers)))
+    share = workers * SHARE
     sizes, left = [], n_points
     while left > 0:
         k = min(left, max(smallest, min(MAX_BATCH, left // share)))

@@ -58,8 +58,9 @@ def test_batches_shrink_so_that_every_worker_is_busy_to_the_end():
         assert max(sizes[-w:]) <= 4
         assert len(sizes) <= n // 8 + 10
     assert dispatch.batch_sizes(1000, 2, va)[0] == 1000 // (2 * dispatch.SHARE)
-    # a small study of long points: a task per point
+    # a small study of long points: a task per point; of short points: two tasks per worker
     assert dispatch.batch_sizes(10, 2, 200_000) == [1] * 10
+    assert dispatch.batch_sizes(24, 2, 5_000) == [6] * 4
 
 
 def test_continuous_points_are_tasks_of_their_own_between_the_batches():
