@@ -5,6 +5,7 @@
 #![forbid(unsafe_code)]
 
 pub mod controller;
+pub mod linear_model;
 mod model_checks;
 pub mod plant;
 mod state_header;

@@ -2,6 +2,7 @@
 //! validation (every rule names its parameter).
 
 use etsmc::controller::{Constants, Parameters, TriggerMode};
+use etsmc::linear_model::LinearModel;
 use nalgebra::{DMatrix, DVector};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -52,9 +53,7 @@ fn spring_mass_damper_constants_by_hand() {
 #[test]
 fn defaults_match_the_spec() {
     let p = Parameters::section_va(2);
-    assert_eq!(p.a, DMatrix::from_row_slice(2, 2, &[0.0, 0.5, -15.0, -0.5]));
-    assert_eq!(p.b, DVector::from_column_slice(&[0.0, 0.02]));
-    assert_eq!(p.c, DVector::from_column_slice(&[0.8, 1.5]));
+    assert_eq!(p.model, LinearModel::section_va(2));
     assert_eq!(
         (p.lambda, p.k, p.beta, p.rho, p.epsilon, p.gamma, p.theta),
         (20.0, 50.0, 0.1, 50.0, 0.5, 1.0, 0.5)
@@ -66,16 +65,10 @@ fn defaults_match_the_spec() {
     assert_eq!(p, Parameters::default());
 
     let p1 = Parameters::section_va(1);
-    assert_eq!((p1.a[(0, 0)], p1.b[0], p1.c[0]), (-0.5, 0.02, 1.5));
+    assert_eq!(p1.model, LinearModel::section_va(1));
     p1.validate().unwrap();
     let p4 = Parameters::section_va(4);
-    assert_eq!(p4.a.view((0, 0), (2, 2)), p.a);
-    assert_eq!(
-        (p4.a[(2, 2)], p4.a[(3, 3)], p4.a[(2, 3)], p4.a[(0, 3)]),
-        (-1.0, -1.0, 0.0, 0.0)
-    );
-    assert_eq!(p4.b.as_slice(), &[0.0, 0.02, 0.0, 0.0]);
-    assert_eq!(p4.c.as_slice(), &[0.8, 1.5, 0.0, 0.0]);
+    assert_eq!(p4.model, LinearModel::section_va(4));
     let c4 = Constants::new(&p4).unwrap();
     assert!(close(c4.cb, 0.03, 1e-15));
 
@@ -121,7 +114,10 @@ fn bad_parameters_name_the_parameter() {
     let d = Parameters::section_va;
     rejects(
         Parameters {
-            c: DVector::from_column_slice(&[1.0, 0.0]),
+            model: LinearModel {
+                c: DVector::from_column_slice(&[1.0, 0.0]),
+                ..d(2).model
+            },
             ..d(2)
         },
         "C",
@@ -203,12 +199,22 @@ fn bad_parameters_name_the_parameter() {
         "uStart",
         "finite",
     );
-    let mut a = d(2).a;
+    let mut a = d(2).model.a;
     a[(1, 0)] = f64::NAN;
-    rejects(Parameters { a, ..d(2) }, "A", "A[2,1] = NaN must be finite");
     rejects(
         Parameters {
-            b: DVector::from_column_slice(&[0.0, f64::INFINITY]),
+            model: LinearModel { a, ..d(2).model },
+            ..d(2)
+        },
+        "A",
+        "A[2,1] = NaN must be finite",
+    );
+    rejects(
+        Parameters {
+            model: LinearModel {
+                b: DVector::from_column_slice(&[0.0, f64::INFINITY]),
+                ..d(2).model
+            },
             ..d(2)
         },
         "B",
@@ -216,7 +222,10 @@ fn bad_parameters_name_the_parameter() {
     );
     rejects(
         Parameters {
-            b: DVector::from_column_slice(&[0.0, 0.02, 0.0]),
+            model: LinearModel {
+                b: DVector::from_column_slice(&[0.0, 0.02, 0.0]),
+                ..d(2).model
+            },
             ..d(2)
         },
         "B",
@@ -224,7 +233,10 @@ fn bad_parameters_name_the_parameter() {
     );
     rejects(
         Parameters {
-            c: DVector::from_column_slice(&[1.0]),
+            model: LinearModel {
+                c: DVector::from_column_slice(&[1.0]),
+                ..d(2).model
+            },
             ..d(2)
         },
         "C",
@@ -232,7 +244,10 @@ fn bad_parameters_name_the_parameter() {
     );
     rejects(
         Parameters {
-            a: DMatrix::zeros(2, 3),
+            model: LinearModel {
+                a: DMatrix::zeros(2, 3),
+                ..d(2).model
+            },
             ..d(2)
         },
         "A",
@@ -240,7 +255,10 @@ fn bad_parameters_name_the_parameter() {
     );
     rejects(
         Parameters {
-            a: DMatrix::zeros(2, 2),
+            model: LinearModel {
+                a: DMatrix::zeros(2, 2),
+                ..d(2).model
+            },
             ..d(2)
         },
         "A",

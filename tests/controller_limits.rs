@@ -40,8 +40,8 @@ fn reference_yhat(
     limit: f64,
     h: f64,
 ) -> f64 {
-    let cb = p.c.dot(&p.b);
-    let ca_x = (p.a.transpose() * &p.c).dot(&nalgebra::DVector::from_column_slice(x));
+    let cb = p.model.c.dot(&p.model.b);
+    let ca_x = (p.model.a.transpose() * &p.model.c).dot(&nalgebra::DVector::from_column_slice(x));
     let f = |t: f64, yhat: f64| {
         let u = (u0 + rate * t).min(limit);
         let e = y - yhat;

@@ -64,7 +64,7 @@ fn round_trip_continues_bit_identically() {
             },
         ] {
             let x0 = [1.0, 0.0];
-            let y0 = params.c[0];
+            let y0 = params.model.c[0];
             let mut plant = ExactPlant::new(&params, &x0, 0.5, 10.0, h);
             let mut ctrl = Controller::new(params.clone(), 0.0, &x0, y0).unwrap();
             drive(&mut ctrl, &mut plant, 0, 700, h);
@@ -155,7 +155,7 @@ fn a_failed_step_changes_nothing() {
         params.rho = rho;
         params.estimator_tolerance = tolerance;
         params.trigger = trigger;
-        params.b[1] = 1.0;
+        params.model.b[1] = 1.0;
         let y0 = 0.8 * x[0] + 1.5 * x[1];
         let mut ctrl = Controller::new(params, 0.0, &x, y0).unwrap();
         let before = encoded(&ctrl);

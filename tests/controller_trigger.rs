@@ -61,7 +61,7 @@ fn start_on_surface_gives_zero_shat() {
         Parameters::spring_mass_damper(),
     ] {
         let x0 = [0.3, -0.7];
-        let y0 = p.c[0] * x0[0] + p.c[1] * x0[1];
+        let y0 = p.model.c[0] * x0[0] + p.model.c[1] * x0[1];
         let ctrl = Controller::new(p, 0.0, &x0, y0).unwrap();
         let c = ctrl.constants();
         let u0 = -(c.sx[0] * x0[0] + c.sx[1] * x0[1]) / c.cb;

@@ -1,6 +1,7 @@
 //! Plant API behaviour: defaults, validation, derivatives, the discretization cache and
 //! the serialized state.
 
+use etsmc::linear_model::LinearModel;
 use etsmc::plant::{Plant, PlantParameters};
 use nalgebra::{DMatrix, DVector};
 use state_codec::{Reader, Writer};
@@ -12,9 +13,7 @@ fn bits(x: &[f64]) -> Vec<u64> {
 #[test]
 fn section_va_defaults() {
     let p = PlantParameters::section_va(2);
-    assert_eq!(p.a, DMatrix::from_row_slice(2, 2, &[0.0, 0.5, -15.0, -0.5]));
-    assert_eq!(p.b, DVector::from_vec(vec![0.0, 0.02]));
-    assert_eq!(p.c, DVector::from_vec(vec![0.8, 1.5]));
+    assert_eq!(p.model, LinearModel::section_va(2));
     assert_eq!(p.x0, DVector::from_vec(vec![1.0, 0.0]));
     assert_eq!(
         (p.d_amplitude, p.d_frequency, p.d_phase, p.d_offset),
@@ -22,22 +21,11 @@ fn section_va_defaults() {
     );
 
     let p = PlantParameters::section_va(4);
-    #[rustfmt::skip]
-    let a = DMatrix::from_row_slice(4, 4, &[
-        0.0, 0.5, 0.0, 0.0,
-        -15.0, -0.5, 0.0, 0.0,
-        0.0, 0.0, -1.0, 0.0,
-        0.0, 0.0, 0.0, -1.0,
-    ]);
-    assert_eq!(p.a, a);
-    assert_eq!(p.b, DVector::from_vec(vec![0.0, 0.02, 0.0, 0.0]));
-    assert_eq!(p.c, DVector::from_vec(vec![0.8, 1.5, 0.0, 0.0]));
+    assert_eq!(p.model, LinearModel::section_va(4));
     assert_eq!(p.x0, DVector::from_vec(vec![1.0, 0.0, 0.0, 0.0]));
 
     let p = PlantParameters::section_va(1);
-    assert_eq!(p.a, DMatrix::from_element(1, 1, -0.5));
-    assert_eq!(p.b, DVector::from_element(1, 0.02));
-    assert_eq!(p.c, DVector::from_element(1, 1.5));
+    assert_eq!(p.model, LinearModel::section_va(1));
     assert_eq!(p.x0, DVector::from_element(1, 1.0));
     for n in 1..6 {
         PlantParameters::section_va(n).validate().unwrap();
@@ -53,12 +41,12 @@ fn validation_names_the_parameter() {
     };
     let cases = [
         ("A", PlantParameters::section_va(0)),
-        ("A", broken(|p| p.a = DMatrix::zeros(2, 3))),
-        ("A", broken(|p| p.a[(1, 0)] = f64::NAN)),
-        ("B", broken(|p| p.b = DVector::zeros(3))),
-        ("B", broken(|p| p.b[1] = f64::INFINITY)),
-        ("C", broken(|p| p.c = DVector::zeros(1))),
-        ("C", broken(|p| p.c[0] = f64::NEG_INFINITY)),
+        ("A", broken(|p| p.model.a = DMatrix::zeros(2, 3))),
+        ("A", broken(|p| p.model.a[(1, 0)] = f64::NAN)),
+        ("B", broken(|p| p.model.b = DVector::zeros(3))),
+        ("B", broken(|p| p.model.b[1] = f64::INFINITY)),
+        ("C", broken(|p| p.model.c = DVector::zeros(1))),
+        ("C", broken(|p| p.model.c[0] = f64::NEG_INFINITY)),
         ("x0", broken(|p| p.x0 = DVector::zeros(4))),
         ("x0", broken(|p| p.x0[1] = f64::NAN)),
         ("dAmplitude", broken(|p| p.d_amplitude = f64::NAN)),
@@ -80,7 +68,7 @@ fn validation_names_the_parameter() {
         assert_eq!(Plant::new(p, 0.0).unwrap_err(), err);
     }
     // The NaN entry is located: A[2,1] in 1-based (row, column).
-    let p = broken(|p| p.a[(1, 0)] = f64::NAN);
+    let p = broken(|p| p.model.a[(1, 0)] = f64::NAN);
     assert!(p.validate().unwrap_err().message.contains("A[2,1]"));
 }
 
@@ -89,23 +77,23 @@ fn derivatives_and_disturbance() {
     let mut p = PlantParameters::section_va(3);
     p.d_phase = 0.3;
     p.d_offset = -0.1;
-    p.a[(2, 0)] = 0.25;
-    p.b[2] = 0.5;
+    p.model.a[(2, 0)] = 0.25;
+    p.model.b[2] = 0.5;
     let mut plant = Plant::new(p.clone(), 0.0).unwrap();
     plant.set_state(&[0.4, -1.2, 2.0]);
     let (t, u, d_in): (f64, f64, f64) = (1.7, 0.9, 0.05);
     let d = 0.5 * (10.0 * t + 0.3).sin() - 0.1 + d_in;
     assert_eq!(plant.disturbance(t, d_in), d);
     let x = DVector::from_vec(vec![0.4, -1.2, 2.0]);
-    let expected = &p.a * &x + &p.b * (u + d);
+    let expected = &p.model.a * &x + &p.model.b * (u + d);
     let mut out = [0.0; 3];
     plant.x_dot_into(t, u, d_in, &mut out);
     for i in 0..3 {
         assert!((out[i] - expected[i]).abs() <= 1e-15 * expected.amax());
     }
-    let y_dot = p.c.dot(&expected);
+    let y_dot = p.model.c.dot(&expected);
     assert!((plant.y_dot(t, u, d_in) - y_dot).abs() <= 1e-14 * y_dot.abs());
-    assert_eq!(plant.y(), p.c.dot(&x));
+    assert_eq!(plant.y(), p.model.c.dot(&x));
 }
 
 #[test]
@@ -284,8 +272,8 @@ fn corrupted_state_is_rejected_and_leaves_the_plant_unchanged() {
 #[test]
 fn a_very_stiff_plant_steps() {
     let mut p = PlantParameters::section_va(2);
-    p.a = DMatrix::from_row_slice(2, 2, &[-1e15, 0.0, 0.0, -1.0]);
-    p.b = DVector::from_vec(vec![0.0, 0.0]);
+    p.model.a = DMatrix::from_row_slice(2, 2, &[-1e15, 0.0, 0.0, -1.0]);
+    p.model.b = DVector::from_vec(vec![0.0, 0.0]);
     p.x0 = DVector::from_vec(vec![1.0, 2.0]);
     let mut plant = Plant::new(p, 0.0).unwrap();
     plant.step(0.0, 1e-3, 0.0, 0.0, 0.0).unwrap();
@@ -303,7 +291,7 @@ fn a_very_stiff_plant_steps() {
 #[test]
 fn a_plant_whose_discretization_overflows_refuses_the_step() {
     let mut p = PlantParameters::section_va(2);
-    p.a = DMatrix::from_row_slice(2, 2, &[0.0, f64::MAX, 1e-300, -0.5]);
+    p.model.a = DMatrix::from_row_slice(2, 2, &[0.0, f64::MAX, 1e-300, -0.5]);
     let mut plant = Plant::new(p, 0.0).unwrap();
     let before = bits(plant.x());
     let err = plant.step(0.0, 1e-3, 0.0, 0.0, 0.0).unwrap_err();

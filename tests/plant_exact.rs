@@ -1,6 +1,7 @@
 //! The plant's exact step against independent closed forms (hand-derived for n = 1,
 //! Cayley-Hamilton exponential plus particular solutions for n = 2) and fine RK4.
 
+use etsmc::linear_model::LinearModel;
 use etsmc::plant::{Plant, PlantParameters};
 use nalgebra::{DMatrix, DVector};
 
@@ -78,15 +79,15 @@ fn expm_closed(a: &DMatrix<f64>, t: f64) -> DMatrix<f64> {
 
 /// x(t) for the global forcing: `e^{At} (x0 - p(0)) + p(t)`.
 fn closed_form(p: &PlantParameters, f: &Forcing, t: f64) -> DVector<f64> {
-    let p_t = particular(&p.a, &p.b, f, t);
-    let p_0 = particular(&p.a, &p.b, f, 0.0);
-    expm_closed(&p.a, t) * (&p.x0 - p_0) + p_t
+    let p_t = particular(&p.model.a, &p.model.b, f, t);
+    let p_0 = particular(&p.model.a, &p.model.b, f, 0.0);
+    expm_closed(&p.model.a, t) * (&p.x0 - p_0) + p_t
 }
 
 /// Classic RK4 of `x' = A x + B f(s)` from 0 to t with step dt.
 fn rk4(p: &PlantParameters, f: &Forcing, t_end: f64, steps: usize) -> DVector<f64> {
     let dt = t_end / steps as f64;
-    let rhs = |s: f64, x: &DVector<f64>| &p.a * x + &p.b * f.f(s);
+    let rhs = |s: f64, x: &DVector<f64>| &p.model.a * x + &p.model.b * f.f(s);
     let mut x = p.x0.clone();
     for k in 0..steps {
         let s = k as f64 * dt;
@@ -132,7 +133,7 @@ fn run_against_closed_form(
     // Pointwise relative error, with a floor of 1% of the largest value seen so far so a
     // component (or y) passing through zero is judged against the trajectory's scale.
     let mut x_scale = params.x0.amax();
-    let mut y_scale = params.c.dot(&params.x0).abs();
+    let mut y_scale = params.model.c.dot(&params.x0).abs();
     // The master's clock. Plain `t += h` drifts by up to an ulp of t per step (1e-10 s
     // after 30 000 steps), which the plant faithfully follows (its sinusoid is anchored
     // at each step's t while it integrates exactly h), so it would show up here as a
@@ -151,7 +152,7 @@ fn run_against_closed_form(
         let reference = closed_form(&params, f, t);
         x_scale = x_scale.max(reference.amax());
         worst = worst.max(rel_err(plant.x(), &reference, 1e-2 * x_scale));
-        let y_ref = params.c.dot(&reference);
+        let y_ref = params.model.c.dot(&reference);
         y_scale = y_scale.max(y_ref.abs());
         worst = worst.max((plant.y() - y_ref).abs() / y_ref.abs().max(1e-2 * y_scale));
     }
@@ -185,10 +186,9 @@ const TOL: f64 = 1e-10;
 
 fn scalar_params() -> PlantParameters {
     // x' = -0.5 x + 0.02 (u + d); use a larger B so the forcing matters.
-    PlantParameters {
-        b: DVector::from_element(1, 0.8),
-        ..PlantParameters::section_va(1)
-    }
+    let mut p = PlantParameters::section_va(1);
+    p.model.b = DVector::from_element(1, 0.8);
+    p
 }
 
 #[test]
@@ -199,7 +199,7 @@ fn scalar_closed_form_by_hand_matches_helper() {
     //        = [ -a sin(w t + phi) - w cos(w t + phi) + e^{at} (a sin phi + w cos phi) ] / (a^2 + w^2).
     let p = scalar_params();
     let f = RAMP_AND_SINE;
-    let (a, b, x0) = (p.a[(0, 0)], p.b[0], p.x0[0]);
+    let (a, b, x0) = (p.model.a[(0, 0)], p.model.b[0], p.x0[0]);
     for &t in &[0.001, 0.1, 1.0, 3.7, 10.0] {
         let eat = (a * t).exp();
         let c0 = f.u0 + f.k;
@@ -296,7 +296,7 @@ fn va_forcing(u0: f64, ud: f64) -> Forcing {
 /// The Section V-A plant with a B large enough that u and d visibly move the state.
 fn va_params(f: &Forcing) -> PlantParameters {
     let mut p = plant_params(PlantParameters::section_va(2), f, 0.0);
-    p.b[1] = 2.0;
+    p.model.b[1] = 2.0;
     p
 }
 
@@ -339,9 +339,11 @@ fn second_order_real_eigenvalues_with_offset_and_d_in() {
         k: 0.3 + 0.1,
     };
     let p = PlantParameters {
-        a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -3.0, -4.5]),
-        b: DVector::from_vec(vec![0.0, 1.0]),
-        c: DVector::from_vec(vec![1.0, 8.5]),
+        model: LinearModel {
+            a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -3.0, -4.5]),
+            b: DVector::from_vec(vec![0.0, 1.0]),
+            c: DVector::from_vec(vec![1.0, 8.5]),
+        },
         x0: DVector::from_vec(vec![0.1, 0.0]),
         ..plant_params(PlantParameters::section_va(2), &f, 0.3)
     };
@@ -366,8 +368,8 @@ fn third_order_default_against_fine_rk4() {
     // n = 3 default (extra state decoupled from the input, x0[2] = 0): give it a start.
     let f = va_forcing(0.5, -0.1);
     let mut p = plant_params(PlantParameters::section_va(3), &f, 0.0);
-    p.b[1] = 2.0;
-    p.b[2] = 1.0;
+    p.model.b[1] = 2.0;
+    p.model.b[2] = 1.0;
     p.x0[2] = 0.7;
     assert_steps_match_rk4(&p, &f, &[0.05], 40, 40_000);
 }

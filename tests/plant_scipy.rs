@@ -36,7 +36,7 @@ const B_STRONG: [[f64; 2]; 5] = [
 
 fn params(b1: f64) -> PlantParameters {
     let mut p = PlantParameters::section_va(2);
-    p.b[1] = b1;
+    p.model.b[1] = b1;
     p.d_phase = 0.3;
     p.d_offset = 0.1;
     p

@@ -15,11 +15,11 @@ macro_rules! with_plant_model {
         $crate::variables! {
             $(#[$meta])*
             $vis enum $slot_ty for $model ($this, $n = $n_of) {
-                A(i < $n, j < $n): parameter Real "A" in params.a[(i, j)];
+                A(i < $n, j < $n): parameter Real "A" in params.model.a[(i, j)];
                     "system matrix of x' = A x + B (u + d)";
-                B(i < $n): parameter Real "B" in params.b[i];
+                B(i < $n): parameter Real "B" in params.model.b[i];
                     "input vector of x' = A x + B (u + d)";
-                C(j < $n): parameter Real "C" in params.c[j];
+                C(j < $n): parameter Real "C" in params.model.c[j];
                     "output row of y = C x";
                 $( $rows )*
             }

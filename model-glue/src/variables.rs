@@ -31,7 +31,8 @@
 ///   `.with_unit("s")`, `.with_range(1, 4)`, `.with_variability(...)`);
 /// - the accessor: `= GET` (an expression of the receiver and the indices) and, for the
 ///   variables a master may set, `, set |v| SET` (`?` returns the refusal); for a field of
-///   the model's parameters, `in params.FIELD` (or `in params.FIELD[INDEX]`) stands for
+///   the model's parameters, `in params.FIELD` (or a path of fields, `in params.FIELD.FIELD`,
+///   and an index, `in params.FIELD[INDEX]`) stands for
 ///   `= self.params.FIELD, set |v| self.params_mut().FIELD = v` (the model has
 ///   `params_mut()`, which gives its parameters to be written);
 /// - the start value of parameters and inputs is what GET gives on a fresh instance
@@ -53,7 +54,7 @@ macro_rules! variables {
                 $slot:ident $( ( $( $idx:ident < $dim:expr ),+ ) )? :
                 $kind:ident $( ( $( $kind_arg:ident ),* ) )? $ty:ident $name:literal
                 $( . $modifier:ident ( $( $modifier_arg:expr ),* ) )*
-                $( in params . $field:ident $( [ $index:expr ] )? )?
+                $( in params $( . $field:ident )+ $( [ $index:expr ] )? )?
                 $( = $get:expr $( , set | $v:ident | $set:expr )? )? ;
                 $desc:expr ;
             )*
@@ -95,15 +96,16 @@ macro_rules! variables {
                         $slot_ty::$slot $( ( $( $idx ),+ ) )? => {
                             $( $( let $idx = $idx.get(); )+ )?
                             $crate::value::Value::$ty($crate::__get!(
-                                $this, [$( $get )?] [$( $field $( [$index] )? )?]
+                                $this, [$( $get )?] [$( $( . $field )+ $( [$index] )? )?]
                             ))
                         }
                     )*
                 }
             }
 
-            /// Sets a parameter or an input (the layer has checked that it may): the inputs
-            /// here, on the path of every exchange, the parameters out of it.
+            /// Sets a parameter or an input (the layer has checked that it may): the inputs'
+            /// setters inline, on the path of every exchange, each parameter's setter out of
+            /// it ([`out_of_line`](crate::variables::out_of_line)).
             #[inline(always)]
             fn set_declared(
                 &mut $this,
@@ -112,26 +114,9 @@ macro_rules! variables {
             ) -> $crate::ModelResult<()> {
                 match slot {
                     $(
-                        $slot_ty::$slot $( ( $( $idx ),+ ) )? => $crate::__set_input!(
-                            $kind, $this, slot, value, $ty, [$( $( $idx ),+ )?],
-                            [$( $( | $v | $set )? )? $( in params . $field $( [$index] )? )?]
-                        ),
-                    )*
-                }
-            }
-
-            /// Sets a parameter.
-            #[inline(never)]
-            fn set_declared_parameter(
-                &mut $this,
-                slot: $slot_ty,
-                value: $crate::value::Value,
-            ) -> $crate::ModelResult<()> {
-                match slot {
-                    $(
-                        $slot_ty::$slot $( ( $( $idx ),+ ) )? => $crate::__set_parameter!(
+                        $slot_ty::$slot $( ( $( $idx ),+ ) )? => $crate::__set_arm!(
                             $kind, $this, value, $ty, [$( $( $idx ),+ )?],
-                            [$( $( | $v | $set )? )? $( in params . $field $( [$index] )? )?]
+                            [$( $( | $v | $set )? )? $( in params $( . $field )+ $( [$index] )? )?]
                         ),
                     )*
                 }
@@ -321,8 +306,8 @@ macro_rules! __get {
     ($this:tt, [$get:expr] []) => {
         $get
     };
-    ($this:tt, [] [$field:ident $( [$index:expr] )?]) => {
-        $this.params.$field $( [$index] )?
+    ($this:tt, [] [$( . $field:ident )+ $( [$index:expr] )?]) => {
+        $this.params $( . $field )+ $( [$index] )?
     };
 }
 
@@ -338,8 +323,8 @@ macro_rules! __set {
         $set;
         Ok(())
     }};
-    ($this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], [in params . $field:ident $( [$index:expr] )?]) => {
-        $crate::__set!($this, $value, $ty, [$( $idx ),*], [|v| $this.params_mut().$field $( [$index] )? = v])
+    ($this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], [in params $( . $field:ident )+ $( [$index:expr] )?]) => {
+        $crate::__set!($this, $value, $ty, [$( $idx ),*], [|v| $this.params_mut() $( . $field )+ $( [$index] )? = v])
     };
     ($this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], []) => {{
         $( let _ = $idx; )*
@@ -347,33 +332,27 @@ macro_rules! __set {
     }};
 }
 
-/// The arm of `set_declared`: an input's setter, a parameter's call of
-/// `set_declared_parameter`, or none.
+/// The arm of `set_declared`: an input's setter, a parameter's setter out of line, or none.
 #[doc(hidden)]
 #[macro_export]
-macro_rules! __set_input {
-    (input, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {
+macro_rules! __set_arm {
+    (input, $this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {
         $crate::__set!($this, $value, $ty, [$( $idx ),*], $setter)
     };
-    (parameter, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {{
-        $( let _ = $idx; )*
-        $this.set_declared_parameter($slot, $value)
-    }};
-    ($kind:ident, $this:tt, $slot:ident, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {
-        $crate::__set!($this, $value, $ty, [$( $idx ),*], [])
-    };
-}
-
-/// The arm of `set_declared_parameter`: a parameter's setter, or none.
-#[doc(hidden)]
-#[macro_export]
-macro_rules! __set_parameter {
     (parameter, $this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {
-        $crate::__set!($this, $value, $ty, [$( $idx ),*], $setter)
+        $crate::variables::out_of_line(|| $crate::__set!($this, $value, $ty, [$( $idx ),*], $setter))
     };
     ($kind:ident, $this:tt, $value:ident, $ty:ident, [$( $idx:ident ),*], $setter:tt) => {
         $crate::__set!($this, $value, $ty, [$( $idx ),*], [])
     };
+}
+
+/// Runs `set` in a function of its own, never inlined: a parameter's setter, kept out of
+/// `set_declared` so that the inputs' path through it stays small.
+#[doc(hidden)]
+#[inline(never)]
+pub fn out_of_line<R>(set: impl FnOnce() -> R) -> R {
+    set()
 }
 
 /// Fixes the Rust type of a setter's value to the row's type.

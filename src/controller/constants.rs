@@ -3,6 +3,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::parameters::{ParameterError, Parameters};
+use crate::linear_model::LinearModel;
 
 /// The gains and bounds derived from the parameters (semantics section 1). `||.||` is the induced
 /// 2-norm (largest singular value) of a matrix and the Euclidean norm of a vector.
@@ -43,8 +44,9 @@ pub(crate) fn induced_norm(a: &DMatrix<f64>) -> f64 {
 /// CB = C B when it is usable as a relative-degree-one gain: non-zero and not a rounding
 /// residue (|CB| > 8 eps ||C|| ||B||, i.e. C and B are not numerically orthogonal).
 pub(crate) fn relative_degree_gain(p: &Parameters) -> Option<f64> {
-    let cb = p.c.dot(&p.b);
-    let floor = 8.0 * f64::EPSILON * p.c.norm() * p.b.norm();
+    let LinearModel { b, c, .. } = &p.model;
+    let cb = c.dot(b);
+    let floor = 8.0 * f64::EPSILON * c.norm() * b.norm();
     (cb.is_finite() && cb != 0.0 && cb.abs() > floor).then_some(cb)
 }
 
@@ -52,14 +54,15 @@ impl Constants {
     /// Validates `p` ([`Parameters::validate`]) and computes the constants of semantics section 1.
     pub fn new(p: &Parameters) -> Result<Self, ParameterError> {
         p.validate()?;
-        let cb = p.c.dot(&p.b);
-        let ca: DVector<f64> = p.a.tr_mul(&p.c); // (C A)^T = A^T C^T
-        let caa: DVector<f64> = p.a.tr_mul(&ca); // (C A A)^T
+        let LinearModel { a, b, c } = &p.model;
+        let cb = c.dot(b);
+        let ca: DVector<f64> = a.tr_mul(c); // (C A)^T = A^T C^T
+        let caa: DVector<f64> = a.tr_mul(&ca); // (C A A)^T
         let kx = &caa + &ca * p.lambda;
-        let ku = ca.dot(&p.b) + p.lambda * cb;
-        let sx = &ca + &p.c * p.lambda;
-        let norm_a = induced_norm(&p.a);
-        let norm_c = p.c.norm();
+        let ku = ca.dot(b) + p.lambda * cb;
+        let sx = &ca + c * p.lambda;
+        let norm_a = induced_norm(a);
+        let norm_c = c.norm();
         let g = norm_a * norm_a + p.lambda.abs() * norm_a;
         let rho1_gain = norm_a + p.lambda.abs() * norm_c;
         let beta1 = p.gamma / norm_a;

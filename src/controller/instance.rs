@@ -206,9 +206,7 @@ impl Controller {
     pub fn retune(&mut self, params: Parameters) -> Result<(), ParameterError> {
         let fixed = |p: &Parameters| {
             (
-                p.a.clone(),
-                p.b.clone(),
-                p.c.clone(),
+                p.model.clone(),
                 [p.lambda, p.beta, p.rho, p.epsilon, p.u_start],
                 p.start_on_surface,
             )

@@ -5,6 +5,7 @@ use std::fmt;
 use nalgebra::{DMatrix, DVector};
 
 use super::constants::{induced_norm, relative_degree_gain};
+use crate::linear_model::LinearModel;
 use crate::model_checks::{BrokenRule, dimensions, each_scalar, finite_entries, finite_scalars};
 
 /// Which triggering rule decides the sampling instants t_k (semantics section 3, Table I).
@@ -51,12 +52,8 @@ impl TriggerMode {
 /// Every parameter of the controller FMU (semantics section 5), with the names of docs/semantics.md in the docs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameters {
-    /// `A`, n x n: plant model, eq. (1).
-    pub a: DMatrix<f64>,
-    /// `B`, n x 1: input (and matched disturbance) direction, eq. (1).
-    pub b: DVector<f64>,
-    /// `C`, 1 x n (stored as a column): output row, eq. (1).
-    pub c: DVector<f64>,
+    /// `A`, `B`, `C`: the plant model, eq. (1).
+    pub model: LinearModel,
     /// `lambda`: sliding surface s = y' + lambda y, eq. (2).
     pub lambda: f64,
     /// `K`: switching gain, eq. (13).
@@ -126,39 +123,11 @@ impl Default for Parameters {
 }
 
 impl Parameters {
-    /// Defaults (semantics section 5, the paper's Section V-A example, eq. (24)) for state
-    /// dimension n. For n == 2 exactly the paper's. For n > 2: the paper's 2x2 block top-left,
-    /// -1 on the remaining diagonal, B = [0, 0.02, 0, ...], C = [0.8, 1.5, 0, ...].
-    /// For n == 1: A = [[-0.5]], B = [0.02], C = [1.5]. (n == 0 gives empty matrices, which
-    /// [`Parameters::validate`] rejects.)
+    /// Defaults (semantics section 5) for state dimension n: the model of the paper's
+    /// Section V-A example ([`LinearModel::section_va`]) and its gains.
     pub fn section_va(n: usize) -> Self {
-        let (a, b, c) = match n {
-            0 => (DMatrix::zeros(0, 0), DVector::zeros(0), DVector::zeros(0)),
-            1 => (
-                DMatrix::from_element(1, 1, -0.5),
-                DVector::from_element(1, 0.02),
-                DVector::from_element(1, 1.5),
-            ),
-            _ => {
-                let mut a = DMatrix::zeros(n, n);
-                a[(0, 1)] = 0.5;
-                a[(1, 0)] = -15.0;
-                a[(1, 1)] = -0.5;
-                for i in 2..n {
-                    a[(i, i)] = -1.0;
-                }
-                let mut b = DVector::zeros(n);
-                b[1] = 0.02;
-                let mut c = DVector::zeros(n);
-                c[0] = 0.8;
-                c[1] = 1.5;
-                (a, b, c)
-            }
-        };
         Self {
-            a,
-            b,
-            c,
+            model: LinearModel::section_va(n),
             lambda: 20.0,
             k: 50.0,
             beta: 0.1,
@@ -181,9 +150,11 @@ impl Parameters {
     /// completions: startOnSurface true, theta = 0.5 (x0 = [0.1, 0] is the caller's).
     pub fn spring_mass_damper() -> Self {
         Self {
-            a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -30.0, -0.65]),
-            b: DVector::from_column_slice(&[0.0, 0.001]),
-            c: DVector::from_column_slice(&[1.0, 8.5]),
+            model: LinearModel {
+                a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -30.0, -0.65]),
+                b: DVector::from_column_slice(&[0.0, 0.001]),
+                c: DVector::from_column_slice(&[1.0, 8.5]),
+            },
             lambda: 0.05,
             k: 0.001,
             beta: 2.0,
@@ -198,7 +169,7 @@ impl Parameters {
 
     /// State dimension n (the number of rows of A).
     pub fn n(&self) -> usize {
-        self.a.nrows()
+        self.model.n()
     }
 
     /// Checks every rule of semantics sections 1, 3 and 5: dimensions consistent (n >= 1), all
@@ -206,8 +177,9 @@ impl Parameters {
     /// beta, K, samplePeriod, tauMin >= 0, uMin < uMax (infinite allowed, NaN not). The first
     /// broken rule is reported.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        dimensions(&self.a, &[("B", self.b.len()), ("C", self.c.len())])
-            .and_then(|()| finite_entries(&self.a, &[("B", &self.b), ("C", &self.c)]))
+        let LinearModel { a, b, c } = &self.model;
+        dimensions(a, &[("B", b.len()), ("C", c.len())])
+            .and_then(|()| finite_entries(a, &[("B", b), ("C", c)]))
             .and_then(|()| {
                 finite_scalars(&[
                     ("lambda", self.lambda),
@@ -225,7 +197,7 @@ impl Parameters {
             })
             .map_err(ParameterError::from)?;
         if relative_degree_gain(self).is_none() {
-            let cb = self.c.dot(&self.b);
+            let cb = c.dot(b);
             return Err(ParameterError::new(
                 "C",
                 format!(
@@ -233,7 +205,7 @@ impl Parameters {
                 ),
             ));
         }
-        if induced_norm(&self.a) <= 0.0 {
+        if induced_norm(a) <= 0.0 {
             return Err(ParameterError::new(
                 "A",
                 "||A|| = 0: A must be non-zero, beta1 = gamma / ||A|| (semantics section 1)".into(),

@@ -50,9 +50,12 @@ impl Plant {
     pub fn new(params: PlantParameters, t0: f64) -> Result<Self, PlantParameterError> {
         params.validate()?;
         let n = params.n();
-        let ca = (params.c.transpose() * &params.a).iter().copied().collect();
-        let cb = params.c.dot(&params.b);
-        let generator = augmented_generator(&params.a, &params.b, params.d_frequency);
+        let ca = (params.model.c.transpose() * &params.model.a)
+            .iter()
+            .copied()
+            .collect();
+        let cb = params.model.c.dot(&params.model.b);
+        let generator = augmented_generator(&params.model.a, &params.model.b, params.d_frequency);
         Ok(Self {
             x: params.x0.iter().copied().collect(),
             x_next: vec![0.0; n],
@@ -123,7 +126,13 @@ impl Plant {
 
     /// Current output `C x`.
     pub fn y(&self) -> f64 {
-        self.params.c.iter().zip(&self.x).map(|(c, x)| c * x).sum()
+        self.params
+            .model
+            .c
+            .iter()
+            .zip(&self.x)
+            .map(|(c, x)| c * x)
+            .sum()
     }
 
     /// The disturbance actually applied at time t: `a sin(w t + phi) + offset + d_in`.
@@ -150,8 +159,8 @@ impl Plant {
 
     /// Row `i` of `A x + B f`, summed as [`Plant::x_dot_component`] sums it.
     fn x_dot_row(&self, i: usize, f: f64) -> f64 {
-        let a = &self.params.a;
-        let mut acc = self.params.b[i] * f;
+        let a = &self.params.model.a;
+        let mut acc = self.params.model.b[i] * f;
         for (j, xj) in self.x.iter().enumerate() {
             acc += a[(i, j)] * xj;
         }
@@ -202,8 +211,8 @@ impl Plant {
     fn apply_disturbance(&mut self, amplitude: f64, frequency: f64, phase: f64, offset: f64) {
         if frequency.to_bits() != self.params.d_frequency.to_bits() {
             self.generator = Arc::new(augmented_generator(
-                &self.params.a,
-                &self.params.b,
+                &self.params.model.a,
+                &self.params.model.b,
                 frequency,
             ));
             self.cache.clear();

@@ -1,20 +1,17 @@
 //! Plant parameters (semantics section 6), their Section V-A defaults and validation.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 use std::fmt;
 
+use crate::linear_model::LinearModel;
 use crate::model_checks::{BrokenRule, dimensions, finite_entries, finite_scalars};
 
 /// The parameters of `x' = A x + B (u + d)`, `y = C x`, with
 /// `d(t) = dAmplitude sin(dFrequency t + dPhase) + dOffset + dIn`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlantParameters {
-    /// `A`, n x n.
-    pub a: DMatrix<f64>,
-    /// `B`, length n.
-    pub b: DVector<f64>,
-    /// `C` (a row), length n.
-    pub c: DVector<f64>,
+    /// `A`, `B`, `C`.
+    pub model: LinearModel,
     /// Initial state, length n.
     pub x0: DVector<f64>,
     /// `dAmplitude`.
@@ -28,39 +25,16 @@ pub struct PlantParameters {
 }
 
 impl PlantParameters {
-    /// Defaults for dimension `n`.
-    ///
-    /// `n == 2` is exactly the paper's Section V-A plant: `A = [[0, 0.5], [-15, -0.5]]`,
-    /// `B = [0, 0.02]`, `C = [0.8, 1.5]`, `x0 = [1, 0]`, `d = 0.5 sin(10 t)`.
-    /// `n > 2`: that 2x2 block top-left, -1 on the rest of the diagonal, `B`, `C` and `x0`
-    /// padded with zeros. `n == 1`: `A = [[-0.5]]`, `B = [0.02]`, `C = [1.5]`, `x0 = [1]`.
-    /// `n == 0` gives empty matrices (which [`validate`](Self::validate) rejects).
+    /// Defaults for dimension `n`: the paper's Section V-A plant, the model
+    /// [`LinearModel::section_va`] with `x0 = [1, 0]` (`[1]` for n == 1, padded with zeros
+    /// for n > 2) and `d = 0.5 sin(10 t)`.
     pub fn section_va(n: usize) -> Self {
-        let mut a = DMatrix::zeros(n, n);
-        let mut b = DVector::zeros(n);
-        let mut c = DVector::zeros(n);
         let mut x0 = DVector::zeros(n);
-        if n == 1 {
-            a[(0, 0)] = -0.5;
-            b[0] = 0.02;
-            c[0] = 1.5;
-            x0[0] = 1.0;
-        } else if n >= 2 {
-            a[(0, 1)] = 0.5;
-            a[(1, 0)] = -15.0;
-            a[(1, 1)] = -0.5;
-            for i in 2..n {
-                a[(i, i)] = -1.0;
-            }
-            b[1] = 0.02;
-            c[0] = 0.8;
-            c[1] = 1.5;
+        if n >= 1 {
             x0[0] = 1.0;
         }
         Self {
-            a,
-            b,
-            c,
+            model: LinearModel::section_va(n),
             x0,
             d_amplitude: 0.5,
             d_frequency: 10.0,
@@ -71,15 +45,16 @@ impl PlantParameters {
 
     /// The state dimension n (the number of rows of `A`).
     pub fn n(&self) -> usize {
-        self.a.nrows()
+        self.model.n()
     }
 
     /// Checks that every value is finite and the dimensions agree (`A` square with
     /// n >= 1, `B`, `C`, `x0` of length n). The error names the parameter by its FMI name.
     pub fn validate(&self) -> Result<(), PlantParameterError> {
-        let vectors = [("B", &self.b), ("C", &self.c), ("x0", &self.x0)];
-        dimensions(&self.a, &vectors.map(|(name, v)| (name, v.len())))
-            .and_then(|()| finite_entries(&self.a, &vectors))
+        let LinearModel { a, b, c } = &self.model;
+        let vectors = [("B", b), ("C", c), ("x0", &self.x0)];
+        dimensions(a, &vectors.map(|(name, v)| (name, v.len())))
+            .and_then(|()| finite_entries(a, &vectors))
             .and_then(|()| finite_scalars(&self.disturbance_parameters()))
             .map_err(PlantParameterError::from)
     }

@@ -23,10 +23,10 @@ impl ExactPlant {
         let n = p.n();
         let m = n + 4;
         let mut aug = DMatrix::zeros(m, m);
-        aug.view_mut((0, 0), (n, n)).copy_from(&p.a);
+        aug.view_mut((0, 0), (n, n)).copy_from(&p.model.a);
         for i in 0..n {
-            aug[(i, n)] = p.b[i];
-            aug[(i, n + 2)] = p.b[i] * amp;
+            aug[(i, n)] = p.model.b[i];
+            aug[(i, n + 2)] = p.model.b[i] * amp;
         }
         aug[(n, n + 1)] = 1.0;
         aug[(n + 2, n + 3)] = w;
@@ -34,7 +34,7 @@ impl ExactPlant {
         let phi = (aug * h).exp();
         Self {
             n,
-            c: p.c.clone(),
+            c: p.model.c.clone(),
             x: DVector::from_column_slice(x0),
             w,
             phi,

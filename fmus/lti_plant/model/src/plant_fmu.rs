@@ -38,7 +38,7 @@ model_glue::with_plant_model! {
             = self.plant.as_ref().map_or(self.params.x0[i], |pl| pl.x()[i]);
             "state";
         Y: output Real "y"
-            = self.plant.as_ref().map_or_else(|| self.params.c.dot(&self.params.x0), Plant::y);
+            = self.plant.as_ref().map_or_else(|| self.params.model.c.dot(&self.params.x0), Plant::y);
             "output y = C x";
         D: output(DIn) Real "d" = self.disturbance(); "disturbance actually applied";
         // The continuous states of Model Exchange: x.
@@ -238,10 +238,11 @@ impl ModelExchange for PlantFmu {
             *value = match *slot {
                 PlantSlot::DerX(i) => {
                     let r = i.get();
-                    row_times_dx(&mut p.a.row(r).iter().copied()) + p.b[r] * (du + d_din)
+                    row_times_dx(&mut p.model.a.row(r).iter().copied())
+                        + p.model.b[r] * (du + d_din)
                 }
                 PlantSlot::X(i) => dx[i.get()],
-                PlantSlot::Y => row_times_dx(&mut p.c.iter().copied()),
+                PlantSlot::Y => row_times_dx(&mut p.model.c.iter().copied()),
                 PlantSlot::D => d_din,
                 _ => 0.0,
             };
