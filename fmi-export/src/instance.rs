@@ -1,6 +1,7 @@
 //! One FMU instance, with every fmi2 function as a safe method over Rust slices.
 //! The C entry points in `ffi` only convert pointers and call these.
 
+use crate::clocks::ClockTicks;
 use crate::codec::{Reader, Writer};
 use crate::dispatch::{self, Entry, Phase};
 use crate::function_names::FunctionNames;
@@ -44,6 +45,9 @@ pub struct Snapshot<M> {
     pub(crate) stop_time: Option<f64>,
     pub(crate) input_derivatives: Vec<f64>,
     pub(crate) model: M,
+    /// The output clocks as they were (not part of the serialized form: a deserialized
+    /// state has no active clock).
+    pub(crate) clocks: ClockTicks,
 }
 
 /// Serialized FMU state format: magic, version, GUID, payload length, payload, CRC-32.
@@ -77,6 +81,11 @@ pub struct Instance<M: Model> {
     pub(crate) initial_values_stale: bool,
     /// The number of continuous states (Model Exchange), counted once from the table.
     pub(crate) state_count: usize,
+    /// Co-Simulation with event mode (FMI 3.0's eventModeUsed): initialization ends in
+    /// event mode, and the importer may enter event mode after a step.
+    pub(crate) event_mode_used: bool,
+    /// The output clocks' ticks ([`crate::clocks`]).
+    pub(crate) clocks: ClockTicks,
 }
 
 impl<M: Model> Instance<M> {
@@ -127,7 +136,16 @@ impl<M: Model> Instance<M> {
             input_derivatives: vec![0.0; inputs],
             initial_values_stale: true,
             state_count: description.state_count(),
+            event_mode_used: false,
+            clocks: ClockTicks::default(),
         }
+        .with_settled_clocks()
+    }
+
+    /// The clocks of the current model, none active.
+    fn with_settled_clocks(mut self) -> Self {
+        self.clocks = ClockTicks::settled(self.description, &self.model);
+        self
     }
 
     /// The same instance over another variable table of its model (FMI 3.0's structural
@@ -142,6 +160,7 @@ impl<M: Model> Instance<M> {
         self.scratch = self.model.clone();
         self.state_count = description.state_count();
         self.initial_values_stale = true;
+        self.clocks = ClockTicks::settled(description, &self.model);
     }
 
     /// The model, for tests that drive an instance from Rust.
@@ -357,6 +376,7 @@ impl<M: Model> Instance<M> {
         self.stop_time = None;
         self.input_derivatives.fill(0.0);
         self.initial_values_stale = true;
+        self.clocks = ClockTicks::settled(self.description, &self.model);
         Status::Ok
     }
 
@@ -800,6 +820,7 @@ impl<M: Model> Instance<M> {
             stop_time: self.stop_time,
             input_derivatives: self.input_derivatives.clone(),
             model: self.model.clone(),
+            clocks: self.clocks.clone(),
         })
     }
 
@@ -826,6 +847,14 @@ impl<M: Model> Instance<M> {
                 self.interface.name()
             ));
         }
+        if snapshot.state == FmiState::EventMode
+            && self.interface == Interface::CoSimulation
+            && !self.event_mode_used
+        {
+            return self.fail(&format!(
+                "{f}: the state was taken in event mode, and this Co-Simulation instance has no event mode (eventModeUsed = false)"
+            ));
+        }
         self.state = snapshot.state;
         self.time = snapshot.time;
         self.start_time = snapshot.start_time;
@@ -833,6 +862,7 @@ impl<M: Model> Instance<M> {
         self.input_derivatives
             .copy_from_slice(&snapshot.input_derivatives);
         self.model = snapshot.model.clone();
+        self.clocks = snapshot.clocks.clone();
         self.initial_values_stale = true;
         Status::Ok
     }
@@ -956,6 +986,7 @@ impl<M: Model> Instance<M> {
             start_time,
             stop_time: stop_defined.then_some(stop),
             input_derivatives,
+            clocks: ClockTicks::settled(self.description, &model),
             model,
         })
     }

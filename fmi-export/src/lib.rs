@@ -14,6 +14,7 @@
 //! its modelDescription.xml writer. [`export_fmu!`] emits the `fmi2*` and `fmi3*` symbols
 //! for one model, once per shared library.
 
+pub mod clocks;
 pub mod directional;
 mod dispatch;
 /// The entry-point shim behind [`export_fmi2!`] and [`export_fmi3!`]: public only so that

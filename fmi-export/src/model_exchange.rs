@@ -94,12 +94,21 @@ pub struct EventInfo {
 }
 
 impl<M: ModelExchange> Instance<M> {
-    /// fmi2ExitInitializationMode for either interface.
+    /// fmi2ExitInitializationMode for either interface; Co-Simulation with event mode
+    /// (FMI 3.0's eventModeUsed) leaves it into event mode, as the standard says. The
+    /// event of the start time activates the clocks that tick there.
     pub fn exit_initialization(&mut self) -> Status {
-        match self.interface {
-            Interface::CoSimulation => self.exit_initialization_mode(),
+        let status = match self.interface {
+            Interface::CoSimulation if self.event_mode_used => {
+                self.leave_initialization(FmiState::EventMode, M::exit_initialization)
+            }
+            Interface::CoSimulation => return self.exit_initialization_mode(),
             Interface::ModelExchange => self.exit_initialization_model_exchange(),
+        };
+        if status == Status::Ok {
+            self.clocks.note(self.description, &self.model);
         }
+        status
     }
 
     /// The model's exit rule in Model Exchange; the model is at the start time after it.
@@ -111,22 +120,44 @@ impl<M: ModelExchange> Instance<M> {
         })
     }
 
+    /// Model Exchange: from continuous-time mode (or event mode). Co-Simulation: after a
+    /// step, only for an instance with event mode (FMI 3.0's eventModeUsed).
     pub fn enter_event_mode(&mut self) -> Status {
         let f = self.names.enter_event_mode;
+        if self.interface == Interface::CoSimulation && !self.event_mode_used {
+            return self.fail(&format!(
+                "{f}: this Co-Simulation instance has no event mode (instantiated with eventModeUsed = false)"
+            ));
+        }
         self.transition(Call::EnterEventMode, f, FmiState::EventMode)
     }
 
+    /// The event update. Model Exchange: the model handles the event due now, and the
+    /// clocks that tick in it become active. Co-Simulation (event mode): the step that
+    /// asked for the event has handled it, so the update is settled at once.
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, Status> {
         let f = self.names.new_discrete_states;
         self.enter(Call::NewDiscreteStates, f)?;
-        match self.change_atomically(M::update_discrete_states) {
-            Ok(update) => Ok(EventInfo {
+        if self.interface == Interface::CoSimulation {
+            return Ok(EventInfo {
                 new_discrete_states_needed: false,
                 terminate_simulation: false,
                 nominals_of_continuous_states_changed: false,
-                values_of_continuous_states_changed: update.states_changed,
-                next_event_time: update.next_event_time,
-            }),
+                values_of_continuous_states_changed: false,
+                next_event_time: None,
+            });
+        }
+        match self.change_atomically(M::update_discrete_states) {
+            Ok(update) => {
+                self.clocks.note(self.description, &self.model);
+                Ok(EventInfo {
+                    new_discrete_states_needed: false,
+                    terminate_simulation: false,
+                    nominals_of_continuous_states_changed: false,
+                    values_of_continuous_states_changed: update.states_changed,
+                    next_event_time: update.next_event_time,
+                })
+            }
             Err(message) => {
                 let t = self.time;
                 Err(self.fail(&format!("{f} at t = {t}: {message}")))
@@ -134,13 +165,28 @@ impl<M: ModelExchange> Instance<M> {
         }
     }
 
+    /// Leaves event mode in Model Exchange; the clocks are inactive again.
     pub fn enter_continuous_time_mode(&mut self) -> Status {
         let f = self.names.enter_continuous_time_mode;
-        self.transition(
+        self.leave_event_mode(
             Call::EnterContinuousTimeMode,
             f,
             FmiState::ContinuousTimeMode,
         )
+    }
+
+    /// fmi3EnterStepMode: leaves event mode in Co-Simulation (`function` is its name:
+    /// FMI 2.0 has no such function); the clocks are inactive again.
+    pub fn enter_step_mode(&mut self, function: &str) -> Status {
+        self.leave_event_mode(Call::EnterStepMode, function, FmiState::StepComplete)
+    }
+
+    fn leave_event_mode(&mut self, call: Call, function: &str, to: FmiState) -> Status {
+        let status = self.transition(call, function, to);
+        if status == Status::Ok {
+            self.clocks.end_event_mode();
+        }
+        status
     }
 
     /// fmi2CompletedIntegratorStep: (enterEventMode, terminateSimulation). The models have

@@ -17,7 +17,7 @@ pub enum FmiState {
     Terminated = 1 << 6,
     Error = 1 << 7,
     Fatal = 1 << 8,
-    /// Model Exchange only.
+    /// Model Exchange, and Co-Simulation with event mode (FMI 3.0's eventModeUsed).
     EventMode = 1 << 9,
     /// Model Exchange only.
     ContinuousTimeMode = 1 << 10,
@@ -77,7 +77,7 @@ pub(crate) const fn mask(states: &[FmiState]) -> u16 {
     m
 }
 
-/// Every state but fatal.
+/// Every state but fatal (event mode: FMI 3.0 Co-Simulation with eventModeUsed only).
 const ALIVE: u16 = mask(&[
     Instantiated,
     InitializationMode,
@@ -87,6 +87,7 @@ const ALIVE: u16 = mask(&[
     StepCanceled,
     Terminated,
     Error,
+    EventMode,
 ]);
 /// Every live state but a step in progress.
 const NOT_STEPPING: u16 = ALIVE & !(StepInProgress as u16);
@@ -95,6 +96,7 @@ const NOT_STEPPING: u16 = ALIVE & !(StepInProgress as u16);
 const READABLE: u16 = mask(&[
     InitializationMode,
     StepComplete,
+    EventMode,
     StepFailed,
     StepCanceled,
     Terminated,
@@ -128,13 +130,19 @@ pub enum Call {
     SetContinuousStates,
     GetContinuousStates,
     GetNominalsOfContinuousStates,
+    // FMI 3.0 only.
+    EnterStepMode,
+    GetClock,
 }
 
 impl Call {
     /// The states in which the call is allowed, as masks (Co-Simulation, Model Exchange):
     /// the whole table of both interfaces. The Co-Simulation-only calls (fmi2DoStep, the
     /// input and output derivatives, the status functions) are allowed nowhere in Model
-    /// Exchange, the Model Exchange calls nowhere in Co-Simulation.
+    /// Exchange, the Model Exchange calls nowhere in Co-Simulation but the event mode's
+    /// (FMI 3.0 Co-Simulation with eventModeUsed: fmi3EnterEventMode after a step,
+    /// fmi3UpdateDiscreteStates and fmi3GetClock in event mode, fmi3EnterStepMode back;
+    /// an instance without eventModeUsed refuses fmi3EnterEventMode and so never gets there).
     pub const fn allowed(self) -> (u16, u16) {
         match self {
             Call::SetDebugLogging => (ALIVE, ME_ALIVE),
@@ -145,14 +153,14 @@ impl Call {
                 (mask(&[InitializationMode]), mask(&[InitializationMode]))
             }
             Call::Terminate => (
-                mask(&[StepComplete, StepFailed]),
+                mask(&[StepComplete, StepFailed, EventMode]),
                 mask(&[EventMode, ContinuousTimeMode]),
             ),
             Call::Reset | Call::FmuState => (NOT_STEPPING, ME_ALIVE),
             Call::GetVariable | Call::GetDirectionalDerivative => (READABLE, ME_READABLE),
             // Which variables may be set in which state is decided per variable.
             Call::SetVariable => (
-                mask(&[Instantiated, InitializationMode, StepComplete]),
+                mask(&[Instantiated, InitializationMode, StepComplete, EventMode]),
                 mask(&[
                     Instantiated,
                     InitializationMode,
@@ -180,8 +188,14 @@ impl Call {
                 ]),
                 0,
             ),
-            Call::EnterEventMode | Call::SetTime => (0, mask(&[EventMode, ContinuousTimeMode])),
-            Call::NewDiscreteStates | Call::EnterContinuousTimeMode => (0, mask(&[EventMode])),
+            Call::EnterEventMode => (
+                mask(&[StepComplete]),
+                mask(&[EventMode, ContinuousTimeMode]),
+            ),
+            Call::SetTime => (0, mask(&[EventMode, ContinuousTimeMode])),
+            Call::NewDiscreteStates | Call::GetClock => (mask(&[EventMode]), mask(&[EventMode])),
+            Call::EnterContinuousTimeMode => (0, mask(&[EventMode])),
+            Call::EnterStepMode => (mask(&[EventMode]), 0),
             Call::CompletedIntegratorStep | Call::SetContinuousStates => {
                 (0, mask(&[ContinuousTimeMode]))
             }
@@ -225,6 +239,25 @@ mod tests {
             (CS, Call::GetStatus, InitializationMode, false),
             (CS, Call::GetStatus, StepFailed, true),
             (CS, Call::GetDirectionalDerivative, Instantiated, false),
+            (CS, Call::EnterEventMode, StepComplete, true),
+            (CS, Call::EnterEventMode, InitializationMode, false),
+            (CS, Call::EnterEventMode, Error, false),
+            (CS, Call::NewDiscreteStates, EventMode, true),
+            (CS, Call::NewDiscreteStates, StepComplete, false),
+            (CS, Call::EnterStepMode, EventMode, true),
+            (CS, Call::EnterStepMode, StepComplete, false),
+            (CS, Call::EnterStepMode, Error, false),
+            (CS, Call::GetClock, EventMode, true),
+            (CS, Call::GetClock, StepComplete, false),
+            (CS, Call::GetClock, Error, false),
+            (CS, Call::DoStep, EventMode, false),
+            (CS, Call::GetVariable, EventMode, true),
+            (CS, Call::SetVariable, EventMode, true),
+            (CS, Call::Terminate, EventMode, true),
+            (CS, Call::EnterContinuousTimeMode, EventMode, false),
+            (ME, Call::GetClock, EventMode, true),
+            (ME, Call::GetClock, ContinuousTimeMode, false),
+            (ME, Call::EnterStepMode, EventMode, false),
             (ME, Call::NewDiscreteStates, EventMode, true),
             (ME, Call::NewDiscreteStates, ContinuousTimeMode, false),
             (ME, Call::CompletedIntegratorStep, ContinuousTimeMode, true),
@@ -255,7 +288,8 @@ mod tests {
         }
     }
 
-    /// No Co-Simulation state is reachable in Model Exchange, and the other way round.
+    /// No Co-Simulation state is reachable in Model Exchange, nor continuous-time mode in
+    /// Co-Simulation (its event mode is FMI 3.0's, with eventModeUsed).
     #[test]
     fn the_interfaces_share_no_stepping_state() {
         let calls = [
@@ -269,8 +303,8 @@ mod tests {
                 assert!(!Interface::ModelExchange.allows(c, s));
             }
         }
-        for s in [EventMode, ContinuousTimeMode] {
-            assert!(!Interface::CoSimulation.allows(Call::GetVariable, s));
+        for c in calls {
+            assert!(!Interface::CoSimulation.allows(c, ContinuousTimeMode));
         }
     }
 }

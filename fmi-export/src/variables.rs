@@ -157,6 +157,22 @@ impl<S> Variable<S> {
     }
 }
 
+/// An output Clock of the model (FMI 3.0's `<Clock>`, `intervalVariability="triggered"`).
+/// FMI 2.0 has no clocks: its modelDescription.xml, GUID and value references leave the
+/// model's clocks out. The clock ticks whenever the count its slot reads
+/// ([`crate::Model::get_integer`]: the ticks so far) changes, in Model Exchange and in
+/// Co-Simulation with event mode ([`crate::clocks`]).
+#[derive(Clone, Debug)]
+pub struct Clock<S> {
+    pub name: String,
+    /// The model's handle for the count of the clock's ticks so far.
+    pub slot: S,
+    pub description: String,
+    /// The value references of the inputs the clock depends on directly (the
+    /// ModelStructure's dependencies of its `<Output>`).
+    pub dependencies: Vec<u32>,
+}
+
 /// What a model says of itself in its FMU's `documentation/index.html`, beside the
 /// generated variable table.
 #[derive(Clone, Copy, Debug, Default)]
@@ -185,6 +201,8 @@ pub struct ModelDescription<S> {
     /// State dimension the model was built for.
     pub dimension: usize,
     pub variables: Vec<Variable<S>>,
+    /// The output clocks (FMI 3.0 only), in declaration order.
+    pub clocks: Vec<Clock<S>>,
     pub default_experiment: DefaultExperiment,
     pub can_interpolate_inputs: bool,
     pub max_output_derivative_order: u32,

@@ -3,7 +3,9 @@
 //! derivatives of order 1, a default experiment from 0 with a 1 ms step, and the GUID as
 //! the fingerprint of the whole.
 
-use fmi_export::{DefaultExperiment, Documentation, ModelDescription, Variable};
+use fmi_export::{DefaultExperiment, Documentation, ModelDescription};
+
+use crate::table::Declared;
 
 /// A model's name (also its modelIdentifier), description, pages and Model Exchange facts.
 #[derive(Clone, Copy, Debug)]
@@ -22,15 +24,16 @@ pub struct About {
 }
 
 impl About {
-    /// The model description for state dimension `n` with these variables.
-    pub fn describe<S>(self, n: usize, variables: Vec<Variable<S>>) -> ModelDescription<S> {
+    /// The model description for state dimension `n` with these variables and clocks.
+    pub fn describe<S>(self, n: usize, declared: Declared<S>) -> ModelDescription<S> {
         ModelDescription {
             model_name: self.identifier,
             model_identifier: self.identifier,
             description: self.description,
             version: env!("CARGO_PKG_VERSION"),
             dimension: n,
-            variables,
+            variables: declared.variables,
+            clocks: declared.clocks,
             default_experiment: DefaultExperiment {
                 start_time: 0.0,
                 stop_time: self.stop_time,

@@ -15,7 +15,7 @@ pub mod variables;
 // What the macros' expansions name, through `$crate`.
 #[doc(hidden)]
 pub use fmi_export::{
-    Documentation, Model, ModelDescription, ModelResult, VarType, Variable, codec,
+    Clock, Documentation, Model, ModelDescription, ModelResult, VarType, Variable, codec,
 };
 #[doc(hidden)]
 pub use index::Index;

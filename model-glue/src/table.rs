@@ -1,7 +1,7 @@
 //! The variable table while [`variables!`](crate::variables) builds it, and the structured
 //! names of array elements.
 
-use fmi_export::Variable;
+use fmi_export::{Clock, Variable};
 
 /// The structured name of an array element (1-based indices): `x` -> `x[1]`, `A` -> `A[1,2]`,
 /// `der(x)` -> `der(x[1])`; a scalar keeps its name.
@@ -22,13 +22,39 @@ pub fn element_name(name: &str, indices: &[usize]) -> String {
 /// dependencies of outputs and the states of derivatives, which name rows).
 pub struct TableBuilder<S> {
     variables: Vec<Variable<S>>,
+    clocks: Vec<Clock<S>>,
     rows: Vec<(&'static str, Vec<u32>)>,
+}
+
+/// What the table of a model declares: its variables (value references in row order) and
+/// its output clocks (FMI 3.0 only, beside the variables).
+pub struct Declared<S> {
+    pub variables: Vec<Variable<S>>,
+    pub clocks: Vec<Clock<S>>,
+}
+
+/// What one element of a row adds to the table: a variable or a clock.
+pub trait Element<S> {
+    fn add_to(self, table: &mut TableBuilder<S>, row: &'static str);
+}
+
+impl<S> Element<S> for Variable<S> {
+    fn add_to(self, table: &mut TableBuilder<S>, row: &'static str) {
+        table.add(row, self);
+    }
+}
+
+impl<S> Element<S> for Clock<S> {
+    fn add_to(self, table: &mut TableBuilder<S>, _row: &'static str) {
+        table.clocks.push(self);
+    }
 }
 
 impl<S> Default for TableBuilder<S> {
     fn default() -> Self {
         Self {
             variables: Vec::new(),
+            clocks: Vec::new(),
             rows: Vec::new(),
         }
     }
@@ -55,6 +81,11 @@ impl<S> TableBuilder<S> {
             .unwrap_or_else(|| panic!("row {row} is not declared before it is named"))
     }
 
+    /// The value references of the elements of earlier rows, row after row.
+    pub fn rows(&self, rows: &[&str]) -> Vec<u32> {
+        rows.iter().flat_map(|r| self.row(r)).copied().collect()
+    }
+
     /// The number of elements `row` has so far (the index of its next element).
     pub fn elements(&self, row: &str) -> usize {
         match self.rows.last() {
@@ -63,8 +94,11 @@ impl<S> TableBuilder<S> {
         }
     }
 
-    pub fn into_variables(self) -> Vec<Variable<S>> {
-        self.variables
+    pub fn into_declared(self) -> Declared<S> {
+        Declared {
+            variables: self.variables,
+            clocks: self.clocks,
+        }
     }
 }
 

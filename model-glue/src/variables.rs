@@ -20,13 +20,17 @@
 ///             "measured state";
 ///         Y: output(X) Real "y" .with_unit("m") = self.gain * self.x[0]; "output";
 ///         DerX(i < n): der(X) Real "der(x)" = self.rate(i); "x' = ...";
+///         Event: clock(X) Integer "event" = self.events; "ticks at every event";
 ///     }
 /// }
 /// ```
 ///
 /// - kinds: `parameter` (fixed, exact start), `input`, `output(ROWS)` (with the inputs it
 ///   depends on directly; `output` alone: none), `calculated` (calculated parameter),
-///   `der(ROW)` (the derivative of that row's continuous states, element by element);
+///   `der(ROW)` (the derivative of that row's continuous states, element by element),
+///   `clock(ROWS)` (an output Clock of FMI 3.0, with the inputs it depends on: no FMI 2.0
+///   variable and no value reference of the table; its accessor is the Integer count of
+///   its ticks so far, and the layer ticks the clock when the count changes);
 /// - modifiers: the builder methods of `fmi_export::Variable` (`.tunable()`,
 ///   `.with_unit("s")`, `.with_range(1, 4)`, `.with_variability(...)`);
 /// - the accessor: `= GET` (an expression of the receiver and the indices) and, for the
@@ -67,8 +71,9 @@ macro_rules! variables {
         }
 
         impl $model {
-            /// The variable table for state dimension `n` (value references in row order).
-            fn declared_variables($n: usize) -> ::std::vec::Vec<$crate::Variable<$slot_ty>> {
+            /// The variable table for state dimension `n` (value references in row order)
+            /// and the clocks.
+            fn declared_variables($n: usize) -> $crate::table::Declared<$slot_ty> {
                 let fresh = <$model as $crate::Model>::new($n);
                 let mut table = $crate::table::TableBuilder::default();
                 $(
@@ -82,10 +87,10 @@ macro_rules! variables {
                             $desc
                         ) $( . $modifier ( $( $modifier_arg ),* ) )*;
                         let _ = element;
-                        table.add(row, variable);
+                        $crate::table::Element::add_to(variable, &mut table, row);
                     });
                 )*
-                table.into_variables()
+                table.into_declared()
             }
 
             /// The value of a variable.
@@ -283,11 +288,7 @@ macro_rules! __variable {
             $name,
             $slot,
             $crate::VarType::$ty,
-            {
-                let mut inputs: ::std::vec::Vec<u32> = ::std::vec::Vec::new();
-                $( $( inputs.extend_from_slice($t.row(stringify!($dep))); )* )?
-                inputs
-            },
+            $t.rows(&[$( $( stringify!($dep) ),* )?]),
             $desc,
         )
     };
@@ -296,6 +297,14 @@ macro_rules! __variable {
     };
     (der($state:ident), $t:ident, $fresh:ident, $slot:ident, $k:ident, Real, $name:expr, $desc:expr) => {
         $crate::Variable::derivative($name, $slot, $t.row(stringify!($state))[$k], $desc)
+    };
+    (clock $( ( $( $dep:ident ),* ) )?, $t:ident, $fresh:ident, $slot:ident, $k:ident, Integer, $name:expr, $desc:expr) => {
+        $crate::Clock {
+            name: $name,
+            slot: $slot,
+            description: ::std::string::String::from($desc),
+            dependencies: $t.rows(&[$( $( stringify!($dep) ),* )?]),
+        }
     };
 }
 

@@ -2,7 +2,7 @@
 //! library, and its model crate under `model/`) and an entry here; nothing else in
 //! packaging names a model.
 
-use fmi_export::{Model, ModelDescription, Variable};
+use fmi_export::{Clock, Model, ModelDescription, Variable};
 
 /// What becomes of an FMU's archive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,6 +80,7 @@ fn describe<M: Model>(n: usize) -> ModelDescription<()> {
         version: d.version,
         dimension: d.dimension,
         variables: d.variables.into_iter().map(without_slot).collect(),
+        clocks: d.clocks.into_iter().map(clock_without_slot).collect(),
         default_experiment: d.default_experiment,
         can_interpolate_inputs: d.can_interpolate_inputs,
         max_output_derivative_order: d.max_output_derivative_order,
@@ -89,6 +90,15 @@ fn describe<M: Model>(n: usize) -> ModelDescription<()> {
         log_events: d.log_events,
         documentation: d.documentation,
         guid: d.guid,
+    }
+}
+
+fn clock_without_slot<S>(c: Clock<S>) -> Clock<()> {
+    Clock {
+        name: c.name,
+        slot: (),
+        description: c.description,
+        dependencies: c.dependencies,
     }
 }
 

@@ -67,12 +67,14 @@ class _Calls:
         getattr(fmu, self.names[accessor])(fmu.component, vrs, len(vrs), values, *sized)
 
     def do_step(self, fmu, t, h):
+        """fmi2DoStep or fmi3DoStep; returns fmi3DoStep's eventHandlingNeeded (False for FMI 2.0)."""
         if self.fmi3:
             event, terminate, early = (ctypes.byref(f) for f in self.flags)
             fmu.fmi3DoStep(fmu.component, t, h, True, event, terminate, early,
                            ctypes.byref(self.last_time))
-        else:
-            fmu.fmi2DoStep(fmu.component, t, h, 1)
+            return self.flags[0].value
+        fmu.fmi2DoStep(fmu.component, t, h, 1)
+        return False
 
 
 class Coupling:
@@ -85,17 +87,22 @@ class Coupling:
     ``u``, which is u1).
 
     :attr:`xy` holds the plant's x, y as last read (:meth:`read_plant`, and after every step).
+
+    ``on_event``: for an FMI 3.0 controller instantiated with eventModeUsed, called with the
+    communication point t + h when the controller's fmi3DoStep returned eventHandlingNeeded
+    (it then handles the event mode there, before the plant steps).
     """
 
     def __init__(self, ctrl, ctrl_vr: dict, plant, plant_vr: dict, n: int,
                  coupling: str = "derivative", ctrl_derivatives: bool = False,
-                 after_real=("u",), after_int=(), after_bool=()):
+                 after_real=("u",), after_int=(), after_bool=(), on_event=None):
         if coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {COUPLINGS}, not {coupling!r}")
         after_real = list(after_real)
         if not after_real or after_real[0] != "u":
             raise ValueError("after_real must start with 'u'")
         self.ctrl, self.plant = ctrl, plant
+        self.on_event = on_event
         self.n = n
         self.derivative = coupling == "derivative"
         self.ctrl_derivatives = ctrl_derivatives
@@ -146,7 +153,8 @@ class Coupling:
                                            self.xy_der)
             C.fmi2SetRealInputDerivatives(cc, self.vr_ctrl_xy, self.n + 1, self.order1_xy,
                                           self.xy_der)
-        calls.do_step(C, t, h)
+        if calls.do_step(C, t, h) and self.on_event is not None:
+            self.on_event(t + h)
         self.read_ctrl()
         calls.values("set_real", P, self.vr_plant_u, self.u0)
         if self.derivative:

@@ -5,7 +5,11 @@
 :func:`run_held` steps the pair through :class:`etsmc_tools.coupling.Coupling` with u held
 over each step, the only coupling FMI 3.0 Co-Simulation offers (it has no input
 derivatives): the loop of ``master.run_coupled_params(coupling='hold')``, recording x, y, u
-at each communication point and the event count after each step.
+at each communication point and the event count after each step. With ``event_mode=True``
+the controller runs in Co-Simulation with event mode (eventModeUsed): after each step that
+returns eventHandlingNeeded, and after initialization, the loop enters its event mode, reads
+the output clock ``event`` (fmi3GetClock), updates the discrete states until settled and
+returns to step mode (docs/fmi3.md, "The clock").
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ class Slave3:
     """An FMI 3.0 Co-Simulation instance with parameters by the semantics names and a
     captured log (``.log``: (status, category, message) tuples)."""
 
-    def __init__(self, path, instance_name: str, n: int | None = None):
+    def __init__(self, path, instance_name: str, n: int | None = None, event_mode: bool = False):
         self.md, unzipdir = master.load(path)
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.vr = {name: v.valueReference for name, v in self.vars.items()}
@@ -35,7 +39,9 @@ class Slave3:
         self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=unzipdir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=instance_name)
-        self.fmu.instantiate(logMessage=self._log)
+        self.fmu.instantiate(eventModeUsed=event_mode, logMessage=self._log)
+        self.clocks = [v.valueReference for v in self.md.modelVariables
+                       if v.type == "Clock" and v.causality == "output"]
         if n is not None:
             self.fmu.enterConfigurationMode()
             self.fmu.setUInt64([self.vr["n"]], [n])
@@ -59,6 +65,15 @@ class Slave3:
             else:
                 raise TypeError(f"{key}: {v.type}")
 
+    def handle_event_mode(self) -> bool:
+        """In event mode: whether an output clock ticked (fmi3GetClock), then
+        fmi3UpdateDiscreteStates until settled and fmi3EnterStepMode."""
+        ticked = any(self.fmu.getClock(self.clocks))
+        while self.fmu.updateDiscreteStates()[0]:
+            pass
+        self.fmu.enterStepMode()
+        return ticked
+
     def free(self):
         try:
             self.fmu.terminate()
@@ -69,12 +84,20 @@ class Slave3:
 
 
 def run_held(ctrl_params: dict, plant_params: dict, T: float, h: float, n: int | None = None,
-             ctrl_path=None, plant_path=None) -> dict:
+             ctrl_path=None, plant_path=None, event_mode: bool = False) -> dict:
     """The held-input loop over [0, T] with step h: {"x", "y", "u", "eventCount"}, one row
-    per communication point (the count after the step that ends there)."""
+    per communication point (the count after the step that ends there); with ``event_mode``
+    also "clock_ticks", the communication points whose event mode saw the clock tick."""
     N = int(round(T / h))
     tgrid = h * np.arange(N + 1)
-    ctrl = Slave3(ctrl_path or fmi3_path("etsmc"), "controller", n)
+    ctrl = Slave3(ctrl_path or fmi3_path("etsmc"), "controller", n, event_mode)
+    ticks = []
+
+    def on_event(t):
+        ctrl.fmu.enterEventMode()
+        if ctrl.handle_event_mode():
+            ticks.append(t)
+
     plant = Slave3(plant_path or fmi3_path("lti_plant"), "plant", n)
     try:
         nx = len(np.asarray(plant_params["x0"]).reshape(-1))
@@ -84,10 +107,12 @@ def run_held(ctrl_params: dict, plant_params: dict, T: float, h: float, n: int |
         ctrl.set_params(ctrl_params)
         ctrl.fmu.enterInitializationMode(startTime=0.0, stopTime=tgrid[-1])
         loop = coupling.Coupling(ctrl.fmu, ctrl.vr, plant.fmu, plant.vr, nx, coupling="hold",
-                                 after_int=["eventCount"])
+                                 after_int=["eventCount"], on_event=on_event if event_mode else None)
         loop.read_plant()
         loop.feed()
         ctrl.fmu.exitInitializationMode()
+        if event_mode and ctrl.handle_event_mode():  # initialization ends in event mode
+            ticks.append(tgrid[0])
         X, Y, U = np.empty((N + 1, nx)), np.empty(N + 1), np.empty(N + 1)
         EC = np.zeros(N + 1, np.int64)
         vr_u = [ctrl.vr["u"]]
@@ -103,4 +128,7 @@ def run_held(ctrl_params: dict, plant_params: dict, T: float, h: float, n: int |
     finally:
         ctrl.free()
         plant.free()
-    return {"x": X, "y": Y, "u": U, "eventCount": EC}
+    run = {"x": X, "y": Y, "u": U, "eventCount": EC}
+    if event_mode:
+        run["clock_ticks"] = np.asarray(ticks)
+    return run

@@ -26,7 +26,9 @@ through fmpy's bindings ``fmpy.sundials``; the default) or scipy's Radau IIA (``
 (:func:`etsmc_tools.master.run_coupled`): one row per output-grid point (states interpolated
 by the solver's dense output at the point, outputs read from the FMUs there) and one row per event
 (the values right after the event iteration), sorted by time; ``event_index`` are the event
-rows.  ``meta`` adds the solver statistics (accepted steps, right-hand sides, root returns,
+rows; ``clock_ticks`` the times of the event modes in which the controller's output clock
+``event`` ticked (read with ``fmi3GetClock`` after the event iteration; FMI 3.0 only, empty
+for FMI 2.0).  ``meta`` adds the solver statistics (accepted steps, right-hand sides, root returns,
 time / state / step events, the largest number of fmi2NewDiscreteStates calls an event took).
 """
 
@@ -108,6 +110,14 @@ class MEModel:
             self.event_info = fmi2EventInfo()
         self.new_states_needed = self.terminate = False
         self.next_event_time = math.inf
+        # FMI 3.0: the output clocks (the controller's "event", docs/fmi3.md)
+        self.clocks = [v.valueReference for v in self.md.modelVariables
+                       if v.type == "Clock" and v.causality == "output"] if self.fmi3 else []
+
+    def clock_ticked(self) -> bool:
+        """In event mode: whether an output clock of the FMU is active (fmi3GetClock, which
+        deactivates it); False for an FMU without clocks."""
+        return bool(self.clocks) and any(self.fmu.getClock(self.clocks))
 
     def _log3(self, env, status, category, message):
         self.log.append(LogRecord(int(status), category.decode(), message.decode(), self.name))
@@ -339,6 +349,7 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
     stats = {"steps": 0, "roots": 0, "time_events": 0, "state_events": 0,
              "step_events": 0, "spurious_roots": 0, "max_iterations": 0}
     integrator = None
+    clock_ticks: list[float] = []
     try:
         for m, p in ((plant, plant_params), (ctrl, ctrl_params)):
             m.set_params(p)
@@ -366,6 +377,8 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
                     raise RuntimeError(f"event iteration at t = {t} did not settle in 100 calls")
             stats["max_iterations"] = max(stats["max_iterations"], it)
             loop.exchange(t, None)
+            if ctrl.clock_ticked():
+                clock_ticks.append(t)
 
         event_iteration(t0)
         for m in (ctrl, plant):
@@ -461,7 +474,8 @@ def run_me_params(ctrl_params: dict, plant_params: dict, T: float, rtol: float =
     out = {"t": tt, "x": X, "y": np.asarray(r["y"]), "u": U, "d": D,
            "s": X @ sx + consts["CB"] * (U + D),
            "triggered": np.asarray(r["trig"], bool), "eventCount": np.asarray(r["ec"], np.int64),
-           "event_times": tt[ev], "event_zeno": ZB[ev], "event_index": ev}
+           "event_times": tt[ev], "event_zeno": ZB[ev], "event_index": ev,
+           "clock_ticks": np.asarray(clock_ticks)}
     for k in ("yhat", "e", "dhat", "shat", "omega", "interEventTime", "nextEventTime", "zenoBound"):
         out[k] = np.asarray(r[k])
     for k in ("e", "dhat", "shat"):

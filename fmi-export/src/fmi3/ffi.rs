@@ -17,7 +17,7 @@ use crate::entry::{
 use crate::instance::{Instance, Status};
 use crate::logger::{Severity, Sink, to_c_string};
 use crate::model_exchange::ModelExchange;
-use crate::registry::{c_str, register_component, slice};
+use crate::registry::{c_str, register_component, slice, slice_mut};
 use crate::state_machine_me::Interface;
 /// Calls the importer's logMessage.
 struct CallbackSink {
@@ -85,11 +85,6 @@ pub unsafe fn instantiate<M: ModelExchange>(
                 given.unwrap_or("(null)")
             ));
         }
-        if event_mode_used {
-            return refuse(format!(
-                "{function}: {name}: eventModeUsed = true, but this FMU has no event mode in Co-Simulation (hasEventMode=false)"
-            ));
-        }
         if interface == Interface::ModelExchange && !descriptions(default_n).model_exchange {
             return refuse(format!(
                 "{function}: {name}: this FMU offers no Model Exchange"
@@ -99,6 +94,7 @@ pub unsafe fn instantiate<M: ModelExchange>(
             descriptions,
             default_n,
             interface,
+            event_mode_used,
             Box::new(sink),
             logging_on,
         );
@@ -124,8 +120,41 @@ pub unsafe fn other_type<M: ModelExchange>(
     }
 }
 
-/// A function of a capability the FMU does not declare (clocks, scheduled execution,
-/// variable dependencies, directional and adjoint derivatives, event mode in Co-Simulation).
+/// fmi3GetClock.
+pub unsafe fn get_clock<M: ModelExchange>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *mut fmi3Clock,
+) -> fmi3Status {
+    const F: &str = "fmi3GetClock";
+    unsafe {
+        with_instance::<Instance3<M>>(c, F, |inst| {
+            match (slice(vr, nvr), slice_mut(values, nvr)) {
+                (Some(vrs), Some(values)) => inst.get_clock(vrs, values),
+                _ => null_argument(inst, F, "valueReferences or values"),
+            }
+        })
+    }
+}
+
+/// fmi3SetClock: refused (the FMU's clocks are outputs).
+pub unsafe fn set_clock<M: ModelExchange>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+) -> fmi3Status {
+    const F: &str = "fmi3SetClock";
+    unsafe {
+        with_instance::<Instance3<M>>(c, F, |inst| match slice(vr, nvr) {
+            Some(vrs) => inst.set_clock(vrs),
+            None => null_argument(inst, F, "valueReferences"),
+        })
+    }
+}
+
+/// A function of a capability the FMU does not declare (clock intervals and shifts,
+/// scheduled execution, variable dependencies, adjoint derivatives).
 pub unsafe fn unsupported<M: ModelExchange>(
     c: fmi3Instance,
     function: &'static str,
@@ -163,7 +192,7 @@ pub unsafe fn do_step<M: ModelExchange>(
                 );
             }
             let status = inst.inner.do_step(t, h);
-            *event_handling_needed = false;
+            *event_handling_needed = status == Status::Ok && inst.step_ticked();
             *terminate_simulation = false;
             *early_return = false;
             *last_successful_time = inst.inner.time();

@@ -43,12 +43,16 @@ impl<M: ModelExchange> Instance3<M> {
         descriptions: Descriptions<M>,
         default_n: usize,
         interface: Interface,
+        event_mode_used: bool,
         sink: Box<dyn crate::logger::Sink + Send>,
         logging_on: bool,
     ) -> Self {
         let d = descriptions(default_n);
+        let mut inner =
+            Instance::with_interface(d, interface, &super::FUNCTION_NAMES, sink, logging_on);
+        inner.event_mode_used = event_mode_used && interface == Interface::CoSimulation;
         Self {
-            inner: Instance::with_interface(d, interface, &super::FUNCTION_NAMES, sink, logging_on),
+            inner,
             descriptions,
             layout: Layout::of(d),
             n: default_n,
@@ -211,8 +215,14 @@ impl<M: ModelExchange> Instance3<M> {
     #[cold]
     fn wrong_type(&mut self, function: &str, vr: u32, ty: &str) -> Status {
         let d = self.inner.description;
+        let clock = self.layout.clock_of(vr, d.clocks.len());
         let message = if vr == DIMENSION_VR {
             format!("{function}: value reference {vr} is \"n\", a UInt64 variable, not {ty}")
+        } else if let Some(k) = clock {
+            format!(
+                "{function}: value reference {vr} is \"{}\", a Clock, not {ty}",
+                d.clocks[k].name
+            )
         } else {
             match self.layout.get(vr) {
                 Some(g) => format!(
@@ -397,6 +407,62 @@ impl<M: ModelExchange> Instance3<M> {
             values.len(),
             |i, s| i.set_boolean(s, values),
         )
+    }
+
+    /// fmi3GetClock: whether each clock is active (in event mode only); reading a clock
+    /// deactivates it. Nothing is read unless every value reference is a clock's.
+    pub fn get_clock(&mut self, vrs: &[u32], values: &mut [bool]) -> Status {
+        const F: &str = "fmi3GetClock";
+        if let Err(s) = self.check_not_configuring(F) {
+            return s;
+        }
+        if let Err(s) = self.inner.enter(Call::GetClock, F) {
+            return s;
+        }
+        let clocks = self.inner.description.clocks.len();
+        if let Some(&vr) = vrs
+            .iter()
+            .find(|&&vr| self.layout.clock_of(vr, clocks).is_none())
+        {
+            return self.wrong_type(F, vr, "Clock");
+        }
+        for (&vr, value) in vrs.iter().zip(values) {
+            if let Some(k) = self.layout.clock_of(vr, clocks) {
+                *value = self.inner.clocks.take(k);
+            }
+        }
+        Status::Ok
+    }
+
+    /// fmi3SetClock: the FMU's clocks are outputs, which the importer does not set.
+    pub fn set_clock(&mut self, vrs: &[u32]) -> Status {
+        const F: &str = "fmi3SetClock";
+        let d = self.inner.description;
+        match vrs.first() {
+            Some(&vr) => match self.layout.clock_of(vr, d.clocks.len()) {
+                Some(k) => self.inner.fail(&format!(
+                    "{F}: \"{}\" is an output clock: the FMU ticks it, the importer only reads it with fmi3GetClock",
+                    d.clocks[k].name
+                )),
+                None => self.wrong_type(F, vr, "Clock"),
+            },
+            None => Status::Ok,
+        }
+    }
+
+    /// fmi3EnterStepMode: from the event mode of Co-Simulation back to stepping.
+    pub fn enter_step_mode(&mut self) -> Status {
+        self.inner.enter_step_mode("fmi3EnterStepMode")
+    }
+
+    /// After fmi3DoStep: whether an event of the model's clocks happened in the step
+    /// (eventHandlingNeeded), for an instance with event mode; false without it.
+    pub fn step_ticked(&mut self) -> bool {
+        self.inner.event_mode_used
+            && self
+                .inner
+                .clocks
+                .note_step(self.inner.description, &self.inner.model)
     }
 
     /// A get or set of a type the FMU has no variables of: refused for any value reference.

@@ -3,8 +3,8 @@
 //! `der(x)`), plus the structural parameter `n` (the state dimension).
 //!
 //! Value references: `n` is 0, the others follow in the order of their first element in
-//! the table, then the independent variable `time` and (Model Exchange) the array
-//! `eventIndicators`, so that they do not depend on n. The elements of an array are in row-major
+//! the table, then the independent variable `time`, (Model Exchange) the array
+//! `eventIndicators` and the model's clocks, so that they do not depend on n. The elements of an array are in row-major
 //! order (the order of FMI 3.0's serialized arrays).
 
 use crate::variables::{Access, ModelDescription, Variable};
@@ -110,6 +110,18 @@ impl Layout {
     /// variable, which FMI 3.0's ModelStructure refers to), after `time`.
     pub fn event_indicators_vr(&self) -> u32 {
         self.variables.len() as u32 + 2
+    }
+
+    /// The value reference of the model's clock `k` (FMI 3.0 only), after
+    /// `eventIndicators`: the clocks come last, so that the other variables keep theirs.
+    pub fn clock_vr(&self, k: usize) -> u32 {
+        self.variables.len() as u32 + 3 + k as u32
+    }
+
+    /// The clock with value reference `vr`, if it is one of the `clocks` of the model.
+    pub fn clock_of(&self, vr: u32, clocks: usize) -> Option<usize> {
+        let k = (vr as usize).checked_sub(self.clock_vr(0) as usize)?;
+        (k < clocks).then_some(k)
     }
 
     /// The FMI 3.0 value reference of the variable holding scalar `vr`.

@@ -153,27 +153,27 @@ macro_rules! export_fmi3 {
                     => ffi::other_type::<M>(c, F, "Binary", vr, nvr);
                 fmi3SetBinary(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _sizes: *const usize, _value: *const fmi3Binary, _n_values: usize)
                     => ffi::other_type::<M>(c, F, "Binary", vr, nvr);
-                fmi3GetClock(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _value: *mut fmi3Clock)
-                    => ffi::other_type::<M>(c, F, "Clock", vr, nvr);
+                fmi3GetClock(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, value: *mut fmi3Clock)
+                    => ffi::get_clock::<M>(c, vr, nvr, value);
                 fmi3SetClock(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, _value: *const fmi3Clock)
-                    => ffi::other_type::<M>(c, F, "Clock", vr, nvr);
+                    => ffi::set_clock::<M>(c, vr, nvr);
 
                 fmi3GetIntervalDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _intervals: *mut fmi3Float64, _qualifiers: *mut fmi3IntervalQualifier)
-                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                    => ffi::unsupported::<M>(c, F, "the FMU's clocks are triggered output clocks, which have no interval or shift");
                 fmi3GetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _counters: *mut fmi3UInt64, _resolutions: *mut fmi3UInt64, _qualifiers: *mut fmi3IntervalQualifier)
-                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                    => ffi::unsupported::<M>(c, F, "the FMU's clocks are triggered output clocks, which have no interval or shift");
                 fmi3GetShiftDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _shifts: *mut fmi3Float64)
-                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                    => ffi::unsupported::<M>(c, F, "the FMU's clocks are triggered output clocks, which have no interval or shift");
                 fmi3GetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _counters: *mut fmi3UInt64, _resolutions: *mut fmi3UInt64)
-                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                    => ffi::unsupported::<M>(c, F, "the FMU's clocks are triggered output clocks, which have no interval or shift");
                 fmi3SetIntervalDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _intervals: *const fmi3Float64)
-                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                    => ffi::unsupported::<M>(c, F, "the FMU's clocks are triggered output clocks, which have no interval or shift");
                 fmi3SetIntervalFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _counters: *const fmi3UInt64, _resolutions: *const fmi3UInt64)
-                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                    => ffi::unsupported::<M>(c, F, "the FMU's clocks are triggered output clocks, which have no interval or shift");
                 fmi3SetShiftDecimal(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _shifts: *const fmi3Float64)
-                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                    => ffi::unsupported::<M>(c, F, "the FMU's clocks are triggered output clocks, which have no interval or shift");
                 fmi3SetShiftFraction(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize, _counters: *const fmi3UInt64, _resolutions: *const fmi3UInt64)
-                    => ffi::unsupported::<M>(c, F, "this FMU has no clocks");
+                    => ffi::unsupported::<M>(c, F, "the FMU's clocks are triggered output clocks, which have no interval or shift");
                 fmi3GetNumberOfVariableDependencies(c: fmi3Instance, _vr: fmi3ValueReference, _n: *mut usize)
                     => ffi::unsupported::<M>(c, F, "the dependencies are those of modelDescription.xml's ModelStructure");
                 fmi3GetVariableDependencies(c: fmi3Instance, _dependent: fmi3ValueReference, _element_dependent: *mut usize, _independents: *mut fmi3ValueReference, _element_independents: *mut usize, _kinds: *mut fmi3DependencyKind, _n: usize)
@@ -191,7 +191,7 @@ macro_rules! export_fmi3 {
                 fmi3GetNumberOfContinuousStates(c: fmi3Instance, n: *mut usize)
                     => ffi::get_number_of_continuous_states::<M>(c, n);
                 fmi3EnterStepMode(c: fmi3Instance)
-                    => ffi::unsupported::<M>(c, F, "this FMU has no event mode in Co-Simulation (hasEventMode=false): it is in step mode after initialization");
+                    => entry::with_configured::<I>(c, F, |i| i.enter_step_mode());
                 fmi3GetOutputDerivatives(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, orders: *const fmi3Int32, values: *mut fmi3Float64, n_values: usize)
                     => entry::derivatives::<I, _>(c, F, "valueReferences, orders or values", vr, nvr, orders, values, n_values, |i, v, o, x| i.get_output_derivatives(v, o, x));
                 fmi3DoStep(c: fmi3Instance, t: fmi3Float64, h: fmi3Float64, _no_set_prior: fmi3Boolean, event_handling_needed: *mut fmi3Boolean, terminate: *mut fmi3Boolean, early_return: *mut fmi3Boolean, last_successful_time: *mut fmi3Float64)

@@ -9,8 +9,13 @@ use crate::variables::{Causality, Initial, ModelDescription, VarType, Variable};
 use crate::xml::{Xml, format_start, push_unit_and_range, range_text};
 
 /// The instantiationToken of the FMI 3.0 description whose `n` starts at `d.dimension`.
+/// The clocks are part of it (the FMI 2.0 GUID leaves them out, as its description does).
 pub fn instantiation_token<S>(d: &ModelDescription<S>) -> String {
-    fingerprint_as(&format!("FMI 3.0, n in 1..={MAX_DIMENSION}"), d)
+    let mut interface = format!("FMI 3.0, n in 1..={MAX_DIMENSION}");
+    for c in &d.clocks {
+        interface.push_str(&format!("|clock {}", c.name));
+    }
+    fingerprint_as(&interface, d)
 }
 
 fn type_name(ty: VarType) -> &'static str {
@@ -63,7 +68,7 @@ pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescrip
     cs.extend([
         ("canHandleVariableCommunicationStepSize", "true"),
         ("maxOutputDerivativeOrder", order.as_str()),
-        ("hasEventMode", "false"),
+        ("hasEventMode", "true"),
         ("providesIntermediateUpdate", "false"),
     ]);
     if d.model_exchange {
@@ -136,6 +141,18 @@ pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescrip
         x.empty("Dimension", &[("start", &d.event_indicators.to_string())]);
         x.end("Float64");
     }
+    for (k, c) in d.clocks.iter().enumerate() {
+        x.empty(
+            "Clock",
+            &[
+                ("name", &c.name),
+                ("valueReference", &layout.clock_vr(k).to_string()),
+                ("description", &c.description),
+                ("causality", "output"),
+                ("intervalVariability", "triggered"),
+            ],
+        );
+    }
     x.end("ModelVariables");
 
     x.start("ModelStructure", &[]);
@@ -152,17 +169,24 @@ pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescrip
         }
         let vr = vr.to_string();
         match &d.output_dependencies(g.elements[0] as usize) {
-            Some(deps) => {
-                let mut groups: Vec<u32> = deps.iter().map(|&s| layout.group_of(s)).collect();
-                groups.dedup();
-                let deps: Vec<String> = groups.iter().map(u32::to_string).collect();
-                x.empty(
-                    "Output",
-                    &[("valueReference", &vr), ("dependencies", &deps.join(" "))],
-                );
-            }
+            Some(deps) => x.empty(
+                "Output",
+                &[
+                    ("valueReference", &vr),
+                    ("dependencies", &dependency_list(&layout, deps)),
+                ],
+            ),
             None => x.empty("Output", &[("valueReference", &vr)]),
         }
+    }
+    for (k, c) in d.clocks.iter().enumerate() {
+        x.empty(
+            "Output",
+            &[
+                ("valueReference", &layout.clock_vr(k).to_string()),
+                ("dependencies", &dependency_list(&layout, &c.dependencies)),
+            ],
+        );
     }
     if d.model_exchange {
         for (vr, _, v) in groups() {
@@ -188,12 +212,30 @@ pub fn write_model_description<S>(d: &ModelDescription<S>, d_next: &ModelDescrip
             x.empty("InitialUnknown", &[("valueReference", &vr.to_string())]);
         }
     }
+    // An output clock among the initial unknowns: fmpy's validate_fmu derives
+    // initial="calculated" for it from the defaults of a discrete output and expects it
+    // here; the standard gives a Clock no initial attribute (docs/fmi3.md, "The clock").
+    for k in 0..d.clocks.len() {
+        x.empty(
+            "InitialUnknown",
+            &[("valueReference", &layout.clock_vr(k).to_string())],
+        );
+    }
     if has_indicators {
         x.empty("EventIndicator", &[("valueReference", &indicators_vr)]);
     }
     x.end("ModelStructure");
     x.end("fmiModelDescription");
     x.finish()
+}
+
+/// The FMI 3.0 variables holding the scalar value references `deps` (in table order), as
+/// the `dependencies` attribute lists them.
+fn dependency_list(layout: &Layout, deps: &[u32]) -> String {
+    let mut groups: Vec<u32> = deps.iter().map(|&s| layout.group_of(s)).collect();
+    groups.dedup();
+    let deps: Vec<String> = groups.iter().map(u32::to_string).collect();
+    deps.join(" ")
 }
 
 /// One variable, with a `<Dimension>` per array dimension: `n` where the extent grows

@@ -103,6 +103,9 @@ model_glue::with_plant_model! {
         Saturated: output Boolean "saturated"
             = self.controller.as_ref().is_some_and(Controller::saturated);
             "u sits at uMin or uMax and the law drives it outward: u' = 0";
+        // FMI 3.0's output Clock of the events (semantics section 12); FMI 2.0 has none.
+        Event: clock(X, Y) Integer "event" = self.outputs().map_or(0, |o| o.event_count);
+            "ticks at every event of section 3 (t0 included): Model Exchange, Co-Simulation with event mode";
     }
 }
 
