@@ -37,6 +37,20 @@ pub fn index_html<S>(d: &ModelDescription<S>) -> String {
             escape(&v.description)
         ));
     }
+    let mut clocks = String::new();
+    if !d.clocks.is_empty() {
+        clocks.push_str(
+            "<h2>Clocks (FMI 3.0 only)</h2>\n<table><tr><th>name</th><th>causality</th><th>interval</th><th>description</th></tr>\n",
+        );
+        for c in &d.clocks {
+            clocks.push_str(&format!(
+                "<tr><td><code>{}</code></td><td>output</td><td>triggered</td><td>{}</td></tr>\n",
+                escape(&c.name),
+                escape(&c.description)
+            ));
+        }
+        clocks.push_str("</table>\n");
+    }
     format!(
         r#"<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{id}</title>
@@ -51,7 +65,7 @@ logStatusWarning, logStatusError, logAll.</p>
 {model_text}<h2>Variables</h2>
 <table><tr><th>name</th><th>value reference</th><th>causality</th><th>start</th><th>description</th></tr>
 {rows}</table>
-<h2>Example (fmpy)</h2>
+{clocks}<h2>Example (fmpy)</h2>
 <pre>{example}</pre>
 </body></html>
 "#,

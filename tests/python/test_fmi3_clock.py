@@ -146,3 +146,34 @@ def test_wrong_clock_calls_are_refused_with_messages():
                           message=f'fmi3GetFloat64: value reference {vr_event} is "event", a Clock, not Float64')
     finally:
         c.free()
+
+
+def test_fmu_state_keeps_the_clock_of_its_event_mode():
+    """A state saved in event mode with the t0 tick unread restores it; its serialized form
+    restores no active clock; an instance without event mode refuses a state of event mode."""
+    c = _Controller(event_mode=True)
+    try:
+        state = c.fmu.getFMUState()
+        serialized = c.fmu.serializeFMUState(state)
+        assert c.fmu.getClock(c.clocks) == [True]
+        c.fmu.setFMUState(state)
+        assert c.fmu.getClock(c.clocks) == [True]
+        restored = c.fmu.deserializeFMUState(serialized)
+        c.fmu.setFMUState(restored)
+        assert c.fmu.getClock(c.clocks) == [False]
+        c.fmu.enterStepMode()
+        assert c.fmu.doStep(0.0, 1e-3)[0] is False  # the t0 sample is not taken again
+        for s in (state, restored):
+            c.fmu.freeFMUState(s)
+    finally:
+        c.free()
+    # one live fmpy instance of the library at a time: fmpy's freeLibrary unloads it
+    plain = _Controller(event_mode=False)
+    try:
+        foreign = plain.fmu.deserializeFMUState(serialized)
+        plain.refused(plain.fmu.setFMUState, foreign,
+                      message="fmi3SetFMUState: the state was taken in event mode, and this "
+                      "Co-Simulation instance has no event mode")
+        plain.fmu.freeFMUState(foreign)
+    finally:
+        plain.free()
