@@ -125,8 +125,9 @@ impl<M: ModelExchange> Instance<M> {
     pub fn enter_event_mode(&mut self) -> Status {
         let f = self.names.enter_event_mode;
         if self.interface == Interface::CoSimulation && !self.event_mode_used {
+            let state = self.state.name();
             return self.fail(&format!(
-                "{f}: this Co-Simulation instance has no event mode (instantiated with eventModeUsed = false)"
+                "{f} is not allowed in state {state}: a Co-Simulation instance has an event mode only when instantiated with eventModeUsed (FMI 3.0)"
             ));
         }
         self.transition(Call::EnterEventMode, f, FmiState::EventMode)

@@ -126,8 +126,9 @@ def test_wrong_clock_calls_are_refused_with_messages():
     plain = _Controller(event_mode=False)
     try:
         assert plain.fmu.doStep(0.0, 1e-3)[0] is False  # no eventHandlingNeeded without event mode
-        plain.refused(plain.fmu.enterEventMode, message="fmi3EnterEventMode: this Co-Simulation "
-                      "instance has no event mode (instantiated with eventModeUsed = false)")
+        plain.refused(plain.fmu.enterEventMode, message="fmi3EnterEventMode is not allowed in "
+                      "state step complete: a Co-Simulation instance has an event mode only when "
+                      "instantiated with eventModeUsed")
     finally:
         plain.free()
     c = _Controller(event_mode=True)

@@ -4,8 +4,8 @@
 //!
 //! Value references: `n` is 0, the others follow in the order of their first element in
 //! the table, then the independent variable `time`, (Model Exchange) the array
-//! `eventIndicators` and the model's clocks, so that they do not depend on n. The elements of an array are in row-major
-//! order (the order of FMI 3.0's serialized arrays).
+//! `eventIndicators` and the model's clocks, so that they do not depend on n. The elements
+//! of an array are in row-major order (the order of FMI 3.0's serialized arrays).
 
 use crate::variables::{Access, ModelDescription, Variable};
 
