@@ -52,7 +52,7 @@ use fmu_host::fmi2::checked::CheckedInstance;
 use fmu_host::fmi2::instance::Instance;
 use fmu_host::fmi2::library::{Interface, Library};
 use fmu_host::fmi2::model_description::Causality;
-use fmu_host::fmi2::status::{Status, status_name, succeeded};
+use fmu_host::status::{Status, status_name, succeeded};
 
 #[derive(Clone, Copy, PartialEq)]
 enum Workload {

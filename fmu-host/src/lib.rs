@@ -1,7 +1,9 @@
-//! Loads and drives FMI 2.0 FMUs from Rust, for the native runner (`cosim`), the benchmarks
-//! (`bench`) and the reliability harnesses (`reliability`):
+//! Loads and drives FMI 2.0 and FMI 3.0 FMUs from Rust, for the native runner (`cosim`), the
+//! benchmarks (`bench`) and the reliability harnesses (`reliability`):
 //!
 //! - [`archive`]: an .fmu unzipped into a private temporary directory (binaries, resources);
+//! - [`status`]: the status values both versions share; [`log_capture`]: where an instance's
+//!   logger callback records, whichever version calls it;
 //! - [`fmi2::model_description`]: what modelDescription.xml declares, read with quick-xml;
 //! - [`fmi2::library`]: a loaded shared library with its C function table (fmi-sys's
 //!   `Fmi2Binding`) and its model description;
@@ -10,10 +12,10 @@
 //! - [`fmi2::checked`]: the same calls for a master, as `Result`s whose error sentence holds
 //!   what the FMU logged;
 //! - [`fmi2::logger`]: the callbacks, with a logger that records each instance's messages in
-//!   that instance's own capture (its componentEnvironment).
-//!
-//! A later FMI version sits beside `fmi2` as a module of its own (its function table is
-//! fmi-sys's `Fmi3Binding`, its model description another schema); [`archive`] is shared.
+//!   that instance's own capture (its componentEnvironment);
+//! - [`fmi3`]: the same for FMI 3.0 (fmi-sys's `Fmi3Binding`; the model description's arrays
+//!   and structural parameters; configuration, event and step mode; a Rust logMessage
+//!   callback recording into the instance's capture, its instanceEnvironment).
 //!
 //! Why not the `fmi` crate (rust-fmi 0.8): its instances own their component and free it when
 //! dropped, take typed arguments and keep FMU states as handles of their own, so the calls the
@@ -30,5 +32,11 @@
 // an FMU to refuse foreign and freed states; the harnesses test that it does).
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
+#[macro_use]
+mod calls;
 pub mod archive;
 pub mod fmi2;
+pub mod fmi3;
+pub mod log_capture;
+pub mod status;
+mod xml_attributes;

@@ -17,7 +17,7 @@ use crate::shadow::{Interface, Shadow, rule};
 use crate::{Inst, Which, lib};
 use fmu_host::fmi2::instance::InstanceOptions;
 use fmu_host::fmi2::model_description::{Causality, VarType, Variability, Variable};
-use fmu_host::fmi2::status::{DISCARD, ERROR, FATAL, OK, status_name};
+use fmu_host::status::{DISCARD, ERROR, FATAL, OK, status_name};
 
 /// A live Co-Simulation instance and what the harness knows about it.
 pub(crate) struct Tracked {

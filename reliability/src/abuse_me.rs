@@ -24,7 +24,7 @@ use crate::{Inst, Which};
 use fmu_host::fmi2::instance::InstanceOptions;
 use fmu_host::fmi2::me_calls::cleared_event_info;
 use fmu_host::fmi2::model_description::{Causality, Variability, Variable};
-use fmu_host::fmi2::status::{ERROR, OK, WARNING, status_name};
+use fmu_host::status::{ERROR, OK, WARNING, status_name};
 
 /// A live Model Exchange instance and what the harness knows about it.
 pub(crate) struct Tracked {

@@ -23,7 +23,7 @@ use crate::shadow::{CO_SIMULATION_CALLS, Interface, MODEL_EXCHANGE_CALLS, Rule, 
 use crate::{Inst, Which, abuse, abuse_me, bits};
 use fmu_host::fmi2::me_calls::cleared_event_info;
 use fmu_host::fmi2::model_description::Causality;
-use fmu_host::fmi2::status::{ERROR, OK, status_name};
+use fmu_host::status::{ERROR, OK, status_name};
 
 pub struct Harness {
     /// Its recorder records the cross-interface calls (the two harnesses record their own).

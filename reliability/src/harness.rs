@@ -15,7 +15,7 @@ use crate::shadow::{Rule, Shadow};
 use crate::{Inst, Which};
 use fmu_host::fmi2::instance::InstanceOptions;
 use fmu_host::fmi2::model_description::Causality;
-use fmu_host::fmi2::status::{ERROR, FATAL, OK, WARNING, status_name};
+use fmu_host::status::{ERROR, FATAL, OK, WARNING, status_name};
 
 /// What a harness found.
 #[derive(Default, Debug)]

@@ -16,8 +16,10 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 pub mod abuse;
+pub mod abuse3;
 pub mod abuse_me;
 pub mod abuse_mixed;
+pub mod fmi3;
 pub mod harness;
 pub mod param_rules;
 pub mod shadow;
@@ -33,9 +35,9 @@ use fmi_sys::fmi2::*;
 use fmu_host::archive::FMI2_PLATFORM;
 use fmu_host::fmi2::instance::{FmuState, Instance, InstanceOptions};
 use fmu_host::fmi2::library::Library;
-use fmu_host::fmi2::logger::LogMsg;
 use fmu_host::fmi2::model_description::ModelDescription;
-pub use fmu_host::fmi2::status::{DISCARD, ERROR, FATAL, OK, PENDING, WARNING, status_name};
+use fmu_host::log_capture::LogMsg;
+pub use fmu_host::status::{DISCARD, ERROR, FATAL, OK, PENDING, WARNING, status_name};
 
 /// The two FMUs of the workspace.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -2,7 +2,7 @@
 
 use crate::{Inst, Which, fmi2::fmi2Status};
 use fmu_host::fmi2::model_description::{Causality, VarType};
-use fmu_host::fmi2::status::OK;
+use fmu_host::status::OK;
 
 /// Section V-A initial plant state.
 pub const X0: [f64; 2] = [1.0, 0.0];

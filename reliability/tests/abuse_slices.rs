@@ -1,5 +1,5 @@
-//! Seeded slices of the three abuse harnesses (Co-Simulation, Model Exchange, both
-//! interfaces mixed): no invariant violation, no caught panic, and enough happened.
+//! Seeded slices of the four abuse harnesses (Co-Simulation, Model Exchange, both
+//! interfaces mixed, FMI 3.0): no invariant violation, no caught panic, and enough happened.
 
 use reliability::harness::Report;
 
@@ -72,4 +72,37 @@ fn mixed_interfaces_slice() {
         states_set_across,
         50,
     );
+}
+
+#[test]
+fn fmi3_slice() {
+    slice(
+        reliability::abuse3::run,
+        [41, 42],
+        300,
+        ("fmi3* (FMI 2.0 component)", "Error"),
+        50,
+    );
+    // configuration mode, step mode and event mode were all reached
+    let report = reliability::abuse3::run(43, 300);
+    for (f, at_least) in [
+        ("fmi3ExitConfigurationMode", 50),
+        ("fmi3DoStep", 200),
+        ("fmi3UpdateDiscreteStates", 50),
+        ("fmi3SetFMUState (freed state)", 0),
+    ] {
+        let ok = report.histogram.get(f).and_then(|h| h.get("OK")).copied();
+        let error = report
+            .histogram
+            .get(f)
+            .and_then(|h| h.get("Error"))
+            .copied();
+        let counted = if f.contains("freed") { error } else { ok };
+        assert!(
+            counted.unwrap_or(0) > at_least,
+            "{f}: {:?}",
+            report.histogram.get(f)
+        );
+    }
+    assert!(report.clean());
 }

@@ -1,8 +1,8 @@
 //! semantics section 7 and 9 from the importer's side, for both FMUs: every error returns
 //! fmi2Error (or NULL) and logs a sentence naming the cause.
 use fmu_host::fmi2::instance::InstanceOptions;
-use fmu_host::fmi2::logger::LogMsg;
 use fmu_host::fmi2::model_description::Causality;
+use fmu_host::log_capture::LogMsg;
 use reliability::fmi2::*;
 use reliability::sim::{drive, init_ok, outputs, record};
 use reliability::{ERROR, Inst, OK, Which, bits};

@@ -105,9 +105,15 @@ impl<M: ModelExchange> Instance3<M> {
     /// that dimension.
     pub fn exit_configuration_mode(&mut self) -> Status {
         const F: &str = "fmi3ExitConfigurationMode";
-        if !self.configuring {
+        if !self.configuring || self.inner.state != FmiState::Instantiated {
+            // After an error in configuration mode only fmi3Reset (or freeing) is left.
+            let why = if self.configuring {
+                "after an error, only fmi3Reset"
+            } else {
+                "not in configuration mode"
+            };
             return self.inner.fail(&format!(
-                "{F} is not allowed in state {} (not in configuration mode)",
+                "{F} is not allowed in state {} ({why})",
                 self.inner.state.name()
             ));
         }
@@ -150,8 +156,9 @@ impl<M: ModelExchange> Instance3<M> {
     pub fn set_dimension(&mut self, vrs: &[u32], values: &[u64]) -> Status {
         const F: &str = "fmi3SetUInt64";
         self.dimension_values(F, vrs, values.iter(), |inst, &value| {
-            let instantiated = inst.inner.state == FmiState::Instantiated;
-            if !inst.configuring && !instantiated {
+            // Configuration mode is entered from instantiated only, and an error there
+            // leaves it in the error state: either way n is set only while instantiated.
+            if inst.inner.state != FmiState::Instantiated {
                 return Err(inst.inner.fail(&format!(
                     "{F}: \"n\" is a structural parameter: set it in configuration mode or before initialization, not in state {}",
                     inst.inner.state.name()

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use crate::fmi2::instance::{Instance, InstanceOptions};
 use crate::fmi2::library::{Interface, Library};
 use crate::fmi2::me_calls::EventInfo;
-use crate::fmi2::status::{FATAL, Status, status_name, succeeded};
+use crate::status::{FATAL, Status, status_name, succeeded};
 
 /// The status word of a failure sentence after fmi2Fatal (only fmi2FreeInstance is allowed
 /// then).

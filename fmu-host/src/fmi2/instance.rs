@@ -11,8 +11,9 @@ use std::sync::Arc;
 use fmi_sys::fmi2::*;
 
 use crate::fmi2::library::{Interface, Library};
-use crate::fmi2::logger::{LogCapture, LogMsg, callbacks};
-use crate::fmi2::status::Status;
+use crate::fmi2::logger::callbacks;
+use crate::log_capture::{LogCapture, LogMsg};
+use crate::status::Status;
 
 /// How to instantiate.
 pub struct InstanceOptions<'a> {
@@ -63,7 +64,7 @@ impl Instance {
         let refused = |why: &str| {
             vec![LogMsg {
                 instance: o.name.to_owned(),
-                status: crate::fmi2::status::ERROR,
+                status: crate::status::ERROR,
                 category: "importer".into(),
                 message: why.to_owned(),
             }]
@@ -157,7 +158,7 @@ impl Instance {
     /// calling the FMU).
     pub fn set_string(&self, vr: u32, val: &str) -> Status {
         let Ok(v) = CString::new(val) else {
-            return crate::fmi2::status::ERROR;
+            return crate::status::ERROR;
         };
         let p = v.as_ptr();
         // SAFETY: one value reference and one NUL-terminated string that outlives the call.
@@ -180,7 +181,7 @@ impl Instance {
             self.table()
                 .fmi2SerializedFMUstateSize(self.c, s, &mut size)
         };
-        if st != crate::fmi2::status::OK {
+        if st != crate::status::OK {
             return (st, Vec::new());
         }
         let mut bytes = vec![0u8; size];

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use fmi_sys::fmi2::{Fmi2Binding, fmi2Type, fmi2Type_fmi2CoSimulation, fmi2Type_fmi2ModelExchange};
 
-use crate::archive::Archive;
+use crate::archive::{Archive, FMI2_PLATFORM};
 use crate::fmi2::model_description::ModelDescription;
 
 /// Which FMI 2.0 interface an instance is made for.
@@ -81,7 +81,7 @@ impl Library {
             };
             format!("{} does not support {what}", path.display())
         })?;
-        let binary = archive.binary(id);
+        let binary = archive.binary(FMI2_PLATFORM, id);
         let uri = archive.resource_uri();
         // SAFETY: the FMU's own binary for this platform.
         let mut lib = unsafe { Self::load(&binary, md, uri) }?;

@@ -4,7 +4,7 @@
 use fmi_sys::fmi2::*;
 
 use crate::fmi2::instance::Instance;
-use crate::fmi2::status::Status;
+use crate::status::Status;
 
 /// What fmi2NewDiscreteStates reports.
 #[derive(Clone, Copy, Debug, Default)]

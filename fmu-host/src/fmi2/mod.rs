@@ -1,12 +1,9 @@
 //! FMI 2.0: the model description, the library and its function table, instances and their
 //! calls, the logger callback.
 
-#[macro_use]
-mod calls;
 pub mod checked;
 pub mod instance;
 pub mod library;
 pub mod logger;
 pub mod me_calls;
 pub mod model_description;
-pub mod status;

@@ -3,11 +3,13 @@
 //! experiment, the scalar variables and the continuous states (ModelStructure/Derivatives),
 //! read with quick-xml.
 
-use std::io::Read;
 use std::path::Path;
 
 use quick_xml::Reader;
-use quick_xml::events::{BytesStart, Event};
+use quick_xml::events::Event;
+
+use crate::archive::model_description_xml;
+use crate::xml_attributes::Attributes;
 
 /// An enumeration of attribute values: `Name { Variant = "text", ... }` defines the enum,
 /// `as_str` (the text) and `parse` (refusing any other text).
@@ -143,62 +145,10 @@ pub struct ModelDescription {
     pub derivatives: Vec<usize>,
 }
 
-/// The attributes of one element, unescaped.
-struct Attributes(Vec<(String, String)>);
-
-impl Attributes {
-    fn of(e: &BytesStart) -> Result<Self, String> {
-        e.attributes()
-            .map(|a| {
-                let a = a.map_err(|e| e.to_string())?;
-                let key = String::from_utf8_lossy(a.key.as_ref()).into_owned();
-                let value = a.unescape_value().map_err(|e| e.to_string())?.into_owned();
-                Ok((key, value))
-            })
-            .collect::<Result<_, String>>()
-            .map(Self)
-    }
-
-    fn get(&self, key: &str) -> Option<&str> {
-        self.0
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
-    }
-
-    fn required(&self, element: &str, key: &str) -> Result<&str, String> {
-        self.get(key)
-            .ok_or_else(|| format!("<{element}> without the attribute {key}"))
-    }
-
-    fn flag(&self, key: &str) -> bool {
-        self.get(key) == Some("true")
-    }
-
-    fn number<T: std::str::FromStr>(&self, key: &str) -> Result<Option<T>, String> {
-        self.get(key)
-            .map(|v| {
-                v.trim()
-                    .parse()
-                    .map_err(|_| format!("{key}=\"{v}\" is not a number"))
-            })
-            .transpose()
-    }
-}
-
 impl ModelDescription {
     /// Reads modelDescription.xml from the FMU archive at `path`.
     pub fn from_fmu(path: &Path) -> Result<Self, String> {
-        let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut entry = zip
-            .by_name("modelDescription.xml")
-            .map_err(|e| format!("{}: modelDescription.xml: {e}", path.display()))?;
-        let mut xml = String::new();
-        entry
-            .read_to_string(&mut xml)
-            .map_err(|e| format!("{}: modelDescription.xml: {e}", path.display()))?;
-        Self::parse(&xml)
+        Self::parse(&model_description_xml(path)?)
     }
 
     /// Parses the text of a modelDescription.xml.

@@ -1,7 +1,8 @@
 //! `cargo run --release -p reliability --bin abuse -- --seed S --sequences N [--harness H]`
 //!
-//! Runs the Co-Simulation harness (N sequences), the Model Exchange one (N / 2) and the
-//! mixed one (N / 2), or only the one `--harness cs|me|mixed` names (N sequences).
+//! Runs the Co-Simulation harness (N sequences), the Model Exchange one (N / 2), the mixed
+//! one (N / 2) and the FMI 3.0 one (N), or only the one `--harness cs|me|mixed|fmi3` names
+//! (N sequences).
 use reliability::harness::Report;
 
 fn main() {
@@ -13,7 +14,7 @@ fn main() {
     let mut it = args.iter();
     let usage = || -> ! {
         eprintln!(
-            "usage: abuse [--seed S] [--sequences N] [--harness cs|me|mixed] [--exclude-tiny-h]"
+            "usage: abuse [--seed S] [--sequences N] [--harness cs|me|mixed|fmi3] [--exclude-tiny-h]"
         );
         std::process::exit(2);
     };
@@ -33,7 +34,7 @@ fn main() {
                     .unwrap_or_else(|| usage())
             }
             "--harness" => match it.next().map(String::as_str) {
-                Some(h @ ("cs" | "me" | "mixed")) => only = Some(h.to_string()),
+                Some(h @ ("cs" | "me" | "mixed" | "fmi3")) => only = Some(h.to_string()),
                 _ => usage(),
             },
             _ => usage(),
@@ -48,7 +49,7 @@ fn main() {
         println!("libraries: {}", reliability::lib_dir().display());
     }
     let share = |name: &str| match &only {
-        None if name == "cs" => Some(sequences),
+        None if name == "cs" || name == "fmi3" => Some(sequences),
         None => Some(sequences / 2),
         Some(h) if h == name => Some(sequences),
         Some(_) => None,
@@ -86,6 +87,13 @@ fn main() {
             format!("Mixed interfaces: seed {seed}, {n} sequences"),
             &|| reliability::abuse_mixed::run(seed, n),
         );
+    }
+    // FMI 3.0 instances of the same libraries (configuration and event mode, freed and
+    // cross-version pointers).
+    if let Some(n) = share("fmi3") {
+        part(format!("FMI 3.0: seed {seed}, {n} sequences"), &|| {
+            reliability::abuse3::run(seed, n)
+        });
     }
     if !clean {
         std::process::exit(1);

@@ -1,4 +1,5 @@
-//! The shape of an unchecked call: `name(args) [precondition] => fmi2Function(C arguments)`
+//! The shape of an unchecked call of either version: `name(args) [precondition] =>
+//! fmiFunction(C arguments)`
 //! defines `Instance::name(&self, args) -> Status`, which asserts the precondition (the
 //! slices' lengths agree: a C function reads as many values as it is told) and passes the
 //! component and the C arguments on as they are.

@@ -1,0 +1,255 @@
+//! An FMI 3.0 instance and the calls of both interfaces that return a status (FMI 3.0
+//! sections 2.3 and 4); the Model Exchange calls are in `me_calls`. Each call passes its
+//! arguments to the C function as they are and returns the FMU's status: nothing is checked on
+//! the importer's side (nValues is the length of the value slice given, whatever the value
+//! references hold), so that a harness can make wrong calls on purpose (a freed instance's
+//! pointer, an FMI 2.0 component, another instance's FMU state, a forged one) through `table`
+//! and `c`.
+
+use std::ffi::CString;
+use std::ptr;
+use std::sync::Arc;
+
+use fmi_sys::fmi3::*;
+
+use crate::fmi3::library::{Interface, Library};
+use crate::fmi3::logger::log_message;
+use crate::log_capture::{LogCapture, LogMsg};
+use crate::status::{ERROR, OK, Status};
+
+/// How to instantiate.
+pub struct InstanceOptions<'a> {
+    pub name: &'a str,
+    /// The instantiationToken passed; default the model description's.
+    pub token: Option<&'a str>,
+    pub interface: Interface,
+    pub logging_on: bool,
+    /// Co-Simulation's eventModeUsed.
+    pub event_mode_used: bool,
+    /// Keep the logged messages (else they are counted only).
+    pub keep_messages: bool,
+}
+
+impl Default for InstanceOptions<'_> {
+    fn default() -> Self {
+        Self {
+            name: "instance",
+            token: None,
+            interface: Interface::CoSimulation,
+            logging_on: false,
+            event_mode_used: false,
+            keep_messages: true,
+        }
+    }
+}
+
+/// A saved FMU state (fmi3FMUState), as the FMU handed it out.
+pub type FmuState = fmi3FMUState;
+
+/// What fmi3DoStep reports besides its status.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepResult {
+    pub event_handling_needed: bool,
+    pub terminate_simulation: bool,
+    pub early_return: bool,
+    pub last_successful_time: f64,
+}
+
+/// An instance, freed (fmi3FreeInstance) on drop.
+pub struct Instance {
+    pub lib: Arc<Library>,
+    pub c: fmi3Instance,
+    /// Where its logger callback records; the instanceEnvironment, alive as long as `c`.
+    pub log: Box<LogCapture>,
+    pub name: String,
+    pub interface: Interface,
+}
+
+// SAFETY: FMI 3.0 requires only that calls on one instance are not concurrent; an Instance is
+// not Sync, so moving it to another thread between calls is sound.
+unsafe impl Send for Instance {}
+
+impl Instance {
+    /// fmi3InstantiateCoSimulation or fmi3InstantiateModelExchange; on NULL the messages the
+    /// FMU logged.
+    pub fn instantiate(lib: Arc<Library>, o: InstanceOptions) -> Result<Self, Vec<LogMsg>> {
+        let log = Box::new(LogCapture::new(o.keep_messages));
+        let refused = |why: &str| {
+            vec![LogMsg {
+                instance: o.name.to_owned(),
+                status: ERROR,
+                category: "importer".into(),
+                message: why.to_owned(),
+            }]
+        };
+        let name = CString::new(o.name).map_err(|_| refused("the name holds a NUL"))?;
+        let token = CString::new(o.token.unwrap_or(&lib.md.instantiation_token))
+            .map_err(|_| refused("the instantiationToken holds a NUL"))?;
+        let resources = CString::new(lib.resource_path.as_str())
+            .map_err(|_| refused("the resource path holds a NUL"))?;
+        let env = &*log as *const LogCapture as fmi3InstanceEnvironment;
+        // SAFETY: NUL-terminated strings that outlive the call; the environment (log) lives as
+        // long as the instance.
+        let c = unsafe {
+            match o.interface {
+                Interface::CoSimulation => lib.table.fmi3InstantiateCoSimulation(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    resources.as_ptr(),
+                    false,
+                    o.logging_on,
+                    o.event_mode_used,
+                    false,
+                    ptr::null(),
+                    0,
+                    env,
+                    Some(log_message),
+                    None,
+                ),
+                Interface::ModelExchange => lib.table.fmi3InstantiateModelExchange(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    resources.as_ptr(),
+                    false,
+                    o.logging_on,
+                    env,
+                    Some(log_message),
+                ),
+            }
+        };
+        if c.is_null() {
+            return Err(log.messages());
+        }
+        Ok(Self {
+            lib,
+            c,
+            log,
+            name: o.name.to_owned(),
+            interface: o.interface,
+        })
+    }
+
+    /// The table of the library this instance came from.
+    #[inline]
+    pub fn table(&self) -> &Fmi3Binding {
+        &self.lib.table
+    }
+
+    /// fmi3EnterInitializationMode.
+    pub fn enter_initialization_mode(
+        &self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Status {
+        // SAFETY: FMI calls take any instance pointer; the FMU checks it (see module docs).
+        unsafe {
+            self.table().fmi3EnterInitializationMode(
+                self.c,
+                tolerance.is_some(),
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some(),
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    status_calls! {
+        enter_configuration_mode() => fmi3EnterConfigurationMode();
+        exit_configuration_mode() => fmi3ExitConfigurationMode();
+        exit_initialization_mode() => fmi3ExitInitializationMode();
+        enter_step_mode() => fmi3EnterStepMode();
+        terminate() => fmi3Terminate();
+        reset() => fmi3Reset();
+        get_float64(vrs: &[u32], out: &mut [f64])
+            => fmi3GetFloat64(vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len());
+        set_float64(vrs: &[u32], vals: &[f64])
+            => fmi3SetFloat64(vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len());
+        get_int32(vrs: &[u32], out: &mut [i32])
+            => fmi3GetInt32(vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len());
+        set_int32(vrs: &[u32], vals: &[i32])
+            => fmi3SetInt32(vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len());
+        get_uint64(vrs: &[u32], out: &mut [u64])
+            => fmi3GetUInt64(vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len());
+        set_uint64(vrs: &[u32], vals: &[u64])
+            => fmi3SetUInt64(vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len());
+        get_boolean(vrs: &[u32], out: &mut [bool])
+            => fmi3GetBoolean(vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len());
+        set_boolean(vrs: &[u32], vals: &[bool])
+            => fmi3SetBoolean(vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len());
+        get_output_derivatives(vrs: &[u32], orders: &[i32], out: &mut [f64])
+            [vrs.len() == orders.len()]
+            => fmi3GetOutputDerivatives(
+                vrs.as_ptr(), vrs.len(), orders.as_ptr(), out.as_mut_ptr(), out.len());
+        set_fmu_state(s: FmuState) => fmi3SetFMUState(s);
+        free_fmu_state(s: &mut FmuState) => fmi3FreeFMUState(s);
+    }
+
+    /// fmi3DoStep with noSetFMUStatePriorToCurrentPoint = true.
+    pub fn do_step(&self, t: f64, h: f64) -> (Status, StepResult) {
+        let mut r = StepResult::default();
+        // SAFETY: four output arguments the FMU writes.
+        let s = unsafe {
+            self.table().fmi3DoStep(
+                self.c,
+                t,
+                h,
+                true,
+                &mut r.event_handling_needed,
+                &mut r.terminate_simulation,
+                &mut r.early_return,
+                &mut r.last_successful_time,
+            )
+        };
+        (s, r)
+    }
+
+    /// fmi3GetFMUState into a new state.
+    pub fn get_fmu_state(&self) -> (Status, FmuState) {
+        let mut s: FmuState = ptr::null_mut();
+        // SAFETY: a pointer to a state variable the FMU writes.
+        let st = unsafe { self.table().fmi3GetFMUState(self.c, &mut s) };
+        (st, s)
+    }
+
+    /// fmi3SerializedFMUStateSize, then fmi3SerializeFMUState.
+    pub fn serialize_fmu_state(&self, s: FmuState) -> (Status, Vec<u8>) {
+        let mut size = 0usize;
+        // SAFETY: as above; size is written by the FMU.
+        let st = unsafe {
+            self.table()
+                .fmi3SerializedFMUStateSize(self.c, s, &mut size)
+        };
+        if st != OK {
+            return (st, Vec::new());
+        }
+        let mut bytes = vec![0u8; size];
+        // SAFETY: a buffer of the size the FMU asked for.
+        let st = unsafe {
+            self.table()
+                .fmi3SerializeFMUState(self.c, s, bytes.as_mut_ptr(), size)
+        };
+        (st, bytes)
+    }
+
+    pub fn deserialize_fmu_state(&self, bytes: &[u8]) -> (Status, FmuState) {
+        let mut s: FmuState = ptr::null_mut();
+        // SAFETY: a byte slice and its length; the FMU writes the new state.
+        let st = unsafe {
+            self.table()
+                .fmi3DeserializeFMUState(self.c, bytes.as_ptr(), bytes.len(), &mut s)
+        };
+        (st, s)
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        if !self.c.is_null() {
+            // SAFETY: the instance came from fmi3Instantiate* of this library and is freed once.
+            unsafe { self.lib.table.fmi3FreeInstance(self.c) };
+            self.c = ptr::null_mut();
+        }
+    }
+}

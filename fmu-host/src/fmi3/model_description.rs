@@ -1,0 +1,337 @@
+//! The parts of an FMI 3.0 modelDescription.xml an importer acts on (FMI 3.0 section 2.4):
+//! the instantiationToken, the interfaces with their model identifiers and capability flags,
+//! the variables with their types, causality, variability, start values and dimensions
+//! (structural parameters or fixed sizes), and the ModelStructure's continuous-state
+//! derivatives and event indicators, read with quick-xml.
+
+use std::path::Path;
+
+use quick_xml::Reader;
+use quick_xml::events::Event;
+
+use crate::archive::model_description_xml;
+use crate::xml_attributes::Attributes;
+
+/// The type elements of FMI 3.0 variables (section 2.4.7).
+const TYPE_ELEMENTS: [&str; 15] = [
+    "Float32",
+    "Float64",
+    "Int8",
+    "UInt8",
+    "Int16",
+    "UInt16",
+    "Int32",
+    "UInt32",
+    "Int64",
+    "UInt64",
+    "Boolean",
+    "String",
+    "Binary",
+    "Enumeration",
+    "Clock",
+];
+
+/// One `<Dimension>` of an array variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dimension {
+    /// `start`: a fixed size.
+    Fixed(usize),
+    /// `valueReference`: the size is the value of that structural parameter.
+    Structural(u32),
+}
+
+/// A variable (a scalar or an array).
+#[derive(Clone, Debug)]
+pub struct Variable {
+    pub name: String,
+    /// valueReference.
+    pub vr: u32,
+    /// The type element ("Float64", "Int32", "UInt64", "Boolean", "Clock", ...).
+    pub ty: String,
+    /// causality as written (default "local").
+    pub causality: String,
+    /// variability as written (default "continuous" for Float types, else "discrete").
+    pub variability: String,
+    /// The `start` attribute as written (space-separated for arrays).
+    pub start: Option<String>,
+    pub min: Option<String>,
+    pub max: Option<String>,
+    /// Empty for a scalar.
+    pub dimensions: Vec<Dimension>,
+}
+
+impl Variable {
+    pub fn is_array(&self) -> bool {
+        !self.dimensions.is_empty()
+    }
+
+    /// The number of elements when every structural parameter `p` has the value `size(p)`.
+    pub fn elements(&self, size: impl Fn(u32) -> usize) -> usize {
+        self.dimensions
+            .iter()
+            .map(|d| match *d {
+                Dimension::Fixed(n) => n,
+                Dimension::Structural(vr) => size(vr),
+            })
+            .product()
+    }
+
+    /// A parameter the importer may set (`parameter` or `structuralParameter`, not fixed
+    /// by `constant`).
+    pub fn is_settable_parameter(&self) -> bool {
+        matches!(self.causality.as_str(), "parameter" | "structuralParameter")
+    }
+}
+
+/// The `<CoSimulation>` element.
+#[derive(Clone, Debug, Default)]
+pub struct CoSimulation {
+    pub model_identifier: String,
+    pub has_event_mode: bool,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+}
+
+/// The `<ModelExchange>` element.
+#[derive(Clone, Debug, Default)]
+pub struct ModelExchange {
+    pub model_identifier: String,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+}
+
+/// What modelDescription.xml declares.
+#[derive(Clone, Debug, Default)]
+pub struct ModelDescription {
+    /// fmiVersion ("3.0").
+    pub fmi_version: String,
+    pub model_name: String,
+    /// The instantiationToken fmi3Instantiate* is to be given.
+    pub instantiation_token: String,
+    /// None when the FMU does not support the interface.
+    pub co_simulation: Option<CoSimulation>,
+    pub model_exchange: Option<ModelExchange>,
+    /// In declaration order.
+    pub variables: Vec<Variable>,
+    /// ModelStructure's `<ContinuousStateDerivative>` value references.
+    pub derivatives: Vec<u32>,
+    /// ModelStructure's `<EventIndicator>` value references.
+    pub event_indicators: Vec<u32>,
+}
+
+impl ModelDescription {
+    /// Reads modelDescription.xml from the FMU archive at `path`.
+    pub fn from_fmu(path: &Path) -> Result<Self, String> {
+        Self::parse(&model_description_xml(path)?)
+    }
+
+    /// Parses the text of a modelDescription.xml.
+    pub fn parse(xml: &str) -> Result<Self, String> {
+        let mut md = Self::default();
+        let mut reader = Reader::from_str(xml);
+        let mut seen_root = false;
+        let mut in_variables = false;
+        loop {
+            let event = reader
+                .read_event()
+                .map_err(|e| format!("modelDescription.xml: {e}"))?;
+            match event {
+                Event::Start(ref e) | Event::Empty(ref e) => {
+                    let name = e.name();
+                    let element = String::from_utf8_lossy(name.as_ref()).into_owned();
+                    let a = Attributes::of(e)?;
+                    match element.as_str() {
+                        "fmiModelDescription" => {
+                            seen_root = true;
+                            md.fmi_version = a.required(&element, "fmiVersion")?.to_owned();
+                            md.model_name = a.required(&element, "modelName")?.to_owned();
+                            md.instantiation_token =
+                                a.required(&element, "instantiationToken")?.to_owned();
+                        }
+                        "CoSimulation" => {
+                            md.co_simulation = Some(CoSimulation {
+                                model_identifier: a
+                                    .required(&element, "modelIdentifier")?
+                                    .to_owned(),
+                                has_event_mode: a.flag("hasEventMode"),
+                                can_get_and_set_fmu_state: a.flag("canGetAndSetFMUState"),
+                                can_serialize_fmu_state: a.flag("canSerializeFMUState"),
+                            })
+                        }
+                        "ModelExchange" => {
+                            md.model_exchange = Some(ModelExchange {
+                                model_identifier: a
+                                    .required(&element, "modelIdentifier")?
+                                    .to_owned(),
+                                can_get_and_set_fmu_state: a.flag("canGetAndSetFMUState"),
+                                can_serialize_fmu_state: a.flag("canSerializeFMUState"),
+                            })
+                        }
+                        "ModelVariables" => in_variables = matches!(event, Event::Start(_)),
+                        "Dimension" if in_variables => {
+                            let d = match (a.number("valueReference")?, a.number("start")?) {
+                                (Some(vr), _) => Dimension::Structural(vr),
+                                (None, Some(n)) => Dimension::Fixed(n),
+                                (None, None) => {
+                                    return Err(
+                                        "<Dimension> without valueReference or start".into()
+                                    );
+                                }
+                            };
+                            md.variables
+                                .last_mut()
+                                .ok_or("<Dimension> outside a variable")?
+                                .dimensions
+                                .push(d);
+                        }
+                        ty if in_variables && TYPE_ELEMENTS.contains(&ty) => {
+                            md.variables.push(variable(&a, ty)?)
+                        }
+                        "ContinuousStateDerivative" => md.derivatives.push(
+                            a.number("valueReference")?
+                                .ok_or("<ContinuousStateDerivative> without a valueReference")?,
+                        ),
+                        "EventIndicator" => md.event_indicators.push(
+                            a.number("valueReference")?
+                                .ok_or("<EventIndicator> without a valueReference")?,
+                        ),
+                        _ => {}
+                    }
+                }
+                Event::End(ref e) if e.name().as_ref() == b"ModelVariables" => in_variables = false,
+                Event::Eof => break,
+                _ => {}
+            }
+        }
+        if !seen_root {
+            return Err("modelDescription.xml has no <fmiModelDescription>".into());
+        }
+        Ok(md)
+    }
+
+    /// The variable called `name`.
+    pub fn variable(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The variable of value reference `vr`.
+    pub fn by_vr(&self, vr: u32) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.vr == vr)
+    }
+
+    /// One past the largest value reference: the first unknown one.
+    pub fn unknown_vr(&self) -> u32 {
+        self.variables
+            .iter()
+            .map(|v| v.vr)
+            .max()
+            .map_or(0, |m| m + 1)
+    }
+}
+
+fn variable(a: &Attributes, ty: &str) -> Result<Variable, String> {
+    let name = a.required(ty, "name")?.to_owned();
+    let vr = a
+        .number("valueReference")?
+        .ok_or_else(|| format!("{name}: no valueReference"))?;
+    let float = ty.starts_with("Float");
+    Ok(Variable {
+        name,
+        vr,
+        ty: ty.to_owned(),
+        causality: a.get("causality").unwrap_or("local").to_owned(),
+        variability: a
+            .get("variability")
+            .unwrap_or(if float { "continuous" } else { "discrete" })
+            .to_owned(),
+        start: a.get("start").map(str::to_owned),
+        min: a.get("min").map(str::to_owned),
+        max: a.get("max").map(str::to_owned),
+        dimensions: Vec::new(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="{t}">
+  <ModelExchange modelIdentifier="m_me" canGetAndSetFMUState="true"/>
+  <CoSimulation modelIdentifier="m_cs" hasEventMode="false" canSerializeFMUState="true"/>
+  <ModelVariables>
+    <UInt64 name="n" valueReference="0" causality="structuralParameter" variability="fixed" start="2" min="1" max="16"/>
+    <Float64 name="A" valueReference="1" causality="parameter" variability="fixed" start="0 1 -2 -3">
+      <Dimension valueReference="0"/>
+      <Dimension valueReference="0"/>
+    </Float64>
+    <Float64 name="x" valueReference="2" causality="output"><Dimension valueReference="0"/></Float64>
+    <Float64 name="der(x)" valueReference="3" derivative="2"><Dimension valueReference="0"/></Float64>
+    <Int32 name="k" valueReference="4" causality="input" start="3"/>
+    <Float64 name="z" valueReference="5"><Dimension start="3"/></Float64>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="2"/>
+    <ContinuousStateDerivative valueReference="3"/>
+    <EventIndicator valueReference="5"/>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn reads_the_header_interfaces_and_structure() {
+        let md = ModelDescription::parse(XML).unwrap();
+        assert_eq!(
+            (md.fmi_version.as_str(), md.model_name.as_str()),
+            ("3.0", "m")
+        );
+        assert_eq!(md.instantiation_token, "{t}");
+        let cs = md.co_simulation.as_ref().unwrap();
+        assert_eq!(cs.model_identifier, "m_cs");
+        assert!(!cs.has_event_mode && cs.can_serialize_fmu_state && !cs.can_get_and_set_fmu_state);
+        let me = md.model_exchange.as_ref().unwrap();
+        assert!(me.can_get_and_set_fmu_state && !me.can_serialize_fmu_state);
+        assert_eq!(md.derivatives, [3]);
+        assert_eq!(md.event_indicators, [5]);
+        assert_eq!(md.unknown_vr(), 6);
+    }
+
+    #[test]
+    fn reads_arrays_their_dimensions_and_the_defaults() {
+        let md = ModelDescription::parse(XML).unwrap();
+        let names: Vec<&str> = md.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["n", "A", "x", "der(x)", "k", "z"]);
+        let a = md.variable("A").unwrap();
+        assert_eq!(
+            a.dimensions,
+            [Dimension::Structural(0), Dimension::Structural(0)]
+        );
+        assert_eq!(a.elements(|_| 3), 9);
+        assert_eq!(md.variable("z").unwrap().elements(|_| 7), 3);
+        let n = md.by_vr(0).unwrap();
+        assert_eq!((n.ty.as_str(), n.max.as_deref()), ("UInt64", Some("16")));
+        assert!(n.is_settable_parameter() && !n.is_array());
+        let k = md.variable("k").unwrap();
+        assert_eq!(
+            (k.causality.as_str(), k.variability.as_str()),
+            ("input", "discrete")
+        );
+        let x = md.variable("der(x)").unwrap();
+        assert_eq!(
+            (x.causality.as_str(), x.variability.as_str()),
+            ("local", "continuous")
+        );
+    }
+
+    #[test]
+    fn refuses_what_is_not_a_model_description() {
+        assert!(ModelDescription::parse("<a/>").is_err());
+        let no_token = XML.replace(" instantiationToken=\"{t}\"", "");
+        assert!(
+            ModelDescription::parse(&no_token)
+                .unwrap_err()
+                .contains("instantiationToken")
+        );
+        let bad = XML.replace("<Dimension start=\"3\"/>", "<Dimension/>");
+        assert!(ModelDescription::parse(&bad).is_err());
+    }
+}
