@@ -7,8 +7,9 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use fmu_host::fmi2::checked::CheckedInstance;
-use fmu_host::fmi2::library::{Interface, Library};
+use fmu_host::fmi2::library::Library;
 use fmu_host::fmi2::model_description::{Causality, Variability};
+use fmu_host::library::Interface;
 
 pub mod timing;
 

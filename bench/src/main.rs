@@ -50,8 +50,9 @@ use bench::{
 };
 use fmu_host::fmi2::checked::CheckedInstance;
 use fmu_host::fmi2::instance::Instance;
-use fmu_host::fmi2::library::{Interface, Library};
+use fmu_host::fmi2::library::Library;
 use fmu_host::fmi2::model_description::Causality;
+use fmu_host::library::Interface;
 use fmu_host::status::{Status, status_name, succeeded};
 
 #[derive(Clone, Copy, PartialEq)]

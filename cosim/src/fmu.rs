@@ -6,8 +6,9 @@ use std::path::Path;
 use std::sync::Arc;
 
 use fmu_host::fmi2::checked::CheckedInstance;
-use fmu_host::fmi2::library::{Interface, Library};
+use fmu_host::fmi2::library::Library;
 use fmu_host::fmi2::model_description::{self, Causality, Variability};
+use fmu_host::library::Interface;
 
 /// The FMI 2.0 type a variable is exchanged as (an Enumeration as an Integer).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

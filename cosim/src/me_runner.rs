@@ -31,8 +31,8 @@ use std::path::Path;
 use crate::cvode::{Cvode, OdeSystem, Settings, StepEnd};
 use crate::exchange::{Values, apply};
 use fmu_host::fmi2::checked::{CheckedInstance as Instance, is_fatal};
-use fmu_host::fmi2::library::Interface;
 use fmu_host::fmi2::me_calls::EventInfo;
+use fmu_host::library::Interface;
 
 use crate::me_config::MeExperiment;
 use crate::me_plan::MePlan;

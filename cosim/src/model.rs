@@ -5,7 +5,7 @@ use fmu_host::fmi2::checked::CheckedInstance as Instance;
 
 use std::path::Path;
 
-use fmu_host::fmi2::library::Interface;
+use fmu_host::library::Interface;
 
 use crate::fmu::Fmu;
 

@@ -22,7 +22,7 @@ use std::path::Path;
 use crate::config::{Coupling, Experiment};
 use crate::exchange::{Values, apply};
 use fmu_host::fmi2::checked::{CheckedInstance as Instance, is_fatal};
-use fmu_host::fmi2::library::Interface;
+use fmu_host::library::Interface;
 
 use crate::fmu::Fmu;
 use crate::model::{Model, Stats};

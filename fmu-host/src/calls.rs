@@ -15,3 +15,69 @@ macro_rules! status_calls {
         }
     )*};
 }
+
+/// The FMU-state calls that hand out a state or bytes, alike in both versions but for the
+/// names: `fmu_state_calls!(Get, SerializedSize, Serialize, Deserialize, byte type)` defines
+/// `get_fmu_state`, `serialize_fmu_state` (the size, then the bytes) and
+/// `deserialize_fmu_state`, each passing its arguments on unchecked.
+macro_rules! fmu_state_calls {
+    ($get:ident, $size:ident, $serialize:ident, $deserialize:ident, $byte:ty) => {
+        /// A new FMU state of the instance now.
+        pub fn get_fmu_state(&self) -> (Status, FmuState) {
+            let mut s: FmuState = std::ptr::null_mut();
+            // SAFETY: a pointer to a state variable the FMU writes.
+            let st = unsafe { self.table().$get(self.c, &mut s) };
+            (st, s)
+        }
+
+        /// The serialized size of `s`, then its bytes.
+        pub fn serialize_fmu_state(&self, s: FmuState) -> (Status, Vec<u8>) {
+            let mut size = 0usize;
+            // SAFETY: FMI calls take any state pointer (the FMU checks it); size is written
+            // by the FMU.
+            let st = unsafe { self.table().$size(self.c, s, &mut size) };
+            if st != $crate::status::OK {
+                return (st, Vec::new());
+            }
+            let mut bytes = vec![0u8; size];
+            // SAFETY: a buffer of the size the FMU asked for.
+            let st = unsafe {
+                self.table()
+                    .$serialize(self.c, s, bytes.as_mut_ptr() as *mut $byte, size)
+            };
+            (st, bytes)
+        }
+
+        /// A new FMU state from `bytes`.
+        pub fn deserialize_fmu_state(&self, bytes: &[u8]) -> (Status, FmuState) {
+            let mut s: FmuState = std::ptr::null_mut();
+            // SAFETY: a byte slice and its length; the FMU writes the new state.
+            let st = unsafe {
+                self.table().$deserialize(
+                    self.c,
+                    bytes.as_ptr() as *const $byte,
+                    bytes.len(),
+                    &mut s,
+                )
+            };
+            (st, s)
+        }
+    };
+}
+
+/// `free_on_drop!(FreeInstance)`: an `Instance` (fields `lib`, `c`) frees its instance once,
+/// when dropped.
+macro_rules! free_on_drop {
+    ($free:ident) => {
+        impl Drop for Instance {
+            fn drop(&mut self) {
+                if !self.c.is_null() {
+                    // SAFETY: the instance came from this library's instantiation and is
+                    // freed once.
+                    unsafe { self.lib.table.$free(self.c) };
+                    self.c = std::ptr::null_mut();
+                }
+            }
+        }
+    };
+}

@@ -34,9 +34,11 @@
 
 #[macro_use]
 mod calls;
+#[macro_use]
+pub mod library;
 pub mod archive;
 pub mod fmi2;
 pub mod fmi3;
 pub mod log_capture;
 pub mod status;
-mod xml_attributes;
+mod xml_elements;

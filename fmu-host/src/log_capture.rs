@@ -114,6 +114,23 @@ unsafe fn lossy(s: *const c_char) -> String {
     }
 }
 
+/// The C string of an instantiation argument (`what` names it), or the importer's own
+/// refusal of an argument holding a NUL, as the message of instance `instance`.
+pub(crate) fn c_argument(
+    instance: &str,
+    what: &str,
+    value: &str,
+) -> Result<std::ffi::CString, Vec<LogMsg>> {
+    std::ffi::CString::new(value).map_err(|_| {
+        vec![LogMsg {
+            instance: instance.to_owned(),
+            status: crate::status::ERROR,
+            category: "importer".into(),
+            message: format!("the {what} holds a NUL"),
+        }]
+    })
+}
+
 /// Records one message from a logger callback in the [`LogCapture`] at `env`; `instance` is
 /// the name the FMU passed (FMI 2.0), or null where the version passes none (FMI 3.0: the
 /// capture then names no instance). Never unwinds into the FMU.

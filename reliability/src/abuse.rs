@@ -13,10 +13,11 @@ use rand::Rng;
 use crate::fmi2::*;
 use crate::harness::{self, Judged, Pool, Report, Scaffold, real_value, start_values};
 use crate::param_rules::{self, Values};
-use crate::shadow::{Interface, Shadow, rule};
+use crate::shadow::{Shadow, rule};
 use crate::{Inst, Which, lib};
 use fmu_host::fmi2::instance::InstanceOptions;
 use fmu_host::fmi2::model_description::{Causality, VarType, Variability, Variable};
+use fmu_host::library::Interface;
 use fmu_host::status::{DISCARD, ERROR, FATAL, OK, status_name};
 
 /// A live Co-Simulation instance and what the harness knows about it.

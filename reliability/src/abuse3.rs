@@ -34,7 +34,8 @@ use rand::rngs::StdRng;
 use fmi_sys::fmi3::{fmi3Instance, fmi3ValueReference};
 use fmu_host::fmi2::instance::FmuState as Fmi2State;
 use fmu_host::fmi3::instance::{FmuState, Instance, InstanceOptions};
-use fmu_host::fmi3::library::{Interface, Library};
+use fmu_host::fmi3::library::Library;
+use fmu_host::library::Interface;
 use fmu_host::status::{DISCARD, ERROR, OK, Status, WARNING, status_name};
 use std::sync::Arc;
 
@@ -489,18 +490,12 @@ impl Harness {
         let choice = self.rng().gen_range(0..7);
         let wrong_size = self.base.rng.gen_bool(0.3);
         let inst = &self.live[i].inst;
-        // Where the standard lets a master read values: not in instantiated (not judged),
-        // nor in configuration mode (only structural parameters).
-        let readable: &[State3] = &[
-            Initialization,
-            Step,
-            StepDiscarded,
-            Event,
-            Continuous,
-            Terminated,
-        ];
+        // Where the standard lets a master read values: not in configuration mode (only
+        // structural parameters); in instantiated and error not judged.
         let readable_judged = |e: Expect| match state {
             Instantiated | Error => Expect::Any,
+            _ if wrong_size => Expect::Error,
+            Configuration => Expect::Error,
             _ => e,
         };
         match choice {
@@ -510,7 +505,7 @@ impl Harness {
                 let count = if wrong_size { count + 1 } else { count };
                 let mut out = vec![0.0; count];
                 let s = inst.get_float64(&[vr(inst, array)], &mut out);
-                let e = readable_judged(self.allowed_in(i, readable, wrong_size));
+                let e = readable_judged(Expect::Ok);
                 if wrong_size {
                     self.base.recorder.report.invalid_argument_calls += 1;
                 }
@@ -644,7 +639,8 @@ impl Harness {
                 let s = inst.get_float64(&[v.vr], &mut out);
                 let _ = inst.log.take_text();
                 let e = match state {
-                    Event | Continuous if me => self.allowed_in(i, readable, wrong_size),
+                    Event | Continuous if me && wrong_size => Expect::Error,
+                    Event | Continuous if me => Expect::Ok,
                     _ => Expect::Any,
                 };
                 self.judge_status(Some(i), "fmi3GetFloat64 (eventIndicators)", s, e);

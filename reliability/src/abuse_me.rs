@@ -19,11 +19,12 @@ use rand::Rng;
 use crate::fmi2::*;
 use crate::harness::{self, Judged, Pool, Report, Scaffold, real_value, start_values};
 use crate::param_rules::{self, Values};
-use crate::shadow::{Interface, Shadow, rule};
+use crate::shadow::{Shadow, rule};
 use crate::{Inst, Which};
 use fmu_host::fmi2::instance::InstanceOptions;
 use fmu_host::fmi2::me_calls::cleared_event_info;
 use fmu_host::fmi2::model_description::{Causality, Variability, Variable};
+use fmu_host::library::Interface;
 use fmu_host::status::{ERROR, OK, WARNING, status_name};
 
 /// A live Model Exchange instance and what the harness knows about it.

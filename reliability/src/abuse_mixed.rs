@@ -19,10 +19,11 @@ use rand::Rng;
 
 use crate::fmi2::*;
 use crate::harness::{self, Pool, Report, Scaffold};
-use crate::shadow::{CO_SIMULATION_CALLS, Interface, MODEL_EXCHANGE_CALLS, Rule, Shadow, rule};
+use crate::shadow::{CO_SIMULATION_CALLS, MODEL_EXCHANGE_CALLS, Rule, Shadow, rule};
 use crate::{Inst, Which, abuse, abuse_me, bits};
 use fmu_host::fmi2::me_calls::cleared_event_info;
 use fmu_host::fmi2::model_description::Causality;
+use fmu_host::library::Interface;
 use fmu_host::status::{ERROR, OK, status_name};
 
 pub struct Harness {

@@ -6,7 +6,8 @@ use std::ops::Deref;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use fmu_host::fmi3::instance::{Instance, InstanceOptions};
-use fmu_host::fmi3::library::{Interface, Library};
+use fmu_host::fmi3::library::Library;
+use fmu_host::library::Interface;
 use fmu_host::log_capture::LogMsg;
 use fmu_host::status::{OK, Status};
 
@@ -32,15 +33,12 @@ pub fn lib3(which: Which) -> Arc<Library> {
         return l.clone();
     }
     let fmu = fmu3_path(which);
-    let md =
-        fmu_host::fmi3::model_description::ModelDescription::from_fmu(&fmu).unwrap_or_else(|e| {
-            panic!("{e} (build the FMUs with scripts/build-fmus, or set ETSMC_FMU_DIR)")
-        });
     let path = lib_path(which);
     // SAFETY: loading our own FMU library; its initializers are Rust statics only.
-    let l = Arc::new(
-        unsafe { Library::load(&path, md, "/tmp/".into()) }.unwrap_or_else(|e| panic!("{e}")),
-    );
+    let l = unsafe { Library::load_described(&path, &fmu, "/tmp/".into()) }.unwrap_or_else(|e| {
+        panic!("{e} (build the FMUs with scripts/build-fmus, or set ETSMC_FMU_DIR)")
+    });
+    let l = Arc::new(l);
     if let Err(msgs) = Instance::instantiate(l.clone(), InstanceOptions::default()) {
         panic!(
             "{} and {} are from different builds: {}",

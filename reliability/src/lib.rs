@@ -152,16 +152,15 @@ pub fn lib(which: Which) -> Arc<Library> {
         );
     }
     let fmu = fmu_dir().join(format!("{}.fmu", which.identifier()));
-    let md = ModelDescription::from_fmu(&fmu).unwrap_or_else(|e| {
-        panic!(
-            "cannot read modelDescription.xml from {}: {e} (build with cargo run --release -p \
-             packaging -- --out dist, or set ETSMC_FMU_DIR)",
-            fmu.display()
-        )
-    });
     // SAFETY: loading our own FMU library; its initializers are Rust statics only.
-    let l = unsafe { Library::load(&path, md, "file:///tmp/".into()) }
-        .unwrap_or_else(|e| panic!("{e}"));
+    let l = unsafe { Library::load_described(&path, &fmu, "file:///tmp/".into()) }.unwrap_or_else(
+        |e| {
+            panic!(
+                "{e} (build with cargo run --release -p packaging -- --out dist, or set \
+                 ETSMC_FMU_DIR)"
+            )
+        },
+    );
     let l = Arc::new(l);
     check_guid(&l, &fmu);
     libs.push(l.clone());

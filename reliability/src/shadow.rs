@@ -2,32 +2,7 @@
 //! for each interface which calls the standard allows in which state. Written from the
 //! standard and semantics sections 9 and 10, not from fmi-export/src/state_machine*.rs.
 
-use crate::fmi2::{fmi2Type, fmi2Type_fmi2CoSimulation, fmi2Type_fmi2ModelExchange};
-
-/// The interface an instance was instantiated for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Interface {
-    CoSimulation,
-    ModelExchange,
-}
-
-impl Interface {
-    /// The name the FMU's messages use for it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Interface::CoSimulation => "Co-Simulation",
-            Interface::ModelExchange => "Model Exchange",
-        }
-    }
-
-    /// fmi2Instantiate's fmuType.
-    pub fn fmu_type(self) -> fmi2Type {
-        match self {
-            Interface::CoSimulation => fmi2Type_fmi2CoSimulation,
-            Interface::ModelExchange => fmi2Type_fmi2ModelExchange,
-        }
-    }
-}
+use fmu_host::library::Interface;
 
 /// The state an instance is in, as far as the harness knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,7 +1,15 @@
 //! Seeded slices of the four abuse harnesses (Co-Simulation, Model Exchange, both
 //! interfaces mixed, FMI 3.0): no invariant violation, no caught panic, and enough happened.
 
+use std::sync::Mutex;
+
 use reliability::harness::Report;
+
+/// The slices run one at a time: the libraries' registries of live instances and states are
+/// the process's, so a harness calling a component or state it freed could otherwise reach
+/// one that another harness's thread has just been given at that address, and count its
+/// success as a violation.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// Runs `sequences` sequences of each seed; panics with the report on any violation, and
 /// unless more than 10,000 calls were made and `(function, status)` was counted more than
@@ -13,6 +21,7 @@ fn slice(
     count: (&str, &str),
     at_least: u64,
 ) {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let (mut calls, mut counted) = (0, 0);
     for seed in seeds {
         let report = run(seed, sequences);
@@ -84,6 +93,7 @@ fn fmi3_slice() {
         50,
     );
     // configuration mode, step mode and event mode were all reached
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let report = reliability::abuse3::run(43, 300);
     for (f, at_least) in [
         ("fmi3ExitConfigurationMode", 50),

@@ -4,10 +4,18 @@
 //! instances and states, pointers of the other version, and Model Exchange's modes against
 //! the plant's equation x' = A x + B (u + d) (semantics section 1).
 use fmu_host::fmi3::instance::{FmuState, InstanceOptions};
-use fmu_host::fmi3::library::Interface::{CoSimulation as CS, ModelExchange as ME};
+use fmu_host::library::Interface::{CoSimulation as CS, ModelExchange as ME};
 use fmu_host::status::Status;
 use reliability::fmi3::{Inst3, N_VR};
 use reliability::{ERROR, Inst, OK, Which, bits};
+
+/// The tests run one at a time: a freed instance or state must not be given to another test's
+/// thread at the same address while a test checks that it is refused.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn turn() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 /// The controller's inputs of a closed loop at rest, and its outputs after each step.
 fn init_and_step(c: &Inst3, n: usize, steps: usize, t0: f64) -> Vec<u64> {
@@ -40,6 +48,7 @@ fn controller(name: &str, n: u64) -> Inst3 {
 
 #[test]
 fn configuration_mode_sets_n_and_resizes_the_arrays() {
+    let _turn = turn();
     let c = Inst3::new(Which::Etsmc, CS, "configure");
     assert_eq!(c.enter_configuration_mode(), OK);
     assert_eq!(c.set_uint64(&[N_VR], &[17]), ERROR);
@@ -84,6 +93,7 @@ type Call = fn(&Inst3) -> Status;
 
 #[test]
 fn refusals_name_the_fmi3_function() {
+    let _turn = turn();
     let c = Inst3::new(Which::Etsmc, CS, "refusals");
     let cases: [(&str, Call); 4] = [
         ("fmi3DoStep", |c| c.do_step(0.0, 1e-3).0),
@@ -139,6 +149,7 @@ fn refusals_name_the_fmi3_function() {
 
 #[test]
 fn state_round_trips_continue_bit_identically() {
+    let _turn = turn();
     for n in [2u64, 3] {
         let c = controller("round-trip", n);
         init_and_step(&c, n as usize, 30, 0.0);
@@ -188,6 +199,7 @@ fn state_round_trips_continue_bit_identically() {
 
 #[test]
 fn after_an_error_an_own_state_restores_the_instance() {
+    let _turn = turn();
     let c = controller("after-error", 2);
     init_and_step(&c, 2, 10, 0.0);
     let (_, saved) = c.get_fmu_state();
@@ -203,6 +215,7 @@ fn after_an_error_an_own_state_restores_the_instance() {
 
 #[test]
 fn freed_instances_and_states_are_refused() {
+    let _turn = turn();
     let c = Inst3::new(Which::Plant, ME, "freed");
     let lib = c.lib.clone();
     assert_eq!(c.enter_initialization_mode(None, 0.0, None), OK);
@@ -237,6 +250,7 @@ fn freed_instances_and_states_are_refused() {
 
 #[test]
 fn pointers_of_the_other_version_are_refused() {
+    let _turn = turn();
     for which in Which::BOTH {
         let v2 = Inst::new(which, "fmi2-side");
         let v3 = Inst3::new(which, CS, "fmi3-side");
@@ -294,6 +308,7 @@ fn pointers_of_the_other_version_are_refused() {
 
 #[test]
 fn model_exchange_modes_and_the_plant_derivatives_for_n_3() {
+    let _turn = turn();
     let p = Inst3::new(Which::Plant, ME, "me-plant");
     assert_eq!(p.configure_n(3), OK, "{}", p.take_text());
     assert_eq!(p.enter_initialization_mode(None, 0.0, None), OK);

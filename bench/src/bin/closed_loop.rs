@@ -18,8 +18,8 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use bench::{ClosedLoop, Error, import, min_med_max, preloaded_malloc_counter};
-use fmu_host::fmi2::library::Interface;
 use fmu_host::fmi2::model_description::Causality;
+use fmu_host::library::Interface;
 
 fn main() {
     if let Err(e) = run() {

@@ -5,8 +5,9 @@
 use std::sync::Arc;
 
 use crate::fmi2::instance::{Instance, InstanceOptions};
-use crate::fmi2::library::{Interface, Library};
+use crate::fmi2::library::Library;
 use crate::fmi2::me_calls::EventInfo;
+use crate::library::Interface;
 use crate::status::{FATAL, Status, status_name, succeeded};
 
 /// The status word of a failure sentence after fmi2Fatal (only fmi2FreeInstance is allowed

@@ -5,14 +5,14 @@
 //! pointer, another instance's FMU state, a forged one) through `table` and `c`.
 
 use std::ffi::CString;
-use std::ptr;
 use std::sync::Arc;
 
 use fmi_sys::fmi2::*;
 
-use crate::fmi2::library::{Interface, Library};
+use crate::fmi2::library::Library;
 use crate::fmi2::logger::callbacks;
-use crate::log_capture::{LogCapture, LogMsg};
+use crate::library::Interface;
+use crate::log_capture::{LogCapture, LogMsg, c_argument};
 use crate::status::Status;
 
 /// How to instantiate.
@@ -61,19 +61,9 @@ impl Instance {
     pub fn instantiate(lib: Arc<Library>, o: InstanceOptions) -> Result<Self, Vec<LogMsg>> {
         let log = Box::new(LogCapture::new(o.keep_messages));
         let cb = callbacks(&log);
-        let refused = |why: &str| {
-            vec![LogMsg {
-                instance: o.name.to_owned(),
-                status: crate::status::ERROR,
-                category: "importer".into(),
-                message: why.to_owned(),
-            }]
-        };
-        let name = CString::new(o.name).map_err(|_| refused("the name holds a NUL"))?;
-        let guid = CString::new(o.guid.unwrap_or(&lib.md.guid))
-            .map_err(|_| refused("the GUID holds a NUL"))?;
-        let resources = CString::new(lib.resource_uri.as_str())
-            .map_err(|_| refused("the resource URI holds a NUL"))?;
+        let name = c_argument(o.name, "name", o.name)?;
+        let guid = c_argument(o.name, "GUID", o.guid.unwrap_or(&lib.md.guid))?;
+        let resources = c_argument(o.name, "resource URI", &lib.resources)?;
         // SAFETY: NUL-terminated strings that outlive the call; the FMU copies the callbacks
         // struct, whose environment (log) lives as long as the instance.
         let c = unsafe {
@@ -165,55 +155,13 @@ impl Instance {
         unsafe { self.table().fmi2SetString(self.c, &vr, 1, &p) }
     }
 
-    /// fmi2GetFMUstate into a new state.
-    pub fn get_fmu_state(&self) -> (Status, FmuState) {
-        let mut s: FmuState = ptr::null_mut();
-        // SAFETY: a pointer to a state variable the FMU writes.
-        let st = unsafe { self.table().fmi2GetFMUstate(self.c, &mut s) };
-        (st, s)
-    }
-
-    /// fmi2SerializedFMUstateSize, then fmi2SerializeFMUstate.
-    pub fn serialize_fmu_state(&self, s: FmuState) -> (Status, Vec<u8>) {
-        let mut size = 0usize;
-        // SAFETY: as above; size is written by the FMU.
-        let st = unsafe {
-            self.table()
-                .fmi2SerializedFMUstateSize(self.c, s, &mut size)
-        };
-        if st != crate::status::OK {
-            return (st, Vec::new());
-        }
-        let mut bytes = vec![0u8; size];
-        // SAFETY: a buffer of the size the FMU asked for.
-        let st = unsafe {
-            self.table()
-                .fmi2SerializeFMUstate(self.c, s, bytes.as_mut_ptr() as *mut fmi2Byte, size)
-        };
-        (st, bytes)
-    }
-
-    pub fn deserialize_fmu_state(&self, bytes: &[u8]) -> (Status, FmuState) {
-        let mut s: FmuState = ptr::null_mut();
-        // SAFETY: a byte slice and its length; the FMU writes the new state.
-        let st = unsafe {
-            self.table().fmi2DeSerializeFMUstate(
-                self.c,
-                bytes.as_ptr() as *const fmi2Byte,
-                bytes.len(),
-                &mut s,
-            )
-        };
-        (st, s)
-    }
+    fmu_state_calls!(
+        fmi2GetFMUstate,
+        fmi2SerializedFMUstateSize,
+        fmi2SerializeFMUstate,
+        fmi2DeSerializeFMUstate,
+        fmi2Byte
+    );
 }
 
-impl Drop for Instance {
-    fn drop(&mut self) {
-        if !self.c.is_null() {
-            // SAFETY: the component came from fmi2Instantiate of this library and is freed once.
-            unsafe { self.lib.table.fmi2FreeInstance(self.c) };
-            self.c = ptr::null_mut();
-        }
-    }
-}
+free_on_drop!(fmi2FreeInstance);

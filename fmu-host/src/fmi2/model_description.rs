@@ -3,13 +3,7 @@
 //! experiment, the scalar variables and the continuous states (ModelStructure/Derivatives),
 //! read with quick-xml.
 
-use std::path::Path;
-
-use quick_xml::Reader;
-use quick_xml::events::Event;
-
-use crate::archive::model_description_xml;
-use crate::xml_attributes::Attributes;
+use crate::xml_elements::{Attributes, Element, walk};
 
 /// An enumeration of attribute values: `Name { Variant = "text", ... }` defines the enum,
 /// `as_str` (the text) and `parse` (refusing any other text).
@@ -146,100 +140,77 @@ pub struct ModelDescription {
 }
 
 impl ModelDescription {
-    /// Reads modelDescription.xml from the FMU archive at `path`.
-    pub fn from_fmu(path: &Path) -> Result<Self, String> {
-        Self::parse(&model_description_xml(path)?)
-    }
-
     /// Parses the text of a modelDescription.xml.
     pub fn parse(xml: &str) -> Result<Self, String> {
         let mut md = Self::default();
-        let mut reader = Reader::from_str(xml);
-        let mut seen_root = false;
         // the variable whose type element comes next, and whether we are in Derivatives
         let mut open_variable: Option<Attributes> = None;
         let mut in_derivatives = false;
-        loop {
-            let event = reader
-                .read_event()
-                .map_err(|e| format!("modelDescription.xml: {e}"))?;
-            match event {
-                Event::Start(ref e) | Event::Empty(ref e) => {
-                    let empty = matches!(event, Event::Empty(_));
-                    let name = e.name();
-                    let element = String::from_utf8_lossy(name.as_ref()).into_owned();
-                    let a = Attributes::of(e)?;
-                    match element.as_str() {
-                        "fmiModelDescription" => {
-                            seen_root = true;
-                            md.fmi_version = a.required(&element, "fmiVersion")?.to_owned();
-                            md.model_name = a.required(&element, "modelName")?.to_owned();
-                            md.guid = a.required(&element, "guid")?.to_owned();
-                            md.number_of_event_indicators =
-                                a.number("numberOfEventIndicators")?.unwrap_or(0);
+        walk(xml, |element| {
+            match element {
+                Element::Open {
+                    name: element,
+                    attributes: a,
+                    empty,
+                } => match element {
+                    "fmiModelDescription" => {
+                        md.fmi_version = a.required(element, "fmiVersion")?.to_owned();
+                        md.model_name = a.required(element, "modelName")?.to_owned();
+                        md.guid = a.required(element, "guid")?.to_owned();
+                        md.number_of_event_indicators =
+                            a.number("numberOfEventIndicators")?.unwrap_or(0);
+                    }
+                    "CoSimulation" => {
+                        md.co_simulation = Some(CoSimulation {
+                            model_identifier: a.required(element, "modelIdentifier")?.to_owned(),
+                            can_interpolate_inputs: a.flag("canInterpolateInputs"),
+                            max_output_derivative_order: a
+                                .number("maxOutputDerivativeOrder")?
+                                .unwrap_or(0),
+                            can_get_and_set_fmu_state: a.flag("canGetAndSetFMUstate"),
+                        })
+                    }
+                    "ModelExchange" => {
+                        md.model_exchange = Some(ModelExchange {
+                            model_identifier: a.required(element, "modelIdentifier")?.to_owned(),
+                            can_get_and_set_fmu_state: a.flag("canGetAndSetFMUstate"),
+                        })
+                    }
+                    "DefaultExperiment" => {
+                        md.default_experiment = DefaultExperiment {
+                            start_time: a.number("startTime")?,
+                            stop_time: a.number("stopTime")?,
+                            tolerance: a.number("tolerance")?,
+                            step_size: a.number("stepSize")?,
                         }
-                        "CoSimulation" => {
-                            md.co_simulation = Some(CoSimulation {
-                                model_identifier: a
-                                    .required(&element, "modelIdentifier")?
-                                    .to_owned(),
-                                can_interpolate_inputs: a.flag("canInterpolateInputs"),
-                                max_output_derivative_order: a
-                                    .number("maxOutputDerivativeOrder")?
-                                    .unwrap_or(0),
-                                can_get_and_set_fmu_state: a.flag("canGetAndSetFMUstate"),
-                            })
+                    }
+                    "ScalarVariable" => {
+                        if empty {
+                            return Err(untyped(&a));
                         }
-                        "ModelExchange" => {
-                            md.model_exchange = Some(ModelExchange {
-                                model_identifier: a
-                                    .required(&element, "modelIdentifier")?
-                                    .to_owned(),
-                                can_get_and_set_fmu_state: a.flag("canGetAndSetFMUstate"),
-                            })
+                        open_variable = Some(a);
+                    }
+                    "Derivatives" => in_derivatives = !empty,
+                    "Unknown" if in_derivatives => md
+                        .derivatives
+                        .push(a.number("index")?.ok_or("<Unknown> without an index")?),
+                    _ => {
+                        if let Some(v) = open_variable.take() {
+                            let ty = VarType::parse("type element", element)?;
+                            md.variables.push(variable(&v, ty, a.get("start"))?);
                         }
-                        "DefaultExperiment" => {
-                            md.default_experiment = DefaultExperiment {
-                                start_time: a.number("startTime")?,
-                                stop_time: a.number("stopTime")?,
-                                tolerance: a.number("tolerance")?,
-                                step_size: a.number("stepSize")?,
-                            }
-                        }
-                        "ScalarVariable" => {
-                            if empty {
-                                return Err(untyped(&a));
-                            }
-                            open_variable = Some(a);
-                        }
-                        "Derivatives" => in_derivatives = !empty,
-                        "Unknown" if in_derivatives => md
-                            .derivatives
-                            .push(a.number("index")?.ok_or("<Unknown> without an index")?),
-                        _ => {
-                            if let Some(v) = open_variable.take() {
-                                let ty = VarType::parse("type element", &element)?;
-                                md.variables.push(variable(&v, ty, a.get("start"))?);
-                            }
-                        }
+                    }
+                },
+                Element::Close("Derivatives") => in_derivatives = false,
+                Element::Close("ScalarVariable") => {
+                    if let Some(v) = open_variable.take() {
+                        return Err(untyped(&v));
                     }
                 }
-                Event::End(ref e) => match e.name().as_ref() {
-                    b"Derivatives" => in_derivatives = false,
-                    b"ScalarVariable" => {
-                        if let Some(v) = open_variable.take() {
-                            return Err(untyped(&v));
-                        }
-                    }
-                    _ => {}
-                },
-                Event::Eof => break,
-                _ => {}
+                Element::Close(_) => {}
             }
-        }
-        if !seen_root {
-            return Err("modelDescription.xml has no <fmiModelDescription>".into());
-        }
+            Ok(())
+        })?;
         Ok(md)
     }
 

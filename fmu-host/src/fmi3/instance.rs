@@ -6,16 +6,16 @@
 //! pointer, an FMI 2.0 component, another instance's FMU state, a forged one) through `table`
 //! and `c`.
 
-use std::ffi::CString;
 use std::ptr;
 use std::sync::Arc;
 
 use fmi_sys::fmi3::*;
 
-use crate::fmi3::library::{Interface, Library};
+use crate::fmi3::library::Library;
 use crate::fmi3::logger::log_message;
-use crate::log_capture::{LogCapture, LogMsg};
-use crate::status::{ERROR, OK, Status};
+use crate::library::Interface;
+use crate::log_capture::{LogCapture, LogMsg, c_argument};
+use crate::status::Status;
 
 /// How to instantiate.
 pub struct InstanceOptions<'a> {
@@ -74,19 +74,13 @@ impl Instance {
     /// FMU logged.
     pub fn instantiate(lib: Arc<Library>, o: InstanceOptions) -> Result<Self, Vec<LogMsg>> {
         let log = Box::new(LogCapture::new(o.keep_messages));
-        let refused = |why: &str| {
-            vec![LogMsg {
-                instance: o.name.to_owned(),
-                status: ERROR,
-                category: "importer".into(),
-                message: why.to_owned(),
-            }]
-        };
-        let name = CString::new(o.name).map_err(|_| refused("the name holds a NUL"))?;
-        let token = CString::new(o.token.unwrap_or(&lib.md.instantiation_token))
-            .map_err(|_| refused("the instantiationToken holds a NUL"))?;
-        let resources = CString::new(lib.resource_path.as_str())
-            .map_err(|_| refused("the resource path holds a NUL"))?;
+        let name = c_argument(o.name, "name", o.name)?;
+        let token = c_argument(
+            o.name,
+            "instantiationToken",
+            o.token.unwrap_or(&lib.md.instantiation_token),
+        )?;
+        let resources = c_argument(o.name, "resource path", &lib.resources)?;
         let env = &*log as *const LogCapture as fmi3InstanceEnvironment;
         // SAFETY: NUL-terminated strings that outlive the call; the environment (log) lives as
         // long as the instance.
@@ -205,51 +199,13 @@ impl Instance {
         (s, r)
     }
 
-    /// fmi3GetFMUState into a new state.
-    pub fn get_fmu_state(&self) -> (Status, FmuState) {
-        let mut s: FmuState = ptr::null_mut();
-        // SAFETY: a pointer to a state variable the FMU writes.
-        let st = unsafe { self.table().fmi3GetFMUState(self.c, &mut s) };
-        (st, s)
-    }
-
-    /// fmi3SerializedFMUStateSize, then fmi3SerializeFMUState.
-    pub fn serialize_fmu_state(&self, s: FmuState) -> (Status, Vec<u8>) {
-        let mut size = 0usize;
-        // SAFETY: as above; size is written by the FMU.
-        let st = unsafe {
-            self.table()
-                .fmi3SerializedFMUStateSize(self.c, s, &mut size)
-        };
-        if st != OK {
-            return (st, Vec::new());
-        }
-        let mut bytes = vec![0u8; size];
-        // SAFETY: a buffer of the size the FMU asked for.
-        let st = unsafe {
-            self.table()
-                .fmi3SerializeFMUState(self.c, s, bytes.as_mut_ptr(), size)
-        };
-        (st, bytes)
-    }
-
-    pub fn deserialize_fmu_state(&self, bytes: &[u8]) -> (Status, FmuState) {
-        let mut s: FmuState = ptr::null_mut();
-        // SAFETY: a byte slice and its length; the FMU writes the new state.
-        let st = unsafe {
-            self.table()
-                .fmi3DeserializeFMUState(self.c, bytes.as_ptr(), bytes.len(), &mut s)
-        };
-        (st, s)
-    }
+    fmu_state_calls!(
+        fmi3GetFMUState,
+        fmi3SerializedFMUStateSize,
+        fmi3SerializeFMUState,
+        fmi3DeserializeFMUState,
+        fmi3Byte
+    );
 }
 
-impl Drop for Instance {
-    fn drop(&mut self) {
-        if !self.c.is_null() {
-            // SAFETY: the instance came from fmi3Instantiate* of this library and is freed once.
-            unsafe { self.lib.table.fmi3FreeInstance(self.c) };
-            self.c = ptr::null_mut();
-        }
-    }
-}
+free_on_drop!(fmi3FreeInstance);

@@ -4,13 +4,7 @@
 //! (structural parameters or fixed sizes), and the ModelStructure's continuous-state
 //! derivatives and event indicators, read with quick-xml.
 
-use std::path::Path;
-
-use quick_xml::Reader;
-use quick_xml::events::Event;
-
-use crate::archive::model_description_xml;
-use crate::xml_attributes::Attributes;
+use crate::xml_elements::{Attributes, Element, walk};
 
 /// The type elements of FMI 3.0 variables (section 2.4.7).
 const TYPE_ELEMENTS: [&str; 15] = [
@@ -120,92 +114,71 @@ pub struct ModelDescription {
 }
 
 impl ModelDescription {
-    /// Reads modelDescription.xml from the FMU archive at `path`.
-    pub fn from_fmu(path: &Path) -> Result<Self, String> {
-        Self::parse(&model_description_xml(path)?)
-    }
-
     /// Parses the text of a modelDescription.xml.
     pub fn parse(xml: &str) -> Result<Self, String> {
         let mut md = Self::default();
-        let mut reader = Reader::from_str(xml);
-        let mut seen_root = false;
         let mut in_variables = false;
-        loop {
-            let event = reader
-                .read_event()
-                .map_err(|e| format!("modelDescription.xml: {e}"))?;
-            match event {
-                Event::Start(ref e) | Event::Empty(ref e) => {
-                    let name = e.name();
-                    let element = String::from_utf8_lossy(name.as_ref()).into_owned();
-                    let a = Attributes::of(e)?;
-                    match element.as_str() {
-                        "fmiModelDescription" => {
-                            seen_root = true;
-                            md.fmi_version = a.required(&element, "fmiVersion")?.to_owned();
-                            md.model_name = a.required(&element, "modelName")?.to_owned();
-                            md.instantiation_token =
-                                a.required(&element, "instantiationToken")?.to_owned();
-                        }
-                        "CoSimulation" => {
-                            md.co_simulation = Some(CoSimulation {
-                                model_identifier: a
-                                    .required(&element, "modelIdentifier")?
-                                    .to_owned(),
-                                has_event_mode: a.flag("hasEventMode"),
-                                can_get_and_set_fmu_state: a.flag("canGetAndSetFMUState"),
-                                can_serialize_fmu_state: a.flag("canSerializeFMUState"),
-                            })
-                        }
-                        "ModelExchange" => {
-                            md.model_exchange = Some(ModelExchange {
-                                model_identifier: a
-                                    .required(&element, "modelIdentifier")?
-                                    .to_owned(),
-                                can_get_and_set_fmu_state: a.flag("canGetAndSetFMUState"),
-                                can_serialize_fmu_state: a.flag("canSerializeFMUState"),
-                            })
-                        }
-                        "ModelVariables" => in_variables = matches!(event, Event::Start(_)),
-                        "Dimension" if in_variables => {
-                            let d = match (a.number("valueReference")?, a.number("start")?) {
-                                (Some(vr), _) => Dimension::Structural(vr),
-                                (None, Some(n)) => Dimension::Fixed(n),
-                                (None, None) => {
-                                    return Err(
-                                        "<Dimension> without valueReference or start".into()
-                                    );
-                                }
-                            };
-                            md.variables
-                                .last_mut()
-                                .ok_or("<Dimension> outside a variable")?
-                                .dimensions
-                                .push(d);
-                        }
-                        ty if in_variables && TYPE_ELEMENTS.contains(&ty) => {
-                            md.variables.push(variable(&a, ty)?)
-                        }
-                        "ContinuousStateDerivative" => md.derivatives.push(
-                            a.number("valueReference")?
-                                .ok_or("<ContinuousStateDerivative> without a valueReference")?,
-                        ),
-                        "EventIndicator" => md.event_indicators.push(
-                            a.number("valueReference")?
-                                .ok_or("<EventIndicator> without a valueReference")?,
-                        ),
-                        _ => {}
-                    }
+        walk(xml, |element| {
+            let Element::Open {
+                name: element,
+                attributes: a,
+                empty,
+            } = element
+            else {
+                in_variables &= !matches!(element, Element::Close("ModelVariables"));
+                return Ok(());
+            };
+            match element {
+                "fmiModelDescription" => {
+                    md.fmi_version = a.required(element, "fmiVersion")?.to_owned();
+                    md.model_name = a.required(element, "modelName")?.to_owned();
+                    md.instantiation_token = a.required(element, "instantiationToken")?.to_owned();
                 }
-                Event::End(ref e) if e.name().as_ref() == b"ModelVariables" => in_variables = false,
-                Event::Eof => break,
+                "CoSimulation" => {
+                    md.co_simulation = Some(CoSimulation {
+                        model_identifier: a.required(element, "modelIdentifier")?.to_owned(),
+                        has_event_mode: a.flag("hasEventMode"),
+                        can_get_and_set_fmu_state: a.flag("canGetAndSetFMUState"),
+                        can_serialize_fmu_state: a.flag("canSerializeFMUState"),
+                    })
+                }
+                "ModelExchange" => {
+                    md.model_exchange = Some(ModelExchange {
+                        model_identifier: a.required(element, "modelIdentifier")?.to_owned(),
+                        can_get_and_set_fmu_state: a.flag("canGetAndSetFMUState"),
+                        can_serialize_fmu_state: a.flag("canSerializeFMUState"),
+                    })
+                }
+                "ModelVariables" => in_variables = !empty,
+                "Dimension" if in_variables => {
+                    let d = match (a.number("valueReference")?, a.number("start")?) {
+                        (Some(vr), _) => Dimension::Structural(vr),
+                        (None, Some(n)) => Dimension::Fixed(n),
+                        (None, None) => {
+                            return Err("<Dimension> without valueReference or start".into());
+                        }
+                    };
+                    md.variables
+                        .last_mut()
+                        .ok_or("<Dimension> outside a variable")?
+                        .dimensions
+                        .push(d);
+                }
+                ty if in_variables && TYPE_ELEMENTS.contains(&ty) => {
+                    md.variables.push(variable(&a, ty)?)
+                }
+                "ContinuousStateDerivative" => md.derivatives.push(
+                    a.number("valueReference")?
+                        .ok_or("<ContinuousStateDerivative> without a valueReference")?,
+                ),
+                "EventIndicator" => md.event_indicators.push(
+                    a.number("valueReference")?
+                        .ok_or("<EventIndicator> without a valueReference")?,
+                ),
                 _ => {}
             }
-        }
-        if !seen_root {
-            return Err("modelDescription.xml has no <fmiModelDescription>".into());
-        }
+            Ok(())
+        })?;
         Ok(md)
     }
 
