@@ -381,7 +381,7 @@ impl Harness {
             2 => (
                 "fmi3EnterEventMode",
                 inst.enter_event_mode(),
-                // Co-Simulation without event mode (hasEventMode="false") refuses it.
+                // Co-Simulation instances made without eventModeUsed refuse it.
                 self.allowed_in(i, if me { &[Event, Continuous] } else { &[] }, false),
                 Some(Event),
             ),
@@ -394,7 +394,7 @@ impl Harness {
             4 => (
                 "fmi3EnterStepMode",
                 inst.enter_step_mode(),
-                // No event mode in Co-Simulation: the instance is in step mode already.
+                // Made without eventModeUsed, a Co-Simulation instance is in step mode already.
                 Expect::Error,
                 None,
             ),

@@ -124,27 +124,22 @@ fn refusals_name_the_fmi3_function() {
         c.take_text()
             .contains("\"n\", a UInt64 variable, not Int32")
     );
-    // event mode in Co-Simulation and a wrong token: no instance, and a message
-    for o in [
-        InstanceOptions {
-            name: "event-mode",
-            event_mode_used: true,
-            ..Default::default()
-        },
+    // a wrong token: no instance, and a message naming the function
+    let msgs = Inst3::instantiate_with(
+        Which::Etsmc,
         InstanceOptions {
             name: "token",
             token: Some("{not-this-one}"),
             ..Default::default()
         },
-    ] {
-        let name = o.name;
-        let msgs = Inst3::instantiate_with(Which::Etsmc, o).err().expect(name);
-        assert!(
-            msgs.iter()
-                .any(|m| m.message.contains("fmi3InstantiateCoSimulation")),
-            "{name}: {msgs:?}"
-        );
-    }
+    )
+    .err()
+    .expect("a wrong instantiationToken is refused");
+    assert!(
+        msgs.iter()
+            .any(|m| m.message.contains("fmi3InstantiateCoSimulation")),
+        "{msgs:?}"
+    );
 }
 
 #[test]
