@@ -12,6 +12,9 @@ How much of the native runner's speed a sweep keeps, and what a large study cost
 * The path of one point without Dask: the task body (:func:`etsmc_sweep.runner.run_point`:
   the point's parameters, the runner's configuration, the folded figures, the row) over the
   same points, in this process, against the raw time.
+* What the machine itself gives: the raw runner over the same points in as many processes as
+  the last worker count, started together, against one process (no Dask): the speedup no
+  sweep can beat on this machine (on a virtual machine the host may share its cores).
 * The study as a whole with ``scripts/sweep --workers W`` for each W on a ``LocalCluster``,
   into a temporary folder: its time for its points (without the cluster's start) and whole,
   its throughput per worker, its efficiency (that throughput over the raw one), the CPU per
@@ -33,6 +36,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import multiprocessing
 import os
 import pathlib
 import sys
@@ -89,6 +93,37 @@ def raw_seconds(study: Study, points: list[dict], ctrl_path, plant_path) -> tupl
     return wall / n, cpu / n
 
 
+def _raw_process(study_file: str, points: list[dict], ctrl_path, plant_path, barrier,
+                 walls) -> None:
+    study = Study.load(study_file)
+    raw_seconds(study, points[:1], ctrl_path, plant_path)      # load the FMUs first
+    barrier.wait()
+    walls.put(raw_seconds(study, points, ctrl_path, plant_path)[0] * len(points))
+
+
+def machine_speedup(study_file: str, points: list[dict], ctrl_path, plant_path,
+                    processes: int) -> float:
+    """What the machine itself gives ``processes`` runners at once: the raw runner over
+    ``points`` in that many processes stepping together (no Dask), their throughput against
+    one process's.  A virtual machine's cores may be shared with its host's other work, which
+    no sweep can get back."""
+    ctx = multiprocessing.get_context("spawn")
+
+    def slowest(n: int) -> float:
+        barrier, walls = ctx.Barrier(n), ctx.Queue()
+        procs = [ctx.Process(target=_raw_process, args=(study_file, points, ctrl_path,
+                                                        plant_path, barrier, walls))
+                 for _ in range(n)]
+        for pr in procs:
+            pr.start()
+        got = [walls.get() for _ in procs]
+        for pr in procs:
+            pr.join()
+        return max(got)
+
+    return processes * slowest(1) / slowest(processes)
+
+
 def task_body_seconds(study: Study, points: list[dict], ctrl_path, plant_path) -> float:
     """Mean wall seconds per point of the task body, in this process (no Dask)."""
     settings = dict(study.settings, ctrl_path=str(ctrl_path), plant_path=str(plant_path),
@@ -129,6 +164,9 @@ def measure(study_file: str, workers: list[int], raw_every: int, cp, pp, say) ->
     sample = points[:: max(raw_every, 1)]
     raw_before = raw_seconds(study, sample, cp, pp)
     load_raw_before = load()
+    machine = machine_speedup(study_file, sample, cp, pp, workers[-1]) if len(workers) > 1 \
+        else None
+    load_machine = load()
     body = task_body_seconds(study, sample, cp, pp)
     load_body = load()
     runs = {}
@@ -168,6 +206,10 @@ def measure(study_file: str, workers: list[int], raw_every: int, cp, pp, say) ->
         say(f"speedup {workers[0]} -> {workers[-1]} workers: points "
             f"{first['points_s'] / last['points_s']:.2f}x, whole "
             f"{first['wall_s'] / last['wall_s']:.2f}x")
+    if machine is not None:
+        say(f"the machine alone: the raw runner in {workers[-1]} processes stepping at once (no "
+            f"Dask, each the same points) {machine:.2f}x the throughput of one process "
+            f"({load_machine})")
     return 0
 
 
