@@ -11,6 +11,11 @@
 //! - initialization, step mode (Co-Simulation), event and continuous-time mode (Model
 //!   Exchange), terminated, reset; a call outside the states that allow it is fmi3Error with
 //!   a message naming the call;
+//! - Co-Simulation with event mode (half the Co-Simulation instances are made with
+//!   eventModeUsed): event mode after initialization and wherever a step returns
+//!   eventHandlingNeeded, fmi3EnterEventMode from step mode, fmi3UpdateDiscreteStates settled
+//!   at once, fmi3EnterStepMode back, and all of them refused without eventModeUsed;
+//!   `fmi3GetClock` of the controller's output Clock in event mode only (the plant has none);
 //! - the after-error rule: after fmi3Error the instance is in the error state, where every
 //!   call that changes it is refused except fmi3Reset and fmi3SetFMUState with a state of
 //!   its own (both then succeed) and fmi3FreeInstance; getters are not judged there (the
@@ -93,6 +98,9 @@ struct Entry {
     /// Whether the error state was entered in configuration mode (the instance then stays
     /// there until reset).
     error_in_configuration: bool,
+    /// Co-Simulation made with eventModeUsed: event mode after initialization and after a
+    /// step that asks for it, step mode again through fmi3EnterStepMode.
+    event_mode_used: bool,
     saved: Vec<Saved>,
 }
 
@@ -218,12 +226,14 @@ impl Harness {
 
     fn instantiate(&mut self, which: Which, interface: Interface) {
         let name = format!("abuse3-{}", self.base.recorder.report.instances_created);
+        let event_mode_used = interface == Interface::CoSimulation && self.rng().gen_bool(0.5);
         match Instance::instantiate(
             lib3(which),
             InstanceOptions {
                 name: &name,
                 interface,
                 logging_on: true,
+                event_mode_used,
                 ..Default::default()
             },
         ) {
@@ -239,6 +249,7 @@ impl Harness {
                     pending_n: 2,
                     time: 0.0,
                     error_in_configuration: false,
+                    event_mode_used,
                     saved: Vec::new(),
                 });
                 let live = self.live.len();
@@ -360,7 +371,8 @@ impl Harness {
     fn lifecycle(&mut self, i: usize) {
         use State3::*;
         let me = interface_of(&self.live[i].inst) == Interface::ModelExchange;
-        let choice = self.rng().gen_range(0..9);
+        let events = me || self.live[i].event_mode_used;
+        let choice = self.rng().gen_range(0..11);
         let inst = &self.live[i].inst;
         let (f, s, e, next): (&'static str, Status, Expect, Option<State3>) = match choice {
             0 => {
@@ -376,15 +388,24 @@ impl Harness {
                 "fmi3ExitInitializationMode",
                 inst.exit_initialization_mode(),
                 self.allowed_in(i, &[Initialization], false),
-                Some(if me { Event } else { Step }),
+                Some(if events { Event } else { Step }),
             ),
-            2 => (
-                "fmi3EnterEventMode",
-                inst.enter_event_mode(),
-                // Co-Simulation instances made without eventModeUsed refuse it.
-                self.allowed_in(i, if me { &[Event, Continuous] } else { &[] }, false),
-                Some(Event),
-            ),
+            2 => {
+                // Co-Simulation: from step mode, with eventModeUsed only; after a discarded
+                // step not judged.
+                let e = match (me, self.live[i].event_mode_used, self.live[i].state) {
+                    (true, _, _) => self.allowed_in(i, &[Event, Continuous], false),
+                    (false, true, StepDiscarded) => Expect::Any,
+                    (false, true, _) => self.allowed_in(i, &[Step], false),
+                    (false, false, _) => Expect::Error,
+                };
+                (
+                    "fmi3EnterEventMode",
+                    inst.enter_event_mode(),
+                    e,
+                    Some(Event),
+                )
+            }
             3 => (
                 "fmi3EnterContinuousTimeMode",
                 inst.enter_continuous_time_mode(),
@@ -394,10 +415,32 @@ impl Harness {
             4 => (
                 "fmi3EnterStepMode",
                 inst.enter_step_mode(),
-                // Made without eventModeUsed, a Co-Simulation instance is in step mode already.
-                Expect::Error,
-                None,
+                // Co-Simulation with eventModeUsed, from event mode; made without it, a
+                // Co-Simulation instance is in step mode already.
+                if !me && self.live[i].event_mode_used {
+                    self.allowed_in(i, &[Event], false)
+                } else {
+                    Expect::Error
+                },
+                Some(Step),
             ),
+            9 => {
+                let (s, _) = inst.update_discrete_states();
+                (
+                    "fmi3UpdateDiscreteStates",
+                    s,
+                    self.allowed_in(i, &[Event], !events),
+                    None,
+                )
+            }
+            10 => {
+                // the controller's output Clock (the plant has none): in event mode only
+                let clock = vr(inst, "event");
+                let mut ticked = [false];
+                let s = inst.get_clock(&[clock], &mut ticked);
+                let e = self.allowed_in(i, &[Event], clock == u32::MAX);
+                ("fmi3GetClock", s, e, None)
+            }
             5 => (
                 "fmi3Terminate",
                 inst.terminate(),
@@ -520,10 +563,11 @@ impl Harness {
                     .map(|_| self.base.rng.gen_range(-5.0..5.0))
                     .collect();
                 let s = inst.set_float64(&[vr(inst, name)], &values);
+                // (Co-Simulation's event mode takes inputs too: FMI 3.0 section 4.2)
                 let states: &[State3] = if me {
                     &[Instantiated, Initialization, Event, Continuous]
                 } else {
-                    &[Instantiated, Initialization, Step]
+                    &[Instantiated, Initialization, Step, Event]
                 };
                 if wrong_size {
                     self.base.recorder.report.invalid_argument_calls += 1;
@@ -1035,11 +1079,13 @@ impl Pool for Harness {
             self.freed_states.drain(..32);
         }
     }
-    /// A valid protocol: configure n, initialize, then step (CS) or the event iteration and
+    /// A valid protocol: configure n, initialize, then step (CS; with eventModeUsed the event
+    /// mode a step asks for, its clock and fmi3EnterStepMode) or the event iteration and
     /// integration steps (ME).
     fn guided(&mut self, i: usize) {
         use State3::*;
         let me = self.live[i].inst.interface == Interface::ModelExchange;
+        let event_mode_used = self.live[i].event_mode_used;
         let entry = &self.live[i];
         let inst = &entry.inst;
         let (f, s, next): (&'static str, Status, Option<State3>) = match entry.state {
@@ -1076,17 +1122,50 @@ impl Pool for Harness {
             Initialization => (
                 "fmi3ExitInitializationMode",
                 inst.exit_initialization_mode(),
-                Some(if me { Event } else { Step }),
+                Some(if me || event_mode_used { Event } else { Step }),
             ),
             Step => {
-                let (s, _) = inst.do_step(entry.time, 1e-3);
+                let (s, r) = inst.do_step(entry.time, 1e-3);
                 self.judge(Some(i), "fmi3DoStep", s, Expect::OkOrDiscard);
                 match s {
                     OK => self.live[i].time += 1e-3,
                     DISCARD => self.live[i].state = StepDiscarded,
                     _ => {}
                 }
+                if r.event_handling_needed && !event_mode_used {
+                    self.base.recorder.violation(
+                        "fmi3DoStep asked for event handling without eventModeUsed".into(),
+                    );
+                }
+                if s == OK && r.event_handling_needed {
+                    let s = self.live[i].inst.enter_event_mode();
+                    self.judge(Some(i), "fmi3EnterEventMode", s, Expect::Ok);
+                    if s == OK {
+                        self.live[i].state = Event;
+                    }
+                }
                 return;
+            }
+            Event if !me => {
+                // Co-Simulation's event mode: the controller's clock ticked (the step sampled),
+                // the discrete states are settled at once, back to step mode.
+                if self.live[i].which == Which::Etsmc {
+                    let mut ticked = [false];
+                    let s = inst.get_clock(&[vr(inst, "event")], &mut ticked);
+                    self.judge(Some(i), "fmi3GetClock", s, Expect::Ok);
+                }
+                let (s, info) = self.live[i].inst.update_discrete_states();
+                self.judge(Some(i), "fmi3UpdateDiscreteStates", s, Expect::Ok);
+                if s == OK && info.discrete_states_need_update {
+                    self.base.recorder.violation(
+                        "fmi3UpdateDiscreteStates in Co-Simulation did not settle at once".into(),
+                    );
+                }
+                (
+                    "fmi3EnterStepMode",
+                    self.live[i].inst.enter_step_mode(),
+                    Some(Step),
+                )
             }
             Event => {
                 let (s, info) = inst.update_discrete_states();

@@ -176,6 +176,8 @@ impl Instance {
             [vrs.len() == orders.len()]
             => fmi3GetOutputDerivatives(
                 vrs.as_ptr(), vrs.len(), orders.as_ptr(), out.as_mut_ptr(), out.len());
+        get_clock(vrs: &[u32], out: &mut [bool]) [vrs.len() == out.len()]
+            => fmi3GetClock(vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
         set_fmu_state(s: FmuState) => fmi3SetFMUState(s);
         free_fmu_state(s: &mut FmuState) => fmi3FreeFMUState(s);
     }
