@@ -16,6 +16,30 @@ macro_rules! status_calls {
     )*};
 }
 
+/// The getter and setter of each value type: `value_calls! { counting: get, set: T => fmiGet,
+/// fmiSet; ... }` defines `get(vrs, out: &mut [T])` and `set(vrs, vals: &[T])` through
+/// [`status_calls!`]. `one_value_per_reference` (FMI 2.0): the slices' lengths must agree;
+/// `values_counted` (FMI 3.0): the number of values is passed too, whatever the value
+/// references hold.
+macro_rules! value_calls {
+    (one_value_per_reference: $($get:ident, $set:ident: $t:ty => $c_get:ident, $c_set:ident;)*) => {
+        status_calls! {$(
+            $get(vrs: &[u32], out: &mut [$t]) [vrs.len() == out.len()]
+                => $c_get(vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
+            $set(vrs: &[u32], vals: &[$t]) [vrs.len() == vals.len()]
+                => $c_set(vrs.as_ptr(), vrs.len(), vals.as_ptr());
+        )*}
+    };
+    (values_counted: $($get:ident, $set:ident: $t:ty => $c_get:ident, $c_set:ident;)*) => {
+        status_calls! {$(
+            $get(vrs: &[u32], out: &mut [$t])
+                => $c_get(vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len());
+            $set(vrs: &[u32], vals: &[$t])
+                => $c_set(vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len());
+        )*}
+    };
+}
+
 /// The FMU-state calls that hand out a state or bytes, alike in both versions but for the
 /// names: `fmu_state_calls!(Get, SerializedSize, Serialize, Deserialize, byte type)` defines
 /// `get_fmu_state`, `serialize_fmu_state` (the size, then the bytes) and
@@ -61,23 +85,6 @@ macro_rules! fmu_state_calls {
                 )
             };
             (st, s)
-        }
-    };
-}
-
-/// `free_on_drop!(FreeInstance)`: an `Instance` (fields `lib`, `c`) frees its instance once,
-/// when dropped.
-macro_rules! free_on_drop {
-    ($free:ident) => {
-        impl Drop for Instance {
-            fn drop(&mut self) {
-                if !self.c.is_null() {
-                    // SAFETY: the instance came from this library's instantiation and is
-                    // freed once.
-                    unsafe { self.lib.table.$free(self.c) };
-                    self.c = std::ptr::null_mut();
-                }
-            }
         }
     };
 }

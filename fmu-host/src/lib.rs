@@ -7,6 +7,7 @@
 //! - [`fmi2::model_description`]: what modelDescription.xml declares, read with quick-xml;
 //! - [`fmi2::library`]: a loaded shared library with its C function table (fmi-sys's
 //!   `Fmi2Binding`) and its model description;
+//! - [`instance`]: what an instance of either version holds, made and freed alike;
 //! - [`fmi2::instance`] and [`fmi2::me_calls`]: an instance and the fmi2* calls of
 //!   Co-Simulation and Model Exchange, each returning the FMU's status unchecked;
 //! - [`fmi2::checked`]: the same calls for a master, as `Result`s whose error sentence holds
@@ -39,6 +40,7 @@ pub mod library;
 pub mod archive;
 pub mod fmi2;
 pub mod fmi3;
+pub mod instance;
 pub mod log_capture;
 pub mod status;
 mod xml_elements;

@@ -51,6 +51,13 @@ pub trait Version {
     }
     /// The resources argument of instantiation for an unzipped FMU.
     fn resources(archive: &Archive) -> String;
+    /// What an instance keeps of the interface it was made for.
+    type InterfaceArgument: Copy;
+    /// fmi2FreeInstance or fmi3FreeInstance.
+    ///
+    /// # Safety
+    /// `instance` came from an instantiation of this table's library and is freed once.
+    unsafe fn free_instance(table: &Self::Table, instance: *mut std::ffi::c_void);
 }
 
 /// A loaded library and its model description.
@@ -124,14 +131,23 @@ impl<V: Version> Library<V> {
     }
 }
 
-/// `version!(Name, Table, ModelDescription, PLATFORM, |archive| resources)`: the [`Version`]
-/// of one FMI version, whose model description has `co_simulation` and `model_exchange`
-/// elements with a `model_identifier` each.
+/// `version!(Name, Table, ModelDescription, PLATFORM, |archive| resources, InterfaceArgument,
+/// FreeInstance)`: the [`Version`] of one FMI version, whose model description has
+/// `co_simulation` and `model_exchange` elements with a `model_identifier` each.
 macro_rules! version {
-    ($name:ident, $table:ty, $md:ty, $platform:expr, |$archive:ident| $resources:expr) => {
+    (
+        $name:ident,
+        $table:ty,
+        $md:ty,
+        $platform:expr,
+        |$archive:ident| $resources:expr,
+        $interface:ty,
+        $free:ident
+    ) => {
         impl $crate::library::Version for $name {
             type Table = $table;
             type ModelDescription = $md;
+            type InterfaceArgument = $interface;
             const PLATFORM: &'static str = $platform;
 
             unsafe fn open(path: &std::path::Path) -> Result<$table, String> {
@@ -155,6 +171,10 @@ macro_rules! version {
             }
             fn resources($archive: &$crate::archive::Archive) -> String {
                 $resources
+            }
+            unsafe fn free_instance(table: &$table, instance: *mut std::ffi::c_void) {
+                // SAFETY: the caller's contract.
+                unsafe { table.$free(instance) }
             }
         }
     };

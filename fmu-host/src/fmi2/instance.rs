@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use fmi_sys::fmi2::*;
 
-use crate::fmi2::library::Library;
+use crate::fmi2::library::{Fmi2, Library};
 use crate::fmi2::logger::callbacks;
 use crate::library::Interface;
 use crate::log_capture::{LogCapture, LogMsg, c_argument};
@@ -42,19 +42,8 @@ impl Default for InstanceOptions<'_> {
 /// A saved FMU state (fmi2FMUstate), as the FMU handed it out.
 pub type FmuState = fmi2FMUstate;
 
-/// An instance, freed (fmi2FreeInstance) on drop.
-pub struct Instance {
-    pub lib: Arc<Library>,
-    pub c: fmi2Component,
-    /// Where its logger callback records; the componentEnvironment, alive as long as `c`.
-    pub log: Box<LogCapture>,
-    pub name: String,
-}
-
-// SAFETY: FMI 2.0 requires only that calls on one instance are not concurrent; an Instance is
-// not Sync, so moving it to another thread between calls is sound. Its callbacks struct and log
-// have no thread affinity.
-unsafe impl Send for Instance {}
+/// An FMI 2.0 instance.
+pub type Instance = crate::instance::Instance<Fmi2>;
 
 impl Instance {
     /// fmi2Instantiate; on NULL the messages the FMU logged.
@@ -77,21 +66,7 @@ impl Instance {
                 o.logging_on as fmi2Boolean,
             )
         };
-        if c.is_null() {
-            return Err(log.messages());
-        }
-        Ok(Self {
-            lib,
-            c,
-            log,
-            name: o.name.to_owned(),
-        })
-    }
-
-    /// The table of the library this instance came from.
-    #[inline]
-    pub fn table(&self) -> &Fmi2Binding {
-        &self.lib.table
+        Self::instantiated(lib, c, log, o.name, o.fmu_type)
     }
 
     /// fmi2SetupExperiment.
@@ -109,23 +84,17 @@ impl Instance {
         }
     }
 
+    value_calls! { one_value_per_reference:
+        get_real, set_real: f64 => fmi2GetReal, fmi2SetReal;
+        get_integer, set_integer: i32 => fmi2GetInteger, fmi2SetInteger;
+        get_boolean, set_boolean: fmi2Boolean => fmi2GetBoolean, fmi2SetBoolean;
+    }
+
     status_calls! {
         enter_initialization_mode() => fmi2EnterInitializationMode();
         exit_initialization_mode() => fmi2ExitInitializationMode();
         terminate() => fmi2Terminate();
         reset() => fmi2Reset();
-        set_real(vrs: &[u32], vals: &[f64]) [vrs.len() == vals.len()]
-            => fmi2SetReal(vrs.as_ptr(), vrs.len(), vals.as_ptr());
-        get_real(vrs: &[u32], out: &mut [f64]) [vrs.len() == out.len()]
-            => fmi2GetReal(vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
-        set_integer(vrs: &[u32], vals: &[i32]) [vrs.len() == vals.len()]
-            => fmi2SetInteger(vrs.as_ptr(), vrs.len(), vals.as_ptr());
-        get_integer(vrs: &[u32], out: &mut [i32]) [vrs.len() == out.len()]
-            => fmi2GetInteger(vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
-        set_boolean(vrs: &[u32], vals: &[fmi2Boolean]) [vrs.len() == vals.len()]
-            => fmi2SetBoolean(vrs.as_ptr(), vrs.len(), vals.as_ptr());
-        get_boolean(vrs: &[u32], out: &mut [fmi2Boolean]) [vrs.len() == out.len()]
-            => fmi2GetBoolean(vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
         set_input_derivatives(vrs: &[u32], orders: &[i32], vals: &[f64])
             [vrs.len() == vals.len() && vrs.len() == orders.len()]
             => fmi2SetRealInputDerivatives(vrs.as_ptr(), vrs.len(), orders.as_ptr(), vals.as_ptr());
@@ -163,5 +132,3 @@ impl Instance {
         fmi2Byte
     );
 }
-
-free_on_drop!(fmi2FreeInstance);

@@ -19,7 +19,9 @@ version!(
     Fmi2Binding,
     ModelDescription,
     FMI2_PLATFORM,
-    |archive| archive.resource_uri()
+    |archive| archive.resource_uri(),
+    fmi2Type,
+    fmi2FreeInstance
 );
 
 impl Interface {

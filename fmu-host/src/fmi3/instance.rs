@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use fmi_sys::fmi3::*;
 
-use crate::fmi3::library::Library;
+use crate::fmi3::library::{Fmi3, Library};
 use crate::fmi3::logger::log_message;
 use crate::library::Interface;
 use crate::log_capture::{LogCapture, LogMsg, c_argument};
@@ -55,19 +55,8 @@ pub struct StepResult {
     pub last_successful_time: f64,
 }
 
-/// An instance, freed (fmi3FreeInstance) on drop.
-pub struct Instance {
-    pub lib: Arc<Library>,
-    pub c: fmi3Instance,
-    /// Where its logger callback records; the instanceEnvironment, alive as long as `c`.
-    pub log: Box<LogCapture>,
-    pub name: String,
-    pub interface: Interface,
-}
-
-// SAFETY: FMI 3.0 requires only that calls on one instance are not concurrent; an Instance is
-// not Sync, so moving it to another thread between calls is sound.
-unsafe impl Send for Instance {}
+/// An FMI 3.0 instance.
+pub type Instance = crate::instance::Instance<Fmi3>;
 
 impl Instance {
     /// fmi3InstantiateCoSimulation or fmi3InstantiateModelExchange; on NULL the messages the
@@ -111,22 +100,7 @@ impl Instance {
                 ),
             }
         };
-        if c.is_null() {
-            return Err(log.messages());
-        }
-        Ok(Self {
-            lib,
-            c,
-            log,
-            name: o.name.to_owned(),
-            interface: o.interface,
-        })
-    }
-
-    /// The table of the library this instance came from.
-    #[inline]
-    pub fn table(&self) -> &Fmi3Binding {
-        &self.lib.table
+        Self::instantiated(lib, c, log, o.name, o.interface)
     }
 
     /// fmi3EnterInitializationMode.
@@ -149,6 +123,13 @@ impl Instance {
         }
     }
 
+    value_calls! { values_counted:
+        get_float64, set_float64: f64 => fmi3GetFloat64, fmi3SetFloat64;
+        get_int32, set_int32: i32 => fmi3GetInt32, fmi3SetInt32;
+        get_uint64, set_uint64: u64 => fmi3GetUInt64, fmi3SetUInt64;
+        get_boolean, set_boolean: bool => fmi3GetBoolean, fmi3SetBoolean;
+    }
+
     status_calls! {
         enter_configuration_mode() => fmi3EnterConfigurationMode();
         exit_configuration_mode() => fmi3ExitConfigurationMode();
@@ -156,22 +137,6 @@ impl Instance {
         enter_step_mode() => fmi3EnterStepMode();
         terminate() => fmi3Terminate();
         reset() => fmi3Reset();
-        get_float64(vrs: &[u32], out: &mut [f64])
-            => fmi3GetFloat64(vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len());
-        set_float64(vrs: &[u32], vals: &[f64])
-            => fmi3SetFloat64(vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len());
-        get_int32(vrs: &[u32], out: &mut [i32])
-            => fmi3GetInt32(vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len());
-        set_int32(vrs: &[u32], vals: &[i32])
-            => fmi3SetInt32(vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len());
-        get_uint64(vrs: &[u32], out: &mut [u64])
-            => fmi3GetUInt64(vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len());
-        set_uint64(vrs: &[u32], vals: &[u64])
-            => fmi3SetUInt64(vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len());
-        get_boolean(vrs: &[u32], out: &mut [bool])
-            => fmi3GetBoolean(vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len());
-        set_boolean(vrs: &[u32], vals: &[bool])
-            => fmi3SetBoolean(vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len());
         get_output_derivatives(vrs: &[u32], orders: &[i32], out: &mut [f64])
             [vrs.len() == orders.len()]
             => fmi3GetOutputDerivatives(
@@ -209,5 +174,3 @@ impl Instance {
         fmi3Byte
     );
 }
-
-free_on_drop!(fmi3FreeInstance);

@@ -7,6 +7,7 @@ use fmi_sys::fmi3::Fmi3Binding;
 
 use crate::archive::FMI3_PLATFORM;
 use crate::fmi3::model_description::ModelDescription;
+use crate::library::Interface;
 
 /// FMI 3.0 as a [`Version`](crate::library::Version).
 pub struct Fmi3;
@@ -19,5 +20,7 @@ version!(
     Fmi3Binding,
     ModelDescription,
     FMI3_PLATFORM,
-    |archive| format!("{}/", archive.dir().join("resources").display())
+    |archive| format!("{}/", archive.dir().join("resources").display()),
+    Interface,
+    fmi3FreeInstance
 );
