@@ -14,10 +14,11 @@ use std::ptr;
 use sundials_sys::{
     CV_BDF, CV_ONE_STEP, CV_ROOT_RETURN, CV_TSTOP_RETURN, CVode, CVodeCreate, CVodeFree,
     CVodeGetDky, CVodeGetNumRhsEvals, CVodeInit, CVodeReInit, CVodeRootInit, CVodeSVtolerances,
-    CVodeSetErrHandlerFn, CVodeSetLinearSolver, CVodeSetMaxNumSteps, CVodeSetMaxStep,
-    CVodeSetNoInactiveRootWarn, CVodeSetStopTime, CVodeSetUserData, N_VDestroy, N_VGetArrayPointer,
-    N_VNew_Serial, N_Vector, SUNContext, SUNContext_Create, SUNContext_Free, SUNDenseMatrix,
-    SUNLinSol_Dense, SUNLinSolFree, SUNLinearSolver, SUNMatDestroy, SUNMatrix, comm_no_mpi,
+    CVodeSetLinearSolver, CVodeSetMaxNumSteps, CVodeSetMaxStep, CVodeSetNoInactiveRootWarn,
+    CVodeSetStopTime, CVodeSetUserData, N_VDestroy, N_VGetArrayPointer, N_VNew_Serial, N_Vector,
+    SUNContext, SUNContext_ClearErrHandlers, SUNContext_Create, SUNContext_Free,
+    SUNContext_PushErrHandler, SUNDenseMatrix, SUNErrCode, SUNLinSol_Dense, SUNLinSolFree,
+    SUNLinearSolver, SUNMatDestroy, SUNMatrix, comm_no_mpi,
 };
 
 /// The equations CVODE integrates: z' = f(t, z) and the root functions g(t, z).
@@ -121,13 +122,15 @@ fn finish(call: &mut Call, body: impl FnOnce(&mut dyn OdeSystem) -> Result<(), S
 }
 
 unsafe extern "C" fn error_handler(
-    _code: c_int,
-    module: *const c_char,
+    _line: c_int,
     function: *const c_char,
-    msg: *mut c_char,
+    _file: *const c_char,
+    msg: *const c_char,
+    _code: SUNErrCode,
     data: *mut c_void,
+    _ctx: SUNContext,
 ) {
-    // SAFETY: `data` is the Cvode's LastMessage; the strings are CVODE's NUL-terminated ones.
+    // SAFETY: `data` is the Cvode's LastMessage; the strings are SUNDIALS' NUL-terminated ones.
     unsafe {
         let text = |p: *const c_char| {
             if p.is_null() {
@@ -136,8 +139,7 @@ unsafe extern "C" fn error_handler(
                 CStr::from_ptr(p).to_string_lossy().into_owned()
             }
         };
-        (*(data as *mut LastMessage)).0 =
-            format!("{} {}: {}", text(module), text(function), text(msg));
+        (*(data as *mut LastMessage)).0 = format!("{}: {}", text(function), text(msg));
     }
 }
 
@@ -175,6 +177,16 @@ impl Cvode {
         unsafe {
             let flag = SUNContext_Create(comm_no_mpi(), &mut me.ctx);
             me.flag(flag, "SUNContext_Create")?;
+            // CVODE's errors are kept in `message` (SUNDIALS' own handler would print them)
+            let msg = &mut *me.message as *mut LastMessage as *mut c_void;
+            me.flag(
+                SUNContext_ClearErrHandlers(me.ctx),
+                "SUNContext_ClearErrHandlers",
+            )?;
+            me.flag(
+                SUNContext_PushErrHandler(me.ctx, Some(error_handler), msg),
+                "SUNContext_PushErrHandler",
+            )?;
             me.y = N_VNew_Serial(n as _, me.ctx);
             me.dense = N_VNew_Serial(n as _, me.ctx);
             me.abstol = N_VNew_Serial(n as _, me.ctx);
@@ -187,11 +199,6 @@ impl Cvode {
             if me.mem.is_null() {
                 return Err("CVODE: CVodeCreate failed".into());
             }
-            let msg = &mut *me.message as *mut LastMessage as *mut c_void;
-            me.flag(
-                CVodeSetErrHandlerFn(me.mem, Some(error_handler), msg),
-                "CVodeSetErrHandlerFn",
-            )?;
             me.flag(CVodeInit(me.mem, Some(rhs_fn), t0, me.y), "CVodeInit")?;
             me.flag(
                 CVodeSVtolerances(me.mem, s.rtol, me.abstol),

@@ -101,12 +101,44 @@ struct Coupled<'a> {
     u: Values,
     nxp: usize,
     nzc: usize,
+    /// The point both FMUs hold, with its connections exchanged, while no other call has
+    /// changed them since.
+    held: HeldPoint,
+}
+
+/// The time and states of the last exchange at a point.
+struct HeldPoint {
+    valid: bool,
+    t: f64,
+    z: Vec<f64>,
+}
+
+impl HeldPoint {
+    /// Whether (t, z) is the held point, bit for bit.
+    #[inline]
+    fn is(&self, t: f64, z: &[f64]) -> bool {
+        self.valid
+            && self.t.to_bits() == t.to_bits()
+            && self
+                .z
+                .iter()
+                .zip(z)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+}
+
+/// Which FMU's values come first in an array of both.
+#[derive(Clone, Copy)]
+enum First {
+    Plant,
+    Controller,
 }
 
 impl Coupled<'_> {
     /// The time (if given), the states (if given) and the connections.
     #[inline]
     fn exchange(&mut self, t: Option<f64>, z: Option<&[f64]>) -> Result<(), String> {
+        self.held.valid = false;
         if let Some(t) = t {
             self.c.set_time(t)?;
             self.p.set_time(t)?;
@@ -119,6 +151,47 @@ impl Coupled<'_> {
         self.u.set(self.p, self.to_p)?;
         self.y.get(self.p, self.to_c)?;
         self.y.set(self.c, self.to_c)
+    }
+
+    /// Both FMUs at the point (t, z) with its connections exchanged. The exchange is skipped
+    /// when they hold that point already: it would set the same time, states and inputs
+    /// again (CVODE evaluates the root functions at the end of every step with the state it
+    /// returns, and the right-hand side and the root functions at a restart with its state).
+    #[inline]
+    fn at(&mut self, t: f64, z: &[f64]) -> Result<(), String> {
+        if self.held.is(t, z) {
+            return Ok(());
+        }
+        self.exchange(Some(t), Some(z))?;
+        self.held.t = t;
+        self.held.z.copy_from_slice(z);
+        self.held.valid = true;
+        Ok(())
+    }
+
+    /// At (t, z): `read` of both FMUs into `out`, `first`'s values first.
+    #[inline]
+    fn read_at(
+        &mut self,
+        t: f64,
+        z: &[f64],
+        out: &mut [f64],
+        first: First,
+        read: fn(&mut Instance, &mut [f64]) -> Result<(), String>,
+    ) -> Result<(), String> {
+        self.at(t, z)?;
+        let (a, b, split) = match first {
+            First::Plant => (&mut *self.p, &mut *self.c, self.nxp),
+            First::Controller => (&mut *self.c, &mut *self.p, self.nzc),
+        };
+        let (out_a, out_b) = out.split_at_mut(split);
+        read(a, out_a)?;
+        read(b, out_b)
+    }
+
+    /// Before a call other than the exchange's that may change what the FMUs hold.
+    fn forget_point(&mut self) {
+        self.held.valid = false;
     }
 
     fn get_states(&mut self, z: &mut [f64]) -> Result<(), String> {
@@ -162,18 +235,12 @@ impl Coupled<'_> {
 impl OdeSystem for Coupled<'_> {
     #[inline]
     fn rhs(&mut self, t: f64, z: &[f64], dz: &mut [f64]) -> Result<(), String> {
-        self.exchange(Some(t), Some(z))?;
-        let (dp, dc) = dz.split_at_mut(self.nxp);
-        self.p.get_derivatives(dp)?;
-        self.c.get_derivatives(dc)
+        self.read_at(t, z, dz, First::Plant, Instance::get_derivatives)
     }
 
     #[inline]
     fn roots(&mut self, t: f64, z: &[f64], g: &mut [f64]) -> Result<(), String> {
-        self.exchange(Some(t), Some(z))?;
-        let (gc, gp) = g.split_at_mut(self.nzc);
-        self.c.get_event_indicators(gc)?;
-        self.p.get_event_indicators(gp)
+        self.read_at(t, z, g, First::Controller, Instance::get_event_indicators)
     }
 }
 
@@ -200,13 +267,12 @@ impl MeRunner {
     /// Imports (unzips and parses) both FMUs for Model Exchange. Instances are made on the
     /// first run.
     pub fn new(ctrl_fmu: impl AsRef<Path>, plant_fmu: impl AsRef<Path>) -> Result<Self, String> {
-        let (ctrl, plant) = Model::pair(
-            ctrl_fmu.as_ref(),
-            plant_fmu.as_ref(),
-            Interface::ModelExchange,
-        )?;
-        let stats = Stats::default();
-        Ok(Self { ctrl, plant, stats })
+        let (ctrl, plant) = Model::pair(ctrl_fmu, plant_fmu, Interface::ModelExchange)?;
+        Ok(Self {
+            ctrl,
+            plant,
+            stats: Stats::default(),
+        })
     }
 
     /// Checks a run against both modelDescriptions without running it.
@@ -288,6 +354,11 @@ impl MeRunner {
             u: Values::new(&plan.wiring.to_plant),
             nxp,
             nzc,
+            held: HeldPoint {
+                valid: false,
+                t: t0,
+                z: vec![0.0; nxp + nxc],
+            },
         };
         x.p.exit_initialization_mode()?;
         x.exchange(None, None)?;
@@ -340,13 +411,14 @@ impl MeRunner {
                 let tg = grid(gi).min(t);
                 if tg > t_prev || (tg == t_prev && gi == 1 && tg > t0) {
                     let zg = cv.interpolate(tg)?;
-                    x.exchange(Some(tg), Some(zg))?;
+                    x.at(tg, zg)?;
                     rows.record(&mut x, tg, 0)?;
                 }
                 gi += 1;
             }
             z.copy_from_slice(cv.state());
-            x.exchange(Some(t), Some(&z))?;
+            x.at(t, &z)?;
+            x.forget_point();
             let mut step_event = false;
             for m in [&mut *x.c, &mut *x.p] {
                 let (enter, terminate) = m.completed_integrator_step()?;
@@ -372,7 +444,7 @@ impl MeRunner {
             stats.state_events += (state_event && !time_event) as u64;
             stats.step_events += step_event as u64;
             x.get_states(&mut z)?;
-            x.exchange(Some(t), Some(&z))?;
+            x.at(t, &z)?;
             let kind = if time_event { RowKind::TIME_EVENT } else { 0 }
                 | if state_event { RowKind::STATE_EVENT } else { 0 }
                 | if step_event { RowKind::STEP_EVENT } else { 0 };

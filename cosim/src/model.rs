@@ -39,8 +39,8 @@ impl Model {
 
     /// The controller and the plant of a loop, imported for `interface`.
     pub(crate) fn pair(
-        ctrl: &Path,
-        plant: &Path,
+        ctrl: impl AsRef<Path>,
+        plant: impl AsRef<Path>,
         interface: Interface,
     ) -> Result<(Self, Self), String> {
         Ok((
