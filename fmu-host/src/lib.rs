@@ -4,6 +4,7 @@
 //! - [`archive`]: an .fmu unzipped into a private temporary directory (binaries, resources);
 //! - [`status`]: the status values both versions share; [`log_capture`]: where an instance's
 //!   logger callback records, whichever version calls it;
+//! - [`variable`]: a model variable as both versions declare it, read with the defaults;
 //! - [`fmi2::model_description`]: what modelDescription.xml declares, read with quick-xml;
 //! - [`fmi2::library`]: a loaded shared library with its C function table (fmi-sys's
 //!   `Fmi2Binding`) and its model description;
@@ -35,6 +36,8 @@
 
 #[macro_use]
 mod calls;
+#[macro_use]
+pub mod variable;
 #[macro_use]
 pub mod library;
 pub mod archive;

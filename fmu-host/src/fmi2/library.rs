@@ -9,6 +9,7 @@ use crate::fmi2::model_description::ModelDescription;
 use crate::library::Interface;
 
 /// FMI 2.0 as a [`Version`](crate::library::Version).
+#[derive(Clone, Copy, Debug)]
 pub struct Fmi2;
 
 /// A loaded FMI 2.0 library.

@@ -3,31 +3,10 @@
 //! experiment, the scalar variables and the continuous states (ModelStructure/Derivatives),
 //! read with quick-xml.
 
+use crate::fmi2::library::Fmi2;
+use crate::variable::{AttributeValue, Schema, first_unknown_vr, named};
+pub use crate::variable::{Initial, Variability};
 use crate::xml_elements::{Attributes, Element, walk};
-
-/// An enumeration of attribute values: `Name { Variant = "text", ... }` defines the enum,
-/// `as_str` (the text) and `parse` (refusing any other text).
-macro_rules! attribute_values {
-    ($(#[$m:meta])* $name:ident { $($variant:ident = $text:literal),* $(,)? }) => {
-        $(#[$m])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-        pub enum $name { $($variant),* }
-
-        impl $name {
-            /// The attribute value (the element name of a type).
-            pub fn as_str(self) -> &'static str {
-                match self { $(Self::$variant => $text),* }
-            }
-
-            fn parse(attribute: &str, text: &str) -> Result<Self, String> {
-                match text {
-                    $($text => Ok(Self::$variant),)*
-                    _ => Err(format!("{attribute}=\"{text}\" is not an FMI 2.0 value")),
-                }
-            }
-        }
-    };
-}
 
 attribute_values! {
     /// The base type of a scalar variable (its type element).
@@ -39,31 +18,17 @@ attribute_values! {
     Causality { Parameter = "parameter", CalculatedParameter = "calculatedParameter", Input = "input", Output = "output", Local = "local", Independent = "independent" }
 }
 
-attribute_values! {
-    /// The `variability` attribute (default `continuous`).
-    Variability { Constant = "constant", Fixed = "fixed", Tunable = "tunable", Discrete = "discrete", Continuous = "continuous" }
-}
-
-attribute_values! {
-    /// The `initial` attribute (absent when the FMU leaves it to the defaults).
-    Initial { Exact = "exact", Approx = "approx", Calculated = "calculated" }
+impl Schema for Fmi2 {
+    type Type = VarType;
+    type Causality = Causality;
+    /// `continuous`, whatever the type (FMI 2.0 section 2.2.7).
+    fn default_variability(_: VarType) -> Variability {
+        Variability::Continuous
+    }
 }
 
 /// A scalar variable.
-#[derive(Clone, Debug)]
-pub struct Variable {
-    pub name: String,
-    /// valueReference.
-    pub vr: u32,
-    /// The type element.
-    pub ty: VarType,
-    pub causality: Causality,
-    pub variability: Variability,
-    /// None where the attribute is absent (the standard's defaults then apply).
-    pub initial: Option<Initial>,
-    /// The type element's `start` attribute as written.
-    pub start: Option<String>,
-}
+pub type Variable = crate::variable::Variable<Fmi2>;
 
 impl Variable {
     pub fn is_real(&self) -> bool {
@@ -73,12 +38,6 @@ impl Variable {
     /// Accessed through fmi2Get/SetInteger (Integer and Enumeration).
     pub fn is_integer_access(&self) -> bool {
         matches!(self.ty, VarType::Integer | VarType::Enumeration)
-    }
-
-    /// Calculated from the parameters and inputs (read in initialization mode, it is
-    /// calculated from the values set so far).
-    pub fn is_calculated(&self) -> bool {
-        self.initial == Some(Initial::Calculated)
     }
 
     /// The start value of a Real (xs:double, INF and -INF included).
@@ -197,7 +156,8 @@ impl ModelDescription {
                     _ => {
                         if let Some(v) = open_variable.take() {
                             let ty = VarType::parse("type element", element)?;
-                            md.variables.push(variable(&v, ty, a.get("start"))?);
+                            md.variables
+                                .push(Variable::read("ScalarVariable", &v, ty, &a)?);
                         }
                     }
                 },
@@ -216,7 +176,7 @@ impl ModelDescription {
 
     /// The variable called `name`.
     pub fn variable(&self, name: &str) -> Option<&Variable> {
-        self.variables.iter().find(|v| v.name == name)
+        named(&self.variables, name)
     }
 
     /// The variables `f` picks, in declaration order.
@@ -235,11 +195,7 @@ impl ModelDescription {
 
     /// One past the largest value reference: the first unknown one.
     pub fn unknown_vr(&self) -> u32 {
-        self.variables
-            .iter()
-            .map(|v| v.vr)
-            .max()
-            .map_or(0, |m| m + 1)
+        first_unknown_vr(&self.variables)
     }
 
     /// The number of continuous states.
@@ -253,36 +209,6 @@ fn untyped(a: &Attributes) -> String {
         "<ScalarVariable name=\"{}\"> without a type element",
         a.get("name").unwrap_or_default()
     )
-}
-
-fn variable(a: &Attributes, ty: VarType, start: Option<&str>) -> Result<Variable, String> {
-    let name = a.required("ScalarVariable", "name")?.to_owned();
-    let vr = a
-        .number("valueReference")?
-        .ok_or_else(|| format!("{name}: no valueReference"))?;
-    let causality = a
-        .get("causality")
-        .map(|c| Causality::parse("causality", c))
-        .transpose()?
-        .unwrap_or(Causality::Local);
-    let variability = a
-        .get("variability")
-        .map(|c| Variability::parse("variability", c))
-        .transpose()?
-        .unwrap_or(Variability::Continuous);
-    let initial = a
-        .get("initial")
-        .map(|c| Initial::parse("initial", c))
-        .transpose()?;
-    Ok(Variable {
-        name,
-        vr,
-        ty,
-        causality,
-        variability,
-        initial,
-        start: start.map(str::to_owned),
-    })
 }
 
 #[cfg(test)]

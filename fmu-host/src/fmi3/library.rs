@@ -10,6 +10,7 @@ use crate::fmi3::model_description::ModelDescription;
 use crate::library::Interface;
 
 /// FMI 3.0 as a [`Version`](crate::library::Version).
+#[derive(Clone, Copy, Debug)]
 pub struct Fmi3;
 
 /// A loaded FMI 3.0 library.

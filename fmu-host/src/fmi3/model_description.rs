@@ -4,76 +4,55 @@
 //! (structural parameters or fixed sizes), and the ModelStructure's continuous-state
 //! derivatives and event indicators, read with quick-xml.
 
-use crate::xml_elements::{Attributes, Element, walk};
+use crate::fmi3::library::Fmi3;
+use crate::variable::{AttributeValue, Schema, first_unknown_vr, named};
+pub use crate::variable::{Dimension, Initial, Variability};
+use crate::xml_elements::{Element, walk};
 
-/// The type elements of FMI 3.0 variables (section 2.4.7).
-const TYPE_ELEMENTS: [&str; 15] = [
-    "Float32",
-    "Float64",
-    "Int8",
-    "UInt8",
-    "Int16",
-    "UInt16",
-    "Int32",
-    "UInt32",
-    "Int64",
-    "UInt64",
-    "Boolean",
-    "String",
-    "Binary",
-    "Enumeration",
-    "Clock",
-];
+attribute_values! {
+    /// The type elements of FMI 3.0 variables (section 2.4.7).
+    VarType {
+        Float32 = "Float32", Float64 = "Float64",
+        Int8 = "Int8", UInt8 = "UInt8", Int16 = "Int16", UInt16 = "UInt16",
+        Int32 = "Int32", UInt32 = "UInt32", Int64 = "Int64", UInt64 = "UInt64",
+        Boolean = "Boolean", String = "String", Binary = "Binary",
+        Enumeration = "Enumeration", Clock = "Clock",
+    }
+}
 
-/// One `<Dimension>` of an array variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dimension {
-    /// `start`: a fixed size.
-    Fixed(usize),
-    /// `valueReference`: the size is the value of that structural parameter.
-    Structural(u32),
+attribute_values! {
+    /// The `causality` attribute (default `local`).
+    Causality {
+        StructuralParameter = "structuralParameter", Parameter = "parameter",
+        CalculatedParameter = "calculatedParameter", Input = "input", Output = "output",
+        Local = "local", Independent = "independent",
+    }
+}
+
+impl Schema for Fmi3 {
+    type Type = VarType;
+    type Causality = Causality;
+    /// `continuous` for the Float types, else `discrete` (FMI 3.0 section 2.4.7.4).
+    fn default_variability(ty: VarType) -> Variability {
+        if matches!(ty, VarType::Float32 | VarType::Float64) {
+            Variability::Continuous
+        } else {
+            Variability::Discrete
+        }
+    }
 }
 
 /// A variable (a scalar or an array).
-#[derive(Clone, Debug)]
-pub struct Variable {
-    pub name: String,
-    /// valueReference.
-    pub vr: u32,
-    /// The type element ("Float64", "Int32", "UInt64", "Boolean", "Clock", ...).
-    pub ty: String,
-    /// causality as written (default "local").
-    pub causality: String,
-    /// variability as written (default "continuous" for Float types, else "discrete").
-    pub variability: String,
-    /// The `start` attribute as written (space-separated for arrays).
-    pub start: Option<String>,
-    pub min: Option<String>,
-    pub max: Option<String>,
-    /// Empty for a scalar.
-    pub dimensions: Vec<Dimension>,
-}
+pub type Variable = crate::variable::Variable<Fmi3>;
 
 impl Variable {
-    pub fn is_array(&self) -> bool {
-        !self.dimensions.is_empty()
-    }
-
-    /// The number of elements when every structural parameter `p` has the value `size(p)`.
-    pub fn elements(&self, size: impl Fn(u32) -> usize) -> usize {
-        self.dimensions
-            .iter()
-            .map(|d| match *d {
-                Dimension::Fixed(n) => n,
-                Dimension::Structural(vr) => size(vr),
-            })
-            .product()
-    }
-
     /// A parameter the importer may set (`parameter` or `structuralParameter`, not fixed
     /// by `constant`).
     pub fn is_settable_parameter(&self) -> bool {
-        matches!(self.causality.as_str(), "parameter" | "structuralParameter")
+        matches!(
+            self.causality,
+            Causality::Parameter | Causality::StructuralParameter
+        )
     }
 }
 
@@ -107,9 +86,15 @@ pub struct ModelDescription {
     pub model_exchange: Option<ModelExchange>,
     /// In declaration order.
     pub variables: Vec<Variable>,
-    /// ModelStructure's `<ContinuousStateDerivative>` value references.
+    pub structure: ModelStructure,
+}
+
+/// The parts of the `<ModelStructure>` element an importer acts on.
+#[derive(Clone, Debug, Default)]
+pub struct ModelStructure {
+    /// The `<ContinuousStateDerivative>` value references.
     pub derivatives: Vec<u32>,
-    /// ModelStructure's `<EventIndicator>` value references.
+    /// The `<EventIndicator>` value references.
     pub event_indicators: Vec<u32>,
 }
 
@@ -164,14 +149,16 @@ impl ModelDescription {
                         .dimensions
                         .push(d);
                 }
-                ty if in_variables && TYPE_ELEMENTS.contains(&ty) => {
-                    md.variables.push(variable(&a, ty)?)
+                element if in_variables => {
+                    if let Some(ty) = VarType::from_text(element) {
+                        md.variables.push(Variable::read(element, &a, ty, &a)?)
+                    }
                 }
-                "ContinuousStateDerivative" => md.derivatives.push(
+                "ContinuousStateDerivative" => md.structure.derivatives.push(
                     a.number("valueReference")?
                         .ok_or("<ContinuousStateDerivative> without a valueReference")?,
                 ),
-                "EventIndicator" => md.event_indicators.push(
+                "EventIndicator" => md.structure.event_indicators.push(
                     a.number("valueReference")?
                         .ok_or("<EventIndicator> without a valueReference")?,
                 ),
@@ -184,7 +171,7 @@ impl ModelDescription {
 
     /// The variable called `name`.
     pub fn variable(&self, name: &str) -> Option<&Variable> {
-        self.variables.iter().find(|v| v.name == name)
+        named(&self.variables, name)
     }
 
     /// The variable of value reference `vr`.
@@ -194,34 +181,8 @@ impl ModelDescription {
 
     /// One past the largest value reference: the first unknown one.
     pub fn unknown_vr(&self) -> u32 {
-        self.variables
-            .iter()
-            .map(|v| v.vr)
-            .max()
-            .map_or(0, |m| m + 1)
+        first_unknown_vr(&self.variables)
     }
-}
-
-fn variable(a: &Attributes, ty: &str) -> Result<Variable, String> {
-    let name = a.required(ty, "name")?.to_owned();
-    let vr = a
-        .number("valueReference")?
-        .ok_or_else(|| format!("{name}: no valueReference"))?;
-    let float = ty.starts_with("Float");
-    Ok(Variable {
-        name,
-        vr,
-        ty: ty.to_owned(),
-        causality: a.get("causality").unwrap_or("local").to_owned(),
-        variability: a
-            .get("variability")
-            .unwrap_or(if float { "continuous" } else { "discrete" })
-            .to_owned(),
-        start: a.get("start").map(str::to_owned),
-        min: a.get("min").map(str::to_owned),
-        max: a.get("max").map(str::to_owned),
-        dimensions: Vec::new(),
-    })
 }
 
 #[cfg(test)]
@@ -263,8 +224,8 @@ mod tests {
         assert!(!cs.has_event_mode && cs.can_serialize_fmu_state && !cs.can_get_and_set_fmu_state);
         let me = md.model_exchange.as_ref().unwrap();
         assert!(me.can_get_and_set_fmu_state && !me.can_serialize_fmu_state);
-        assert_eq!(md.derivatives, [3]);
-        assert_eq!(md.event_indicators, [5]);
+        assert_eq!(md.structure.derivatives, [3]);
+        assert_eq!(md.structure.event_indicators, [5]);
         assert_eq!(md.unknown_vr(), 6);
     }
 
