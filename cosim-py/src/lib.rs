@@ -27,23 +27,10 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
-/// A controller FMU and a plant FMU, imported once; instances are made on the first run and
-/// reused through fmi2Reset. Usable from any thread (a Dask worker loads in one thread and
-/// runs tasks in another); concurrent runs on one Runner wait for each other.
-#[pyclass]
-struct Runner {
-    inner: Mutex<cosim::Runner>,
-}
-
 /// A runner's lock. A panic in a run cannot leave the runner half-updated in a way a later
 /// run trusts: every run resets or re-instantiates first.
 fn locked<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// A runner made by `new`, shared, or its refusal as a ValueError.
-fn shared<T>(new: Result<T, String>) -> PyResult<Mutex<T>> {
-    new.map(Mutex::new).map_err(PyValueError::new_err)
 }
 
 /// A dictionary of fields of `s` under their own names: `{"a": s.a, "b": s.b}` for
@@ -64,37 +51,49 @@ fn outcome(py: Python<'_>, error: Option<String>) -> PyResult<Bound<'_, PyDict>>
     Ok(d)
 }
 
-#[pymethods]
-impl Runner {
-    #[new]
-    fn new(controller_fmu: &str, plant_fmu: &str) -> PyResult<Self> {
-        let inner = shared(cosim::Runner::new(controller_fmu, plant_fmu))?;
-        Ok(Self { inner })
-    }
-
-    /// Runs one configuration (a JSON string); see the module documentation. The GIL is
-    /// released while the loop runs.
-    fn run<'py>(&self, py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
-        let exp = cosim::Experiment::from_json(config).map_err(PyValueError::new_err)?;
-        let out = py
-            .detach(|| locked(&self.inner).run(&exp))
-            .map_err(PyValueError::new_err)?;
-        let d = outcome(py, out.error)?;
-        d.set_item("steps", out.steps)?;
-        d.set_item("signals", signal_dict(py, &out.signals)?)?;
-        let summaries = PyDict::new(py);
-        for (name, v) in &out.summaries {
-            summaries.set_item(name, *v)?;
+/// `runner_class! { Name(cosim runner, its experiment) |py, d, out| { fill d } methods }`: a
+/// Python class over a runner of the `cosim` crate, made from the controller's and the
+/// plant's FMU paths (a refusal is a ValueError), whose `run(config)` parses the JSON
+/// configuration, runs it with the GIL released and returns the result dictionary `d`
+/// ([`outcome`], then what the block adds from the run's output `out`).
+macro_rules! runner_class {
+    (
+        $(#[$doc:meta])*
+        $name:ident($runner:ty, $experiment:ty) |$py:ident, $d:ident, $out:ident| { $($fill:tt)* }
+        $($methods:tt)*
+    ) => {
+        $(#[$doc])*
+        #[pyclass]
+        struct $name {
+            inner: Mutex<$runner>,
         }
-        d.set_item("summaries", summaries)?;
-        Ok(d)
-    }
 
-    /// Instances made, resets done and runs so far: {"instantiations", "resets", "runs"}.
-    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = locked(&self.inner).stats;
-        Ok(counters!(py, s: instantiations, resets, runs))
-    }
+        #[pymethods]
+        impl $name {
+            #[new]
+            fn new(controller_fmu: &str, plant_fmu: &str) -> PyResult<Self> {
+                let runner =
+                    <$runner>::new(controller_fmu, plant_fmu).map_err(PyValueError::new_err)?;
+                Ok(Self {
+                    inner: Mutex::new(runner),
+                })
+            }
+
+            /// Runs one configuration (a JSON string); see the module documentation. The GIL
+            /// is released while the loop runs.
+            fn run<'py>(&self, $py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
+                let exp = <$experiment>::from_json(config).map_err(PyValueError::new_err)?;
+                let $out = $py
+                    .detach(|| locked(&self.inner).run(&exp))
+                    .map_err(PyValueError::new_err)?;
+                let $d = outcome($py, $out.error)?;
+                $($fill)*
+                Ok($d)
+            }
+
+            $($methods)*
+        }
+    };
 }
 
 /// The signals of a run as {name: bytes of float64}.
@@ -113,30 +112,32 @@ fn f64_bytes(v: &[f64]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_ne_bytes()).collect()
 }
 
-/// A controller FMU and a plant FMU imported for Model Exchange, run in one ODE by CVODE;
-/// instances are made on the first run and reused through fmi2Reset. Usable from any thread;
-/// concurrent runs on one MeRunner wait for each other.
-#[pyclass]
-struct MeRunner {
-    inner: Mutex<cosim::MeRunner>,
-}
-
-#[pymethods]
-impl MeRunner {
-    #[new]
-    fn new(controller_fmu: &str, plant_fmu: &str) -> PyResult<Self> {
-        let inner = shared(cosim::MeRunner::new(controller_fmu, plant_fmu))?;
-        Ok(Self { inner })
+runner_class! {
+    /// A controller FMU and a plant FMU, imported once; instances are made on the first run and
+    /// reused through fmi2Reset. Usable from any thread (a Dask worker loads in one thread and
+    /// runs tasks in another); concurrent runs on one Runner wait for each other.
+    Runner(cosim::Runner, cosim::Experiment) |py, d, out| {
+        d.set_item("steps", out.steps)?;
+        d.set_item("signals", signal_dict(py, &out.signals)?)?;
+        let summaries = PyDict::new(py);
+        for (name, v) in &out.summaries {
+            summaries.set_item(name, *v)?;
+        }
+        d.set_item("summaries", summaries)?;
     }
 
-    /// Runs one configuration (a JSON string); see the module documentation. The GIL is
-    /// released while the loop runs.
-    fn run<'py>(&self, py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
-        let exp = cosim::MeExperiment::from_json(config).map_err(PyValueError::new_err)?;
-        let out = py
-            .detach(|| locked(&self.inner).run(&exp))
-            .map_err(PyValueError::new_err)?;
-        let d = outcome(py, out.error)?;
+    /// Instances made, resets done and runs so far: {"instantiations", "resets", "runs"}.
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = locked(&self.inner).stats;
+        Ok(counters!(py, s: instantiations, resets, runs))
+    }
+}
+
+runner_class! {
+    /// A controller FMU and a plant FMU imported for Model Exchange, run in one ODE by CVODE;
+    /// instances are made on the first run and reused through fmi2Reset. Usable from any thread;
+    /// concurrent runs on one MeRunner wait for each other.
+    MeRunner(cosim::MeRunner, cosim::MeExperiment) |py, d, out| {
         d.set_item("terminated", out.terminated)?;
         d.set_item("time", PyBytes::new(py, &f64_bytes(&out.time)))?;
         d.set_item("kind", PyBytes::new(py, &out.kind))?;
@@ -153,7 +154,6 @@ impl MeRunner {
             max_iterations
         );
         d.set_item("stats", stats)?;
-        Ok(d)
     }
 }
 

@@ -242,17 +242,17 @@ mod tests {
         assert_eq!(a.elements(|_| 3), 9);
         assert_eq!(md.variable("z").unwrap().elements(|_| 7), 3);
         let n = md.by_vr(0).unwrap();
-        assert_eq!((n.ty.as_str(), n.max.as_deref()), ("UInt64", Some("16")));
+        assert_eq!((n.ty, n.max.as_deref()), (VarType::UInt64, Some("16")));
         assert!(n.is_settable_parameter() && !n.is_array());
         let k = md.variable("k").unwrap();
         assert_eq!(
-            (k.causality.as_str(), k.variability.as_str()),
-            ("input", "discrete")
+            (k.causality, k.variability),
+            (Causality::Input, Variability::Discrete)
         );
         let x = md.variable("der(x)").unwrap();
         assert_eq!(
-            (x.causality.as_str(), x.variability.as_str()),
-            ("local", "continuous")
+            (x.causality, x.variability),
+            (Causality::Local, Variability::Continuous)
         );
     }
 
