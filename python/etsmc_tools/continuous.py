@@ -37,7 +37,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .example_runs import run_example
-from .reference import ControllerConstants, sgn
+from .reference import ControllerConstants, PlantParameters, sgn
 
 
 class ZenoRefused(ValueError):
@@ -49,29 +49,23 @@ class ContinuousLoop:
 
     def __init__(self, ctrl_params: dict, plant_params: dict):
         self.c = c = ControllerConstants(ctrl_params)
-        self.Ap = np.array(plant_params["A"], float)
-        self.Bp = np.array(plant_params["B"], float).reshape(-1)
-        self.Cp = np.array(plant_params["C"], float).reshape(-1)
-        self.x0 = np.array(plant_params["x0"], float).reshape(-1)
-        self.da = float(plant_params["dAmplitude"])
-        self.dw = float(plant_params["dFrequency"])
-        self.dphi = float(plant_params["dPhase"])
-        self.doff = float(plant_params["dOffset"])
-        self.n = n = self.Bp.size
+        self.plant = p = PlantParameters(plant_params)
+        self.n = n = p.n
         if c.mode in ("estimateSampling", "intermittent") and not c.tauMin > 0.0:
             raise ZenoRefused(f"tauMin must be > 0 for {c.mode} under continuous monitoring")
         if c.mode == "periodic" and not max(c.samplePeriod, c.tauMin) > 0.0:
             raise ZenoRefused("samplePeriod must be > 0 for periodic under continuous monitoring")
         # Jacobian pieces that do not depend on e
         J = np.zeros((n + 2, n + 2))
-        J[:n, :n] = self.Ap
-        J[:n, n + 1] = self.Bp
+        J[:n, :n] = p.A
+        J[:n, n + 1] = p.B
         J[n, n + 1] = c.CB
         self._J = J
         self.omega = 0.0
 
     def d(self, t):
-        return self.da * np.sin(self.dw * t + self.dphi) + self.doff
+        p = self.plant
+        return p.a * np.sin(p.w * t + p.phi) + p.off
 
     def nu(self, e):
         return self.c.rho * e / (np.abs(e) + self.c.eps)
@@ -80,20 +74,20 @@ class ContinuousLoop:
         c, n = self.c, self.n
         x = z[:n]
         yhat, u = z[n], z[n + 1]
-        e = float(self.Cp @ x) - yhat
+        e = float(self.plant.C @ x) - yhat
         dz = np.empty(n + 2)
-        dz[:n] = self.Ap @ x + self.Bp * (u + self.d(t))
+        dz[:n] = self.plant.A @ x + self.plant.B * (u + self.d(t))
         dz[n] = float(c.CA @ x) + c.CB * (u + c.rho * e / (abs(e) + c.eps)) + c.beta * e
         dz[n + 1] = self.omega / c.CB
         return dz
 
     def jac(self, t, z):
         c, n = self.c, self.n
-        e = float(self.Cp @ z[:n]) - z[n]
+        e = float(self.plant.C @ z[:n]) - z[n]
         a = abs(e) + c.eps
         de = c.CB * c.rho * c.eps / (a * a) + c.beta       # d yhat' / d e
         J = self._J.copy()
-        J[n, :n] = c.CA + de * self.Cp
+        J[n, :n] = c.CA + de * self.plant.C
         J[n, n] = -de
         return J
 
@@ -101,7 +95,7 @@ class ContinuousLoop:
         """The event at t: sample and hold (section 2, [I-3]); returns the next time event."""
         c, n = self.c, self.n
         x, yhat, u = z[:n], float(z[n]), float(z[n + 1])
-        y = float(self.Cp @ x)
+        y = float(self.plant.C @ x)
         e = y - yhat
         dhat = c.beta * e / c.CB + c.rho * e / (abs(e) + c.eps)
         shat = float(c.sx @ x) + c.CB * (u + dhat)
@@ -119,7 +113,7 @@ class ContinuousLoop:
 
     def f(self, z):
         """the trigger function of section 10 at state z."""
-        return self.c.g * abs(float(self.Cp @ z[:self.n]) - self.reference_level()) - self.c.gamma
+        return self.c.g * abs(float(self.plant.C @ z[:self.n]) - self.reference_level()) - self.c.gamma
 
 
 def run_continuous_params(ctrl_params: dict, plant_params: dict, T: float, t0: float = 0.0,
@@ -133,8 +127,8 @@ def run_continuous_params(ctrl_params: dict, plant_params: dict, T: float, t0: f
     c, n = loop.c, loop.n
     t_end = t0 + T
     grid = t0 + output_interval * np.arange(int(math.floor(T / output_interval + 1e-9)) + 1)
-    x0 = loop.x0.copy()
-    y0 = float(loop.Cp @ x0)
+    x0 = loop.plant.x0.copy()
+    y0 = float(loop.plant.C @ x0)
     u0 = -float(c.sx @ x0) / c.CB if c.startOnSurface else c.uStart
     z = np.concatenate([x0, [y0, u0]])
     rec = _Recorder()
@@ -183,7 +177,7 @@ def run_continuous_params(ctrl_params: dict, plant_params: dict, T: float, t0: f
         if loop.f(z) > 0.0:             # the time event at t_k + tauMin fires at once
             t_next = fire(t, z)
             continue
-        ref, g, gam, Cp = loop.reference_level(), c.g, c.gamma, loop.Cp
+        ref, g, gam, Cp = loop.reference_level(), c.g, c.gamma, loop.plant.C
 
         def up(tt, zz):
             return g * (float(Cp @ zz[:n]) - ref) - gam
@@ -233,7 +227,7 @@ class _Recorder:
         t = np.asarray(self.t)
         Z = np.asarray(self.z)
         X, YH, U = Z[:, :n], Z[:, n], Z[:, n + 1]
-        Y = X @ loop.Cp
+        Y = X @ loop.plant.C
         D = loop.d(t)
         E = Y - YH
         DH = c.beta * E / c.CB + c.rho * E / (np.abs(E) + c.eps)

@@ -281,7 +281,24 @@ class ReferenceController:
         return self.omega / self.c.CB
 
 
-class ReferencePlant:
+class PlantParameters:
+    """The plant's parameters (semantics section 6) as arrays: the model A, B, C of
+    x' = A x + B (u + d), y = C x, the start state x0 and the disturbance
+    d(t) = a sin(w t + phi) + off."""
+
+    def __init__(self, params: dict):
+        self.A = np.array(params["A"], float)
+        self.B = np.array(params["B"], float).reshape(-1)
+        self.C = np.array(params["C"], float).reshape(-1)
+        self.x0 = np.array(params["x0"], float).reshape(-1)
+        self.a = float(params["dAmplitude"])
+        self.w = float(params["dFrequency"])
+        self.phi = float(params["dPhase"])
+        self.off = float(params["dOffset"])
+        self.n = self.B.size
+
+
+class ReferencePlant(PlantParameters):
     """Exact plant step (semantics section 6) through the augmented matrix exponential.
 
     Augmented state z = [x, u, du/dt, sin(w t + phi), cos(w t + phi), 1] with
@@ -292,16 +309,8 @@ class ReferencePlant:
     def __init__(self, params: dict, transition_scale: float = 1.0):
         """transition_scale != 1 multiplies the step's transition matrix (sensitivity
         studies: 1 + 2**-52 is a persistent one-ulp perturbation of every step)."""
+        super().__init__(params)
         self.transition_scale = transition_scale
-        self.A = np.array(params["A"], float)
-        self.B = np.array(params["B"], float).reshape(-1)
-        self.C = np.array(params["C"], float).reshape(-1)
-        self.x0 = np.array(params["x0"], float).reshape(-1)
-        self.a = float(params["dAmplitude"])
-        self.w = float(params["dFrequency"])
-        self.phi = float(params["dPhase"])
-        self.off = float(params["dOffset"])
-        self.n = self.B.size
         self._cache: dict[float, np.ndarray] = {}
         self.initialize(0.0)
 
