@@ -466,15 +466,12 @@ impl Harness {
                     unsafe { b.fmi2GetFMUstate(c, &mut st) }
                 }
             };
-            self.base
-                .recorder
-                .rec("(null, foreign or freed component)", s);
-            if s != ERROR {
-                self.base.recorder.violation(format!(
-                    "call on a null/foreign/freed component returned {}",
-                    status_name(s)
-                ));
-            }
+            self.base.recorder.expect(
+                "(null, foreign or freed component)",
+                s,
+                ERROR,
+                "call on a null/foreign/freed component",
+            );
             return;
         }
         let which = Which::of(&l);
@@ -1453,7 +1450,7 @@ impl Pool for Harness {
     fn base(&mut self) -> &mut Scaffold {
         &mut self.base
     }
-    fn finish(mut self) -> Report {
+    fn release(&mut self) {
         for sv in std::mem::take(&mut self.saved) {
             let mut p = sv.ptr;
             let freed = self.live.iter().any(|t| {
@@ -1473,8 +1470,6 @@ impl Pool for Harness {
                 unsafe { tmp.lib.table.fmi2FreeFMUstate(tmp.c, &mut p) };
             }
         }
-        self.free_all();
-        self.base.recorder.report
     }
     fn live(&self) -> usize {
         self.live.len()
@@ -1523,11 +1518,9 @@ impl Pool for Harness {
         );
         match r {
             Ok(inst) => {
-                self.base.recorder.tally("fmi2Instantiate", "non-NULL");
                 if bad {
                     self.base.recorder.violation(format!("fmi2Instantiate with a bad GUID/fmuType returned an instance ({guid}, {fmu_type})"));
                 }
-                self.base.recorder.report.instances_created += 1;
                 self.live.push(Tracked {
                     dead: false,
                     inst,
@@ -1536,12 +1529,9 @@ impl Pool for Harness {
                     stop: None,
                     params: Some(start_values(which)),
                 });
-                self.base.recorder.report.max_live_instances = self
-                    .base
+                self.base
                     .recorder
-                    .report
-                    .max_live_instances
-                    .max(self.live.len());
+                    .instantiated("fmi2Instantiate", "non-NULL", self.live.len());
             }
             Err(_) => {
                 self.base.recorder.tally("fmi2Instantiate", "NULL");
@@ -1586,30 +1576,27 @@ impl Pool for Harness {
                 Shadow::Error => {
                     let t = self.live[i].time;
                     let s = unsafe { l.table.fmi2DoStep(c, t, 1e-3, 0) };
-                    self.base.recorder.rec("check: DoStep in error state", s);
-                    if s != ERROR {
-                        self.base.recorder.violation(format!(
-                            "DoStep in the error state returned {}",
-                            status_name(s)
-                        ));
-                    }
+                    self.base.recorder.expect(
+                        "check: DoStep in error state",
+                        s,
+                        ERROR,
+                        "DoStep in the error state",
+                    );
                     let s = unsafe { l.table.fmi2SetReal(c, &in_vr, 1, &0.25) };
-                    self.base.recorder.rec("check: SetReal in error state", s);
-                    if s != ERROR {
-                        self.base.recorder.violation(format!(
-                            "SetReal in the error state returned {}",
-                            status_name(s)
-                        ));
-                    }
+                    self.base.recorder.expect(
+                        "check: SetReal in error state",
+                        s,
+                        ERROR,
+                        "SetReal in the error state",
+                    );
                     let mut v = 0.0;
                     let s = unsafe { l.table.fmi2GetReal(c, &out_vr, 1, &mut v) };
-                    self.base.recorder.rec("check: GetReal in error state", s);
-                    if s != OK {
-                        self.base.recorder.violation(format!(
-                            "GetReal in the error state returned {}",
-                            status_name(s)
-                        ));
-                    }
+                    self.base.recorder.expect(
+                        "check: GetReal in error state",
+                        s,
+                        OK,
+                        "GetReal in the error state",
+                    );
                 }
                 Shadow::StepFailed => {
                     // Standing at the failed step's start; no further step until restored.
@@ -1629,13 +1616,12 @@ impl Pool for Harness {
                         ));
                     }
                     let s = unsafe { l.table.fmi2DoStep(c, t, 1e-3, 0) };
-                    self.base.recorder.rec("check: DoStep in step failed", s);
-                    if s != ERROR {
-                        self.base.recorder.violation(format!(
-                            "DoStep in the step-failed state returned {}",
-                            status_name(s)
-                        ));
-                    }
+                    self.base.recorder.expect(
+                        "check: DoStep in step failed",
+                        s,
+                        ERROR,
+                        "DoStep in the step-failed state",
+                    );
                     self.live[i].shadow = Shadow::Error;
                 }
                 Shadow::StepComplete => {

@@ -238,8 +238,6 @@ impl Harness {
             },
         ) {
             Ok(inst) => {
-                self.base.recorder.tally("fmi3Instantiate", "instance");
-                self.base.recorder.report.instances_created += 1;
                 self.freed.retain(|f| f.c != inst.c);
                 self.live.push(Entry {
                     inst,
@@ -252,9 +250,9 @@ impl Harness {
                     event_mode_used,
                     saved: Vec::new(),
                 });
-                let live = self.live.len();
-                let report = &mut self.base.recorder.report;
-                report.max_live_instances = report.max_live_instances.max(live);
+                self.base
+                    .recorder
+                    .instantiated("fmi3Instantiate", "instance", self.live.len());
             }
             Err(msgs) => {
                 self.base.recorder.tally("fmi3Instantiate", "NULL");
@@ -1224,10 +1222,6 @@ impl Pool for Harness {
     }
     fn guided_share(&self) -> f64 {
         0.5
-    }
-    fn finish(mut self) -> Report {
-        self.free_all();
-        self.base.recorder.report
     }
 }
 

@@ -382,15 +382,12 @@ impl Harness {
         let nx = self.live[i].nx;
         let mut x = vec![0.0; nx];
         let s = unsafe { l.table.fmi2GetContinuousStates(c, x.as_mut_ptr(), nx) };
-        self.base
-            .recorder
-            .rec("check: GetContinuousStates in error", s);
-        if s != OK {
-            self.base.recorder.violation(format!(
-                "fmi2GetContinuousStates in the error state returned {}",
-                status_name(s)
-            ));
-        }
+        self.base.recorder.expect(
+            "check: GetContinuousStates in error",
+            s,
+            OK,
+            "fmi2GetContinuousStates in the error state",
+        );
         let s = unsafe { l.table.fmi2SetTime(c, 0.5) };
         self.base.recorder.rec("check: SetTime in error", s);
         let s2 = unsafe { l.table.fmi2EnterContinuousTimeMode(c) };
@@ -412,12 +409,10 @@ impl Pool for Harness {
     fn base(&mut self) -> &mut Scaffold {
         &mut self.base
     }
-    fn finish(mut self) -> Report {
+    fn release(&mut self) {
         while !self.saved.is_empty() {
             self.free_saved(0);
         }
-        self.free_all();
-        self.base.recorder.report
     }
     fn live(&self) -> usize {
         self.live.len()
@@ -448,8 +443,6 @@ impl Pool for Harness {
         );
         match r {
             Ok(inst) => {
-                self.base.recorder.tally("fmi2Instantiate", "non-NULL");
-                self.base.recorder.report.instances_created += 1;
                 let (nx, nz) = dimensions(&inst);
                 let params = start_values(which);
                 self.live.push(Tracked {
@@ -461,12 +454,9 @@ impl Pool for Harness {
                     nx,
                     nz,
                 });
-                self.base.recorder.report.max_live_instances = self
-                    .base
+                self.base
                     .recorder
-                    .report
-                    .max_live_instances
-                    .max(self.live.len());
+                    .instantiated("fmi2Instantiate", "non-NULL", self.live.len());
             }
             Err(m) => {
                 self.base.recorder.tally("fmi2Instantiate", "NULL");

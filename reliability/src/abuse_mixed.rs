@@ -369,8 +369,7 @@ impl Pool for Harness {
             pool.create();
         }
         let live = self.live();
-        let r = &mut self.base.recorder.report;
-        r.max_live_instances = r.max_live_instances.max(live);
+        self.base.recorder.live_at_once(live);
     }
     fn free(&mut self, i: usize) {
         let (pool, j) = self.side(i);

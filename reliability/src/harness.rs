@@ -139,6 +139,28 @@ impl Recorder {
         s
     }
 
+    /// Records a status that must be `expected`; any other is a violation "`what` returned
+    /// (the status)".
+    pub fn expect(&mut self, f: &'static str, s: fmi2Status, expected: fmi2Status, what: &str) {
+        self.rec(f, s);
+        if s != expected {
+            self.violation(format!("{what} returned {}", status_name(s)));
+        }
+    }
+
+    /// Counts an instantiation `call` that returned an instance (`outcome` in the
+    /// histogram), after which `live` instances are live.
+    pub fn instantiated(&mut self, call: &'static str, outcome: &'static str, live: usize) {
+        self.tally(call, outcome);
+        self.report.instances_created += 1;
+        self.live_at_once(live);
+    }
+
+    /// `live` instances are live at once.
+    pub fn live_at_once(&mut self, live: usize) {
+        self.report.max_live_instances = self.report.max_live_instances.max(live);
+    }
+
     /// Counts a call whose outcome is not a status (fmi2Instantiate, fmi2FreeInstance).
     pub fn tally(&mut self, f: &'static str, outcome: &'static str) {
         self.report.calls += 1;
@@ -271,10 +293,17 @@ pub trait Pool {
     fn guided_share(&self) -> f64;
     /// Invariants checked after each sequence.
     fn check(&mut self) {}
+    /// Frees what the harness keeps besides its instances (saved FMU states).
+    fn release(&mut self) {}
     /// Frees what is left and returns the report.
-    fn finish(self) -> Report
+    fn finish(mut self) -> Report
     where
-        Self: Sized;
+        Self: Sized,
+    {
+        self.release();
+        self.free_all();
+        std::mem::take(&mut self.base().recorder.report)
+    }
 }
 
 /// `sequences` random sequences on `pool`, then its report.
