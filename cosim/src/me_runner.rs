@@ -4,10 +4,11 @@
 //!
 //! * the state vector is [plant states, controller states], the root functions [controller
 //!   indicators, plant indicators];
-//! * every evaluation sets the time and the states of both FMUs, then exchanges the
-//!   connections, controller to plant first, then plant to controller (one pass: a loop in
-//!   which both directions feed through directly is not solved), and reads the derivatives or
-//!   the event indicators;
+//! * every evaluation sets the time (when it changed) and the states of both FMUs, then
+//!   exchanges the connections, controller to plant first, then plant to controller (one
+//!   pass: a loop in which both directions feed through directly is not solved), and reads
+//!   the derivatives or the event indicators; at the point the FMUs hold from the last
+//!   exchange it only reads;
 //! * initialization: both FMUs set up (start time, stop time, rtol) and given their start
 //!   values; the plant leaves initialization mode first, the connections are exchanged, then
 //!   the controller leaves it; then the event iteration at t0;
@@ -104,6 +105,8 @@ struct Coupled<'a> {
     /// The point both FMUs hold, with its connections exchanged, while no other call has
     /// changed them since.
     held: HeldPoint,
+    /// The time both FMUs were last given (fmi2SetTime with it again would change nothing).
+    time: Option<f64>,
 }
 
 /// The time and states of the last exchange at a point.
@@ -139,9 +142,13 @@ impl Coupled<'_> {
     #[inline]
     fn exchange(&mut self, t: Option<f64>, z: Option<&[f64]>) -> Result<(), String> {
         self.held.valid = false;
-        if let Some(t) = t {
+        if let Some(t) = t
+            && self.time.map(f64::to_bits) != Some(t.to_bits())
+        {
+            self.time = None;
             self.c.set_time(t)?;
             self.p.set_time(t)?;
+            self.time = Some(t);
         }
         if let Some(z) = z {
             self.p.set_continuous_states(&z[..self.nxp])?;
@@ -359,6 +366,7 @@ impl MeRunner {
                 t: t0,
                 z: vec![0.0; nxp + nxc],
             },
+            time: None,
         };
         x.p.exit_initialization_mode()?;
         x.exchange(None, None)?;
