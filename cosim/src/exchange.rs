@@ -16,8 +16,11 @@ pub(crate) fn apply(s: &mut Instance, settings: &[Setting]) -> Result<(), String
     Ok(())
 }
 
-/// The values carried by the connections of one direction.
+/// The values carried by the connections of one direction, read from their source FMU in
+/// one call per type; `real` may go on with values of further Reals read in the same call.
 pub(crate) struct Values {
+    /// The Reals read: the connections' sources, then the ones that ride along.
+    real_reads: Vec<u32>,
     pub(crate) real: Vec<f64>,
     int: Vec<i32>,
     boolean: Vec<i32>,
@@ -25,8 +28,15 @@ pub(crate) struct Values {
 
 impl Values {
     pub(crate) fn new(l: &Links) -> Self {
+        Self::with_rides(l, &[])
+    }
+
+    /// Also reads the Reals `rides` with the connections' (after them in `real`).
+    pub(crate) fn with_rides(l: &Links, rides: &[u32]) -> Self {
+        let real_reads: Vec<u32> = l.real_src.iter().chain(rides).copied().collect();
         Self {
-            real: vec![0.0; l.real_src.len()],
+            real: vec![0.0; real_reads.len()],
+            real_reads,
             int: vec![0; l.int_src.len()],
             boolean: vec![0; l.bool_src.len()],
         }
@@ -35,7 +45,7 @@ impl Values {
     #[inline]
     pub(crate) fn get(&mut self, from: &mut Instance, l: &Links) -> Result<(), String> {
         if !self.real.is_empty() {
-            from.get_real(&l.real_src, &mut self.real)?;
+            from.get_real(&self.real_reads, &mut self.real)?;
         }
         if !self.int.is_empty() {
             from.get_integer(&l.int_src, &mut self.int)?;
@@ -48,8 +58,8 @@ impl Values {
 
     #[inline]
     pub(crate) fn set(&self, to: &mut Instance, l: &Links) -> Result<(), String> {
-        if !self.real.is_empty() {
-            to.set_real(&l.real_dst, &self.real)?;
+        if !l.real_dst.is_empty() {
+            to.set_real(&l.real_dst, &self.real[..l.real_dst.len()])?;
         }
         if !self.int.is_empty() {
             to.set_integer(&l.int_dst, &self.int)?;

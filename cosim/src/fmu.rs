@@ -27,6 +27,9 @@ pub struct Var {
     pub ty: VarType,
     pub causality: Causality,
     pub variability: Variability,
+    /// Whether setting an input may change its value: false only for an output whose
+    /// ModelStructure/Outputs entry lists its dependencies and none of them is an input.
+    pub feeds_through: bool,
 }
 
 /// An imported (unzipped, parsed, loaded) FMU.
@@ -59,10 +62,25 @@ impl Fmu {
             }),
             Interface::ModelExchange => (false, 0),
         };
+        let feeds_through = |index: usize| {
+            md.outputs
+                .iter()
+                .find(|o| o.index == index)
+                .is_none_or(|o| {
+                    o.dependencies.as_ref().is_none_or(|deps| {
+                        deps.iter().any(|&k| {
+                            md.variables
+                                .get(k.wrapping_sub(1))
+                                .is_none_or(|d| d.causality == Causality::Input)
+                        })
+                    })
+                })
+        };
         let vars = md
             .variables
             .iter()
-            .map(|v| {
+            .enumerate()
+            .map(|(position, v)| {
                 let ty = match v.ty {
                     model_description::VarType::Real => VarType::Real,
                     model_description::VarType::Integer
@@ -76,6 +94,7 @@ impl Fmu {
                     ty,
                     causality: v.causality,
                     variability: v.variability,
+                    feeds_through: feeds_through(position + 1),
                 };
                 (v.name.clone(), var)
             })

@@ -51,6 +51,9 @@ pub struct Links {
 pub struct Probe {
     pub real: Vec<u32>,
     pub real_col: Vec<usize>,
+    /// Reals taken from the connection values read from the same FMU at the same instant
+    /// (Co-Simulation): (position in those values, column).
+    pub linked: Vec<(usize, usize)>,
     pub int: Vec<u32>,
     pub int_col: Vec<usize>,
     pub bool: Vec<u32>,
@@ -59,7 +62,48 @@ pub struct Probe {
 
 impl Probe {
     pub fn is_empty(&self) -> bool {
-        self.real.is_empty() && self.int.is_empty() && self.bool.is_empty()
+        self.real.is_empty()
+            && self.linked.is_empty()
+            && self.int.is_empty()
+            && self.bool.is_empty()
+    }
+
+    /// The columns the probe fills.
+    pub fn columns(&self) -> impl Iterator<Item = usize> + '_ {
+        (self.real_col.iter())
+            .chain(self.linked.iter().map(|(_, col)| col))
+            .chain(&self.int_col)
+            .chain(&self.bool_col)
+            .copied()
+    }
+
+    /// Takes the Reals for which `shared(k)` holds (k their position in `real`) from the
+    /// connection values read through `links` instead of a read of their own: the
+    /// connections' sources where they are one, else, with `ride_along`, reals appended to
+    /// those reads. Returns the reals to append.
+    fn link(
+        &mut self,
+        links: &Links,
+        ride_along: bool,
+        shared: impl Fn(usize) -> bool,
+    ) -> Vec<u32> {
+        let mut rides = Vec::new();
+        let (mut real, mut real_col) = (Vec::new(), Vec::new());
+        for (k, (&vr, &col)) in self.real.iter().zip(&self.real_col).enumerate() {
+            match links.real_src.iter().position(|&src| src == vr) {
+                Some(at) if shared(k) => self.linked.push((at, col)),
+                None if ride_along && shared(k) => {
+                    self.linked.push((links.real_src.len() + rides.len(), col));
+                    rides.push(vr);
+                }
+                _ => {
+                    real.push(vr);
+                    real_col.push(col);
+                }
+            }
+        }
+        (self.real, self.real_col) = (real, real_col);
+        rides
     }
 }
 
@@ -117,6 +161,9 @@ pub struct Plan {
     pub recorded: usize,
     /// The column each of `exp.summaries` folds.
     pub summary_columns: Vec<usize>,
+    /// The controller's recorded Reals that are not its outputs to the plant: read in the
+    /// same call as those, after them (the controller's probe is sampled right then).
+    pub ctrl_rides: Vec<u32>,
 }
 
 fn role_of(name: &str) -> Result<(Role, &str), String> {
@@ -307,7 +354,7 @@ impl Plan {
             };
             summary_columns.push(col);
         }
-        let wiring = Wiring::new(ctrl, plant, &exp.connections, &exp.start, &columns)?;
+        let mut wiring = Wiring::new(ctrl, plant, &exp.connections, &exp.start, &columns)?;
         if exp.coupling == Coupling::Derivative
             && !wiring.to_plant.real_src.is_empty()
             && !plant.can_interpolate_inputs
@@ -357,12 +404,25 @@ impl Plan {
             });
         }
         changes.sort_by(|a, b| a.t.total_cmp(&b.t));
+        // The controller is sampled right after its outputs to the plant are read: its Reals
+        // come with them. The plant is sampled after its inputs are set, at the instant its
+        // outputs to the controller were read: an output that no input feeds through is the
+        // value read then, unless a change to the plant came in between.
+        let ctrl_rides = wiring.ctrl_probe.link(&wiring.to_plant, true, |_| true);
+        let plant_changes = changes.iter().any(|ch| ch.role == Role::Plant);
+        let fed: Vec<bool> = (wiring.plant_probe.real_col.iter())
+            .map(|&col| lookup(ctrl, plant, &columns[col]).is_ok_and(|(_, v)| v.feeds_through))
+            .collect();
+        wiring
+            .plant_probe
+            .link(&wiring.to_ctrl, false, |k| !plant_changes && !fed[k]);
         Ok(Self {
             wiring,
             changes,
             recorded: exp.record.len(),
             columns,
             summary_columns,
+            ctrl_rides,
         })
     }
 }

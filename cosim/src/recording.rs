@@ -23,6 +23,10 @@ impl Recording {
 
     #[inline]
     pub(crate) fn sample(&mut self, s: &mut Instance, probe: &Probe) -> Result<(), String> {
+        debug_assert!(
+            probe.linked.is_empty(),
+            "a Model Exchange probe reads every signal"
+        );
         if probe.is_empty() {
             return Ok(());
         }

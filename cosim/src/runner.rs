@@ -26,7 +26,7 @@ use fmu_host::library::Interface;
 
 use crate::fmu::Fmu;
 use crate::model::{Model, Stats};
-use crate::plan::{Plan, Probe};
+use crate::plan::{Plan, Probe, Role};
 use crate::summary::Fold;
 
 /// The outcome of one run.
@@ -123,7 +123,7 @@ impl Runner {
         c.enter_initialization_mode()?;
 
         let mut y = Values::new(to_c); // plant -> controller
-        let mut u0 = Values::new(to_p); // controller -> plant at t_i
+        let mut u0 = Values::with_rides(to_p, &plan.ctrl_rides); // controller -> plant at t_i
         let mut u1 = vec![0.0; to_p.real_src.len()];
         let mut du = vec![0.0; to_p.real_src.len()];
         let ones_p = vec![1; to_p.real_src.len()];
@@ -144,10 +144,10 @@ impl Runner {
             }
             y.set(c, to_c)?;
             u0.get(c, to_p)?;
-            rec.sample(c, &plan.wiring.ctrl_probe, t)?;
+            rec.sample(c, Role::Controller, &plan.wiring.ctrl_probe, t, &u0.real)?;
             if i == n {
                 u0.set(p, to_p)?;
-                rec.sample(p, &plan.wiring.plant_probe, t)?;
+                rec.sample(p, Role::Plant, &plan.wiring.plant_probe, t, &y.real)?;
                 break;
             }
             if exp.ctrl_derivatives {
@@ -164,7 +164,7 @@ impl Runner {
                 }
                 p.set_input_derivatives(&to_p.real_dst, &ones_p, &du)?;
             }
-            rec.sample(p, &plan.wiring.plant_probe, t)?;
+            rec.sample(p, Role::Plant, &plan.wiring.plant_probe, t, &y.real)?;
             p.do_step(t, h)?;
             y.get(p, to_c)?;
             *steps = i + 1;
@@ -174,59 +174,67 @@ impl Runner {
 }
 /// The recorded columns, the summaries' folds and the read buffers of both probes.
 struct Recording {
-    /// One per column of the plan; only the recorded ones grow.
+    /// The recorded columns (the first `recorded` of the plan's).
     columns: Vec<Vec<f64>>,
-    recorded: usize,
     folds: Vec<Fold>,
-    /// column -> the folds it feeds
-    folds_of: Vec<Vec<usize>>,
+    /// Per probe (controller's, plant's): the folds it feeds, (fold, column), and its
+    /// recorded columns.
+    fed: [Vec<(usize, usize)>; 2],
+    recorded_of: [Vec<usize>; 2],
+    /// Every column's value at the point being sampled.
+    latest: Vec<f64>,
     real: Vec<f64>,
     int: Vec<i32>,
 }
 
 impl Recording {
     fn new(plan: &Plan, exp: &Experiment, points: usize) -> Self {
-        let most =
-            |f: fn(&Probe) -> usize| f(&plan.wiring.ctrl_probe).max(f(&plan.wiring.plant_probe));
-        let mut folds_of = vec![Vec::new(); plan.columns.len()];
-        for (k, &col) in plan.summary_columns.iter().enumerate() {
-            folds_of[col].push(k);
-        }
+        let probes = [&plan.wiring.ctrl_probe, &plan.wiring.plant_probe];
+        let most = |f: fn(&Probe) -> usize| f(probes[0]).max(f(probes[1]));
+        let fed = probes.map(|probe| {
+            let cols: Vec<usize> = probe.columns().collect();
+            (plan.summary_columns.iter().copied().enumerate())
+                .filter(|(_, col)| cols.contains(col))
+                .collect()
+        });
+        let recorded_of =
+            probes.map(|probe| probe.columns().filter(|&col| col < plan.recorded).collect());
         Self {
-            columns: (0..plan.columns.len())
-                .map(|col| Vec::with_capacity(if col < plan.recorded { points } else { 0 }))
+            recorded_of,
+            columns: (0..plan.recorded)
+                .map(|_| Vec::with_capacity(points))
                 .collect(),
-            recorded: plan.recorded,
             folds: exp.summaries.iter().map(Fold::new).collect(),
-            folds_of,
+            fed,
+            latest: vec![0.0; plan.columns.len()],
             real: vec![0.0; most(|p| p.real.len())],
             int: vec![0; most(|p| p.int.len().max(p.bool.len()))],
         }
     }
 
+    /// Samples the probe of `role`'s FMU s at t_i = t; `linked` are the connection values
+    /// read from s at t (the probe's linked Reals).
     #[inline]
-    fn put(&mut self, col: usize, t: f64, v: f64) {
-        if col < self.recorded {
-            self.columns[col].push(v);
-        }
-        for &k in &self.folds_of[col] {
-            self.folds[k].add(t, v);
-        }
-    }
-
-    /// Reads the probe's variables of s at t_i = t.
-    #[inline]
-    fn sample(&mut self, s: &mut Instance, probe: &Probe, t: f64) -> Result<(), String> {
+    fn sample(
+        &mut self,
+        s: &mut Instance,
+        role: Role,
+        probe: &Probe,
+        t: f64,
+        linked: &[f64],
+    ) -> Result<(), String> {
         if probe.is_empty() {
             return Ok(());
         }
         if !probe.real.is_empty() {
-            let n = probe.real.len();
-            s.get_real(&probe.real, &mut self.real[..n])?;
-            for (k, &col) in probe.real_col.iter().enumerate() {
-                let v = self.real[k];
-                self.put(col, t, v);
+            let buf = &mut self.real[..probe.real.len()];
+            s.get_real(&probe.real, buf)?;
+            for (&v, &col) in buf.iter().zip(&probe.real_col) {
+                self.latest[col] = v;
             }
+        }
+        for &(at, col) in &probe.linked {
+            self.latest[col] = linked[at];
         }
         for (vrs, cols, boolean) in [
             (&probe.int, &probe.int_col, false),
@@ -235,16 +243,21 @@ impl Recording {
             if vrs.is_empty() {
                 continue;
             }
-            let n = vrs.len();
+            let buf = &mut self.int[..vrs.len()];
             if boolean {
-                s.get_boolean(vrs, &mut self.int[..n])?;
+                s.get_boolean(vrs, buf)?;
             } else {
-                s.get_integer(vrs, &mut self.int[..n])?;
+                s.get_integer(vrs, buf)?;
             }
-            for (k, &col) in cols.iter().enumerate() {
-                let v = f64::from(self.int[k]);
-                self.put(col, t, v);
+            for (&v, &col) in buf.iter().zip(cols) {
+                self.latest[col] = f64::from(v);
             }
+        }
+        for &col in &self.recorded_of[role as usize] {
+            self.columns[col].push(self.latest[col]);
+        }
+        for &(k, col) in &self.fed[role as usize] {
+            self.folds[k].add(t, self.latest[col]);
         }
         Ok(())
     }
@@ -252,13 +265,11 @@ impl Recording {
     /// The recorded columns, cut to the points every one of them reached (a run that failed
     /// between the controller's and the plant's sample of a point loses that point).
     fn finish(self, names: &[String]) -> Vec<(String, Vec<f64>)> {
-        let mut columns = self.columns;
-        columns.truncate(self.recorded);
-        let len = columns.iter().map(Vec::len).min().unwrap_or(0);
+        let len = self.columns.iter().map(Vec::len).min().unwrap_or(0);
         names
             .iter()
             .cloned()
-            .zip(columns)
+            .zip(self.columns)
             .map(|(n, mut v)| {
                 v.truncate(len);
                 (n, v)

@@ -365,3 +365,53 @@ fn summaries_fold_the_signals_without_keeping_them() {
     }
     assert_eq!(ec[ec.len() - 1] as usize, instants.len());
 }
+
+#[test]
+fn plant_outputs_taken_from_the_connections_equal_fresh_reads() {
+    // y and x[i] (no input feeds through, ModelStructure says) are taken from the values the
+    // plant's step returned; a change to the plant anywhere in the plan (here one after the
+    // horizon, which acts on nothing) makes the runner read every plant signal itself
+    let d = dist(2);
+    let mut r = Runner::new(d.join("etsmc.fmu"), d.join("lti_plant.fmu")).unwrap();
+    let record = r#""record": ["plant.y", "plant.x[1]", "plant.x[2]", "plant.d", "controller.u",
+        "controller.shat", "controller.eventCount"]"#;
+    let linked = VA.replace(
+        r#""record": ["plant.y", "controller.u", "controller.eventCount", "controller.triggered"]"#,
+        record,
+    );
+    let fresh = linked.replace(
+        r#""record""#,
+        r#""changes": [[100.0, "plant.dOffset", 0.0]], "record""#,
+    );
+    let plan = r.check(&exp(&linked)).unwrap();
+    assert_eq!(plan.wiring.plant_probe.linked.len(), 3, "y, x[1], x[2]");
+    assert_eq!(
+        plan.wiring.plant_probe.real.len(),
+        1,
+        "d depends on the input dIn"
+    );
+    assert_eq!(
+        plan.wiring.ctrl_probe.linked.len(),
+        2,
+        "u (a connection) and shat (rides)"
+    );
+    assert_eq!(plan.ctrl_rides.len(), 1);
+    assert!(
+        r.check(&exp(&fresh))
+            .unwrap()
+            .wiring
+            .plant_probe
+            .linked
+            .is_empty()
+    );
+    let (a, b) = (r.run(&exp(&linked)).unwrap(), r.run(&exp(&fresh)).unwrap());
+    assert!(a.error.is_none() && b.error.is_none());
+    for (name, v) in &a.signals {
+        let w = signal(&b, name);
+        assert_eq!(v.len(), 3001);
+        assert!(
+            v.iter().zip(w).all(|(p, q)| p.to_bits() == q.to_bits()),
+            "{name}"
+        );
+    }
+}

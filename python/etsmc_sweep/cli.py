@@ -43,11 +43,16 @@ EXIT_CANNOT_RUN = 2
 EXIT_POINTS_FAILED = 3
 EXIT_INTERRUPTED = 130
 
-# The embedded LocalCluster's Dask settings.  A worker's statistical profiler samples the
-# stacks of its threads 100 times a second for a dashboard this cluster does not have; on a
-# machine whose cores the workers fill, those wake-ups are taken from the points
-# (docs/sweeps.md).  Workers of a cluster started elsewhere keep their own settings.
-LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False}
+# The embedded LocalCluster's Dask settings, for a machine whose cores the workers fill,
+# where every wake-up of a Dask process is taken from the points (docs/sweeps.md):
+# * a worker's statistical profiler samples the stacks of its threads 100 times a second
+#   for a dashboard this cluster does not have: off;
+# * every process's event loop ticks 50 times a second to notice when it was blocked: once a
+#   second (at 20 ms an idle cluster of 2 workers spent 4 to 7 % of a core in the client
+#   with the scheduler and 2 to 3 % in each worker; at 1 s, about 1 % and 0.5 %).
+# Workers of a cluster started elsewhere keep their own settings.
+LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False,
+                        "distributed.admin.tick.interval": "1s"}
 
 
 def parse_args(argv=None):

@@ -5,7 +5,8 @@ How much of the native runner's speed a sweep keeps, and what a large study cost
 
 * The raw throughput is the runner stepping the study's points in this process with nothing
   recorded and nothing else done (the stepping work of a point and no more), over every K-th
-  point, measured before and after the sweeps (the machine may be shared: its load drifts).
+  point, measured before the sweeps and after each (the machine may be shared: its speed
+  drifts); each sweep is compared with the mean of the raw runs just before and after it.
   A continuous point's raw time is the native Model Exchange runner's run with its rows
   (:func:`etsmc_sweep.me_points.simulate`: the figures' numpy reductions, a few
   milliseconds against a second of integration, included).
@@ -162,8 +163,7 @@ def measure(study_file: str, workers: list[int], raw_every: int, cp, pp, say) ->
     study = Study.load(study_file)
     points = study.points({"controller": file_sha256(cp), "plant": file_sha256(pp)})
     sample = points[:: max(raw_every, 1)]
-    raw_before = raw_seconds(study, sample, cp, pp)
-    load_raw_before = load()
+    raws = [(raw_seconds(study, sample, cp, pp), load())]
     machine = machine_speedup(study_file, sample, cp, pp, workers[-1]) if len(workers) > 1 \
         else None
     load_machine = load()
@@ -175,31 +175,37 @@ def measure(study_file: str, workers: list[int], raw_every: int, cp, pp, say) ->
         if rc != cli.EXIT_OK:
             say(f"the sweep of {study_file} with {w} workers exited with {rc}")
             return rc
-    raw_after = raw_seconds(study, sample, cp, pp)
-    raw = 0.5 * (raw_before[0] + raw_after[0])
-    raw_cpu = 0.5 * (raw_before[1] + raw_after[1])
+        # the raw runner again after each sweep: a sweep is compared with the raw
+        # throughput measured just before and just after it (the machine's speed drifts)
+        raws.append((raw_seconds(study, sample, cp, pp), load()))
     kinds = {c: sum(p["coupling"] == c for p in points) for c in study.couplings}
     say(f"study {study.name}: {len(points)} points ("
         + ", ".join(f"{k} {c}" for c, k in kinds.items())
         + f"), T = {study.T:g} s, h = {study.h:g} s")
     what = "nothing recorded" if study.solver is None else \
         "Co-Simulation: nothing recorded; continuous: Model Exchange with its rows"
-    say(f"raw runner ({what}; every {raw_every}th point): wall "
-        f"{1e3 * raw_before[0]:.2f} ms/point before the sweeps ({load_raw_before}), "
-        f"{1e3 * raw_after[0]:.2f} after ({load()}); mean {1e3 * raw:.2f} ms = "
-        f"{1 / raw:.1f} points/s per worker; CPU {1e3 * raw_cpu:.2f} ms/point")
-    say(f"task body without Dask (etsmc_sweep.runner.run_point, same points): "
-        f"{1e3 * body:.2f} ms/point = {raw_before[0] / body:.2f} of the raw speed ({load_body})")
-    for w, t in runs.items():
+    when = ["before the sweeps"] + [f"after the sweep with {w} worker(s)" for w in workers]
+    say(f"raw runner ({what}; every {raw_every}th point), wall per point: "
+        + "; ".join(f"{1e3 * r[0][0]:.2f} ms {at} ({ld})" for r, at, ld in
+                    ((r, at, r[1]) for r, at in zip(raws, when)))
+        + f"; CPU {1e3 * sum(r[0][1] for r in raws) / len(raws):.2f} ms/point on average")
+    raw0 = raws[0][0][0]
+    say(f"task body without Dask (etsmc_sweep.runner.run_point, same points, right after the "
+        f"first raw run): {1e3 * body:.2f} ms/point = {raw0 / body:.2f} of the raw speed "
+        f"({load_body})")
+    for k, (w, t) in enumerate(runs.items()):
+        raw = 0.5 * (raws[k][0][0] + raws[k + 1][0][0])
+        raw_cpu = 0.5 * (raws[k][0][1] + raws[k + 1][0][1])
         per_worker = t["points"] / (t["points_s"] * t["workers"])
-        k = 1e3 / t["points"]
+        ms = 1e3 / t["points"]
         say(f"{t['workers']} worker(s): points {t['points_s']:.2f} s (cluster start "
             f"{t['cluster_s']:.2f} s, whole {t['wall_s']:.2f} s); {per_worker:.1f} points/s "
-            f"per worker = efficiency {per_worker * raw:.2f} ({t['load_start']} at the start, "
+            f"per worker = efficiency {per_worker * raw:.2f} against the raw runner's "
+            f"{1 / raw:.1f} points/s just before and after ({t['load_start']} at the start, "
             f"{t['load_end']} at the end)")
-        say(f"    CPU per point: workers {k * t['worker_cpu_s']:.2f} ms (in the point "
-            f"itself {k * t['point_cpu_s']:.2f} ms), client and scheduler "
-            f"{k * t['client_cpu_s']:.2f} ms; CPU efficiency of the workers "
+        say(f"    CPU per point: workers {ms * t['worker_cpu_s']:.2f} ms (in the point "
+            f"itself {ms * t['point_cpu_s']:.2f} ms), client and scheduler "
+            f"{ms * t['client_cpu_s']:.2f} ms; CPU efficiency of the workers "
             f"{raw_cpu * t['points'] / t['worker_cpu_s']:.2f}")
     if len(runs) > 1:
         first, last = runs[workers[0]], runs[workers[-1]]

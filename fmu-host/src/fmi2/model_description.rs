@@ -1,7 +1,7 @@
 //! The parts of an FMI 2.0 modelDescription.xml an importer acts on (FMI 2.0 section 2.2): the
 //! GUID, the interfaces with their model identifiers and capability flags, the default
-//! experiment, the scalar variables and the continuous states (ModelStructure/Derivatives),
-//! read with quick-xml.
+//! experiment, the scalar variables, the outputs' dependencies (ModelStructure/Outputs) and the
+//! continuous states (ModelStructure/Derivatives), read with quick-xml.
 
 use crate::fmi2::library::Fmi2;
 use crate::variable::{AttributeValue, Schema, first_unknown_vr, named};
@@ -94,17 +94,29 @@ pub struct ModelDescription {
     pub default_experiment: DefaultExperiment,
     /// In declaration order (position i has index i + 1 in ModelStructure).
     pub variables: Vec<Variable>,
+    /// ModelStructure/Outputs, in their order.
+    pub outputs: Vec<Unknown>,
     /// ModelStructure/Derivatives: the 1-based indices of the state derivatives.
     pub derivatives: Vec<usize>,
+}
+
+/// An `<Unknown>` of ModelStructure: the variable's 1-based index and the 1-based indices of
+/// the knowns it depends on (FMI 2.0 section 2.2.8). None: the attribute is absent, so it may
+/// depend on every known.
+#[derive(Clone, Debug, Default)]
+pub struct Unknown {
+    pub index: usize,
+    pub dependencies: Option<Vec<usize>>,
 }
 
 impl ModelDescription {
     /// Parses the text of a modelDescription.xml.
     pub fn parse(xml: &str) -> Result<Self, String> {
         let mut md = Self::default();
-        // the variable whose type element comes next, and whether we are in Derivatives
+        // the variable whose type element comes next, and the ModelStructure list we are in
         let mut open_variable: Option<Attributes> = None;
         let mut in_derivatives = false;
+        let mut in_outputs = false;
         walk(xml, |element| {
             match element {
                 Element::Open {
@@ -150,9 +162,11 @@ impl ModelDescription {
                         open_variable = Some(a);
                     }
                     "Derivatives" => in_derivatives = !empty,
+                    "Outputs" => in_outputs = !empty,
                     "Unknown" if in_derivatives => md
                         .derivatives
                         .push(a.number("index")?.ok_or("<Unknown> without an index")?),
+                    "Unknown" if in_outputs => md.outputs.push(unknown(&a)?),
                     _ => {
                         if let Some(v) = open_variable.take() {
                             let ty = VarType::parse("type element", element)?;
@@ -162,6 +176,7 @@ impl ModelDescription {
                     }
                 },
                 Element::Close("Derivatives") => in_derivatives = false,
+                Element::Close("Outputs") => in_outputs = false,
                 Element::Close("ScalarVariable") => {
                     if let Some(v) = open_variable.take() {
                         return Err(untyped(&v));
@@ -202,6 +217,25 @@ impl ModelDescription {
     pub fn number_of_states(&self) -> usize {
         self.derivatives.len()
     }
+}
+
+fn unknown(a: &Attributes) -> Result<Unknown, String> {
+    let index = a.number("index")?.ok_or("<Unknown> without an index")?;
+    let dependencies = a
+        .get("dependencies")
+        .map(|text| {
+            text.split_whitespace()
+                .map(|k| {
+                    k.parse()
+                        .map_err(|_| format!("<Unknown index=\"{index}\">: dependencies=\"{text}\" is not a list of indices"))
+                })
+                .collect::<Result<Vec<usize>, String>>()
+        })
+        .transpose()?;
+    Ok(Unknown {
+        index,
+        dependencies,
+    })
 }
 
 fn untyped(a: &Attributes) -> String {
@@ -251,6 +285,32 @@ mod tests {
         assert_eq!(md.model_exchange.as_ref().unwrap().model_identifier, "m_me");
         assert_eq!(md.default_experiment.step_size, Some(1e-3));
         assert_eq!(md.default_experiment.tolerance, None);
+    }
+
+    #[test]
+    fn reads_the_outputs_dependencies() {
+        let md = ModelDescription::parse(XML).unwrap();
+        assert_eq!(md.outputs.len(), 1);
+        assert_eq!(
+            (md.outputs[0].index, md.outputs[0].dependencies.as_ref()),
+            (1, None)
+        );
+        let listed = XML.replace(
+            r#"<Outputs><Unknown index="1"/></Outputs>"#,
+            r#"<Outputs><Unknown index="1" dependencies="5 2"/><Unknown index="2" dependencies=""/></Outputs>"#,
+        );
+        let md = ModelDescription::parse(&listed).unwrap();
+        let deps: Vec<_> = md.outputs.iter().map(|o| o.dependencies.clone()).collect();
+        assert_eq!(deps, [Some(vec![5, 2]), Some(vec![])]);
+        let bad = XML.replace(
+            r#"<Unknown index="1"/></Outputs>"#,
+            r#"<Unknown index="1" dependencies="x"/></Outputs>"#,
+        );
+        assert!(
+            ModelDescription::parse(&bad)
+                .unwrap_err()
+                .contains("dependencies=\"x\"")
+        );
     }
 
     #[test]
