@@ -68,15 +68,6 @@ impl Probe {
             && self.bool.is_empty()
     }
 
-    /// The columns the probe fills.
-    pub fn columns(&self) -> impl Iterator<Item = usize> + '_ {
-        (self.real_col.iter())
-            .chain(self.linked.iter().map(|(_, col)| col))
-            .chain(&self.int_col)
-            .chain(&self.bool_col)
-            .copied()
-    }
-
     /// Takes the Reals for which `shared(k)` holds (k their position in `real`) from the
     /// connection values read through `links` instead of a read of their own: the
     /// connections' sources where they are one, else, with `ride_along`, reals appended to

@@ -172,43 +172,82 @@ impl Runner {
         Ok(())
     }
 }
+/// Where a probe's sample of one column is, once the probe has read its FMU.
+#[derive(Clone, Copy, Debug)]
+enum Source {
+    Real(usize),
+    Int(usize),
+    Bool(usize),
+    /// A connection value read from the FMU at the same instant.
+    Linked(usize),
+}
+
+/// What one probe's samples feed: the recorded columns and the folds, each with its source.
+#[derive(Default, Debug)]
+struct Feeds {
+    records: Vec<(usize, Source)>,
+    folds: Vec<(usize, Source)>,
+}
+
 /// The recorded columns, the summaries' folds and the read buffers of both probes.
 struct Recording {
     /// The recorded columns (the first `recorded` of the plan's).
     columns: Vec<Vec<f64>>,
     folds: Vec<Fold>,
-    /// Per probe (controller's, plant's): the folds it feeds, (fold, column), and its
-    /// recorded columns.
-    fed: [Vec<(usize, usize)>; 2],
-    recorded_of: [Vec<usize>; 2],
-    /// Every column's value at the point being sampled.
-    latest: Vec<f64>,
+    /// Per probe: the controller's, the plant's.
+    feeds: [Feeds; 2],
     real: Vec<f64>,
     int: Vec<i32>,
+    boolean: Vec<i32>,
 }
 
 impl Recording {
     fn new(plan: &Plan, exp: &Experiment, points: usize) -> Self {
         let probes = [&plan.wiring.ctrl_probe, &plan.wiring.plant_probe];
         let most = |f: fn(&Probe) -> usize| f(probes[0]).max(f(probes[1]));
-        let fed = probes.map(|probe| {
-            let cols: Vec<usize> = probe.columns().collect();
-            (plan.summary_columns.iter().copied().enumerate())
-                .filter(|(_, col)| cols.contains(col))
-                .collect()
+        let feeds = probes.map(|probe| {
+            let sources: Vec<(usize, Source)> = (probe.real_col.iter().enumerate())
+                .map(|(k, &col)| (col, Source::Real(k)))
+                .chain(
+                    probe
+                        .linked
+                        .iter()
+                        .map(|&(at, col)| (col, Source::Linked(at))),
+                )
+                .chain(
+                    probe
+                        .int_col
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &col)| (col, Source::Int(k))),
+                )
+                .chain(
+                    probe
+                        .bool_col
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &col)| (col, Source::Bool(k))),
+                )
+                .collect();
+            let source = |col: usize| sources.iter().find(|(c, _)| *c == col).map(|&(_, s)| s);
+            Feeds {
+                records: (0..plan.recorded)
+                    .filter_map(|col| Some((col, source(col)?)))
+                    .collect(),
+                folds: (plan.summary_columns.iter().enumerate())
+                    .filter_map(|(k, &col)| Some((k, source(col)?)))
+                    .collect(),
+            }
         });
-        let recorded_of =
-            probes.map(|probe| probe.columns().filter(|&col| col < plan.recorded).collect());
         Self {
-            recorded_of,
             columns: (0..plan.recorded)
                 .map(|_| Vec::with_capacity(points))
                 .collect(),
             folds: exp.summaries.iter().map(Fold::new).collect(),
-            fed,
-            latest: vec![0.0; plan.columns.len()],
+            feeds,
             real: vec![0.0; most(|p| p.real.len())],
-            int: vec![0; most(|p| p.int.len().max(p.bool.len()))],
+            int: vec![0; most(|p| p.int.len())],
+            boolean: vec![0; most(|p| p.bool.len())],
         }
     }
 
@@ -223,41 +262,32 @@ impl Recording {
         t: f64,
         linked: &[f64],
     ) -> Result<(), String> {
-        if probe.is_empty() {
-            return Ok(());
+        let (real, int, boolean) = (
+            &mut self.real[..probe.real.len()],
+            &mut self.int[..probe.int.len()],
+            &mut self.boolean[..probe.bool.len()],
+        );
+        if !real.is_empty() {
+            s.get_real(&probe.real, real)?;
         }
-        if !probe.real.is_empty() {
-            let buf = &mut self.real[..probe.real.len()];
-            s.get_real(&probe.real, buf)?;
-            for (&v, &col) in buf.iter().zip(&probe.real_col) {
-                self.latest[col] = v;
-            }
+        if !int.is_empty() {
+            s.get_integer(&probe.int, int)?;
         }
-        for &(at, col) in &probe.linked {
-            self.latest[col] = linked[at];
+        if !boolean.is_empty() {
+            s.get_boolean(&probe.bool, boolean)?;
         }
-        for (vrs, cols, boolean) in [
-            (&probe.int, &probe.int_col, false),
-            (&probe.bool, &probe.bool_col, true),
-        ] {
-            if vrs.is_empty() {
-                continue;
-            }
-            let buf = &mut self.int[..vrs.len()];
-            if boolean {
-                s.get_boolean(vrs, buf)?;
-            } else {
-                s.get_integer(vrs, buf)?;
-            }
-            for (&v, &col) in buf.iter().zip(cols) {
-                self.latest[col] = f64::from(v);
-            }
+        let value = |source: Source| match source {
+            Source::Real(k) => real[k],
+            Source::Int(k) => f64::from(int[k]),
+            Source::Bool(k) => f64::from(boolean[k]),
+            Source::Linked(at) => linked[at],
+        };
+        let feeds = &self.feeds[role as usize];
+        for &(col, source) in &feeds.records {
+            self.columns[col].push(value(source));
         }
-        for &col in &self.recorded_of[role as usize] {
-            self.columns[col].push(self.latest[col]);
-        }
-        for &(k, col) in &self.fed[role as usize] {
-            self.folds[k].add(t, self.latest[col]);
+        for &(k, source) in &feeds.folds {
+            self.folds[k].add(t, value(source));
         }
         Ok(())
     }
