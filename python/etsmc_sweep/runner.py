@@ -185,10 +185,10 @@ def simulate(ctrl_params: dict, plant_params: dict, T: float, h: float, coupling
                                   solver or me_points.DEFAULT_SOLVER, ctrl_path, plant_path,
                                   engine)
     N = int(round(T / h))
-    tgrid = t0 + h * np.arange(N + 1)
     if engine == "native":
-        return _native_point(ctrl_params, plant_params, tgrid, h, N, coupling, ctrl_path,
+        return _native_point(ctrl_params, plant_params, t0, h, N, coupling, ctrl_path,
                              plant_path, reuse)
+    tgrid = t0 + h * np.arange(N + 1)
     ctrl, plant = get_slaves(ctrl_path, plant_path, reuse)
     try:
         return _loop(ctrl, plant, ctrl_params, plant_params, tgrid, h, N, coupling)
@@ -240,7 +240,7 @@ def _figures(values) -> dict:
     return out
 
 
-def _native_point(ctrl_params, plant_params, tgrid, h, N, coupling, ctrl_path, plant_path,
+def _native_point(ctrl_params, plant_params, t0, h, N, coupling, ctrl_path, plant_path,
                   reuse):
     """The point through the native runner, which folds the figures while it runs
     (:func:`etsmc_sweep.folds.point_summaries`) and records nothing."""
@@ -248,7 +248,6 @@ def _native_point(ctrl_params, plant_params, tgrid, h, N, coupling, ctrl_path, p
         native.forget_runners()
     r = native.runner(ctrl_path, plant_path)
     before = r.stats()
-    t0 = float(tgrid[0])
     specs = folds.point_summaries(t0, N * h)
     try:
         got = native.run_summaries(ctrl_params, plant_params, N * h, h, specs, coupling, t0,

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 import math
-import pathlib
+import os
 import time as _time
 
 import numpy as np
@@ -52,9 +52,10 @@ _RUNNERS: dict[tuple, object] = {}
 
 
 def _version(path) -> tuple:
-    p = pathlib.Path(path)
-    st = p.stat()
-    return (str(p.resolve()), st.st_mtime_ns, st.st_size)
+    """The file's absolute path and what a rebuild changes, from one ``stat`` (a sweep asks
+    for every point)."""
+    st = os.stat(path)
+    return (os.path.abspath(path), st.st_dev, st.st_ino, st.st_mtime_ns, st.st_size)
 
 
 def runner(ctrl_path, plant_path):
