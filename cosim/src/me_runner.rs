@@ -38,7 +38,7 @@ use fmu_host::library::Interface;
 use crate::me_config::MeExperiment;
 use crate::me_plan::MePlan;
 use crate::model::{Model, Stats};
-use crate::plan::Links;
+use crate::plan::{Links, Role};
 use crate::recording::Recording;
 
 /// Bits of a row's kind: 0 is an output-grid row.
@@ -262,8 +262,11 @@ struct Rows<'a> {
 impl Rows<'_> {
     /// One row from the FMUs' current values (the exchange at t has been done).
     fn record(&mut self, x: &mut Coupled, t: f64, kind: u8) -> Result<(), String> {
-        self.rec.sample(x.c, &self.plan.wiring.ctrl_probe)?;
-        self.rec.sample(x.p, &self.plan.wiring.plant_probe)?;
+        let wiring = &self.plan.wiring;
+        self.rec
+            .sample(x.c, Role::Controller, &wiring.ctrl_probe, t, &[])?;
+        self.rec
+            .sample(x.p, Role::Plant, &wiring.plant_probe, t, &[])?;
         self.time.push(t);
         self.kind.push(kind);
         Ok(())
@@ -294,9 +297,10 @@ impl MeRunner {
         self.stats.runs += 1;
         let mut rows = Rows {
             rec: Recording::new(
-                &plan.wiring.ctrl_probe,
-                &plan.wiring.plant_probe,
+                [&plan.wiring.ctrl_probe, &plan.wiring.plant_probe],
                 plan.columns.len(),
+                &[],
+                &[],
                 1024,
             ),
             plan: &plan,

@@ -21,13 +21,13 @@ use std::path::Path;
 
 use crate::config::{Coupling, Experiment};
 use crate::exchange::{Values, apply};
-use fmu_host::fmi2::checked::{CheckedInstance as Instance, is_fatal};
+use fmu_host::fmi2::checked::is_fatal;
 use fmu_host::library::Interface;
 
 use crate::fmu::Fmu;
 use crate::model::{Model, Stats};
-use crate::plan::{Plan, Probe, Role};
-use crate::summary::Fold;
+use crate::plan::{Plan, Role};
+use crate::recording::Recording;
 
 /// The outcome of one run.
 #[derive(Debug)]
@@ -77,7 +77,14 @@ impl Runner {
     pub fn run(&mut self, exp: &Experiment) -> Result<RunOutput, String> {
         let plan = self.check(exp)?;
         self.stats.runs += 1;
-        let mut rec = Recording::new(&plan, exp, exp.steps + 1);
+        let probes = [&plan.wiring.ctrl_probe, &plan.wiring.plant_probe];
+        let mut rec = Recording::new(
+            probes,
+            plan.recorded,
+            &exp.summaries,
+            &plan.summary_columns,
+            exp.steps + 1,
+        );
         let mut steps = 0;
         let error = self.simulate(&plan, exp, &mut rec, &mut steps).err();
         if let Some(msg) = &error
@@ -90,7 +97,7 @@ impl Runner {
         let summaries = exp
             .summaries
             .iter()
-            .zip(&rec.folds)
+            .zip(rec.folds())
             .map(|(s, f)| (s.name.clone(), f.finish()))
             .collect();
         Ok(RunOutput {
@@ -170,140 +177,5 @@ impl Runner {
             *steps = i + 1;
         }
         Ok(())
-    }
-}
-/// Where a probe's sample of one column is, once the probe has read its FMU.
-#[derive(Clone, Copy, Debug)]
-enum Source {
-    Real(usize),
-    Int(usize),
-    Bool(usize),
-    /// A connection value read from the FMU at the same instant.
-    Linked(usize),
-}
-
-/// What one probe's samples feed: the recorded columns and the folds, each with its source.
-#[derive(Default, Debug)]
-struct Feeds {
-    records: Vec<(usize, Source)>,
-    folds: Vec<(usize, Source)>,
-}
-
-/// The recorded columns, the summaries' folds and the read buffers of both probes.
-struct Recording {
-    /// The recorded columns (the first `recorded` of the plan's).
-    columns: Vec<Vec<f64>>,
-    folds: Vec<Fold>,
-    /// Per probe: the controller's, the plant's.
-    feeds: [Feeds; 2],
-    real: Vec<f64>,
-    int: Vec<i32>,
-    boolean: Vec<i32>,
-}
-
-impl Recording {
-    fn new(plan: &Plan, exp: &Experiment, points: usize) -> Self {
-        let probes = [&plan.wiring.ctrl_probe, &plan.wiring.plant_probe];
-        let most = |f: fn(&Probe) -> usize| f(probes[0]).max(f(probes[1]));
-        let feeds = probes.map(|probe| {
-            let sources: Vec<(usize, Source)> = (probe.real_col.iter().enumerate())
-                .map(|(k, &col)| (col, Source::Real(k)))
-                .chain(
-                    probe
-                        .linked
-                        .iter()
-                        .map(|&(at, col)| (col, Source::Linked(at))),
-                )
-                .chain(
-                    probe
-                        .int_col
-                        .iter()
-                        .enumerate()
-                        .map(|(k, &col)| (col, Source::Int(k))),
-                )
-                .chain(
-                    probe
-                        .bool_col
-                        .iter()
-                        .enumerate()
-                        .map(|(k, &col)| (col, Source::Bool(k))),
-                )
-                .collect();
-            let source = |col: usize| sources.iter().find(|(c, _)| *c == col).map(|&(_, s)| s);
-            Feeds {
-                records: (0..plan.recorded)
-                    .filter_map(|col| Some((col, source(col)?)))
-                    .collect(),
-                folds: (plan.summary_columns.iter().enumerate())
-                    .filter_map(|(k, &col)| Some((k, source(col)?)))
-                    .collect(),
-            }
-        });
-        Self {
-            columns: (0..plan.recorded)
-                .map(|_| Vec::with_capacity(points))
-                .collect(),
-            folds: exp.summaries.iter().map(Fold::new).collect(),
-            feeds,
-            real: vec![0.0; most(|p| p.real.len())],
-            int: vec![0; most(|p| p.int.len())],
-            boolean: vec![0; most(|p| p.bool.len())],
-        }
-    }
-
-    /// Samples the probe of `role`'s FMU s at t_i = t; `linked` are the connection values
-    /// read from s at t (the probe's linked Reals).
-    #[inline]
-    fn sample(
-        &mut self,
-        s: &mut Instance,
-        role: Role,
-        probe: &Probe,
-        t: f64,
-        linked: &[f64],
-    ) -> Result<(), String> {
-        let (real, int, boolean) = (
-            &mut self.real[..probe.real.len()],
-            &mut self.int[..probe.int.len()],
-            &mut self.boolean[..probe.bool.len()],
-        );
-        if !real.is_empty() {
-            s.get_real(&probe.real, real)?;
-        }
-        if !int.is_empty() {
-            s.get_integer(&probe.int, int)?;
-        }
-        if !boolean.is_empty() {
-            s.get_boolean(&probe.bool, boolean)?;
-        }
-        let value = |source: Source| match source {
-            Source::Real(k) => real[k],
-            Source::Int(k) => f64::from(int[k]),
-            Source::Bool(k) => f64::from(boolean[k]),
-            Source::Linked(at) => linked[at],
-        };
-        let feeds = &self.feeds[role as usize];
-        for &(col, source) in &feeds.records {
-            self.columns[col].push(value(source));
-        }
-        for &(k, source) in &feeds.folds {
-            self.folds[k].add(t, value(source));
-        }
-        Ok(())
-    }
-
-    /// The recorded columns, cut to the points every one of them reached (a run that failed
-    /// between the controller's and the plant's sample of a point loses that point).
-    fn finish(self, names: &[String]) -> Vec<(String, Vec<f64>)> {
-        let len = self.columns.iter().map(Vec::len).min().unwrap_or(0);
-        names
-            .iter()
-            .cloned()
-            .zip(self.columns)
-            .map(|(n, mut v)| {
-                v.truncate(len);
-                (n, v)
-            })
-            .collect()
     }
 }
