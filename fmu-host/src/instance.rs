@@ -6,8 +6,37 @@
 use std::ffi::c_void;
 use std::sync::Arc;
 
-use crate::library::{Library, Version};
+use crate::library::{Interface, Library, Version};
 use crate::log_capture::{LogCapture, LogMsg};
+
+/// How to instantiate.
+pub struct InstanceOptions<'a, V: Version> {
+    pub name: &'a str,
+    /// The GUID (FMI 2.0) or instantiationToken (FMI 3.0) passed; default the model
+    /// description's.
+    pub token: Option<&'a str>,
+    /// The interface asked for (FMI 2.0: the fmi2Type, passed as it is: a harness may pass
+    /// one outside the enumeration).
+    pub interface: V::InterfaceArgument,
+    pub logging_on: bool,
+    /// eventModeUsed, for the instantiation that takes it (FMI 3.0 Co-Simulation).
+    pub event_mode_used: bool,
+    /// Keep the logged messages (else they are counted only).
+    pub keep_messages: bool,
+}
+
+impl<V: Version> Default for InstanceOptions<'_, V> {
+    fn default() -> Self {
+        Self {
+            name: "instance",
+            token: None,
+            interface: V::interface_argument(Interface::CoSimulation),
+            logging_on: false,
+            event_mode_used: false,
+            keep_messages: true,
+        }
+    }
+}
 
 /// An instance, freed (fmi2FreeInstance, fmi3FreeInstance) on drop.
 pub struct Instance<V: Version> {

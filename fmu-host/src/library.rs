@@ -51,8 +51,10 @@ pub trait Version {
     }
     /// The resources argument of instantiation for an unzipped FMU.
     fn resources(archive: &Archive) -> String;
-    /// What an instance keeps of the interface it was made for.
+    /// What instantiation is told of the interface, and an instance keeps.
     type InterfaceArgument: Copy;
+    /// The argument that asks for `interface`.
+    fn interface_argument(interface: Interface) -> Self::InterfaceArgument;
     /// fmi2FreeInstance or fmi3FreeInstance.
     ///
     /// # Safety
@@ -131,9 +133,10 @@ impl<V: Version> Library<V> {
     }
 }
 
-/// `version!(Name, Table, ModelDescription, PLATFORM, |archive| resources, InterfaceArgument,
-/// FreeInstance)`: the [`Version`] of one FMI version, whose model description has
-/// `co_simulation` and `model_exchange` elements with a `model_identifier` each.
+/// `version!(Name, Table, ModelDescription, PLATFORM, |archive| resources,
+/// InterfaceArgument = |interface| argument, FreeInstance)`: the [`Version`] of one FMI
+/// version, whose model description has `co_simulation` and `model_exchange` elements with a
+/// `model_identifier` each.
 macro_rules! version {
     (
         $name:ident,
@@ -141,7 +144,7 @@ macro_rules! version {
         $md:ty,
         $platform:expr,
         |$archive:ident| $resources:expr,
-        $interface:ty,
+        $interface:ty = |$asked:ident| $argument:expr,
         $free:ident
     ) => {
         impl $crate::library::Version for $name {
@@ -171,6 +174,9 @@ macro_rules! version {
             }
             fn resources($archive: &$crate::archive::Archive) -> String {
                 $resources
+            }
+            fn interface_argument($asked: $crate::library::Interface) -> $interface {
+                $argument
             }
             unsafe fn free_instance(table: &$table, instance: *mut std::ffi::c_void) {
                 // SAFETY: the caller's contract.

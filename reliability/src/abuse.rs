@@ -11,7 +11,7 @@ use std::ptr;
 use rand::Rng;
 
 use crate::fmi2::*;
-use crate::harness::{self, Judged, Pool, Report, Scaffold, real_value, start_values};
+use crate::harness::{self, Judged, Pool, Report, Scaffold, out_or_null, real_value, start_values};
 use crate::param_rules::{self, Values};
 use crate::shadow::{Shadow, rule};
 use crate::{Inst, Which, lib};
@@ -665,19 +665,11 @@ impl Harness {
                 let s = match self.base.rng.gen_range(0..5) {
                     0 => {
                         let mut v: fmi2Status = 0;
-                        unsafe {
-                            b.fmi2GetStatus(c, kind, if null { ptr::null_mut() } else { &mut v })
-                        }
+                        unsafe { b.fmi2GetStatus(c, kind, out_or_null(null, &mut v)) }
                     }
                     1 => {
                         let mut v = 0.0;
-                        let s = unsafe {
-                            b.fmi2GetRealStatus(
-                                c,
-                                kind,
-                                if null { ptr::null_mut() } else { &mut v },
-                            )
-                        };
+                        let s = unsafe { b.fmi2GetRealStatus(c, kind, out_or_null(null, &mut v)) };
                         if s == OK && !null && kind == fmi2StatusKind_fmi2LastSuccessfulTime {
                             let t = self.live[i].time;
                             if self.live[i].shadow == Shadow::StepComplete
@@ -692,33 +684,15 @@ impl Harness {
                     }
                     2 => {
                         let mut v = 0;
-                        unsafe {
-                            b.fmi2GetIntegerStatus(
-                                c,
-                                kind,
-                                if null { ptr::null_mut() } else { &mut v },
-                            )
-                        }
+                        unsafe { b.fmi2GetIntegerStatus(c, kind, out_or_null(null, &mut v)) }
                     }
                     3 => {
                         let mut v = 0;
-                        unsafe {
-                            b.fmi2GetBooleanStatus(
-                                c,
-                                kind,
-                                if null { ptr::null_mut() } else { &mut v },
-                            )
-                        }
+                        unsafe { b.fmi2GetBooleanStatus(c, kind, out_or_null(null, &mut v)) }
                     }
                     _ => {
                         let mut v = ptr::null();
-                        unsafe {
-                            b.fmi2GetStringStatus(
-                                c,
-                                kind,
-                                if null { ptr::null_mut() } else { &mut v },
-                            )
-                        }
+                        unsafe { b.fmi2GetStringStatus(c, kind, out_or_null(null, &mut v)) }
                     }
                 };
                 self.post(i, "fmi2Get*Status", s, null, |_| {});
@@ -1016,15 +990,7 @@ impl Harness {
                 let null_size = self.base.rng.gen_bool(0.05);
                 let mut size = 0usize;
                 let s = unsafe {
-                    b.fmi2SerializedFMUstateSize(
-                        c,
-                        sv.ptr,
-                        if null_size {
-                            ptr::null_mut()
-                        } else {
-                            &mut size
-                        },
-                    )
+                    b.fmi2SerializedFMUstateSize(c, sv.ptr, out_or_null(null_size, &mut size))
                 };
                 self.post(
                     i,
@@ -1171,7 +1137,7 @@ impl Harness {
                     bytes.as_ptr() as *const fmi2Byte
                 },
                 bytes.len(),
-                if null_out { ptr::null_mut() } else { &mut st },
+                out_or_null(null_out, &mut st),
             )
         };
         let expect_error = must_fail || null_bytes || null_out;
@@ -1510,10 +1476,11 @@ impl Pool for Harness {
             which,
             InstanceOptions {
                 name: &name,
-                guid: Some(&guid),
-                fmu_type,
+                token: Some(&guid),
+                interface: fmu_type,
                 logging_on,
                 keep_messages: true,
+                ..Default::default()
             },
         );
         match r {

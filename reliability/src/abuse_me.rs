@@ -17,7 +17,7 @@ use std::ptr;
 use rand::Rng;
 
 use crate::fmi2::*;
-use crate::harness::{self, Judged, Pool, Report, Scaffold, real_value, start_values};
+use crate::harness::{self, Judged, Pool, Report, Scaffold, out_or_null, real_value, start_values};
 use crate::param_rules::{self, Values};
 use crate::shadow::{Shadow, rule};
 use crate::{Inst, Which};
@@ -365,7 +365,7 @@ impl Harness {
             sv.which,
             InstanceOptions {
                 keep_messages: false,
-                fmu_type: fmi2Type_fmi2ModelExchange,
+                interface: fmi2Type_fmi2ModelExchange,
                 ..Default::default()
             },
         )
@@ -435,7 +435,7 @@ impl Pool for Harness {
             which,
             InstanceOptions {
                 name: &name,
-                fmu_type: fmi2Type_fmi2ModelExchange,
+                interface: fmi2Type_fmi2ModelExchange,
                 logging_on: self.base.rng.gen_bool(0.2),
                 keep_messages: true,
                 ..Default::default()
@@ -644,9 +644,7 @@ impl Pool for Harness {
                     nextEventTimeDefined: 9,
                     nextEventTime: f64::NAN,
                 };
-                let s = unsafe {
-                    b.fmi2NewDiscreteStates(c, if null { ptr::null_mut() } else { &mut info })
-                };
+                let s = unsafe { b.fmi2NewDiscreteStates(c, out_or_null(null, &mut info)) };
                 self.post(i, "fmi2NewDiscreteStates", s, null, |t| {
                     t.next_event = (info.nextEventTimeDefined != 0).then_some(info.nextEventTime)
                 });
@@ -664,12 +662,7 @@ impl Pool for Harness {
                 let null = self.base.rng.gen_bool(0.1);
                 let (mut e, mut term) = (9, 9);
                 let s = unsafe {
-                    b.fmi2CompletedIntegratorStep(
-                        c,
-                        1,
-                        if null { ptr::null_mut() } else { &mut e },
-                        &mut term,
-                    )
+                    b.fmi2CompletedIntegratorStep(c, 1, out_or_null(null, &mut e), &mut term)
                 };
                 self.post(i, "fmi2CompletedIntegratorStep", s, null, |_| {});
                 if s == OK && (e != 0 || term != 0) {

@@ -348,6 +348,11 @@ pub fn sequence<P: Pool>(p: &mut P) {
     p.base().recorder.report.sequences += 1;
 }
 
+/// The output argument `v`, or NULL for a call that is to be given none.
+pub fn out_or_null<T>(null: bool, v: &mut T) -> *mut T {
+    if null { std::ptr::null_mut() } else { v }
+}
+
 /// A Real argument: mostly plain, often NaN, infinite, huge, subnormal or a signed zero.
 pub fn real_value(rng: &mut StdRng) -> f64 {
     match rng.gen_range(0..20) {

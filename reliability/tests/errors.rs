@@ -32,7 +32,7 @@ fn wrong_guid_and_fmu_type_return_null_with_a_message() {
         let msgs = refused(
             w,
             InstanceOptions {
-                guid: Some("{not-the-guid}"),
+                token: Some("{not-the-guid}"),
                 ..Default::default()
             },
         );
@@ -46,14 +46,14 @@ fn wrong_guid_and_fmu_type_return_null_with_a_message() {
         refused(
             w,
             InstanceOptions {
-                guid: Some(&other),
+                token: Some(&other),
                 ..Default::default()
             },
         );
         let msgs = refused(
             w,
             InstanceOptions {
-                fmu_type: 7,
+                interface: 7,
                 ..Default::default()
             },
         );

@@ -61,7 +61,7 @@ impl CheckedInstance {
             lib,
             InstanceOptions {
                 name,
-                fmu_type: interface.fmu_type(),
+                interface: interface.fmu_type(),
                 ..Default::default()
             },
         )

@@ -11,33 +11,11 @@ use fmi_sys::fmi2::*;
 
 use crate::fmi2::library::{Fmi2, Library};
 use crate::fmi2::logger::callbacks;
-use crate::library::Interface;
 use crate::log_capture::{LogCapture, LogMsg, c_argument};
 use crate::status::Status;
 
 /// How to instantiate.
-pub struct InstanceOptions<'a> {
-    pub name: &'a str,
-    /// The GUID passed; default the model description's.
-    pub guid: Option<&'a str>,
-    /// The fmi2Type passed as it is (a harness may pass one outside the enumeration).
-    pub fmu_type: fmi2Type,
-    pub logging_on: bool,
-    /// Keep the logged messages (else they are counted only).
-    pub keep_messages: bool,
-}
-
-impl Default for InstanceOptions<'_> {
-    fn default() -> Self {
-        Self {
-            name: "instance",
-            guid: None,
-            fmu_type: Interface::CoSimulation.fmu_type(),
-            logging_on: false,
-            keep_messages: true,
-        }
-    }
-}
+pub type InstanceOptions<'a> = crate::instance::InstanceOptions<'a, Fmi2>;
 
 /// A saved FMU state (fmi2FMUstate), as the FMU handed it out.
 pub type FmuState = fmi2FMUstate;
@@ -51,14 +29,14 @@ impl Instance {
         let log = Box::new(LogCapture::new(o.keep_messages));
         let cb = callbacks(&log);
         let name = c_argument(o.name, "name", o.name)?;
-        let guid = c_argument(o.name, "GUID", o.guid.unwrap_or(&lib.md.guid))?;
+        let guid = c_argument(o.name, "GUID", o.token.unwrap_or(&lib.md.guid))?;
         let resources = c_argument(o.name, "resource URI", &lib.resources)?;
         // SAFETY: NUL-terminated strings that outlive the call; the FMU copies the callbacks
         // struct, whose environment (log) lives as long as the instance.
         let c = unsafe {
             lib.table.fmi2Instantiate(
                 name.as_ptr(),
-                o.fmu_type,
+                o.interface,
                 guid.as_ptr(),
                 resources.as_ptr(),
                 &cb,
@@ -66,7 +44,7 @@ impl Instance {
                 o.logging_on as fmi2Boolean,
             )
         };
-        Self::instantiated(lib, c, log, o.name, o.fmu_type)
+        Self::instantiated(lib, c, log, o.name, o.interface)
     }
 
     /// fmi2SetupExperiment.

@@ -21,7 +21,7 @@ version!(
     ModelDescription,
     FMI2_PLATFORM,
     |archive| archive.resource_uri(),
-    fmi2Type,
+    fmi2Type = |interface| interface.fmu_type(),
     fmi2FreeInstance
 );
 

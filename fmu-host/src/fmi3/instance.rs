@@ -18,30 +18,7 @@ use crate::log_capture::{LogCapture, LogMsg, c_argument};
 use crate::status::Status;
 
 /// How to instantiate.
-pub struct InstanceOptions<'a> {
-    pub name: &'a str,
-    /// The instantiationToken passed; default the model description's.
-    pub token: Option<&'a str>,
-    pub interface: Interface,
-    pub logging_on: bool,
-    /// Co-Simulation's eventModeUsed.
-    pub event_mode_used: bool,
-    /// Keep the logged messages (else they are counted only).
-    pub keep_messages: bool,
-}
-
-impl Default for InstanceOptions<'_> {
-    fn default() -> Self {
-        Self {
-            name: "instance",
-            token: None,
-            interface: Interface::CoSimulation,
-            logging_on: false,
-            event_mode_used: false,
-            keep_messages: true,
-        }
-    }
-}
+pub type InstanceOptions<'a> = crate::instance::InstanceOptions<'a, Fmi3>;
 
 /// A saved FMU state (fmi3FMUState), as the FMU handed it out.
 pub type FmuState = fmi3FMUState;

@@ -22,6 +22,6 @@ version!(
     ModelDescription,
     FMI3_PLATFORM,
     |archive| format!("{}/", archive.dir().join("resources").display()),
-    Interface,
+    Interface = |interface| interface,
     fmi3FreeInstance
 );
