@@ -134,6 +134,26 @@ impl Harness {
         text
     }
 
+    /// A mode change `f` with valid arguments that returned `s`: on success the shadow moves
+    /// `to`. Returns the messages the call logged.
+    fn moved(&mut self, i: usize, f: &'static str, s: fmi2Status, to: Shadow) -> String {
+        self.post(i, f, s, false, |t| t.shadow = to)
+    }
+
+    /// fmi2Reset: on success instance `i` is as instantiated, with the start values.
+    fn reset(&mut self, i: usize) {
+        let inst = &self.live[i].inst;
+        let starts = start_values(Which::of(&inst.lib));
+        // SAFETY: the instance's own component.
+        let s = unsafe { inst.lib.table.fmi2Reset(inst.c) };
+        self.post(i, "fmi2Reset", s, false, |t| {
+            t.shadow = Shadow::Instantiated;
+            t.time = 0.0;
+            t.next_event = None;
+            t.params = starts;
+        });
+    }
+
     /// In initialization mode: the parameter rule the values set so far break (then the
     /// initial unknowns cannot be calculated and every getter of them returns fmi2Error).
     fn uncomputable(&self, i: usize) -> Option<String> {
@@ -484,9 +504,7 @@ impl Pool for Harness {
                 let s = unsafe { b.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) };
                 self.post(i, "fmi2SetupExperiment", s, false, |t| t.time = 0.0);
                 let s = unsafe { b.fmi2EnterInitializationMode(c) };
-                self.post(i, "fmi2EnterInitializationMode", s, false, |t| {
-                    t.shadow = Shadow::Init
-                });
+                self.moved(i, "fmi2EnterInitializationMode", s, Shadow::Init);
             }
             Shadow::Init => {
                 let inputs: Vec<u32> =
@@ -546,9 +564,7 @@ impl Pool for Harness {
                     self.check_event_info(&info);
                 }
                 let s = unsafe { b.fmi2EnterContinuousTimeMode(c) };
-                self.post(i, "fmi2EnterContinuousTimeMode", s, false, |t| {
-                    t.shadow = Shadow::Continuous
-                });
+                self.moved(i, "fmi2EnterContinuousTimeMode", s, Shadow::Continuous);
             }
             Shadow::Continuous => {
                 let h = 1e-4;
@@ -609,14 +625,7 @@ impl Pool for Harness {
                     if self.live[i].shadow == Shadow::Error {
                         self.check_error_state(i);
                     }
-                    let starts = start_values(which);
-                    let s = unsafe { b.fmi2Reset(c) };
-                    self.post(i, "fmi2Reset", s, false, |t| {
-                        t.shadow = Shadow::Instantiated;
-                        t.time = 0.0;
-                        t.next_event = None;
-                        t.params = starts;
-                    });
+                    self.reset(i);
                 }
             }
         }
@@ -630,9 +639,7 @@ impl Pool for Harness {
         match self.base.rng.gen_range(0..19) {
             0 => {
                 let s = unsafe { b.fmi2EnterEventMode(c) };
-                self.post(i, "fmi2EnterEventMode", s, false, |t| {
-                    t.shadow = Shadow::Event
-                });
+                self.moved(i, "fmi2EnterEventMode", s, Shadow::Event);
             }
             1 => {
                 let null = self.base.rng.gen_bool(0.1);
@@ -654,9 +661,7 @@ impl Pool for Harness {
             }
             2 => {
                 let s = unsafe { b.fmi2EnterContinuousTimeMode(c) };
-                self.post(i, "fmi2EnterContinuousTimeMode", s, false, |t| {
-                    t.shadow = Shadow::Continuous
-                });
+                self.moved(i, "fmi2EnterContinuousTimeMode", s, Shadow::Continuous);
             }
             3 => {
                 let null = self.base.rng.gen_bool(0.1);
@@ -742,20 +747,9 @@ impl Pool for Harness {
             }
             12 => {
                 let s = unsafe { b.fmi2Terminate(c) };
-                self.post(i, "fmi2Terminate", s, false, |t| {
-                    t.shadow = Shadow::Terminated
-                });
+                self.moved(i, "fmi2Terminate", s, Shadow::Terminated);
             }
-            13 => {
-                let starts = start_values(Which::of(&l));
-                let s = unsafe { b.fmi2Reset(c) };
-                self.post(i, "fmi2Reset", s, false, |t| {
-                    t.shadow = Shadow::Instantiated;
-                    t.time = 0.0;
-                    t.next_event = None;
-                    t.params = starts;
-                });
-            }
+            13 => self.reset(i),
             14 => self.op_set_real(i),
             15 => {
                 let vrs = l.md.real_vrs();
@@ -791,9 +785,7 @@ impl Pool for Harness {
             17 => self.op_state(i),
             _ => {
                 let s = unsafe { b.fmi2EnterInitializationMode(c) };
-                self.post(i, "fmi2EnterInitializationMode", s, false, |t| {
-                    t.shadow = Shadow::Init
-                });
+                self.moved(i, "fmi2EnterInitializationMode", s, Shadow::Init);
             }
         }
     }
