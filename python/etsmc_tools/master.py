@@ -20,12 +20,14 @@ registers a single dispatcher and routes messages to instances by ``componentEnv
 
 from __future__ import annotations
 
+import atexit
 import collections
 import ctypes
 import itertools
 import math
 import os
 import pathlib
+import shutil
 import tempfile
 import time as _time
 
@@ -69,6 +71,15 @@ def load(path) -> tuple:
         unzipdir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"{path.stem}_"))
         _EXTRACTED[key] = (md, unzipdir)
     return _EXTRACTED[key]
+
+
+@atexit.register
+def remove_extracted() -> None:
+    """Removes this process's unzip directories (at its exit; a process that leaves with
+    ``os._exit`` calls it first).  A library loaded from one stays mapped until the process
+    ends, so this is safe with instances still alive."""
+    while _EXTRACTED:
+        shutil.rmtree(_EXTRACTED.popitem()[1][1], ignore_errors=True)
 
 
 # ------------------------------------------------------------------------------------------

@@ -149,6 +149,8 @@ def _child(argv) -> None:
         out = {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
     sys.stdout.write(json.dumps(out, allow_nan=True) + "\n")
     sys.stdout.flush()
+    from . import master
+    master.remove_extracted()   # os._exit runs no atexit handler
     os._exit(0)
 
 
