@@ -57,14 +57,9 @@ fn main() -> ExitCode {
         Ok(o) => o,
         Err(e) => return refused(format!("{run}: {e}")),
     };
-    for line in &out.lines {
-        println!("{line}");
-    }
-    for (name, v) in &out.signals {
-        if let Some(last) = v.last() {
-            println!("{name} at the last point: {last}");
-        }
-    }
+    // a reader that closed its end early (`cosim ... | head`) wants no more lines: the CSV and
+    // the exit status do not depend on them
+    let _ = print_report(&out);
     if let Some(path) = csv
         && let Err(e) = write_csv(&path, &out)
     {
@@ -77,6 +72,20 @@ fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// The run's lines and each signal's last value, on standard output.
+fn print_report(out: &Outcome) -> std::io::Result<()> {
+    let mut stdout = std::io::stdout().lock();
+    for line in &out.lines {
+        writeln!(stdout, "{line}")?;
+    }
+    for (name, v) in &out.signals {
+        if let Some(last) = v.last() {
+            writeln!(stdout, "{name} at the last point: {last}")?;
+        }
+    }
+    stdout.flush()
 }
 
 fn refused(msg: String) -> ExitCode {

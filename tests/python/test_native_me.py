@@ -136,3 +136,26 @@ def test_command_line(etsmc_fmu, plant_fmu, tmp_path):
     p = subprocess.run([str(exe), "--model-exchange", str(etsmc_fmu), str(plant_fmu), str(bad)],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "stop time" in p.stderr
+
+
+def test_command_line_with_its_reader_gone(etsmc_fmu, plant_fmu, tmp_path):
+    # standard output a pipe whose reading end is closed before the run: the lines cannot be
+    # written (EPIPE), the CSV and the exit status are as with a reader
+    import os
+    import pathlib
+    import subprocess
+    exe = pathlib.Path(__file__).resolve().parents[2] / "target" / "release" / "cosim"
+    cfg = tmp_path / "run.json"
+    cfg.write_text(json.dumps(_config(output_interval=0.1)))
+    out = tmp_path / "rows.csv"
+    r, w = os.pipe()
+    os.close(r)
+    try:
+        p = subprocess.run([str(exe), "--model-exchange", str(etsmc_fmu), str(plant_fmu),
+                            str(cfg), "--csv", str(out)], stdout=w, stderr=subprocess.PIPE,
+                           text=True)
+    finally:
+        os.close(w)
+    assert p.returncode == 0, p.stderr
+    assert "panicked" not in p.stderr
+    assert out.read_text().splitlines()[0] == "time,kind,controller.eventCount"
