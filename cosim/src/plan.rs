@@ -61,13 +61,6 @@ pub struct Probe {
 }
 
 impl Probe {
-    pub fn is_empty(&self) -> bool {
-        self.real.is_empty()
-            && self.linked.is_empty()
-            && self.int.is_empty()
-            && self.bool.is_empty()
-    }
-
     /// Takes the Reals for which `shared(k)` holds (k their position in `real`) from the
     /// connection values read through `links` instead of a read of their own: the
     /// connections' sources where they are one, else, with `ride_along`, reals appended to
